@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.25)
+project(aeroasis VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(AEROASIS_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(AEROASIS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+
+list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(GeographicLib REQUIRED)
+find_package(tl-expected REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(exiv2 REQUIRED)
+
+add_library(aeroasis_warnings INTERFACE)
+target_compile_options(aeroasis_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                                                   -Wnon-virtual-dtor -Wno-missing-field-initializers)
+if(AEROASIS_SANITIZE)
+  target_compile_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# One library target per module: public headers in <module>/include, internals in <module>/src.
+function(aeroasis_module name)
+  cmake_parse_arguments(ARG "" "" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  add_library(aeroasis_${name} STATIC ${sources})
+  add_library(aeroasis::${name} ALIAS aeroasis_${name})
+  target_include_directories(aeroasis_${name}
+    PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(aeroasis_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS}
+                        aeroasis_warnings)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(vehicle)
+add_subdirectory(exec)
+add_subdirectory(apps)
+
+if(AEROASIS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,12 @@
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace aeroasis::apps {
+
+// Each Register* adds one subcommand whose callback runs it and sets the exit code.
+void RegisterSimCommand(CLI::App& app);
+
+int ExitCode();
+void SetExitCode(int code);
+
+}  // namespace aeroasis::apps

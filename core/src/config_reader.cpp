@@ -1,0 +1,300 @@
+#include "aeroasis/core/config_reader.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace aeroasis {
+
+struct ConfigDocument::State {
+  std::string source;
+  YAML::Node root;
+  std::optional<std::string> first_error;
+  std::set<std::string> read_paths;
+
+  void Record(std::string message) {
+    if (!first_error) first_error = std::move(message);
+  }
+};
+
+namespace {
+
+std::string JoinPath(const std::string& parent, std::string_view key) {
+  return parent.empty() ? std::string(key) : fmt::format("{}.{}", parent, key);
+}
+
+const char* KindName(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Map:
+      return "a mapping";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Null:
+      return "an empty value";
+    case YAML::NodeType::Scalar:
+      return "a scalar";
+    default:
+      return "nothing";
+  }
+}
+
+std::optional<double> ParseDouble(const std::string& s) {
+  double v = 0;
+  const char* first = s.data();
+  const char* last = s.data() + s.size();
+  if (first != last && *first == '+') ++first;
+  auto [ptr, ec] = std::from_chars(first, last, v);
+  if (ec != std::errc() || ptr != last || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+void FindUnknown(const YAML::Node& node, const std::string& path,
+                 const std::set<std::string>& read, std::optional<std::string>* unknown) {
+  if (*unknown) return;
+  if (node.IsMap()) {
+    for (const auto& kv : node) {
+      const std::string child = JoinPath(path, kv.first.as<std::string>());
+      if (!read.count(child)) {
+        *unknown = child;
+        return;
+      }
+      FindUnknown(kv.second, child, read, unknown);
+    }
+  } else if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      const std::string child = fmt::format("{}[{}]", path, i);
+      if (read.count(child)) FindUnknown(node[i], child, read, unknown);
+    }
+  }
+}
+
+}  // namespace
+
+Result<ConfigDocument> ConfigDocument::Parse(std::string_view text, std::string source_name) {
+  auto state = std::make_shared<State>();
+  state->source = std::move(source_name);
+  try {
+    state->root = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    return Fail(fmt::format("{}: line {}, column {}: not valid YAML ({})", state->source,
+                            e.mark.line + 1, e.mark.column + 1, e.msg));
+  }
+  if (!state->root.IsMap()) {
+    return Fail(fmt::format("{}: expected a YAML mapping at the top level, got {}", state->source,
+                            KindName(state->root)));
+  }
+  return ConfigDocument(std::move(state));
+}
+
+Result<ConfigDocument> ConfigDocument::LoadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Fail(fmt::format("{}: cannot open file", path));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return Parse(buffer.str(), path);
+}
+
+ConfigNode ConfigDocument::Root() const {
+  return ConfigNode(state_, std::make_shared<YAML::Node>(state_->root), "");
+}
+
+const std::string& ConfigDocument::source() const { return state_->source; }
+
+Status ConfigDocument::Finish() const {
+  if (state_->first_error) return Fail(*state_->first_error);
+  std::optional<std::string> unknown;
+  FindUnknown(state_->root, "", state_->read_paths, &unknown);
+  if (unknown) {
+    return Fail(fmt::format("{}: {}: unknown field (misspelt, or not part of this format)",
+                            state_->source, *unknown));
+  }
+  return Ok();
+}
+
+ConfigNode::ConfigNode(std::shared_ptr<ConfigDocument::State> state,
+                       std::shared_ptr<YAML::Node> node, std::string path)
+    : state_(std::move(state)), node_(std::move(node)), path_(std::move(path)) {}
+
+std::string ConfigNode::FieldPath(std::string_view key) const { return JoinPath(path_, key); }
+
+bool ConfigNode::Has(std::string_view key) const {
+  return node_->IsMap() && (*node_)[std::string(key)].IsDefined() &&
+         !(*node_)[std::string(key)].IsNull();
+}
+
+void ConfigNode::Reject(std::string_view key, std::string_view expected,
+                        std::string_view got) const {
+  state_->Record(
+      fmt::format("{}: {}: expected {}, got {}", state_->source, FieldPath(key), expected, got));
+}
+
+std::optional<std::string> ConfigNode::Scalar(std::string_view key, bool required,
+                                              std::string_view expected) const {
+  const std::string field = FieldPath(key);
+  state_->read_paths.insert(field);
+  const YAML::Node value = (*node_)[std::string(key)];
+  if (!value.IsDefined() || value.IsNull()) {
+    if (required) Reject(key, expected, "nothing (the field is required)");
+    return std::nullopt;
+  }
+  if (!value.IsScalar()) {
+    Reject(key, expected, KindName(value));
+    return std::nullopt;
+  }
+  return value.Scalar();
+}
+
+double ConfigNode::Number(std::string_view key, double min, double max) const {
+  const std::string expected = fmt::format("a number in [{}, {}]", min, max);
+  const auto text = Scalar(key, true, expected);
+  if (!text) return min;
+  const auto v = ParseDouble(*text);
+  if (!v || *v < min || *v > max) {
+    Reject(key, expected, fmt::format("'{}'", *text));
+    return min;
+  }
+  return *v;
+}
+
+double ConfigNode::Number(std::string_view key, double min, double max,
+                          double default_value) const {
+  if (!Has(key)) {
+    state_->read_paths.insert(FieldPath(key));
+    return default_value;
+  }
+  return Number(key, min, max);
+}
+
+std::int64_t ConfigNode::Integer(std::string_view key, std::int64_t min, std::int64_t max) const {
+  const std::string expected = fmt::format("an integer in [{}, {}]", min, max);
+  const auto text = Scalar(key, true, expected);
+  if (!text) return min;
+  std::int64_t v = 0;
+  auto [ptr, ec] = std::from_chars(text->data(), text->data() + text->size(), v);
+  if (ec != std::errc() || ptr != text->data() + text->size() || v < min || v > max) {
+    Reject(key, expected, fmt::format("'{}'", *text));
+    return min;
+  }
+  return v;
+}
+
+std::int64_t ConfigNode::Integer(std::string_view key, std::int64_t min, std::int64_t max,
+                                 std::int64_t default_value) const {
+  if (!Has(key)) {
+    state_->read_paths.insert(FieldPath(key));
+    return default_value;
+  }
+  return Integer(key, min, max);
+}
+
+std::uint64_t ConfigNode::Seed(std::string_view key, std::uint64_t default_value) const {
+  if (!Has(key)) {
+    state_->read_paths.insert(FieldPath(key));
+    return default_value;
+  }
+  const auto text = Scalar(key, true, "a non-negative integer seed");
+  if (!text) return default_value;
+  std::uint64_t v = 0;
+  auto [ptr, ec] = std::from_chars(text->data(), text->data() + text->size(), v);
+  if (ec != std::errc() || ptr != text->data() + text->size()) {
+    Reject(key, "a non-negative integer seed", fmt::format("'{}'", *text));
+    return default_value;
+  }
+  return v;
+}
+
+std::string ConfigNode::String(std::string_view key) const {
+  const auto text = Scalar(key, true, "a string");
+  if (text && text->empty()) Reject(key, "a non-empty string", "''");
+  return text.value_or("");
+}
+
+std::string ConfigNode::String(std::string_view key, std::string default_value) const {
+  const auto text = Scalar(key, false, "a string");
+  return text.value_or(std::move(default_value));
+}
+
+std::string ConfigNode::Choice(std::string_view key,
+                               std::initializer_list<std::string_view> allowed) const {
+  std::string expected = "one of";
+  for (auto a : allowed) expected += fmt::format(" '{}'", a);
+  const auto text = Scalar(key, true, expected);
+  if (!text) return std::string(*allowed.begin());
+  for (auto a : allowed) {
+    if (*text == a) return *text;
+  }
+  Reject(key, expected, fmt::format("'{}'", *text));
+  return std::string(*allowed.begin());
+}
+
+std::string ConfigNode::Choice(std::string_view key,
+                               std::initializer_list<std::string_view> allowed,
+                               std::string default_value) const {
+  if (!Has(key)) {
+    state_->read_paths.insert(FieldPath(key));
+    return default_value;
+  }
+  return Choice(key, allowed);
+}
+
+bool ConfigNode::Bool(std::string_view key, bool default_value) const {
+  const auto text = Scalar(key, false, "true or false");
+  if (!text) return default_value;
+  if (*text == "true" || *text == "yes") return true;
+  if (*text == "false" || *text == "no") return false;
+  Reject(key, "true or false", fmt::format("'{}'", *text));
+  return default_value;
+}
+
+ConfigNode ConfigNode::Child(std::string_view key) const {
+  const std::string field = FieldPath(key);
+  state_->read_paths.insert(field);
+  const YAML::Node value = (*node_)[std::string(key)];
+  if (!value.IsDefined() || !value.IsMap()) {
+    Reject(key, "a mapping",
+           value.IsDefined() ? KindName(value) : "nothing (the field is required)");
+    return ConfigNode(state_, std::make_shared<YAML::Node>(YAML::NodeType::Map), field);
+  }
+  return ConfigNode(state_, std::make_shared<YAML::Node>(value), field);
+}
+
+std::optional<ConfigNode> ConfigNode::OptionalChild(std::string_view key) const {
+  if (!Has(key)) {
+    state_->read_paths.insert(FieldPath(key));
+    return std::nullopt;
+  }
+  return Child(key);
+}
+
+std::vector<ConfigNode> ConfigNode::List(std::string_view key, bool required) const {
+  const std::string field = FieldPath(key);
+  state_->read_paths.insert(field);
+  const YAML::Node value = (*node_)[std::string(key)];
+  std::vector<ConfigNode> items;
+  if (!value.IsDefined() || value.IsNull()) {
+    if (required) Reject(key, "a list of mappings", "nothing (the field is required)");
+    return items;
+  }
+  if (!value.IsSequence()) {
+    Reject(key, "a list of mappings", KindName(value));
+    return items;
+  }
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const std::string item_path = fmt::format("{}[{}]", field, i);
+    state_->read_paths.insert(item_path);
+    if (!value[i].IsMap()) {
+      state_->Record(fmt::format("{}: {}: expected a mapping, got {}", state_->source, item_path,
+                                 KindName(value[i])));
+      continue;
+    }
+    items.emplace_back(state_, std::make_shared<YAML::Node>(value[i]), item_path);
+  }
+  return items;
+}
+
+}  // namespace aeroasis

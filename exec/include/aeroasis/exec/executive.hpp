@@ -1,0 +1,78 @@
+#pragma once
+#include <deque>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/result.hpp"
+#include "aeroasis/exec/messages.hpp"
+#include "aeroasis/vehicle/vehicle.hpp"
+
+namespace aeroasis {
+
+struct ExecutiveOptions {
+  double tick_rate_hz = 10.0;  // how often the caller runs Tick; faster than the planner
+  // Inside the tolerance, an image is taken once the vehicle is this fraction of the tolerance from
+  // the target, or as soon as it stops closing in (the closest approach of a pass).
+  double fire_fraction = 0.25;
+  double state_report_interval_s = 1.0;
+  Status Validate() const;
+};
+
+// The executive: takes committed activities from the planner, commands the vehicle, watches it in
+// a tight loop and fires imaging when the target is within tolerance, early or late as the wind
+// makes it. It honours a rescind of an activity that has not started and refuses one that has.
+class Executive {
+ public:
+  using CaptureSink = std::function<void(const CommittedActivity&, const CapturedImage&)>;
+
+  Executive(ExecutiveOptions options, CaptureSink on_capture);
+
+  void Commit(const CommittedActivity& activity);
+  RescindReply Rescind(const RescindRequest& request, MissionTime now);
+  // One pass of the control loop at mission time `now`.
+  void Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);
+  // Messages for the planner since the last call, in the order they arose.
+  std::vector<ExecutiveMessage> TakeMessages();
+
+  std::optional<ActivityId> current_activity() const;
+  std::size_t queued_count() const { return queue_.size(); }
+  const ExecutiveOptions& options() const { return options_; }
+
+ private:
+  struct Running {
+    CommittedActivity activity;
+    MissionTime started_at = 0;
+    double last_distance_m = 0;
+    bool inside_tolerance = false;
+  };
+  void Start(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);
+  void Finish(MissionTime now, ActivityState state, std::string reason,
+              std::optional<double> miss_distance_m);
+  void Progress(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);
+
+  ExecutiveOptions options_;
+  CaptureSink on_capture_;
+  std::deque<CommittedActivity> queue_;
+  std::optional<Running> running_;
+  std::vector<ExecutiveMessage> outbox_;
+  MissionTime last_state_report_ = -1e300;
+};
+
+// The executive's own navigation from raw telemetry, for when no state estimator feeds it: the GPS
+// fix when there is one, else dead reckoning from compass heading, anemometer airspeed and the
+// last wind seen (ground velocity minus air velocity while GPS was up).
+class TelemetryNavigator {
+ public:
+  explicit TelemetryNavigator(const LocalFrame& frame) : frame_(frame) {}
+  // Nullopt until the first GPS fix: dead reckoning needs somewhere to start.
+  std::optional<NavigationEstimate> Update(const Telemetry& telemetry);
+
+ private:
+  LocalFrame frame_;
+  std::optional<NavigationEstimate> last_;
+  Eigen::Vector3d last_enu_m_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace aeroasis

@@ -1,0 +1,245 @@
+#include "aeroasis/exec/executive.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+namespace aeroasis {
+namespace {
+
+double HorizontalDistanceM(const LocalFrame& frame, const GeoPoint& a, const GeoPoint& b) {
+  return (frame.ToEnu(a) - frame.ToEnu(b)).head<2>().norm();
+}
+
+// Closing in by less than this between ticks counts as having stopped closing in (noise).
+constexpr double kClosingEpsilonM = 0.05;
+constexpr double kAltitudeToleranceM = 5.0;
+
+}  // namespace
+
+Status ExecutiveOptions::Validate() const {
+  if (!(tick_rate_hz > 0 && tick_rate_hz <= 1000)) {
+    return Fail(fmt::format("executive.tick_rate_hz: expected (0, 1000], got {}", tick_rate_hz));
+  }
+  if (!(fire_fraction > 0 && fire_fraction <= 1)) {
+    return Fail(fmt::format("executive.fire_fraction: expected (0, 1], got {}", fire_fraction));
+  }
+  if (!(state_report_interval_s > 0)) {
+    return Fail(fmt::format("executive.state_report_interval_s: expected > 0, got {}",
+                            state_report_interval_s));
+  }
+  return Ok();
+}
+
+Executive::Executive(ExecutiveOptions options, CaptureSink on_capture)
+    : options_(options), on_capture_(std::move(on_capture)) {
+  assert(options_.Validate());
+}
+
+void Executive::Commit(const CommittedActivity& activity) { queue_.push_back(activity); }
+
+RescindReply Executive::Rescind(const RescindRequest& request, MissionTime now) {
+  RescindReply reply;
+  reply.t = now;
+  reply.id = request.id;
+  const auto it = std::find_if(queue_.begin(), queue_.end(),
+                               [&](const CommittedActivity& a) { return a.id == request.id; });
+  if (it != queue_.end()) {
+    queue_.erase(it);
+    reply.honoured = true;
+    reply.reason = "not started";
+  } else if (running_ && running_->activity.id == request.id) {
+    reply.reason = fmt::format("already started at t={:.1f} s", running_->started_at);
+  } else {
+    reply.reason = "not committed (unknown, or already finished)";
+  }
+  outbox_.emplace_back(reply);
+  return reply;
+}
+
+std::optional<ActivityId> Executive::current_activity() const {
+  if (running_) return running_->activity.id;
+  return std::nullopt;
+}
+
+std::vector<ExecutiveMessage> Executive::TakeMessages() {
+  std::vector<ExecutiveMessage> out;
+  out.swap(outbox_);
+  return out;
+}
+
+void Executive::Finish(MissionTime now, ActivityState state, std::string reason,
+                       std::optional<double> miss_distance_m) {
+  assert(running_);
+  ActivityStatus status;
+  status.t = now;
+  status.id = running_->activity.id;
+  status.observation_id = running_->activity.observation_id;
+  status.state = state;
+  status.reason = std::move(reason);
+  status.miss_distance_m = miss_distance_m;
+  outbox_.emplace_back(std::move(status));
+  running_.reset();
+}
+
+void Executive::Start(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav) {
+  running_ = Running{queue_.front(), now, 0.0, false};
+  queue_.pop_front();
+  const CommittedActivity& a = running_->activity;
+  CommandAck ack;
+  switch (a.kind) {
+    case ActivityKind::kTraverse:
+    case ActivityKind::kImage:
+      ack = vehicle.GoTo({a.target, a.airspeed_mps});
+      break;
+    case ActivityKind::kStationKeep:
+      ack = vehicle.StationKeep({a.target, a.radius_m});
+      break;
+    case ActivityKind::kAltitudeChange:
+      ack = vehicle.ChangeAltitude({a.target.alt_m, 0.0});
+      break;
+  }
+  ActivityStatus started;
+  started.t = now;
+  started.id = a.id;
+  started.observation_id = a.observation_id;
+  started.state = ActivityState::kStarted;
+  outbox_.emplace_back(started);
+  if (!ack.accepted) {
+    Finish(now, ActivityState::kFailed, fmt::format("vehicle rejected the command: {}", ack.reason),
+           std::nullopt);
+    return;
+  }
+  running_->last_distance_m = HorizontalDistanceM(vehicle.frame(), nav.position, a.target);
+}
+
+void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav) {
+  Running& r = *running_;
+  const CommittedActivity& a = r.activity;
+  const double d = HorizontalDistanceM(vehicle.frame(), nav.position, a.target);
+  switch (a.kind) {
+    case ActivityKind::kTraverse:
+      if (d <= a.tolerance_m) {
+        Finish(now, ActivityState::kCompleted, "arrived", d);
+        return;
+      }
+      break;
+    case ActivityKind::kImage: {
+      const bool inside = d <= a.tolerance_m;
+      const bool stopped_closing = d > r.last_distance_m - kClosingEpsilonM;
+      const bool fire = (inside && (d <= options_.fire_fraction * a.tolerance_m || stopped_closing)) ||
+                        (r.inside_tolerance && !inside);  // leaving the circle: last chance
+      r.inside_tolerance = inside;
+      r.last_distance_m = d;
+      if (fire) {
+        auto image = vehicle.Capture(a.camera);
+        if (!image) {
+          Finish(now, ActivityState::kFailed, fmt::format("capture failed: {}", image.error().message),
+                 d);
+          return;
+        }
+        if (on_capture_) on_capture_(a, *image);
+        Finish(now, ActivityState::kCompleted, "captured within tolerance", d);
+        return;
+      }
+      break;
+    }
+    case ActivityKind::kStationKeep:
+      if (now - r.started_at >= a.duration_s) {
+        Finish(now, ActivityState::kCompleted, "held station", d);
+        return;
+      }
+      break;
+    case ActivityKind::kAltitudeChange:
+      if (std::abs(nav.position.alt_m - a.target.alt_m) <= kAltitudeToleranceM) {
+        Finish(now, ActivityState::kCompleted, "reached altitude", std::nullopt);
+        return;
+      }
+      break;
+  }
+  if (now > a.deadline_s) {
+    Finish(now, ActivityState::kFailed,
+           fmt::format("deadline t={:.1f} s passed, {:.0f} m from the target", a.deadline_s, d), d);
+  }
+}
+
+void Executive::Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav) {
+  // An activity that completes frees the vehicle for the next in the same tick: an early arrival
+  // is used at once.
+  for (int guard = 0; guard < 64; ++guard) {
+    if (!running_) {
+      if (queue_.empty() || now < queue_.front().earliest_start_s) break;
+      if (now > queue_.front().deadline_s) {
+        running_ = Running{queue_.front(), now, 0.0, false};
+        queue_.pop_front();
+        Finish(now, ActivityState::kFailed,
+               fmt::format("deadline t={:.1f} s passed before it could start",
+                           running_->activity.deadline_s),
+               std::nullopt);
+        continue;
+      }
+      Start(now, vehicle, nav);
+      continue;
+    }
+    const ActivityId before = running_->activity.id;
+    Progress(now, vehicle, nav);
+    if (running_ && running_->activity.id == before) break;
+  }
+  if (now - last_state_report_ >= options_.state_report_interval_s) {
+    last_state_report_ = now;
+    const Telemetry tm = vehicle.GetTelemetry();
+    VehicleStateUpdate u;
+    u.t = now;
+    u.position = nav.position;
+    u.velocity_enu_mps = nav.velocity_enu_mps;
+    u.wind_en_mps = nav.wind_en_mps;
+    u.battery_soc = tm.battery_soc;
+    u.energy_used_wh = tm.energy_used_wh;
+    u.mode = tm.mode;
+    u.current_activity = current_activity();
+    u.position_from_dead_reckoning = nav.dead_reckoning;
+    outbox_.emplace_back(u);
+  }
+}
+
+std::optional<NavigationEstimate> TelemetryNavigator::Update(const Telemetry& tm) {
+  const SensorReadings& s = tm.sensors;
+  if (s.gps) {
+    NavigationEstimate e;
+    e.t = tm.t;
+    e.position = s.gps->position;
+    e.velocity_enu_mps = s.gps->velocity_enu_mps;
+    if (s.compass_heading_deg && s.anemometer) {
+      const Eigen::Vector2d air = UnitVectorOfHeading(*s.compass_heading_deg) * s.anemometer->airspeed_mps;
+      e.wind_en_mps = e.velocity_enu_mps.head<2>() - air;
+    } else if (last_) {
+      e.wind_en_mps = last_->wind_en_mps;
+    }
+    last_enu_m_ = frame_.ToEnu(e.position);
+    last_ = e;
+    return e;
+  }
+  if (!last_) return std::nullopt;
+  NavigationEstimate e = *last_;
+  const double dt = tm.t - last_->t;
+  if (s.compass_heading_deg && s.anemometer) {
+    const Eigen::Vector2d air = UnitVectorOfHeading(*s.compass_heading_deg) * s.anemometer->airspeed_mps;
+    const Eigen::Vector2d ground = air + last_->wind_en_mps.value_or(Eigen::Vector2d::Zero());
+    e.velocity_enu_mps.head<2>() = ground;
+  }
+  last_enu_m_ += e.velocity_enu_mps * dt;
+  if (s.baro_altitude_m) {
+    // Altitude from the barometer rather than integrated climb rate.
+    const GeoPoint g = frame_.ToGeo(last_enu_m_);
+    last_enu_m_.z() += *s.baro_altitude_m - g.alt_m;
+  }
+  e.t = tm.t;
+  e.position = frame_.ToGeo(last_enu_m_);
+  e.dead_reckoning = true;
+  last_ = e;
+  return e;
+}
+
+}  // namespace aeroasis

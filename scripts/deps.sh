@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages aeroasis builds against, only when some are missing.
+# One list, used by the README's commands and by CI.
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build pkg-config clang-format
+  libeigen3-dev libopencv-dev libopencv-contrib-dev libceres-dev
+  libgtest-dev libgmock-dev
+  libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev libgeographiclib-dev
+  libexpected-dev nlohmann-json3-dev libexiv2-dev libsqlite3-dev
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "aeroasis: installing ${missing[*]}"
+  sudo_cmd=()
+  [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

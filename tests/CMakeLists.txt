@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+# Real data lives beside the checkout (../shared/data); tests that need it skip when it is absent.
+get_filename_component(AEROASIS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+function(aeroasis_test_suite module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(aeroasis_${module}_tests ${sources})
+  target_link_libraries(aeroasis_${module}_tests PRIVATE ${ARGN} GTest::gtest GTest::gtest_main
+                        aeroasis_warnings)
+  target_compile_definitions(aeroasis_${module}_tests PRIVATE
+    AEROASIS_SHARED_DATA_DIR="${AEROASIS_SHARED_DATA_DIR}"
+    AEROASIS_CLI_PATH="$<TARGET_FILE:aeroasis_cli>")
+  gtest_discover_tests(aeroasis_${module}_tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${module})
+endfunction()
+
+aeroasis_test_suite(core aeroasis::core)
+aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS})
+aeroasis_test_suite(exec aeroasis::exec)
+aeroasis_test_suite(apps aeroasis::vehicle)
+if(TARGET aeroasis_apps_tests)
+  add_dependencies(aeroasis_apps_tests aeroasis_cli)
+endif()

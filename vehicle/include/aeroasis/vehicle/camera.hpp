@@ -1,0 +1,37 @@
+#pragma once
+// Pinhole cameras fixed to the gondola, and rendering of what they see of the terrain.
+#include <Eigen/Core>
+#include <optional>
+
+#include "aeroasis/core/pose.hpp"
+#include "aeroasis/core/random.hpp"
+#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/vehicle/image.hpp"
+#include "aeroasis/vehicle/terrain.hpp"
+
+namespace aeroasis {
+
+struct CameraModel {
+  CameraIntrinsics intrinsics;
+  // Columns are the camera axes (x right, y down, z optical) expressed in the body FLU frame.
+  Eigen::Matrix3d rotation_body_from_camera = Eigen::Matrix3d::Identity();
+  int channels = 1;
+  double noise_stddev = 0;
+
+  // A nadir-looking camera whose image top points forward, from a scenario's camera spec.
+  static CameraModel DownLooking(const CameraSpec& spec);
+
+  // Pixel of a world point seen from the vehicle pose; nullopt behind the camera or off the image.
+  std::optional<Eigen::Vector2d> Project(const Pose& vehicle_pose,
+                                         const Eigen::Vector3d& point_enu_m) const;
+  // Unit ray (ENU) through a pixel from the vehicle pose.
+  Eigen::Vector3d RayEnu(const Pose& vehicle_pose, const Eigen::Vector2d& pixel) const;
+};
+
+// Renders the terrain as seen by the camera from the vehicle's true pose: ray-cast per pixel onto
+// the elevation, albedo with slope shading, plus Gaussian pixel noise from `noise` when given.
+// Pixels whose ray misses the map are black.
+Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
+                 Rng* noise);
+
+}  // namespace aeroasis

@@ -1,0 +1,51 @@
+#pragma once
+#include <string>
+
+#include "aeroasis/core/result.hpp"
+
+namespace aeroasis {
+
+// Everything that distinguishes one aerobot from another: size, performance limits, the power
+// model's coefficients and the energy sources. Declared once here with units in the names.
+struct VehicleProfile {
+  std::string name;
+  double length_m = 0;
+  double volume_m3 = 0;
+  double gravity_mps2 = 9.80665;
+  double surface_air_density_kgpm3 = 1.225;  // at the body's reference surface (alt 0)
+  double density_scale_height_m = 8500;
+
+  double cruise_airspeed_mps = 0;
+  double min_airspeed_mps = 0;  // below this the fins give no steering authority
+  double max_airspeed_mps = 0;
+  double max_turn_rate_dps = 0;
+  double max_accel_mps2 = 0;
+  double max_climb_rate_mps = 0;
+  double ceiling_agl_m = 0;    // highest it is flown above the ground
+  double min_height_agl_m = 0; // lowest it is flown above the ground
+  double station_keep_radius_m = 0;  // where go-to leaves it on arrival
+
+  // Propulsion power = 0.5 rho v^3 drag_area / efficiency: steeply rising with airspeed.
+  double drag_area_m2 = 0;  // drag coefficient times reference area (volume^(2/3))
+  double propulsive_efficiency = 0.5;
+  double climb_power_w_per_mps = 0;  // extra power per m/s of commanded climb or descent
+  double hotel_power_w = 0;          // avionics, computer, radio: always on
+  double payload_power_w = 0;        // science instruments, always on while flying
+  double capture_energy_j = 0;       // one camera exposure and readout
+
+  double battery_capacity_wh = 0;
+  double rtg_power_w = 0;  // radioisotope power (0 for the field aerobot); surplus charges
+  double laser_altimeter_max_range_m = 0;
+
+  static VehicleProfile JplFieldAerobot();
+  static VehicleProfile TitanAerobot();
+  // "jpl-field-aerobot" or "titan-aerobot".
+  static Result<VehicleProfile> Named(const std::string& name);
+
+  double AirDensityKgpm3(double altitude_m) const;
+  double PropulsionPowerW(double airspeed_mps, double altitude_m) const;
+  // Total electrical load in steady flight at this airspeed and climb rate.
+  double FlightPowerW(double airspeed_mps, double altitude_m, double climb_rate_mps) const;
+};
+
+}  // namespace aeroasis

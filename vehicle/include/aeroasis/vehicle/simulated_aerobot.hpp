@@ -1,0 +1,113 @@
+#pragma once
+// The simulated aerobot behind the Vehicle interface: point-mass flight dynamics with airspeed,
+// acceleration, turn-rate and climb limits in a seeded wind field (ground velocity = air velocity
+// + wind), an energy model, noisy and faulty sensors, and two cameras that render the terrain
+// under the true pose. Its guidance flies on the true state (it stands for the autopilot's inner
+// loops); everything it reports goes through its sensors.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/random.hpp"
+#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/vehicle/profile.hpp"
+#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/vehicle/vehicle.hpp"
+#include "aeroasis/vehicle/wind.hpp"
+
+namespace aeroasis {
+
+struct TrueVehicleState {
+  MissionTime t = 0;
+  Eigen::Vector3d position_enu_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d velocity_enu_mps = Eigen::Vector3d::Zero();  // over the ground
+  Attitude attitude;
+  double airspeed_mps = 0;
+  double turn_rate_dps = 0;
+  double climb_rate_mps = 0;
+  Eigen::Vector3d wind_enu_mps = Eigen::Vector3d::Zero();
+  double height_agl_m = 0;
+  double battery_soc = 1;
+  double energy_used_wh = 0;   // drawn by all loads since start
+  double power_w = 0;
+  double distance_flown_m = 0; // over the ground
+  bool battery_depleted = false;
+};
+
+struct SimulatedAerobotOptions {
+  double integration_step_s = 0.05;
+  // Proportional gains of the autopilot's inner loops.
+  double heading_gain_per_s = 0.8;
+  double station_keep_gain_per_s = 0.02;
+  double wind_estimate_timescale_s = 10.0;  // the autopilot's low-pass of the measured wind
+};
+
+class SimulatedAerobot final : public Vehicle {
+ public:
+  // Builds the aerobot of a scenario: its profile, wind, sensors and cameras, starting at the
+  // scenario's start altitude over the origin. The terrain is shared with whoever else needs it.
+  static Result<std::unique_ptr<SimulatedAerobot>> FromScenario(
+      const Scenario& scenario, std::shared_ptr<const Terrain> terrain,
+      SimulatedAerobotOptions options = {});
+
+  SimulatedAerobot(VehicleProfile profile, const Scenario& scenario,
+                   std::shared_ptr<const Terrain> terrain, SimulatedAerobotOptions options);
+
+  CommandAck GoTo(const GoToCommand& command) override;
+  CommandAck StationKeep(const StationKeepCommand& command) override;
+  CommandAck ChangeAltitude(const AltitudeCommand& command) override;
+  CommandAck Hold() override;
+  Result<CapturedImage> Capture(CameraId camera) override;
+  Telemetry GetTelemetry() const override;
+  void AdvanceTo(MissionTime t) override;
+  const LocalFrame& frame() const override { return frame_; }
+
+  // Simulation-only views, for recording truth and for tests; the onboard stack never sees them.
+  const TrueVehicleState& truth() const { return truth_; }
+  const WindField& wind() const { return wind_; }
+  const VehicleProfile& profile() const { return profile_; }
+  const Terrain& terrain() const { return *terrain_; }
+  const CameraModel& camera(CameraId id) const;
+  // Forces a GPS outage of this length starting now (fault injection for tests and scenarios).
+  void InjectGpsOutage(double duration_s);
+
+ private:
+  void Step(double dt_s);
+  void SampleSensors();
+  double TerrainElevationBelow() const;
+  std::optional<std::string> CheckTarget(const GeoPoint& p, const char* what) const;
+
+  VehicleProfile profile_;
+  LocalFrame frame_;
+  std::shared_ptr<const Terrain> terrain_;
+  SimulatedAerobotOptions options_;
+  SensorSpec sensor_spec_;
+  WindField wind_;
+  CameraModel nav_camera_;
+  CameraModel science_camera_;
+  Rng sensor_rng_;
+  Rng camera_rng_;
+  Rng attitude_rng_;
+
+  TrueVehicleState truth_;
+  GuidanceMode mode_ = GuidanceMode::kIdle;
+  Eigen::Vector3d target_enu_m_ = Eigen::Vector3d::Zero();
+  double target_radius_m_ = 0;
+  double commanded_airspeed_mps_ = 0;
+  double commanded_heading_deg_ = 0;
+  double target_altitude_m_ = 0;
+  double climb_rate_limit_mps_ = 0;
+  bool goto_arrived_ = false;
+  Eigen::Vector2d wind_estimate_en_mps_ = Eigen::Vector2d::Zero();
+  Eigen::Vector2d attitude_disturbance_deg_ = Eigen::Vector2d::Zero();  // pitch, roll
+  double gps_outage_until_s_ = -1;
+  Eigen::Vector2d gps_bias_en_m_ = Eigen::Vector2d::Zero();
+  double baro_bias_m_ = 0;
+  Eigen::Vector3d last_velocity_enu_mps_ = Eigen::Vector3d::Zero();
+  double last_sensor_t_ = 0;
+  Telemetry telemetry_;
+};
+
+}  // namespace aeroasis
