@@ -50,6 +50,8 @@ add_subdirectory(vehicle)
 add_subdirectory(exec)
 add_subdirectory(apps)
 
+get_filename_component(AEROASIS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
 if(AEROASIS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

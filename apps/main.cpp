@@ -1,6 +1,7 @@
 // The aeroasis command line. Each subcommand lives in its own file and registers itself here.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 
@@ -9,6 +10,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "aeroasis 0.1.0");
   aeroasis::apps::RegisterSimCommand(app);
+  aeroasis::apps::RegisterInspectCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

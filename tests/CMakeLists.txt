@@ -1,7 +1,7 @@
 include(GoogleTest)
 
-# Real data lives beside the checkout (../shared/data); tests that need it skip when it is absent.
-get_filename_component(AEROASIS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+# Real data lives beside the checkout (AEROASIS_SHARED_DATA_DIR, ../shared/data); tests that need
+# it skip when it is absent.
 
 function(aeroasis_test_suite module)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)

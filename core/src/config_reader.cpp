@@ -53,8 +53,8 @@ std::optional<double> ParseDouble(const std::string& s) {
   return v;
 }
 
-void FindUnknown(const YAML::Node& node, const std::string& path,
-                 const std::set<std::string>& read, std::optional<std::string>* unknown) {
+void FindUnknown(const YAML::Node& node, const std::string& path, const std::set<std::string>& read,
+                 std::optional<std::string>* unknown) {
   if (*unknown) return;
   if (node.IsMap()) {
     for (const auto& kv : node) {
@@ -166,6 +166,15 @@ double ConfigNode::Number(std::string_view key, double min, double max,
   if (!Has(key)) {
     state_->read_paths.insert(FieldPath(key));
     return default_value;
+  }
+  return Number(key, min, max);
+}
+
+std::optional<double> ConfigNode::OptionalNumber(std::string_view key, double min,
+                                                 double max) const {
+  if (!Has(key)) {
+    state_->read_paths.insert(FieldPath(key));
+    return std::nullopt;
   }
   return Number(key, min, max);
 }

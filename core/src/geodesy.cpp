@@ -9,8 +9,8 @@
 namespace aeroasis {
 
 bool IsValidLatLon(double lat_deg, double lon_deg) {
-  return std::isfinite(lat_deg) && std::isfinite(lon_deg) && lat_deg >= -90.0 &&
-         lat_deg <= 90.0 && lon_deg >= -180.0 && lon_deg <= 180.0;
+  return std::isfinite(lat_deg) && std::isfinite(lon_deg) && lat_deg >= -90.0 && lat_deg <= 90.0 &&
+         lon_deg >= -180.0 && lon_deg <= 180.0;
 }
 
 struct LocalFrame::Impl {
@@ -38,7 +38,8 @@ GeoPoint LocalFrame::ToGeo(const Eigen::Vector3d& enu_m) const {
 
 double SurfaceDistanceM(const GeoPoint& a, const GeoPoint& b, const Ellipsoid& body) {
   double s12 = 0;
-  GeographicLib::Geodesic(body.equatorial_radius_m, body.flattening).Inverse(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg, s12);
+  GeographicLib::Geodesic(body.equatorial_radius_m, body.flattening)
+      .Inverse(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg, s12);
   return s12;
 }
 

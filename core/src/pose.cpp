@@ -5,13 +5,15 @@
 namespace aeroasis {
 
 Eigen::Matrix3d RotationEnuFromBody(const Attitude& attitude) {
-  // Heading is clockwise from north; the ENU yaw of the forward axis is counter-clockwise from east.
+  // Heading is clockwise from north; the ENU yaw of the forward axis is counter-clockwise from
+  // east.
   const double enu_yaw_rad = DegToRad(90.0 - attitude.yaw_deg);
   // Body FLU: nose-up pitch turns +x toward +z, a negative rotation about +y (left).
-  const Eigen::Matrix3d r = (Eigen::AngleAxisd(enu_yaw_rad, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(-DegToRad(attitude.pitch_deg), Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(DegToRad(attitude.roll_deg), Eigen::Vector3d::UnitX()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d r =
+      (Eigen::AngleAxisd(enu_yaw_rad, Eigen::Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(-DegToRad(attitude.pitch_deg), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(DegToRad(attitude.roll_deg), Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   return r;
 }
 

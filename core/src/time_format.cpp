@@ -52,9 +52,8 @@ Result<Timestamp> ParseIso8601(std::string_view text) {
                                         std::chrono::day(day)};
   if (!ymd.ok() || hour > 23 || minute > 59 || second > 60) return bad("out of range");
   const auto days = std::chrono::sys_days(ymd).time_since_epoch().count();
-  return Timestamp{static_cast<double>(days) * 86400.0 + hour * 3600.0 + minute * 60.0 + second +
-                       fraction,
-                   utc};
+  return Timestamp{
+      static_cast<double>(days) * 86400.0 + hour * 3600.0 + minute * 60.0 + second + fraction, utc};
 }
 
 std::string FormatIso8601Utc(double unix_s) {

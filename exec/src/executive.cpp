@@ -13,8 +13,6 @@ double HorizontalDistanceM(const LocalFrame& frame, const GeoPoint& a, const Geo
   return (frame.ToEnu(a) - frame.ToEnu(b)).head<2>().norm();
 }
 
-// Closing in by less than this between ticks counts as having stopped closing in (noise).
-constexpr double kClosingEpsilonM = 0.05;
 constexpr double kAltitudeToleranceM = 5.0;
 
 }  // namespace
@@ -84,8 +82,8 @@ void Executive::Finish(MissionTime now, ActivityState state, std::string reason,
   running_.reset();
 }
 
-void Executive::Start(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav) {
-  running_ = Running{queue_.front(), now, 0.0, false};
+void Executive::Start(MissionTime now, Vehicle& vehicle) {
+  running_ = Running{queue_.front(), now};
   queue_.pop_front();
   const CommittedActivity& a = running_->activity;
   CommandAck ack;
@@ -112,12 +110,11 @@ void Executive::Start(MissionTime now, Vehicle& vehicle, const NavigationEstimat
            std::nullopt);
     return;
   }
-  running_->last_distance_m = HorizontalDistanceM(vehicle.frame(), nav.position, a.target);
 }
 
 void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav) {
-  Running& r = *running_;
-  const CommittedActivity& a = r.activity;
+  Running& run = *running_;
+  const CommittedActivity& a = run.activity;
   const double d = HorizontalDistanceM(vehicle.frame(), nav.position, a.target);
   switch (a.kind) {
     case ActivityKind::kTraverse:
@@ -127,17 +124,26 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
       }
       break;
     case ActivityKind::kImage: {
+      // The closest approach is predicted from the estimated ground velocity rather than by
+      // watching the distance shrink: position noise at 10 Hz is larger than the progress made
+      // in one tick when flying slowly into the wind.
+      const Eigen::Vector2d r =
+          (vehicle.frame().ToEnu(nav.position) - vehicle.frame().ToEnu(a.target)).head<2>();
+      const Eigen::Vector2d v = nav.velocity_enu_mps.head<2>();
+      const double tick_s = 1.0 / options_.tick_rate_hz;
+      const double time_to_closest_s = v.squaredNorm() > 1e-6 ? -r.dot(v) / v.squaredNorm() : 0.0;
       const bool inside = d <= a.tolerance_m;
-      const bool stopped_closing = d > r.last_distance_m - kClosingEpsilonM;
-      const bool fire = (inside && (d <= options_.fire_fraction * a.tolerance_m || stopped_closing)) ||
-                        (r.inside_tolerance && !inside);  // leaving the circle: last chance
-      r.inside_tolerance = inside;
-      r.last_distance_m = d;
+      const bool at_closest = time_to_closest_s <= 0.5 * tick_s;
+      // A grazing pass leaves the circle before its closest approach is reached: take the image
+      // on the last tick inside.
+      const bool leaving = (r + v * tick_s).norm() > a.tolerance_m;
+      const bool fire =
+          inside && (d <= options_.fire_fraction * a.tolerance_m || at_closest || leaving);
       if (fire) {
         auto image = vehicle.Capture(a.camera);
         if (!image) {
-          Finish(now, ActivityState::kFailed, fmt::format("capture failed: {}", image.error().message),
-                 d);
+          Finish(now, ActivityState::kFailed,
+                 fmt::format("capture failed: {}", image.error().message), d);
           return;
         }
         if (on_capture_) on_capture_(a, *image);
@@ -147,7 +153,7 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
       break;
     }
     case ActivityKind::kStationKeep:
-      if (now - r.started_at >= a.duration_s) {
+      if (now - run.started_at >= a.duration_s) {
         Finish(now, ActivityState::kCompleted, "held station", d);
         return;
       }
@@ -172,7 +178,7 @@ void Executive::Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate
     if (!running_) {
       if (queue_.empty() || now < queue_.front().earliest_start_s) break;
       if (now > queue_.front().deadline_s) {
-        running_ = Running{queue_.front(), now, 0.0, false};
+        running_ = Running{queue_.front(), now};
         queue_.pop_front();
         Finish(now, ActivityState::kFailed,
                fmt::format("deadline t={:.1f} s passed before it could start",
@@ -180,7 +186,7 @@ void Executive::Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate
                std::nullopt);
         continue;
       }
-      Start(now, vehicle, nav);
+      Start(now, vehicle);
       continue;
     }
     const ActivityId before = running_->activity.id;
@@ -212,7 +218,8 @@ std::optional<NavigationEstimate> TelemetryNavigator::Update(const Telemetry& tm
     e.position = s.gps->position;
     e.velocity_enu_mps = s.gps->velocity_enu_mps;
     if (s.compass_heading_deg && s.anemometer) {
-      const Eigen::Vector2d air = UnitVectorOfHeading(*s.compass_heading_deg) * s.anemometer->airspeed_mps;
+      const Eigen::Vector2d air =
+          UnitVectorOfHeading(*s.compass_heading_deg) * s.anemometer->airspeed_mps;
       e.wind_en_mps = e.velocity_enu_mps.head<2>() - air;
     } else if (last_) {
       e.wind_en_mps = last_->wind_en_mps;
@@ -225,7 +232,8 @@ std::optional<NavigationEstimate> TelemetryNavigator::Update(const Telemetry& tm
   NavigationEstimate e = *last_;
   const double dt = tm.t - last_->t;
   if (s.compass_heading_deg && s.anemometer) {
-    const Eigen::Vector2d air = UnitVectorOfHeading(*s.compass_heading_deg) * s.anemometer->airspeed_mps;
+    const Eigen::Vector2d air =
+        UnitVectorOfHeading(*s.compass_heading_deg) * s.anemometer->airspeed_mps;
     const Eigen::Vector2d ground = air + last_->wind_en_mps.value_or(Eigen::Vector2d::Zero());
     e.velocity_enu_mps.head<2>() = ground;
   }

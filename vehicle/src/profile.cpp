@@ -64,7 +64,7 @@ VehicleProfile VehicleProfile::TitanAerobot() {
   p.payload_power_w = 20.0;
   p.capture_energy_j = 20.0;
   p.battery_capacity_wh = 1500.0;
-  p.rtg_power_w = 100.0;  // an MMRTG-class source, electrical
+  p.rtg_power_w = 100.0;                    // an MMRTG-class source, electrical
   p.laser_altimeter_max_range_m = 12000.0;  // a radar altimeter at Titan
   return p;
 }

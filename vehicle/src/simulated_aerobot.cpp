@@ -12,9 +12,11 @@ namespace {
 // Specific force and attitude are derived from the last step's motion; this keeps the IMU honest
 // without a full rigid-body model.
 constexpr double kMaxRollDeg = 25.0;
-constexpr double kAttitudeDisturbanceSd = 1.5;      // deg, gust-induced pitch/roll wander
+constexpr double kAttitudeDisturbanceSd = 1.5;  // deg, gust-induced pitch/roll wander
 constexpr double kAttitudeDisturbanceTimescaleS = 4.0;
 constexpr double kGpsBiasTimescaleS = 120.0;
+// Within this distance the go-to point counts as reached.
+constexpr double kOverPointM = 2.0;
 
 double Clamp(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
 
@@ -24,7 +26,8 @@ Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
     const Scenario& scenario, std::shared_ptr<const Terrain> terrain,
     SimulatedAerobotOptions options) {
   auto profile = VehicleProfile::Named(scenario.vehicle_profile);
-  if (!profile) return Fail(fmt::format("{}: vehicle: {}", scenario.source, profile.error().message));
+  if (!profile)
+    return Fail(fmt::format("{}: vehicle: {}", scenario.source, profile.error().message));
   assert(terrain);
   return std::make_unique<SimulatedAerobot>(*profile, scenario, std::move(terrain), options);
 }
@@ -43,8 +46,8 @@ SimulatedAerobot::SimulatedAerobot(VehicleProfile profile, const Scenario& scena
       sensor_rng_(Rng(scenario.seed).Fork("sensors")),
       camera_rng_(Rng(scenario.seed).Fork("cameras")),
       attitude_rng_(Rng(scenario.seed).Fork("attitude")) {
-  truth_.position_enu_m = frame_.ToEnu({scenario.origin.lat_deg, scenario.origin.lon_deg,
-                                        scenario.start_altitude_m});
+  truth_.position_enu_m =
+      frame_.ToEnu({scenario.origin.lat_deg, scenario.origin.lon_deg, scenario.start_altitude_m});
   truth_.attitude.yaw_deg = scenario.start_heading_deg;
   truth_.airspeed_mps = Clamp(scenario.start_airspeed_mps, 0.0, profile_.max_airspeed_mps);
   commanded_airspeed_mps_ = truth_.airspeed_mps;
@@ -57,7 +60,8 @@ SimulatedAerobot::SimulatedAerobot(VehicleProfile profile, const Scenario& scena
   truth_.velocity_enu_mps << air + truth_.wind_enu_mps.head<2>(), 0.0;
   last_velocity_enu_mps_ = truth_.velocity_enu_mps;
   truth_.height_agl_m = truth_.position_enu_m.z() - TerrainElevationBelow();
-  truth_.power_w = profile_.FlightPowerW(truth_.airspeed_mps, frame_.ToGeo(truth_.position_enu_m).alt_m, 0);
+  truth_.power_w =
+      profile_.FlightPowerW(truth_.airspeed_mps, frame_.ToGeo(truth_.position_enu_m).alt_m, 0);
   SampleSensors();
 }
 
@@ -87,8 +91,8 @@ CommandAck SimulatedAerobot::GoTo(const GoToCommand& command) {
   }
   if (truth_.battery_depleted) return {false, "go-to: battery depleted, propulsion unavailable"};
   target_enu_m_ = frame_.ToEnu(command.target);
-  commanded_airspeed_mps_ = command.airspeed_mps > 0 ? command.airspeed_mps
-                                                     : profile_.cruise_airspeed_mps;
+  commanded_airspeed_mps_ =
+      command.airspeed_mps > 0 ? command.airspeed_mps : profile_.cruise_airspeed_mps;
   commanded_airspeed_mps_ = std::max(commanded_airspeed_mps_, profile_.min_airspeed_mps);
   if (command.target.alt_m != 0.0) {
     auto ack = ChangeAltitude({command.target.alt_m, 0.0});
@@ -159,8 +163,13 @@ void SimulatedAerobot::Step(double dt) {
   double desired_airspeed = commanded_airspeed_mps_;
   const Eigen::Vector2d to_target = target_enu_m_.head<2>() - p;
   if (mode_ == GuidanceMode::kGoTo) {
-    if (to_target.norm() <= profile_.station_keep_radius_m) {
-      // Arrived: the autopilot keeps station over the point until told otherwise.
+    // Arrived once over the point, or when passing it within the station-keeping radius (the
+    // ground track is moving away again); then it keeps station there until told otherwise.
+    const Eigen::Vector2d v_ground = truth_.velocity_enu_mps.head<2>();
+    const bool over_point = to_target.norm() <= std::max(kOverPointM, v_ground.norm() * dt);
+    const bool passing =
+        to_target.norm() <= profile_.station_keep_radius_m && to_target.dot(v_ground) < 0.0;
+    if (over_point || passing) {
       goto_arrived_ = true;
       mode_ = GuidanceMode::kStationKeep;
       target_radius_m_ = profile_.station_keep_radius_m;
@@ -222,14 +231,14 @@ void SimulatedAerobot::Step(double dt) {
   // Attitude: coordinated-turn bank, climb pitch, and gust wander (an OU process).
   const double phi = std::exp(-dt / kAttitudeDisturbanceTimescaleS);
   const double innov = kAttitudeDisturbanceSd * std::sqrt(1 - phi * phi);
-  attitude_disturbance_deg_ = phi * attitude_disturbance_deg_ +
-                              Eigen::Vector2d(attitude_rng_.Normal(0, innov),
-                                              attitude_rng_.Normal(0, innov));
-  const double bank = RadToDeg(std::atan(truth_.airspeed_mps * DegToRad(turn_rate) /
-                                         profile_.gravity_mps2));
+  attitude_disturbance_deg_ =
+      phi * attitude_disturbance_deg_ +
+      Eigen::Vector2d(attitude_rng_.Normal(0, innov), attitude_rng_.Normal(0, innov));
+  const double bank =
+      RadToDeg(std::atan(truth_.airspeed_mps * DegToRad(turn_rate) / profile_.gravity_mps2));
   truth_.attitude.roll_deg = Clamp(bank, -kMaxRollDeg, kMaxRollDeg) + attitude_disturbance_deg_.y();
-  truth_.attitude.pitch_deg =
-      RadToDeg(std::atan2(climb, std::max(truth_.airspeed_mps, 1.0))) + attitude_disturbance_deg_.x();
+  truth_.attitude.pitch_deg = RadToDeg(std::atan2(climb, std::max(truth_.airspeed_mps, 1.0))) +
+                              attitude_disturbance_deg_.x();
   truth_.height_agl_m = truth_.position_enu_m.z() - TerrainElevationBelow();
 
   // Energy.
@@ -261,18 +270,20 @@ void SimulatedAerobot::SampleSensors() {
 
   const Eigen::Matrix3d r_enu_body = RotationEnuFromBody(truth_.attitude);
   ImuReading imu;
-  imu.gyro_body_radps = Eigen::Vector3d(rng.Normal(0, DegToRad(s.imu_gyro_noise_dps)),
-                                        rng.Normal(0, DegToRad(s.imu_gyro_noise_dps)),
-                                        DegToRad(-truth_.turn_rate_dps) +
-                                            rng.Normal(0, DegToRad(s.imu_gyro_noise_dps)));
+  imu.gyro_body_radps = Eigen::Vector3d(
+      rng.Normal(0, DegToRad(s.imu_gyro_noise_dps)), rng.Normal(0, DegToRad(s.imu_gyro_noise_dps)),
+      DegToRad(-truth_.turn_rate_dps) + rng.Normal(0, DegToRad(s.imu_gyro_noise_dps)));
   const double step = std::max(options_.integration_step_s, 1e-3);
   const Eigen::Vector3d accel_enu = (truth_.velocity_enu_mps - last_velocity_enu_mps_) / step;
-  const Eigen::Vector3d specific_force_enu = accel_enu + Eigen::Vector3d(0, 0, profile_.gravity_mps2);
+  const Eigen::Vector3d specific_force_enu =
+      accel_enu + Eigen::Vector3d(0, 0, profile_.gravity_mps2);
   imu.specific_force_body_mps2 = r_enu_body.transpose() * specific_force_enu;
-  for (int i = 0; i < 3; ++i) imu.specific_force_body_mps2[i] += rng.Normal(0, s.imu_accel_noise_mps2);
+  for (int i = 0; i < 3; ++i)
+    imu.specific_force_body_mps2[i] += rng.Normal(0, s.imu_accel_noise_mps2);
   tm.sensors.imu = imu;
 
-  tm.sensors.compass_heading_deg = WrapDeg360(truth_.attitude.yaw_deg + rng.Normal(0, s.compass_noise_deg));
+  tm.sensors.compass_heading_deg =
+      WrapDeg360(truth_.attitude.yaw_deg + rng.Normal(0, s.compass_noise_deg));
   tm.sensors.inclinometer_pitch_deg = truth_.attitude.pitch_deg + rng.Normal(0, 0.3);
   tm.sensors.inclinometer_roll_deg = truth_.attitude.roll_deg + rng.Normal(0, 0.3);
 
@@ -292,18 +303,19 @@ void SimulatedAerobot::SampleSensors() {
   }
   const double phi = std::exp(-dt / kGpsBiasTimescaleS);
   const double innov = s.gps_noise_m * 0.7 * std::sqrt(1 - phi * phi);
-  gps_bias_en_m_ = phi * gps_bias_en_m_ +
-                   Eigen::Vector2d(rng.Normal(0, innov), rng.Normal(0, innov));
+  gps_bias_en_m_ =
+      phi * gps_bias_en_m_ + Eigen::Vector2d(rng.Normal(0, innov), rng.Normal(0, innov));
   if (truth_.t >= gps_outage_until_s_) {
     GpsFix fix;
     const Eigen::Vector3d measured =
-        truth_.position_enu_m + Eigen::Vector3d(gps_bias_en_m_.x() + rng.Normal(0, 0.7 * s.gps_noise_m),
-                                                gps_bias_en_m_.y() + rng.Normal(0, 0.7 * s.gps_noise_m),
-                                                rng.Normal(0, 1.5 * s.gps_noise_m));
+        truth_.position_enu_m +
+        Eigen::Vector3d(gps_bias_en_m_.x() + rng.Normal(0, 0.7 * s.gps_noise_m),
+                        gps_bias_en_m_.y() + rng.Normal(0, 0.7 * s.gps_noise_m),
+                        rng.Normal(0, 1.5 * s.gps_noise_m));
     fix.position = frame_.ToGeo(measured);
-    fix.velocity_enu_mps = truth_.velocity_enu_mps + Eigen::Vector3d(rng.Normal(0, 0.1),
-                                                                     rng.Normal(0, 0.1),
-                                                                     rng.Normal(0, 0.2));
+    fix.velocity_enu_mps =
+        truth_.velocity_enu_mps +
+        Eigen::Vector3d(rng.Normal(0, 0.1), rng.Normal(0, 0.1), rng.Normal(0, 0.2));
     fix.horizontal_sigma_m = s.gps_noise_m;
     tm.sensors.gps = fix;
   }
@@ -313,7 +325,8 @@ void SimulatedAerobot::SampleSensors() {
       truth_.wind_enu_mps - truth_.velocity_enu_mps;  // air moving past the vehicle
   const Eigen::Vector3d air_rel_body = r_enu_body.transpose() * air_rel_enu;
   AnemometerReading anemo;
-  anemo.airspeed_mps = std::max(0.0, air_rel_body.head<2>().norm() + rng.Normal(0, s.anemometer_noise_mps));
+  anemo.airspeed_mps =
+      std::max(0.0, air_rel_body.head<2>().norm() + rng.Normal(0, s.anemometer_noise_mps));
   // Air arriving from the right flows toward +y (left) in body FLU.
   anemo.angle_of_sideslip_deg =
       RadToDeg(std::atan2(air_rel_body.y(), -air_rel_body.x())) + rng.Normal(0, 1.0);
@@ -340,9 +353,9 @@ Result<CapturedImage> SimulatedAerobot::Capture(CameraId camera_id) {
                         tm.sensors.inclinometer_pitch_deg.value_or(0.0),
                         tm.sensors.inclinometer_roll_deg.value_or(0.0)};
   truth_.energy_used_wh += profile_.capture_energy_j / 3600.0;
-  truth_.battery_soc = Clamp(truth_.battery_soc - profile_.capture_energy_j / 3600.0 /
-                                                      profile_.battery_capacity_wh,
-                             0.0, 1.0);
+  truth_.battery_soc =
+      Clamp(truth_.battery_soc - profile_.capture_energy_j / 3600.0 / profile_.battery_capacity_wh,
+            0.0, 1.0);
   return out;
 }
 

@@ -54,7 +54,8 @@ void WindField::ExtendTo(MissionTime t) const {
     while (shift_times_s_.back() <= t + kShiftTransitionS) {
       // Exponential spacing (a Poisson process of fronts); offsets mean-revert so the prevailing
       // direction persists over a long mission.
-      const double gap = -std::log(1.0 - shift_rng_.Uniform(0.0, 0.999999)) * spec_.shift_interval_s;
+      const double gap =
+          -std::log(1.0 - shift_rng_.Uniform(0.0, 0.999999)) * spec_.shift_interval_s;
       shift_times_s_.push_back(shift_times_s_.back() + std::max(gap, kShiftTransitionS));
       shift_offsets_deg_.push_back(0.5 * shift_offsets_deg_.back() +
                                    shift_rng_.Normal(0, spec_.shift_stddev_deg));

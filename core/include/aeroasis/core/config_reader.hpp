@@ -50,6 +50,7 @@ class ConfigNode {
 
   double Number(std::string_view key, double min, double max) const;
   double Number(std::string_view key, double min, double max, double default_value) const;
+  std::optional<double> OptionalNumber(std::string_view key, double min, double max) const;
   std::int64_t Integer(std::string_view key, std::int64_t min, std::int64_t max) const;
   std::int64_t Integer(std::string_view key, std::int64_t min, std::int64_t max,
                        std::int64_t default_value) const;

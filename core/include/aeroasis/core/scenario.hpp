@@ -13,14 +13,15 @@ namespace aeroasis {
 struct TerrainSpec {
   enum class Source { kGenerated, kOrthophoto };
   Source source = Source::kGenerated;
-  // Generated worlds. "titan": methane lakes, dunes, channels, cryovolcanic flow, craters on plains;
-  // "mojave": a desert of the same unit kinds with Earth colours (playa, washes, lava, dunes).
+  // Generated worlds. "titan": methane lakes, dunes, channels, cryovolcanic flow, craters on
+  // plains; "mojave": a desert of the same unit kinds with Earth colours (playa, washes, lava,
+  // dunes).
   std::string style = "titan";
   std::uint64_t seed = 1;
-  double extent_m = 4000.0;      // square map, centred on the scenario origin
-  double resolution_m = 2.0;     // metres per cell
-  double base_elevation_m = 0.0; // ellipsoidal height of the plains
-  double relief_m = 30.0;        // typical elevation range of the generated topography
+  double extent_m = 4000.0;       // square map, centred on the scenario origin
+  double resolution_m = 2.0;      // metres per cell
+  double base_elevation_m = 0.0;  // ellipsoidal height of the plains
+  double relief_m = 30.0;         // typical elevation range of the generated topography
   // Orthophoto worlds: an image whose pixel (0,0) is the north-west corner, north up.
   std::string orthophoto_path;
   double orthophoto_resolution_m = 1.0;
@@ -28,9 +29,9 @@ struct TerrainSpec {
 
 struct WindSpec {
   double mean_speed_mps = 0.0;
-  double from_direction_deg = 0.0;  // meteorological: the direction the wind blows FROM
-  double gust_stddev_mps = 0.0;     // stationary std-dev of the gust component
-  double gust_timescale_s = 20.0;   // correlation time of gusts
+  double from_direction_deg = 0.0;     // meteorological: the direction the wind blows FROM
+  double gust_stddev_mps = 0.0;        // stationary std-dev of the gust component
+  double gust_timescale_s = 20.0;      // correlation time of gusts
   double spatial_variation_mps = 0.0;  // amplitude of the spatially varying component
   double spatial_scale_m = 2000.0;     // wavelength of the spatial variation
   double shift_interval_s = 0.0;       // mean time between direction shifts; 0: none
@@ -75,7 +76,7 @@ struct Scenario {
   std::string description;
   std::string source;  // file path or "embedded:<name>", for messages
   std::string vehicle_profile = "jpl-field-aerobot";
-  Ellipsoid body;  // `body: earth` (WGS84, the default) or `body: titan`
+  Ellipsoid body;   // `body: earth` (WGS84, the default) or `body: titan`
   GeoPoint origin;  // ENU origin, on the ground (alt_m: ellipsoidal height of the ground there)
   double start_altitude_m = 0;  // ellipsoidal altitude at mission start, above the origin
   double start_heading_deg = 0;

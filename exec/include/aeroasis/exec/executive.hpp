@@ -44,10 +44,8 @@ class Executive {
   struct Running {
     CommittedActivity activity;
     MissionTime started_at = 0;
-    double last_distance_m = 0;
-    bool inside_tolerance = false;
   };
-  void Start(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);
+  void Start(MissionTime now, Vehicle& vehicle);
   void Finish(MissionTime now, ActivityState state, std::string reason,
               std::optional<double> miss_distance_m);
   void Progress(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);

@@ -33,7 +33,7 @@ struct CommittedActivity {
   std::string observation_id;  // the goal this serves, if any
   GeoPoint target;             // alt_m 0: keep the current altitude (not for kAltitudeChange)
   double tolerance_m = 0;
-  double airspeed_mps = 0;     // 0: the vehicle's cruise airspeed
+  double airspeed_mps = 0;  // 0: the vehicle's cruise airspeed
   CameraId camera = CameraId::kScience;
   double duration_s = 0;
   double radius_m = 0;

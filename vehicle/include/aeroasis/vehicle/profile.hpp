@@ -21,8 +21,8 @@ struct VehicleProfile {
   double max_turn_rate_dps = 0;
   double max_accel_mps2 = 0;
   double max_climb_rate_mps = 0;
-  double ceiling_agl_m = 0;    // highest it is flown above the ground
-  double min_height_agl_m = 0; // lowest it is flown above the ground
+  double ceiling_agl_m = 0;          // highest it is flown above the ground
+  double min_height_agl_m = 0;       // lowest it is flown above the ground
   double station_keep_radius_m = 0;  // where go-to leaves it on arrival
 
   // Propulsion power = 0.5 rho v^3 drag_area / efficiency: steeply rising with airspeed.

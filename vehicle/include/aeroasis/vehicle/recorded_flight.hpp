@@ -19,15 +19,15 @@ namespace aeroasis {
 
 struct RecordedFrame {
   std::string filename;
-  GeoPoint position;          // GPS lat/lon/alt as recorded
-  double timestamp_s = 0;     // seconds since the epoch of the recording's clock
+  GeoPoint position;       // GPS lat/lon/alt as recorded
+  double timestamp_s = 0;  // seconds since the epoch of the recording's clock
   std::optional<double> yaw_deg;
   std::optional<double> height_agl_m;  // altimeter: height above ground (or above take-off)
   std::optional<double> pitch_deg;
   std::optional<double> roll_deg;
   std::optional<double> groundspeed_mps;
   std::optional<double> airspeed_mps;
-  int width_px = 0;   // stored image size when the CSV gives it; 0 when unknown
+  int width_px = 0;  // stored image size when the CSV gives it; 0 when unknown
   int height_px = 0;
 };
 
@@ -35,7 +35,8 @@ struct RecordedFlight {
   std::string directory;
   std::vector<RecordedFrame> frames;  // sorted by timestamp
   bool timestamps_utc = false;
-  std::optional<CameraIntrinsics> intrinsics;  // camera.yaml, else EXIF 35 mm-equivalent focal length
+  std::optional<CameraIntrinsics>
+      intrinsics;           // camera.yaml, else EXIF 35 mm-equivalent focal length
   std::string pose_source;  // "poses.csv" or "exif"
 };
 

@@ -30,9 +30,9 @@ struct TrueVehicleState {
   Eigen::Vector3d wind_enu_mps = Eigen::Vector3d::Zero();
   double height_agl_m = 0;
   double battery_soc = 1;
-  double energy_used_wh = 0;   // drawn by all loads since start
+  double energy_used_wh = 0;  // drawn by all loads since start
   double power_w = 0;
-  double distance_flown_m = 0; // over the ground
+  double distance_flown_m = 0;  // over the ground
   bool battery_depleted = false;
 };
 
@@ -41,7 +41,7 @@ struct SimulatedAerobotOptions {
   // Proportional gains of the autopilot's inner loops.
   double heading_gain_per_s = 0.8;
   double station_keep_gain_per_s = 0.02;
-  double wind_estimate_timescale_s = 10.0;  // the autopilot's low-pass of the measured wind
+  double wind_estimate_timescale_s = 3.0;  // the autopilot's low-pass of the measured wind
 };
 
 class SimulatedAerobot final : public Vehicle {

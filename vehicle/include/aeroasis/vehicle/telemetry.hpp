@@ -39,10 +39,10 @@ struct SensorReadings {
 };
 
 enum class GuidanceMode {
-  kIdle,          // no command yet (or replay: not commandable)
-  kGoTo,          // flying to a point
-  kStationKeep,   // holding within a radius of a point
-  kHold,          // holding the current heading, airspeed and altitude
+  kIdle,         // no command yet (or replay: not commandable)
+  kGoTo,         // flying to a point
+  kStationKeep,  // holding within a radius of a point
+  kHold,         // holding the current heading, airspeed and altitude
 };
 const char* GuidanceModeName(GuidanceMode mode);
 
@@ -50,10 +50,10 @@ struct Telemetry {
   MissionTime t = 0;
   SensorReadings sensors;
   GuidanceMode mode = GuidanceMode::kIdle;
-  bool goto_arrived = false;     // the vehicle's own guidance reached its go-to point
-  double battery_soc = 1.0;      // state of charge, 0..1
-  double energy_used_wh = 0;     // drawn from all sources since mission start
-  double power_w = 0;            // current electrical load
+  bool goto_arrived = false;  // the vehicle's own guidance reached its go-to point
+  double battery_soc = 1.0;   // state of charge, 0..1
+  double energy_used_wh = 0;  // drawn from all sources since mission start
+  double power_w = 0;         // current electrical load
 };
 
 }  // namespace aeroasis

@@ -44,8 +44,8 @@ class Vehicle {
   virtual Result<CapturedImage> Capture(CameraId camera) = 0;
   virtual Telemetry GetTelemetry() const = 0;
 
-  // Brings the vehicle up to mission time t: a simulation integrates its dynamics, a replay releases
-  // the recorded frames up to t. Time never goes backwards.
+  // Brings the vehicle up to mission time t: a simulation integrates its dynamics, a replay
+  // releases the recorded frames up to t. Time never goes backwards.
   virtual void AdvanceTo(MissionTime t) = 0;
   // The mission's local ENU frame.
   virtual const LocalFrame& frame() const = 0;

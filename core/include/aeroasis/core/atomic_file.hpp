@@ -1,0 +1,13 @@
+#pragma once
+#include <cstddef>
+#include <string>
+
+#include "aeroasis/core/result.hpp"
+
+namespace aeroasis {
+
+// Writes bytes to a temporary name beside `path`, fsyncs and renames, so a reader (or a power cut)
+// sees either the old file or the whole new one, never a torn one.
+Status WriteFileAtomically(const std::string& path, const void* data, std::size_t size);
+
+}  // namespace aeroasis

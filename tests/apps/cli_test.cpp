@@ -1,0 +1,153 @@
+// The `aeroasis` command as a user runs it: exit codes, messages and the files it writes.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "aeroasis/vehicle/replay_vehicle.hpp"
+
+namespace aeroasis {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult RunCli(const std::string& args) {
+  const std::string cmd = std::string(AEROASIS_CLI_PATH) + " " + args + " 2>&1";
+  RunResult r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("aeroasis_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    std::ofstream(dir_ / name) << text;
+    return (dir_ / name).string();
+  }
+  fs::path dir_;
+};
+
+constexpr const char* kTinyScenario = R"(name: tiny
+vehicle: jpl-field-aerobot
+seed: 5
+duration_s: 60
+nav_frame_interval_s: 5
+origin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}
+start: {alt_m: 1050, heading_deg: 90, airspeed_mps: 8}
+terrain: {source: generated, style: mojave, seed: 3, extent_m: 1500, resolution_m: 3, base_elevation_m: 850}
+wind: {mean_speed_mps: 4, from_direction_deg: 270, gust_stddev_mps: 1}
+cameras:
+  navigation: {width_px: 160, height_px: 120, hfov_deg: 50}
+  science: {width_px: 200, height_px: 150}
+route:
+  - {id: goal-a, kind: image, lat_deg: 34.6005, lon_deg: -117.3750, tolerance_m: 30}
+)";
+
+TEST_F(CliTest, HelpListsTheSubcommands) {
+  const RunResult r = RunCli("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.output.find("sim"), std::string::npos);
+  EXPECT_NE(r.output.find("inspect"), std::string::npos);
+  EXPECT_EQ(RunCli("sim --help").exit_code, 0);
+}
+
+TEST_F(CliTest, SimWritesARecordedFlightThatReplaysLikeARealOne) {
+  const std::string scenario = Write("tiny.yaml", kTinyScenario);
+  const fs::path out = dir_ / "flight";
+  const RunResult r = RunCli("sim --scenario " + scenario + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(out.string()), std::string::npos) << "says where its output is";
+  auto replay = ReplayVehicle::Open(out.string());
+  ASSERT_TRUE(replay) << replay.error().message;
+  EXPECT_EQ(replay->frame_count(), 13u);  // t = 0, 5, ..., 60
+  EXPECT_NEAR(replay->FrameTime(12), 60.0, 1e-3);
+  ASSERT_TRUE(replay->flight().intrinsics);
+  EXPECT_EQ(replay->flight().intrinsics->width_px, 160);
+  replay->AdvanceTo(30.0);
+  auto image = replay->Capture(CameraId::kNavigation);
+  ASSERT_TRUE(image) << image.error().message;
+  EXPECT_EQ(image->image.width, 160);
+  // Truth has one row per frame plus the header; the tailwind image goal was captured.
+  std::ifstream truth(out / "truth.csv");
+  int lines = 0;
+  for (std::string line; std::getline(truth, line);) ++lines;
+  EXPECT_EQ(lines, 14);
+  EXPECT_TRUE(fs::exists(out / "science" / "goal-a.jpg"));
+  std::ifstream summary(out / "sim_summary.json");
+  std::stringstream ss;
+  ss << summary.rdbuf();
+  EXPECT_NE(ss.str().find("\"completed\""), std::string::npos) << ss.str();
+}
+
+TEST_F(CliTest, SimRejectsAMalformedScenarioNamingFileAndField) {
+  std::string text = kTinyScenario;
+  text.replace(text.find("mean_speed_mps: 4"), 17, "mean_speed_mps: -4");
+  const std::string scenario = Write("bad.yaml", text);
+  const RunResult r = RunCli("sim --scenario " + scenario + " --out " + (dir_ / "o").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("bad.yaml: wind.mean_speed_mps"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "o" / "poses.csv"));
+}
+
+TEST_F(CliTest, SimRejectsAnUnknownScenarioName) {
+  const RunResult r = RunCli("sim --scenario mars-express --out " + (dir_ / "o").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("mars-express"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("field-demo"), std::string::npos) << r.output;
+}
+
+TEST_F(CliTest, InspectRejectsAFolderWithNoImages) {
+  fs::create_directories(dir_ / "empty");
+  const RunResult r = RunCli("inspect " + (dir_ / "empty").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("no images"), std::string::npos) << r.output;
+}
+
+TEST_F(CliTest, InspectRejectsPosesWithAMissingColumnOrANaN) {
+  fs::create_directories(dir_ / "f");
+  std::ofstream(dir_ / "f" / "a.jpg") << "x";
+  std::ofstream(dir_ / "f" / "poses.csv")
+      << "filename,lat,alt,timestamp,yaw\na.jpg,34.6,900,2020-01-01T00:00:00Z,\n";
+  RunResult r = RunCli("inspect " + (dir_ / "f").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("'lon'"), std::string::npos) << r.output;
+  std::ofstream(dir_ / "f" / "poses.csv", std::ios::trunc)
+      << "filename,lat,lon,alt,timestamp,yaw\na.jpg,nan,-117.3,900,2020-01-01T00:00:00Z,\n";
+  r = RunCli("inspect " + (dir_ / "f").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("'lat'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("nan"), std::string::npos) << r.output;
+}
+
+TEST_F(CliTest, InspectSummarisesARealFlight) {
+  const std::string brighton = std::string(AEROASIS_SHARED_DATA_DIR) + "/aerial/brighton_beach";
+  if (!fs::exists(brighton)) GTEST_SKIP() << "shared data not present";
+  const RunResult r = RunCli("inspect --decode-images " + brighton);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("18 frames"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace aeroasis

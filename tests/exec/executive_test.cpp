@@ -1,0 +1,212 @@
+#include "aeroasis/exec/executive.hpp"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "../vehicle/test_world.hpp"
+
+namespace aeroasis {
+namespace {
+
+using testing::FlatWorldScenario;
+using testing::MakeAerobot;
+
+// Runs the executive against a simulated aerobot at its tick rate, recording what it says and the
+// truth at every capture.
+struct Harness {
+  explicit Harness(const Scenario& s)
+      : vehicle(MakeAerobot(s, 8000)),
+        nav(vehicle->frame()),
+        exec({}, [this](const CommittedActivity& a, const CapturedImage& img) {
+          true_miss_m[a.id] =
+              (vehicle->truth().position_enu_m - vehicle->frame().ToEnu(a.target)).head<2>().norm();
+          capture_camera[a.id] = img.metadata.camera;
+        }) {}
+
+  void RunUntil(MissionTime end) {
+    const double dt = 1.0 / exec.options().tick_rate_hz;
+    for (; t <= end; t += dt) {
+      vehicle->AdvanceTo(t);
+      if (auto e = nav.Update(vehicle->GetTelemetry())) exec.Tick(t, *vehicle, *e);
+      for (auto& m : exec.TakeMessages()) {
+        if (auto* s = std::get_if<ActivityStatus>(&m)) statuses.push_back(*s);
+        if (auto* u = std::get_if<VehicleStateUpdate>(&m)) updates.push_back(*u);
+      }
+    }
+  }
+  const ActivityStatus* Final(const ActivityId& id) const {
+    for (auto it = statuses.rbegin(); it != statuses.rend(); ++it) {
+      if (it->id == id && it->state != ActivityState::kStarted) return &*it;
+    }
+    return nullptr;
+  }
+  GeoPoint At(double east_m, double north_m) const {
+    const GeoPoint g = vehicle->frame().ToGeo({east_m, north_m, 0});
+    return {g.lat_deg, g.lon_deg, 0.0};
+  }
+
+  std::unique_ptr<SimulatedAerobot> vehicle;
+  TelemetryNavigator nav;
+  Executive exec;
+  MissionTime t = 0;
+  std::vector<ActivityStatus> statuses;
+  std::vector<VehicleStateUpdate> updates;
+  std::map<ActivityId, double> true_miss_m;
+  std::map<ActivityId, CameraId> capture_camera;
+};
+
+CommittedActivity Image(const ActivityId& id, const GeoPoint& target, double tolerance_m) {
+  CommittedActivity a;
+  a.id = id;
+  a.observation_id = "obs-" + id;
+  a.kind = ActivityKind::kImage;
+  a.target = target;
+  a.tolerance_m = tolerance_m;
+  a.airspeed_mps = 8.0;
+  return a;
+}
+
+TEST(Executive, FiresWithinToleranceOnAGustyFlight) {
+  Scenario s = FlatWorldScenario(5.0, 250.0);
+  s.wind.gust_stddev_mps = 1.5;
+  s.wind.gust_timescale_s = 15.0;
+  s.wind.spatial_variation_mps = 1.0;
+  s.sensors.gps_noise_m = 1.0;
+  Harness h(s);
+  h.exec.Commit(Image("downwind", h.At(1500, 300), 30.0));
+  h.exec.Commit(Image("upwind", h.At(-1200, -200), 30.0));
+  h.RunUntil(1500);
+  for (const char* id : {"downwind", "upwind"}) {
+    const ActivityStatus* st = h.Final(id);
+    ASSERT_NE(st, nullptr) << id;
+    EXPECT_EQ(st->state, ActivityState::kCompleted) << id << ": " << st->reason;
+    ASSERT_TRUE(h.true_miss_m.count(id));
+    EXPECT_LT(h.true_miss_m[id], 30.0) << id;
+    ASSERT_TRUE(st->miss_distance_m);
+    EXPECT_LE(*st->miss_distance_m, 30.0);
+    EXPECT_EQ(h.capture_camera[id], CameraId::kScience);
+  }
+  // The upwind leg is longer in time: the executive waited for the vehicle to get there.
+  EXPECT_GT(h.Final("upwind")->t - h.Final("downwind")->t, 2.0 * h.Final("downwind")->t);
+}
+
+TEST(Executive, StartsTheNextActivityTheMomentOneCompletes) {
+  Harness h(FlatWorldScenario(4.0, 270.0));
+  CommittedActivity leg;
+  leg.id = "leg";
+  leg.kind = ActivityKind::kTraverse;
+  leg.target = h.At(800, 0);
+  leg.tolerance_m = 40.0;
+  h.exec.Commit(leg);
+  h.exec.Commit(Image("next", h.At(1600, 0), 30.0));
+  h.RunUntil(300);
+  const ActivityStatus* done = h.Final("leg");
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->state, ActivityState::kCompleted);
+  const auto started = std::find_if(h.statuses.begin(), h.statuses.end(), [](const auto& s) {
+    return s.id == "next" && s.state == ActivityState::kStarted;
+  });
+  ASSERT_NE(started, h.statuses.end());
+  EXPECT_DOUBLE_EQ(started->t, done->t);
+}
+
+TEST(Executive, HonoursRescindBeforeStartAndRefusesItOnceStarted) {
+  Harness h(FlatWorldScenario(0.0, 0.0));
+  h.exec.Commit(Image("first", h.At(2000, 0), 30.0));
+  h.exec.Commit(Image("second", h.At(3000, 0), 30.0));
+  h.RunUntil(5.0);
+  ASSERT_EQ(h.exec.current_activity(), std::optional<ActivityId>("first"));
+  const RescindReply refused = h.exec.Rescind({"first", "test"}, h.t);
+  EXPECT_FALSE(refused.honoured);
+  EXPECT_NE(refused.reason.find("already started"), std::string::npos) << refused.reason;
+  const RescindReply honoured = h.exec.Rescind({"second", "test"}, h.t);
+  EXPECT_TRUE(honoured.honoured);
+  EXPECT_EQ(h.exec.queued_count(), 0u);
+  const RescindReply unknown = h.exec.Rescind({"never-committed", "test"}, h.t);
+  EXPECT_FALSE(unknown.honoured);
+  // The replies also reach the planner as messages.
+  int replies = 0;
+  for (auto& m : h.exec.TakeMessages()) replies += std::holds_alternative<RescindReply>(m);
+  EXPECT_EQ(replies, 3);
+  h.RunUntil(600);
+  EXPECT_EQ(h.Final("second"), nullptr);
+  ASSERT_NE(h.Final("first"), nullptr);
+  EXPECT_EQ(h.Final("first")->state, ActivityState::kCompleted);
+}
+
+TEST(Executive, FailsAnActivityWhoseDeadlinePassesAndSaysHowFarOff) {
+  Harness h(FlatWorldScenario(6.0, 90.0));  // a strong headwind on an eastbound leg
+  CommittedActivity a = Image("late", h.At(3000, 0), 30.0);
+  a.deadline_s = 120.0;
+  h.exec.Commit(a);
+  h.RunUntil(200);
+  const ActivityStatus* st = h.Final("late");
+  ASSERT_NE(st, nullptr);
+  EXPECT_EQ(st->state, ActivityState::kFailed);
+  EXPECT_NE(st->reason.find("deadline"), std::string::npos) << st->reason;
+  EXPECT_NEAR(st->t, 120.0, 0.2);
+}
+
+TEST(Executive, ReportsAVehicleRejectionAsAFailureWithTheReason) {
+  Harness h(FlatWorldScenario(0.0, 0.0));
+  CommittedActivity a = Image("too-fast", h.At(500, 0), 30.0);
+  a.airspeed_mps = 40.0;
+  h.exec.Commit(a);
+  h.RunUntil(1.0);
+  const ActivityStatus* st = h.Final("too-fast");
+  ASSERT_NE(st, nullptr);
+  EXPECT_EQ(st->state, ActivityState::kFailed);
+  EXPECT_NE(st->reason.find("airspeed"), std::string::npos) << st->reason;
+}
+
+TEST(Executive, WaitsForEarliestStartAndHoldsStationForItsDuration) {
+  Harness h(FlatWorldScenario(3.0, 0.0));
+  CommittedActivity hold;
+  hold.id = "hold";
+  hold.kind = ActivityKind::kStationKeep;
+  hold.target = h.At(0, 0);
+  hold.radius_m = 60.0;
+  hold.duration_s = 100.0;
+  hold.earliest_start_s = 50.0;
+  h.exec.Commit(hold);
+  h.RunUntil(200);
+  ASSERT_FALSE(h.statuses.empty());
+  EXPECT_NEAR(h.statuses.front().t, 50.0, 0.11);
+  ASSERT_NE(h.Final("hold"), nullptr);
+  EXPECT_NEAR(h.Final("hold")->t, 150.0, 0.11);
+}
+
+TEST(Executive, SendsVehicleStateToThePlannerAtItsReportRate) {
+  Harness h(FlatWorldScenario(3.0, 0.0));
+  h.RunUntil(10.0);
+  ASSERT_GE(h.updates.size(), 9u);
+  ASSERT_LE(h.updates.size(), 12u);
+  EXPECT_TRUE(h.updates.back().wind_en_mps);
+  EXPECT_NEAR(h.updates.back().battery_soc, h.vehicle->truth().battery_soc, 1e-3);
+}
+
+TEST(TelemetryNavigator, DeadReckonsThroughAGpsOutage) {
+  Scenario s = FlatWorldScenario(4.0, 300.0);
+  s.sensors.gps_noise_m = 1.0;
+  auto v = MakeAerobot(s, 8000);
+  TelemetryNavigator nav(v->frame());
+  ASSERT_TRUE(v->Hold().accepted);
+  for (double t = 0; t <= 60; t += 0.1) {
+    v->AdvanceTo(t);
+    nav.Update(v->GetTelemetry());
+  }
+  v->InjectGpsOutage(60.0);
+  std::optional<NavigationEstimate> e;
+  for (double t = 60.1; t <= 100; t += 0.1) {
+    v->AdvanceTo(t);
+    e = nav.Update(v->GetTelemetry());
+  }
+  ASSERT_TRUE(e);
+  EXPECT_TRUE(e->dead_reckoning);
+  const double err = (v->frame().ToEnu(e->position) - v->truth().position_enu_m).head<2>().norm();
+  EXPECT_LT(err, 40.0);
+}
+
+}  // namespace
+}  // namespace aeroasis

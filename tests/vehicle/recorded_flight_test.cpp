@@ -1,0 +1,436 @@
+#include "aeroasis/vehicle/recorded_flight.hpp"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+namespace aeroasis {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kAerialDir = std::string(AEROASIS_SHARED_DATA_DIR) + "/aerial";
+
+// A fresh folder per test, removed afterwards, so fixtures never leak between tests or runs.
+class TempDir {
+ public:
+  TempDir() {
+    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+    path_ = fs::temp_directory_path() / ("aeroasis_recorded_flight_" + std::string(test->name()) +
+                                         "_" + std::to_string(::getpid()));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const fs::path& path() const { return path_; }
+  std::string str() const { return path_.string(); }
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  fs::path path_;
+};
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  ASSERT_TRUE(out.good()) << path;
+}
+
+void WriteTinyJpeg(const std::string& path, int width = 8, int height = 6) {
+  const cv::Mat image(height, width, CV_8UC3, cv::Scalar(40, 120, 200));
+  ASSERT_TRUE(cv::imwrite(path, image)) << path;
+}
+
+void SkipWithoutData(const std::string& dir) {
+  if (!fs::exists(dir)) GTEST_SKIP() << dir << " is absent";
+}
+
+const char* const kHeader = "filename,lat,lon,alt,timestamp,yaw\n";
+
+TEST(RecordedFlight, ReadsBrightonBeachInTimeOrderWithItsGps) {
+  const std::string dir = kAerialDir + "/brighton_beach";
+  SkipWithoutData(dir);
+  const auto flight = ReadRecordedFlight(dir);
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_EQ(flight->frames.size(), 18u);
+  EXPECT_EQ(flight->pose_source, "poses.csv");
+  EXPECT_FALSE(flight->timestamps_utc);  // DJI DateTimeOriginal has no zone
+  for (std::size_t i = 1; i < flight->frames.size(); ++i) {
+    EXPECT_GT(flight->frames[i].timestamp_s, flight->frames[i - 1].timestamp_s) << i;
+  }
+  // First CSV row: DJI_0018.jpg,46.842607083,-91.994559889,198.31,2016-06-23T16:31:59,46,39.8,1.8,3
+  const RecordedFrame& first = flight->frames.front();
+  EXPECT_EQ(first.filename, "DJI_0018.jpg");
+  EXPECT_DOUBLE_EQ(first.position.lat_deg, 46.842607083);
+  EXPECT_DOUBLE_EQ(first.position.lon_deg, -91.994559889);
+  EXPECT_DOUBLE_EQ(first.position.alt_m, 198.31);
+  ASSERT_TRUE(first.yaw_deg && first.height_agl_m && first.pitch_deg && first.roll_deg);
+  EXPECT_DOUBLE_EQ(*first.yaw_deg, 46);
+  EXPECT_DOUBLE_EQ(*first.height_agl_m, 39.8);  // rel_alt_m stands in for the altimeter
+  EXPECT_DOUBLE_EQ(*first.pitch_deg, 1.8);      // flight_pitch_deg
+  EXPECT_DOUBLE_EQ(*first.roll_deg, 3);         // flight_roll_deg
+  EXPECT_FALSE(first.airspeed_mps);
+  EXPECT_EQ(first.width_px, 1000);
+  EXPECT_EQ(first.height_px, 562);
+  EXPECT_NEAR(flight->frames[1].timestamp_s - first.timestamp_s, 7.0, 1e-9);
+  // No camera.yaml: EXIF FocalLengthIn35mmFilm = 20 mm over the 36 mm frame width.
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics->width_px, 1000);
+  EXPECT_EQ(flight->intrinsics->height_px, 562);
+  EXPECT_NEAR(flight->intrinsics->fx_px, 20.0 / 36.0 * 1000.0, 1e-9);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fy_px, flight->intrinsics->fx_px);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->cx_px, 499.5);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->cy_px, 280.5);
+}
+
+TEST(RecordedFlight, ReadsSenecaWithAutopilotTelemetry) {
+  const std::string dir = kAerialDir + "/seneca_a";
+  SkipWithoutData(dir);
+  const auto flight = ReadRecordedFlight(dir);
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_EQ(flight->frames.size(), 40u);
+  EXPECT_TRUE(flight->timestamps_utc);
+  const RecordedFrame& first = flight->frames.front();
+  EXPECT_EQ(first.filename, "IMG_0474.jpg");
+  ASSERT_TRUE(first.height_agl_m && first.pitch_deg && first.roll_deg);
+  ASSERT_TRUE(first.groundspeed_mps && first.airspeed_mps);
+  EXPECT_DOUBLE_EQ(*first.height_agl_m, 73.42355347);
+  EXPECT_DOUBLE_EQ(*first.pitch_deg, 8.758304596);
+  EXPECT_DOUBLE_EQ(*first.roll_deg, 0.078608766);
+  EXPECT_DOUBLE_EQ(*first.groundspeed_mps, 5.25);
+  EXPECT_DOUBLE_EQ(*first.airspeed_mps, 8.310544014);
+  EXPECT_FALSE(flight->intrinsics);  // neither camera.yaml nor a 35 mm-equivalent focal length
+}
+
+TEST(RecordedFlight, ReadsCaliterraWithEmptyYawAndNoAltimeter) {
+  const std::string dir = kAerialDir + "/caliterra";
+  SkipWithoutData(dir);
+  const auto flight = ReadRecordedFlight(dir);
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_EQ(flight->frames.size(), 36u);
+  EXPECT_TRUE(flight->timestamps_utc);
+  for (std::size_t i = 0; i < flight->frames.size(); ++i) {
+    const RecordedFrame& f = flight->frames[i];
+    EXPECT_FALSE(f.yaw_deg) << f.filename;
+    EXPECT_FALSE(f.height_agl_m) << f.filename;
+    if (i > 0) {
+      EXPECT_GE(f.timestamp_s, flight->frames[i - 1].timestamp_s);
+    }
+  }
+  EXPECT_EQ(flight->frames.front().filename, "IMG_9354.jpg");
+}
+
+TEST(RecordedFlight, MissingColumnNamesTheFileAndTheColumn) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteText(dir.File("poses.csv"),
+            "filename,lon,alt,timestamp,yaw\na.jpg,7.0,100,2020-01-01T00:00:00Z,\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find(dir.File("poses.csv")), std::string::npos)
+      << flight.error().message;
+  EXPECT_NE(flight.error().message.find("missing column 'lat'"), std::string::npos)
+      << flight.error().message;
+}
+
+TEST(RecordedFlight, NanNamesTheFileLineAndColumn) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteTinyJpeg(dir.File("b.jpg"));
+  WriteText(dir.File("poses.csv"), std::string(kHeader) +
+                                       "a.jpg,46.0,7.0,100,2020-01-01T00:00:00Z,10\n"
+                                       "b.jpg,nan,7.0,100,2020-01-01T00:00:01Z,10\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  const std::string& message = flight.error().message;
+  EXPECT_NE(message.find(dir.File("poses.csv") + ": line 3, column 'lat'"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("expected a latitude in [-90, 90], got 'nan'"), std::string::npos)
+      << message;
+}
+
+TEST(RecordedFlight, OutOfRangeAndUnparsableNumbersAreRejected) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  const auto read_with_row = [&](const std::string& row) {
+    WriteText(dir.File("poses.csv"), std::string(kHeader) + row + "\n");
+    return ReadRecordedFlight(dir.str());
+  };
+  const auto far_lon = read_with_row("a.jpg,46.0,187.0,100,2020-01-01T00:00:00Z,");
+  ASSERT_FALSE(far_lon);
+  EXPECT_NE(far_lon.error().message.find("line 2, column 'lon'"), std::string::npos)
+      << far_lon.error().message;
+  const auto junk_yaw = read_with_row("a.jpg,46.0,7.0,100,2020-01-01T00:00:00Z,12deg");
+  ASSERT_FALSE(junk_yaw);
+  EXPECT_NE(junk_yaw.error().message.find("line 2, column 'yaw'"), std::string::npos)
+      << junk_yaw.error().message;
+  const auto empty_alt = read_with_row("a.jpg,46.0,7.0,,2020-01-01T00:00:00Z,");
+  ASSERT_FALSE(empty_alt);
+  EXPECT_NE(empty_alt.error().message.find("line 2, column 'alt'"), std::string::npos)
+      << empty_alt.error().message;
+}
+
+TEST(RecordedFlight, TruncatedRowNamesTheLine) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteTinyJpeg(dir.File("b.jpg"));
+  WriteText(dir.File("poses.csv"), std::string(kHeader) +
+                                       "a.jpg,46.0,7.0,100,2020-01-01T00:00:00Z,10\n"
+                                       "b.jpg,46.0001,7.0\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find(dir.File("poses.csv") + ": line 3"), std::string::npos)
+      << flight.error().message;
+  EXPECT_NE(flight.error().message.find("truncated"), std::string::npos) << flight.error().message;
+}
+
+TEST(RecordedFlight, UnparsableTimestampNamesTheLine) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteText(dir.File("poses.csv"), std::string(kHeader) + "a.jpg,46.0,7.0,100,yesterday,\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find("line 2, column 'timestamp'"), std::string::npos)
+      << flight.error().message;
+}
+
+TEST(RecordedFlight, MixedClocksAreRejected) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteTinyJpeg(dir.File("b.jpg"));
+  WriteText(dir.File("poses.csv"), std::string(kHeader) +
+                                       "a.jpg,46.0,7.0,100,2020-01-01T00:00:00Z,\n"
+                                       "b.jpg,46.0,7.0,100,2020-01-01T00:00:01,\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find("line 3, column 'timestamp'"), std::string::npos)
+      << flight.error().message;
+}
+
+TEST(RecordedFlight, ListedImageMustExist) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteText(dir.File("poses.csv"), std::string(kHeader) +
+                                       "a.jpg,46.0,7.0,100,2020-01-01T00:00:00Z,\n"
+                                       "gone.jpg,46.0,7.0,100,2020-01-01T00:00:01Z,\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find(dir.File("gone.jpg")), std::string::npos)
+      << flight.error().message;
+  EXPECT_NE(flight.error().message.find("line 3"), std::string::npos) << flight.error().message;
+}
+
+TEST(RecordedFlight, FolderWithoutImagesIsAnError) {
+  TempDir dir;
+  WriteText(dir.File("notes.txt"), "nothing here\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_EQ(flight.error().message,
+            dir.str() + ": no images (expected *.jpg files and optionally poses.csv)");
+}
+
+TEST(RecordedFlight, MissingFolderIsAnError) {
+  const std::string dir = (fs::temp_directory_path() / "aeroasis_no_such_flight_folder").string();
+  const auto flight = ReadRecordedFlight(dir);
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find(dir), std::string::npos) << flight.error().message;
+  EXPECT_NE(flight.error().message.find("does not exist"), std::string::npos);
+}
+
+TEST(RecordedFlight, SortsByTimeKeepingFileOrderForEqualTimes) {
+  TempDir dir;
+  for (const char* name : {"a.jpg", "b.jpg", "c.jpg", "d.jpg"}) WriteTinyJpeg(dir.File(name));
+  // Columns in another order, CRLF line ends, quoted cells and optional columns with gaps.
+  WriteText(dir.File("poses.csv"),
+            "timestamp,filename,yaw,lat,lon,alt,height_agl_m,rel_alt_m,w,h\r\n"
+            "2020-01-01T00:00:05Z,a.jpg,,46.0,7.0,100,50,1,8,6\r\n"
+            "2020-01-01T00:00:02Z,\"b.jpg\",90,46.1,7.1,101,,2,8,6\r\n"
+            "2020-01-01T00:00:05Z,c.jpg,180,46.2,7.2,102,52,3,,\r\n"
+            "2020-01-01T00:00:01Z,d.jpg,270,46.3,7.3,103,53,4,8,6\r\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_EQ(flight->frames.size(), 4u);
+  EXPECT_EQ(flight->frames[0].filename, "d.jpg");
+  EXPECT_EQ(flight->frames[1].filename, "b.jpg");
+  EXPECT_EQ(flight->frames[2].filename, "a.jpg");
+  EXPECT_EQ(flight->frames[3].filename, "c.jpg");
+  EXPECT_FALSE(flight->frames[2].yaw_deg);
+  // height_agl_m wins over rel_alt_m for the whole file, so an empty cell stays empty.
+  EXPECT_FALSE(flight->frames[1].height_agl_m);
+  EXPECT_DOUBLE_EQ(*flight->frames[2].height_agl_m, 50);
+  EXPECT_EQ(flight->frames[3].width_px, 0);
+  EXPECT_EQ(flight->frames[0].width_px, 8);
+  EXPECT_DOUBLE_EQ(flight->frames[0].position.lat_deg, 46.3);
+  EXPECT_TRUE(flight->timestamps_utc);
+}
+
+TEST(RecordedFlight, BadCameraYamlNamesTheFileAndKey) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteText(dir.File("poses.csv"),
+            std::string(kHeader) + "a.jpg,46.0,7.0,100,2020-01-01T00:00:00Z,\n");
+  WriteText(dir.File("camera.yaml"),
+            "width_px: 8\nheight_px: 6\nfx_px: -5\nfy_px: 5\ncx_px: 3.5\ncy_px: 2.5\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find(dir.File("camera.yaml") + ": fx_px"), std::string::npos)
+      << flight.error().message;
+
+  WriteText(dir.File("camera.yaml"), "width_px: 8\nheight_px: 6\nfx_px: 5\nfy_px: 5\ncx_px: 3.5\n");
+  const auto missing = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("missing key 'cy_px'"), std::string::npos)
+      << missing.error().message;
+}
+
+TEST(FlightRecorder, RoundTripReproducesPositionsTimesAndIntrinsics) {
+  TempDir dir;
+  const std::string flight_dir = dir.File("sim_flight");  // Create makes the folder
+  CameraIntrinsics k;
+  k.width_px = 32;
+  k.height_px = 24;
+  k.fx_px = 30.25;
+  k.fy_px = 30.5;
+  k.cx_px = 15.5;
+  k.cy_px = 11.5;
+  auto recorder = FlightRecorder::Create(flight_dir, k);
+  ASSERT_TRUE(recorder) << recorder.error().message;
+
+  const double t0_s = 1'700'000'000.0;
+  for (int i = 0; i < 3; ++i) {
+    CapturedImage image;
+    image.image.width = 32;
+    image.image.height = 24;
+    image.image.channels = i == 1 ? 1 : 3;
+    image.image.pixels.assign(32 * 24 * image.image.channels, static_cast<std::uint8_t>(60 * i));
+    RecordedFrame frame;
+    frame.filename = "frame_" + std::to_string(i) + ".jpg";
+    frame.position = GeoPoint{46.123456789 + 1e-4 * i, -91.987654321 - 2e-4 * i, 250.125 + i};
+    frame.timestamp_s = t0_s + 0.5 * i;
+    frame.yaw_deg = 10.0 * i;
+    frame.height_agl_m = 40.0 + i;
+    frame.pitch_deg = 1.5;
+    frame.roll_deg = -2.25;
+    if (i != 2) frame.airspeed_mps = 8.5;
+    TruthRecord truth;
+    truth.filename = frame.filename;
+    truth.t_s = 0.5 * i;
+    truth.position = frame.position;
+    const auto status = recorder->Record(image, frame, truth);
+    ASSERT_TRUE(status) << status.error().message;
+  }
+  EXPECT_EQ(recorder->frames_written(), 3);
+
+  const auto flight = ReadRecordedFlight(flight_dir);
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_EQ(flight->frames.size(), 3u);
+  EXPECT_TRUE(flight->timestamps_utc);
+  for (int i = 0; i < 3; ++i) {
+    const RecordedFrame& f = flight->frames[static_cast<std::size_t>(i)];
+    EXPECT_EQ(f.filename, "frame_" + std::to_string(i) + ".jpg");
+    EXPECT_NEAR(f.position.lat_deg, 46.123456789 + 1e-4 * i, 1e-9);
+    EXPECT_NEAR(f.position.lon_deg, -91.987654321 - 2e-4 * i, 1e-9);
+    EXPECT_NEAR(f.position.alt_m, 250.125 + i, 1e-3);
+    EXPECT_NEAR(f.timestamp_s, t0_s + 0.5 * i, 1e-3);
+    ASSERT_TRUE(f.yaw_deg && f.height_agl_m && f.pitch_deg && f.roll_deg);
+    EXPECT_NEAR(*f.yaw_deg, 10.0 * i, 1e-6);
+    EXPECT_NEAR(*f.height_agl_m, 40.0 + i, 1e-3);
+    EXPECT_EQ(f.airspeed_mps.has_value(), i != 2);
+    EXPECT_FALSE(f.groundspeed_mps);
+    EXPECT_EQ(f.width_px, 32);
+    EXPECT_EQ(f.height_px, 24);
+    const cv::Mat decoded = cv::imread(dir.File("sim_flight/" + f.filename), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(decoded.empty()) << f.filename;
+    EXPECT_EQ(decoded.channels(), i == 1 ? 1 : 3);
+  }
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics->width_px, k.width_px);
+  EXPECT_EQ(flight->intrinsics->height_px, k.height_px);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fx_px, k.fx_px);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fy_px, k.fy_px);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->cx_px, k.cx_px);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->cy_px, k.cy_px);
+
+  std::ifstream truth(dir.File("sim_flight/truth.csv"));
+  std::string line;
+  int lines = 0;
+  while (std::getline(truth, line)) ++lines;
+  EXPECT_EQ(lines, 4);  // header + one row per frame
+  EXPECT_FALSE(fs::exists(dir.File("sim_flight/frame_0.jpg.tmp")));
+}
+
+TEST(FlightRecorder, RejectsAnImageWhosePixelsDoNotMatchItsSize) {
+  TempDir dir;
+  CameraIntrinsics k{8, 6, 10, 10, 3.5, 2.5};
+  auto recorder = FlightRecorder::Create(dir.str(), k);
+  ASSERT_TRUE(recorder) << recorder.error().message;
+  CapturedImage image;
+  image.image.width = 8;
+  image.image.height = 6;
+  image.image.channels = 3;
+  image.image.pixels.assign(10, 0);
+  RecordedFrame frame;
+  frame.filename = "x.jpg";
+  frame.position = GeoPoint{1, 2, 3};
+  const auto status = recorder->Record(image, frame, TruthRecord{});
+  ASSERT_FALSE(status);
+  EXPECT_NE(status.error().message.find("x.jpg"), std::string::npos) << status.error().message;
+  EXPECT_EQ(recorder->frames_written(), 0);
+}
+
+TEST(RecordedFlight, ReadsGpsFromExifWithoutPosesCsv) {
+  const std::string source = kAerialDir + "/brighton_beach";
+  SkipWithoutData(source);
+  const auto reference = ReadRecordedFlight(source);
+  ASSERT_TRUE(reference) << reference.error().message;
+  TempDir dir;
+  // Copied in reverse name order with the last one renamed, so order must come from the times.
+  const std::vector<std::pair<std::string, std::string>> copies = {{"DJI_0020.jpg", "DJI_0020.jpg"},
+                                                                   {"DJI_0019.jpg", "DJI_0019.JPG"},
+                                                                   {"DJI_0018.jpg", "z.jpeg"}};
+  for (const auto& [from, to] : copies) fs::copy_file(source + "/" + from, dir.File(to));
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_TRUE(flight) << flight.error().message;
+  EXPECT_EQ(flight->pose_source, "exif");
+  ASSERT_EQ(flight->frames.size(), 3u);
+  EXPECT_EQ(flight->frames[0].filename, "z.jpeg");
+  EXPECT_EQ(flight->frames[1].filename, "DJI_0019.JPG");
+  EXPECT_EQ(flight->frames[2].filename, "DJI_0020.jpg");
+  for (std::size_t i = 0; i < 3; ++i) {
+    const RecordedFrame& exif = flight->frames[i];
+    const RecordedFrame& csv = reference->frames[i];
+    EXPECT_NEAR(exif.position.lat_deg, csv.position.lat_deg, 1e-6) << csv.filename;
+    EXPECT_NEAR(exif.position.lon_deg, csv.position.lon_deg, 1e-6) << csv.filename;
+    EXPECT_NEAR(exif.position.alt_m, csv.position.alt_m, 0.01) << csv.filename;
+    EXPECT_NEAR(exif.timestamp_s, csv.timestamp_s, 1e-6) << csv.filename;
+    EXPECT_EQ(exif.width_px, 1000);
+    EXPECT_EQ(exif.height_px, 562);
+  }
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_NEAR(flight->intrinsics->fx_px, 20.0 / 36.0 * 1000.0, 1e-9);
+}
+
+TEST(RecordedFlight, JpegWithoutGpsAndWithoutCsvRowNamesTheFile) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("no_gps.jpg"));
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find(dir.File("no_gps.jpg")), std::string::npos)
+      << flight.error().message;
+  EXPECT_NE(flight.error().message.find("GPS"), std::string::npos) << flight.error().message;
+}
+
+}  // namespace
+}  // namespace aeroasis
