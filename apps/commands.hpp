@@ -6,6 +6,7 @@ namespace aeroasis::apps {
 // Each Register* adds one subcommand whose callback runs it and sets the exit code.
 void RegisterSimCommand(CLI::App& app);
 void RegisterInspectCommand(CLI::App& app);
+void RegisterPlanCommand(CLI::App& app);
 
 int ExitCode();
 void SetExitCode(int code);

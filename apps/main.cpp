@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "aeroasis 0.1.0");
   aeroasis::apps::RegisterSimCommand(app);
   aeroasis::apps::RegisterInspectCommand(app);
+  aeroasis::apps::RegisterPlanCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

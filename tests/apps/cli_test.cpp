@@ -9,6 +9,7 @@
 #include <string>
 
 #include "aeroasis/vehicle/replay_vehicle.hpp"
+#include "common/shared_data.hpp"
 
 namespace aeroasis {
 namespace {
@@ -142,11 +143,48 @@ TEST_F(CliTest, InspectRejectsPosesWithAMissingColumnOrANaN) {
 }
 
 TEST_F(CliTest, InspectSummarisesARealFlight) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/brighton_beach");
   const std::string brighton = std::string(AEROASIS_SHARED_DATA_DIR) + "/aerial/brighton_beach";
-  if (!fs::exists(brighton)) GTEST_SKIP() << "shared data not present";
   const RunResult r = RunCli("inspect --decode-images " + brighton);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("18 frames"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace aeroasis
+
+namespace aeroasis {
+namespace {
+
+TEST_F(CliTest, PlanSolvesAnOptwInstanceAndWritesTheRoute) {
+  AEROASIS_REQUIRE_SHARED_DATA("orienteering/optw/c101.txt");
+  const fs::path out = dir_ / "plan.json";
+  const RunResult r =
+      RunCli("plan --optw " + testing::SharedDataPath("orienteering/optw/c101.txt") +
+             " --time-limit 0.3 --seed 3 --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(out);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string json = ss.str();
+  for (const char* key : {"\"instance\"", "\"score\"", "\"route\"", "\"start_times\""}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << " in " << json;
+  }
+  // c101's reference score is 320; a 0.3 s run must come close.
+  const auto pos = json.find("\"score\"");
+  const double score = std::stod(json.substr(json.find(':', pos) + 1));
+  EXPECT_GE(score, 0.97 * 320);
+}
+
+TEST_F(CliTest, PlanRejectsAMalformedInstanceNamingFileAndLine) {
+  const std::string bad = Write("bad.txt",
+                                "4 10 100 1\n0 200\n  0 40.00 50.00 0.00 0.00 0 0 0 1236\n  1 "
+                                "45.00 x 90.00 10.00 1 1 1 912 967\n");
+  const RunResult r = RunCli("plan --optw " + bad + " --out " + (dir_ / "p.json").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("bad.txt"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("line"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "p.json"));
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "common/shared_data.hpp"
+
 namespace aeroasis {
 namespace {
 
@@ -53,15 +55,11 @@ void WriteTinyJpeg(const std::string& path, int width = 8, int height = 6) {
   ASSERT_TRUE(cv::imwrite(path, image)) << path;
 }
 
-void SkipWithoutData(const std::string& dir) {
-  if (!fs::exists(dir)) GTEST_SKIP() << dir << " is absent";
-}
-
 const char* const kHeader = "filename,lat,lon,alt,timestamp,yaw\n";
 
 TEST(RecordedFlight, ReadsBrightonBeachInTimeOrderWithItsGps) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/brighton_beach");
   const std::string dir = kAerialDir + "/brighton_beach";
-  SkipWithoutData(dir);
   const auto flight = ReadRecordedFlight(dir);
   ASSERT_TRUE(flight) << flight.error().message;
   ASSERT_EQ(flight->frames.size(), 18u);
@@ -96,8 +94,8 @@ TEST(RecordedFlight, ReadsBrightonBeachInTimeOrderWithItsGps) {
 }
 
 TEST(RecordedFlight, ReadsSenecaWithAutopilotTelemetry) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
   const std::string dir = kAerialDir + "/seneca_a";
-  SkipWithoutData(dir);
   const auto flight = ReadRecordedFlight(dir);
   ASSERT_TRUE(flight) << flight.error().message;
   ASSERT_EQ(flight->frames.size(), 40u);
@@ -115,8 +113,8 @@ TEST(RecordedFlight, ReadsSenecaWithAutopilotTelemetry) {
 }
 
 TEST(RecordedFlight, ReadsCaliterraWithEmptyYawAndNoAltimeter) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/caliterra");
   const std::string dir = kAerialDir + "/caliterra";
-  SkipWithoutData(dir);
   const auto flight = ReadRecordedFlight(dir);
   ASSERT_TRUE(flight) << flight.error().message;
   ASSERT_EQ(flight->frames.size(), 36u);
@@ -391,8 +389,8 @@ TEST(FlightRecorder, RejectsAnImageWhosePixelsDoNotMatchItsSize) {
 }
 
 TEST(RecordedFlight, ReadsGpsFromExifWithoutPosesCsv) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/brighton_beach");
   const std::string source = kAerialDir + "/brighton_beach";
-  SkipWithoutData(source);
   const auto reference = ReadRecordedFlight(source);
   ASSERT_TRUE(reference) << reference.error().message;
   TempDir dir;

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "common/shared_data.hpp"
+
 namespace aeroasis {
 namespace {
 
@@ -79,8 +81,8 @@ void WriteNorthboundFlight(const TempDir& dir, int frames) {
 }
 
 TEST(ReplayVehicle, ReplaysBrightonBeachFramesInTimeOrderWithTheirGps) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/brighton_beach");
   const std::string dir = kAerialDir + "/brighton_beach";
-  if (!fs::exists(dir)) GTEST_SKIP() << dir << " is absent";
   auto vehicle = ReplayVehicle::Open(dir);
   ASSERT_TRUE(vehicle) << vehicle.error().message;
   ASSERT_EQ(vehicle->frame_count(), 18u);
@@ -273,8 +275,8 @@ TEST(ReplayVehicle, OpenPropagatesTheReadError) {
 
 TEST(ReplayVehicle, OpensTheOtherRecordedFlights) {
   for (const char* name : {"seneca_a", "caliterra"}) {
+    AEROASIS_REQUIRE_SHARED_DATA(std::string("aerial/") + name);
     const std::string dir = kAerialDir + "/" + name;
-    if (!fs::exists(dir)) GTEST_SKIP() << dir << " is absent";
     auto vehicle = ReplayVehicle::Open(dir);
     ASSERT_TRUE(vehicle) << vehicle.error().message;
     vehicle->AdvanceTo(vehicle->FrameTime(1));

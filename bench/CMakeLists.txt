@@ -1,0 +1,16 @@
+# Benchmarks print figures (medians, ratios measured side by side); they are never timed tests.
+function(aeroasis_bench name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN} aeroasis_warnings)
+  target_compile_definitions(${name} PRIVATE
+    AEROASIS_SHARED_DATA_DIR="${AEROASIS_SHARED_DATA_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+endfunction()
+
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${bench_sources})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^planning_")
+    aeroasis_bench(${name} aeroasis::planning fmt::fmt)
+  endif()
+endforeach()

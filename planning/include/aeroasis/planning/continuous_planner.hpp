@@ -1,0 +1,152 @@
+#pragma once
+// The continuous planner, in the manner of CASPER for the aerobot (the AerOASIS paper's Figure 5):
+// each Step processes the executive's updates, rebuilds the routing problem from the current state
+// and wind, repairs the previous plan (shedding the goals that no longer fit, lowest value per cost
+// first) and improves it (adding goals, reordering to cut traverse time, swapping for value), keeps
+// the best plan, commits the next observation to the executive as it comes up and rescinds a
+// committed one that no longer fits. Observations follow Figure 6's lifecycle, and every transition
+// is reported with its reason.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/result.hpp"
+#include "aeroasis/exec/messages.hpp"
+#include "aeroasis/planning/goal.hpp"
+#include "aeroasis/planning/route_problem.hpp"
+#include "aeroasis/planning/timeline.hpp"
+#include "aeroasis/vehicle/profile.hpp"
+
+namespace aeroasis {
+
+struct PlannerOptions {
+  double mission_end_s = 3600;            // every activity done, and the vehicle home, by then
+  std::optional<GeoPoint> home;           // where the route must end; none: anywhere
+  double airspeed_mps = 0;                // commanded on traverses; 0: the profile's cruise
+  double altitude_m = 0;                  // for air density and the power model
+  double energy_reserve_fraction = 0.15;  // of battery capacity; never crossed by a plan
+  double storage_capacity_bytes = 2e9;
+  // Commit the next observation once the one before it is due within this long (or nothing is
+  // executing): late enough to keep the choice open, early enough that the vehicle never idles.
+  double commit_lead_s = 60;
+  double eta_revision_threshold_s = 5;  // report an ETA change larger than this
+  // Bounded work per Step (the optimizer's budgets).
+  int iterations_per_step = 3000;
+  int stagnant_iterations = 25;
+  double time_budget_s = 0.25;
+  std::uint64_t seed = 1;
+
+  Status Validate() const;
+};
+
+enum class ObservationState {
+  kRequested,  // known, not in the plan
+  kPending,    // in the plan, awaiting execution
+  kCommitted,  // sent to the executive
+  kExecuted,   // achieved
+  kFailed,     // the executive could not achieve it
+};
+const char* ObservationStateName(ObservationState state);
+
+struct ObservationTransition {
+  MissionTime t = 0;
+  std::string goal_id;
+  ObservationState from = ObservationState::kRequested;
+  ObservationState to = ObservationState::kRequested;
+  std::string reason;
+};
+
+struct EtaRevision {
+  MissionTime t = 0;
+  std::string goal_id;
+  double old_eta_s = 0;
+  double new_eta_s = 0;
+};
+
+// One observation of the current plan with its projected timing and resources.
+struct PlannedObservation {
+  std::string goal_id;
+  MissionTime arrival_s = 0;  // reaching the target (service start, after any wait)
+  MissionTime depart_s = 0;
+  double energy_after_wh = 0;  // battery energy projected after it
+  double storage_after_bytes = 0;
+};
+
+struct Plan {
+  MissionTime made_at_s = 0;
+  std::vector<PlannedObservation> observations;  // in execution order
+  double score = 0;                              // value of the goals in the plan
+  MissionTime end_s = 0;                         // arrival home (or at the last target)
+  double planning_ms = 0;  // compute time of the Step that made it (for reporting only)
+  int iterations = 0;
+};
+
+struct PlannerOutput {
+  std::vector<CommittedActivity> commits;
+  std::vector<RescindRequest> rescinds;
+  std::vector<ObservationTransition> transitions;
+  std::vector<EtaRevision> eta_revisions;
+  bool plan_changed = false;
+};
+
+class ContinuousPlanner {
+ public:
+  ContinuousPlanner(const VehicleProfile& profile, const LocalFrame& frame, PlannerOptions options);
+
+  // A new goal (uplinked or onboard) enters as requested. Rejected: invalid values or a repeated
+  // id.
+  Status AddGoal(ObservationGoal goal, MissionTime now);
+  // State updates, activity status and rescind replies from the executive.
+  void ProcessMessage(const ExecutiveMessage& message);
+  // One pass of the Figure 5 loop at mission time `now`.
+  PlannerOutput Step(MissionTime now);
+
+  const Plan& plan() const { return plan_; }
+  std::optional<ObservationState> StateOf(const std::string& goal_id) const;
+  const std::vector<ObservationTransition>& history() const { return history_; }
+  const ResourceTimeline& energy() const { return energy_; }
+  const ResourceTimeline& storage() const { return storage_; }
+  const StateTimeline& position() const { return position_; }
+  const std::vector<ObservationGoal>& goals() const { return goal_list_; }
+  // The routing problem the last Step optimized, and its plan as route visits (for independent
+  // feasibility checks).
+  const RouteProblem& last_problem() const { return last_problem_; }
+  const std::vector<int>& last_visits() const { return last_visits_; }
+  const PlannerOptions& options() const { return options_; }
+
+ private:
+  struct Tracked {
+    ObservationGoal goal;
+    ObservationState state = ObservationState::kRequested;
+    bool started = false;  // the executive began it: it cannot be rescinded any more
+    bool rescind_requested = false;
+    std::optional<double> eta_s;
+  };
+  void Transition(Tracked& g, ObservationState to, std::string reason, MissionTime t,
+                  PlannerOutput* out);
+  Tracked* Find(const std::string& id);
+  CommittedActivity ToActivity(const Tracked& g) const;
+
+  VehicleProfile profile_;
+  LocalFrame frame_;
+  PlannerOptions options_;
+  std::map<std::string, Tracked> goals_;
+  std::vector<ObservationGoal> goal_list_;
+  std::vector<ObservationTransition> history_;
+  std::vector<ObservationTransition> pending_transitions_;  // from messages, reported next Step
+  std::optional<VehicleStateUpdate> state_;
+  Eigen::Vector2d wind_en_mps_ = Eigen::Vector2d::Zero();
+  double storage_used_bytes_ = 0;
+  Plan plan_;
+  std::vector<std::string> plan_order_;  // goal ids of the plan, the warm start of the next Step
+  RouteProblem last_problem_;
+  std::vector<int> last_visits_;
+  ResourceTimeline energy_;
+  ResourceTimeline storage_;
+  StateTimeline position_;
+  int step_count_ = 0;
+};
+
+}  // namespace aeroasis

@@ -1,0 +1,363 @@
+#include "aeroasis/planning/continuous_planner.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "aeroasis/planning/route_optimizer.hpp"
+#include "aeroasis/planning/traverse_model.hpp"
+
+namespace aeroasis {
+
+const char* ObservationStateName(ObservationState state) {
+  switch (state) {
+    case ObservationState::kRequested:
+      return "requested";
+    case ObservationState::kPending:
+      return "pending";
+    case ObservationState::kCommitted:
+      return "committed";
+    case ObservationState::kExecuted:
+      return "executed";
+    case ObservationState::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+Status PlannerOptions::Validate() const {
+  const auto bad = [](const char* field, const std::string& expected, double got) {
+    return Fail(fmt::format("planner.{}: expected {}, got {}", field, expected, got));
+  };
+  if (!(mission_end_s > 0)) return bad("mission_end_s", "> 0", mission_end_s);
+  if (!(airspeed_mps >= 0)) return bad("airspeed_mps", ">= 0", airspeed_mps);
+  if (!(energy_reserve_fraction >= 0 && energy_reserve_fraction < 1)) {
+    return bad("energy_reserve_fraction", "[0, 1)", energy_reserve_fraction);
+  }
+  if (!(storage_capacity_bytes > 0))
+    return bad("storage_capacity_bytes", "> 0", storage_capacity_bytes);
+  if (!(commit_lead_s >= 0)) return bad("commit_lead_s", ">= 0", commit_lead_s);
+  if (iterations_per_step < 1) return bad("iterations_per_step", ">= 1", iterations_per_step);
+  if (!(time_budget_s > 0)) return bad("time_budget_s", "> 0", time_budget_s);
+  if (home && !IsValidLatLon(home->lat_deg, home->lon_deg))
+    return bad("home", "a valid lat/lon", home->lat_deg);
+  return Ok();
+}
+
+ContinuousPlanner::ContinuousPlanner(const VehicleProfile& profile, const LocalFrame& frame,
+                                     PlannerOptions options)
+    : profile_(profile),
+      frame_(frame),
+      options_(options),
+      energy_("energy", "Wh", ResourceTimeline::Limit::kFloor,
+              options.energy_reserve_fraction * profile.battery_capacity_wh),
+      storage_("storage", "bytes", ResourceTimeline::Limit::kCeiling,
+               options.storage_capacity_bytes) {
+  assert(options_.Validate());
+  if (options_.airspeed_mps <= 0) options_.airspeed_mps = profile_.cruise_airspeed_mps;
+}
+
+ContinuousPlanner::Tracked* ContinuousPlanner::Find(const std::string& id) {
+  const auto it = goals_.find(id);
+  return it == goals_.end() ? nullptr : &it->second;
+}
+
+std::optional<ObservationState> ContinuousPlanner::StateOf(const std::string& goal_id) const {
+  const auto it = goals_.find(goal_id);
+  if (it == goals_.end()) return std::nullopt;
+  return it->second.state;
+}
+
+void ContinuousPlanner::Transition(Tracked& g, ObservationState to, std::string reason,
+                                   MissionTime t, PlannerOutput* out) {
+  ObservationTransition tr{t, g.goal.id, g.state, to, std::move(reason)};
+  g.state = to;
+  history_.push_back(tr);
+  if (out) {
+    out->transitions.push_back(std::move(tr));
+  } else {
+    pending_transitions_.push_back(std::move(tr));
+  }
+}
+
+Status ContinuousPlanner::AddGoal(ObservationGoal goal, MissionTime now) {
+  if (auto valid = goal.Validate(goal.origin == GoalOrigin::kGround ? "uplink" : "onboard");
+      !valid) {
+    return valid;
+  }
+  if (goals_.count(goal.id)) return Fail(fmt::format("goal '{}': id already known", goal.id));
+  goal.received_at_s = now;
+  goal_list_.push_back(goal);
+  Tracked t;
+  t.goal = std::move(goal);
+  const std::string id = t.goal.id;
+  auto [it, inserted] = goals_.emplace(id, std::move(t));
+  assert(inserted);
+  history_.push_back({now, id, ObservationState::kRequested, ObservationState::kRequested,
+                      fmt::format("received from {}", GoalOriginName(it->second.goal.origin))});
+  pending_transitions_.push_back(history_.back());
+  return Ok();
+}
+
+void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
+  if (const auto* u = std::get_if<VehicleStateUpdate>(&message)) {
+    state_ = *u;
+    if (u->wind_en_mps) wind_en_mps_ = *u->wind_en_mps;
+    energy_.Record(u->t, u->battery_soc * profile_.battery_capacity_wh);
+    storage_.Record(u->t, storage_used_bytes_);
+    position_.Record(u->t, u->position);
+    return;
+  }
+  if (const auto* s = std::get_if<ActivityStatus>(&message)) {
+    Tracked* g = Find(s->observation_id.empty() ? s->id : s->observation_id);
+    if (!g || g->state != ObservationState::kCommitted) return;
+    switch (s->state) {
+      case ActivityState::kStarted:
+        g->started = true;
+        break;
+      case ActivityState::kCompleted:
+        storage_used_bytes_ += g->goal.storage_bytes;
+        Transition(*g, ObservationState::kExecuted,
+                   s->miss_distance_m ? fmt::format("{} ({:.1f} m from the target)", s->reason,
+                                                    *s->miss_distance_m)
+                                      : s->reason,
+                   s->t, nullptr);
+        break;
+      case ActivityState::kFailed:
+        Transition(*g, ObservationState::kFailed, s->reason, s->t, nullptr);
+        break;
+    }
+    return;
+  }
+  if (const auto* r = std::get_if<RescindReply>(&message)) {
+    Tracked* g = Find(r->id);
+    if (!g || g->state != ObservationState::kCommitted) return;
+    g->rescind_requested = false;
+    if (r->honoured) {
+      Transition(*g, ObservationState::kRequested, fmt::format("rescind honoured ({})", r->reason),
+                 r->t, nullptr);
+    } else {
+      // The executive has it; the plan must now keep it where it is.
+      g->started = true;
+    }
+  }
+}
+
+CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
+  CommittedActivity a;
+  a.id = g.goal.id;
+  a.observation_id = g.goal.id;
+  a.target = g.goal.target;
+  a.tolerance_m = g.goal.tolerance_m;
+  a.airspeed_mps = options_.airspeed_mps;
+  a.camera = CameraId::kScience;
+  a.kind = g.goal.duration_s > 0 ? ActivityKind::kStationKeep : ActivityKind::kImage;
+  a.radius_m = g.goal.tolerance_m;
+  a.duration_s = g.goal.duration_s;
+  if (g.goal.window_open_s) a.earliest_start_s = *g.goal.window_open_s;
+  a.deadline_s =
+      std::min(options_.mission_end_s,
+               g.goal.window_close_s.value_or(options_.mission_end_s) + g.goal.duration_s);
+  return a;
+}
+
+PlannerOutput ContinuousPlanner::Step(MissionTime now) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  PlannerOutput out;
+  out.transitions = std::move(pending_transitions_);
+  pending_transitions_.clear();
+  if (!state_) return out;  // nothing to plan from until the executive reports where we are
+  ++step_count_;
+
+  // Routing problem: start where the vehicle is now, candidates are the goals still open.
+  const TraverseModel traverse(profile_, options_.airspeed_mps, options_.altitude_m, wind_en_mps_);
+  std::vector<Tracked*> candidates;
+  Tracked* executing = nullptr;
+  for (auto& [id, g] : goals_) {
+    if (g.state == ObservationState::kExecuted || g.state == ObservationState::kFailed) continue;
+    if (g.state == ObservationState::kCommitted && g.started) executing = &g;
+    candidates.push_back(&g);
+  }
+  RouteProblem p;
+  p.start_time_s = now;
+  std::vector<Eigen::Vector2d> where;
+  RouteNode start{"start", 0, 0, now, now, 0, 0};
+  RouteNode end{"end", 0, 0, 0, options_.mission_end_s, 0, 0};
+  p.nodes = {start, end};
+  where.push_back(frame_.ToEnu(state_->position).head<2>());
+  where.push_back(options_.home ? frame_.ToEnu(*options_.home).head<2>() : where[0]);
+  // Energy: holding station until the mission ends is the baseline every plan pays; a goal costs
+  // what flying to it and observing it draws above that baseline.
+  const double rtg = profile_.rtg_power_w;
+  const double hold_w = std::max(0.0, traverse.StationKeepPowerW() - rtg);
+  const double cruise_extra_w = std::max(0.0, traverse.CruisePowerW() - rtg - hold_w);
+  const double energy_now_wh = state_->battery_soc * profile_.battery_capacity_wh;
+  const double reserve_wh = energy_.limit();
+  p.energy_budget_wh =
+      std::max(0.0, energy_now_wh - reserve_wh -
+                        hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0);
+  p.storage_budget_bytes = std::max(0.0, options_.storage_capacity_bytes - storage_used_bytes_);
+  std::map<std::string, int> node_of;
+  for (Tracked* g : candidates) {
+    RouteNode n;
+    n.id = g->goal.id;
+    n.value = g->goal.priority;
+    n.service_s = g->goal.duration_s;
+    n.window_open_s = g->goal.window_open_s.value_or(0.0);
+    n.window_close_s = g->goal.window_close_s.value_or(options_.mission_end_s);
+    n.service_energy_wh = g->goal.energy_wh + profile_.capture_energy_j / 3600.0;
+    n.storage_bytes = g->goal.storage_bytes;
+    node_of[n.id] = p.size();
+    p.nodes.push_back(n);
+    where.push_back(frame_.ToEnu(g->goal.target).head<2>());
+  }
+  const int n = p.size();
+  p.travel_s.assign(static_cast<std::size_t>(n) * n, 0.0);
+  p.travel_energy_wh.assign(static_cast<std::size_t>(n) * n, 0.0);
+  // A leg the wind makes impossible gets a time past the mission's end instead of infinity, so the
+  // problem stays finite and the optimizer simply never uses it.
+  const double unreachable_s = 10.0 * (options_.mission_end_s - now) + 1e6;
+  for (int a = 0; a < n; ++a) {
+    for (int b = 0; b < n; ++b) {
+      if (a == b || b == kRouteStartNode || a == kRouteEndNode) continue;
+      if (b == kRouteEndNode && !options_.home)
+        continue;  // free end: finish where the last goal is
+      const TraverseEstimate leg = traverse.Leg(where[a], where[b]);
+      const double s = leg.reachable ? leg.duration_s : unreachable_s;
+      p.travel_s[static_cast<std::size_t>(a) * n + b] = s;
+      p.travel_energy_wh[static_cast<std::size_t>(a) * n + b] = cruise_extra_w * s / 3600.0;
+    }
+  }
+  if (executing) p.fixed_prefix = {node_of.at(executing->goal.id)};
+
+  // Warm start: the previous plan, in its order, with the executing goal first.
+  RouteSolution warm;
+  for (const std::string& id : plan_order_) {
+    const auto it = node_of.find(id);
+    if (it != node_of.end()) warm.visits.push_back(it->second);
+  }
+  RouteOptimizerOptions opt;
+  opt.max_iterations = options_.iterations_per_step;
+  opt.max_stagnant_iterations = options_.stagnant_iterations;
+  opt.time_limit_s = options_.time_budget_s;
+  opt.seed = options_.seed + static_cast<std::uint64_t>(step_count_);
+  // Re-planning after an update from a warm start: small destroy steps, no annealing, quick
+  // returns to the best plan (the optimizer's recipe for responsive replanning).
+  opt.temperature_fraction = 0.0;
+  opt.max_removal_fraction = 0.2;
+  opt.restart_stagnant_iterations = 20;
+  opt.neighbor_count = 15;
+  const RouteOptimizerSummary summary = OptimizeRoute(p, opt, &warm);
+  const RouteSolution& best = summary.best;
+  const std::set<int> shed(summary.shed_by_repair.begin(), summary.shed_by_repair.end());
+
+  // The new plan: diff it against the goals' states.
+  std::vector<std::string> order;
+  for (int v : best.visits) order.push_back(p.nodes[v].id);
+  const std::set<std::string> in_plan(order.begin(), order.end());
+  for (Tracked* g : candidates) {
+    const bool planned = in_plan.count(g->goal.id) > 0;
+    if (g->state == ObservationState::kRequested && planned) {
+      Transition(*g, ObservationState::kPending,
+                 "added to the plan: it fits in time, energy and storage", now, &out);
+    } else if (g->state == ObservationState::kPending && !planned) {
+      const bool was_shed = shed.count(node_of.at(g->goal.id)) > 0;
+      Transition(*g, ObservationState::kRequested,
+                 was_shed ? "deleted to repair the plan: no longer fits (lowest value per cost)"
+                          : "swapped out for goals of higher value",
+                 now, &out);
+    }
+  }
+  // A committed observation that the plan dropped or no longer takes next goes back to the
+  // executive as a rescind request; the reply decides its state.
+  const std::string next_id =
+      executing ? (order.size() > 1 ? order[1] : "") : (order.empty() ? "" : order[0]);
+  for (Tracked* g : candidates) {
+    if (g->state != ObservationState::kCommitted || g->started || g->rescind_requested) continue;
+    if (g->goal.id == next_id) continue;
+    g->rescind_requested = true;
+    out.rescinds.push_back({g->goal.id, in_plan.count(g->goal.id)
+                                            ? "the plan now takes another goal first"
+                                            : "no longer fits the plan"});
+  }
+
+  // Projected timing, ETAs and resources.
+  Plan plan;
+  plan.made_at_s = now;
+  plan.score = best.value;
+  plan.end_s = best.end_time_s;
+  plan.iterations = summary.iterations;
+  std::vector<TimelineSample> energy_projection{{now, energy_now_wh}};
+  std::vector<TimelineSample> storage_projection{{now, storage_used_bytes_}};
+  std::vector<PositionSample> track{{now, state_->position}};
+  double extra_wh = 0;
+  double stored = storage_used_bytes_;
+  int prev = kRouteStartNode;
+  for (std::size_t i = 0; i < best.visits.size(); ++i) {
+    const int v = best.visits[i];
+    Tracked& g = *Find(p.nodes[v].id);
+    PlannedObservation po;
+    po.goal_id = g.goal.id;
+    po.arrival_s = best.service_start_s[i];
+    po.depart_s = po.arrival_s + p.nodes[v].service_s;
+    extra_wh += p.TravelEnergyWh(prev, v) + p.nodes[v].service_energy_wh;
+    stored += p.nodes[v].storage_bytes;
+    po.energy_after_wh = energy_now_wh - hold_w * (po.depart_s - now) / 3600.0 - extra_wh;
+    po.storage_after_bytes = stored;
+    energy_projection.push_back({po.arrival_s, po.energy_after_wh});
+    storage_projection.push_back({po.arrival_s, stored});
+    track.push_back({po.arrival_s, g.goal.target});
+    if (g.eta_s && std::abs(*g.eta_s - po.arrival_s) > options_.eta_revision_threshold_s) {
+      out.eta_revisions.push_back({now, g.goal.id, *g.eta_s, po.arrival_s});
+    }
+    if (!g.eta_s || std::abs(*g.eta_s - po.arrival_s) > options_.eta_revision_threshold_s) {
+      g.eta_s = po.arrival_s;
+    }
+    plan.observations.push_back(po);
+    prev = v;
+  }
+  extra_wh += p.TravelEnergyWh(prev, kRouteEndNode);
+  energy_projection.push_back(
+      {options_.mission_end_s,
+       energy_now_wh - hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0 - extra_wh});
+  if (options_.home) track.push_back({best.end_time_s, *options_.home});
+  energy_.SetProjection(std::move(energy_projection));
+  storage_.SetProjection(std::move(storage_projection));
+  position_.SetProjection(std::move(track));
+
+  // Commit the next observation when it comes up: nothing executing, or the executing one is due.
+  if (!next_id.empty()) {
+    Tracked& next = *Find(next_id);
+    // One committed observation waits in the executive at a time, and none while a rescind is
+    // still unanswered: the executive runs them in commit order.
+    bool committed_waiting = false;
+    for (Tracked* g : candidates) {
+      committed_waiting |= g->state == ObservationState::kCommitted && !g->started;
+    }
+    const bool due =
+        !executing || (executing->eta_s && *executing->eta_s - now <= options_.commit_lead_s);
+    if (next.state == ObservationState::kPending && due && !committed_waiting) {
+      Transition(next, ObservationState::kCommitted,
+                 executing ? "next in the plan; the one before it is nearly done"
+                           : "first in the plan; the vehicle is free",
+                 now, &out);
+      out.commits.push_back(ToActivity(next));
+    }
+  }
+
+  out.plan_changed = order != plan_order_;
+  plan_order_ = std::move(order);
+  last_problem_ = std::move(p);
+  last_visits_ = best.visits;
+  plan.planning_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall_start)
+          .count();
+  plan_ = std::move(plan);
+  return out;
+}
+
+}  // namespace aeroasis

@@ -1,0 +1,278 @@
+#include "aeroasis/planning/continuous_planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "aeroasis/planning/route_problem.hpp"
+
+namespace aeroasis {
+namespace {
+
+const GeoPoint kOrigin{34.6, -117.38, 850.0};
+
+class PlannerTest : public ::testing::Test {
+ protected:
+  PlannerTest() : frame_(kOrigin) {}
+
+  void MakePlanner(double mission_end_s, bool return_home = true) {
+    PlannerOptions o;
+    o.mission_end_s = mission_end_s;
+    if (return_home) o.home = GeoPoint{kOrigin.lat_deg, kOrigin.lon_deg, 0.0};
+    o.altitude_m = 1050;
+    o.seed = 11;
+    planner_.emplace(VehicleProfile::JplFieldAerobot(), frame_, o);
+  }
+  GeoPoint At(double east_m, double north_m) const {
+    const GeoPoint g = frame_.ToGeo({east_m, north_m, 0});
+    return {g.lat_deg, g.lon_deg, 0.0};
+  }
+  void AddGoal(const std::string& id, double east_m, double north_m, double priority) {
+    ObservationGoal g;
+    g.id = id;
+    g.target = At(east_m, north_m);
+    g.priority = priority;
+    g.tolerance_m = 30;
+    ASSERT_TRUE(planner_->AddGoal(g, now_));
+  }
+  void State(double east_m, double north_m, Eigen::Vector2d wind, double soc = 1.0) {
+    VehicleStateUpdate u;
+    u.t = now_;
+    const GeoPoint g = frame_.ToGeo({east_m, north_m, 200});
+    u.position = g;
+    u.wind_en_mps = wind;
+    u.battery_soc = soc;
+    planner_->ProcessMessage(u);
+  }
+  void Status(const std::string& id, ActivityState state) {
+    ActivityStatus s;
+    s.t = now_;
+    s.id = id;
+    s.observation_id = id;
+    s.state = state;
+    s.reason = state == ActivityState::kCompleted ? "captured within tolerance" : "test";
+    planner_->ProcessMessage(s);
+  }
+  ObservationState StateOf(const std::string& id) const { return *planner_->StateOf(id); }
+  std::vector<std::string> Planned() const {
+    std::vector<std::string> ids;
+    for (const auto& o : planner_->plan().observations) ids.push_back(o.goal_id);
+    return ids;
+  }
+  // Every plan must pass the independent route check and keep the energy reserve.
+  void ExpectPlanFeasible() const {
+    auto eval = EvaluateRoute(planner_->last_problem(), planner_->last_visits());
+    EXPECT_TRUE(eval) << eval.error().message;
+    EXPECT_FALSE(planner_->energy().FirstViolation());
+    EXPECT_FALSE(planner_->storage().FirstViolation());
+  }
+
+  // "east" is committed first; then a far more valuable goal appears the other way with a closing
+  // window, so the plan wants it first and asks for "east" back.
+  PlannerOutput CommitEastThenAddUrgentWest() {
+    MakePlanner(1800);
+    AddGoal("east", 1500, 0, 2);
+    State(0, 0, {0, 0});
+    planner_->Step(now_);
+    EXPECT_EQ(StateOf("east"), ObservationState::kCommitted);
+    ObservationGoal urgent;
+    urgent.id = "west-urgent";
+    urgent.target = At(-600, 0);
+    urgent.priority = 50;
+    urgent.window_close_s = 150;
+    EXPECT_TRUE(planner_->AddGoal(urgent, now_));
+    now_ = 2;
+    PlannerOutput out = planner_->Step(now_);
+    EXPECT_EQ(out.rescinds.size(), 1u);
+    if (!out.rescinds.empty()) EXPECT_EQ(out.rescinds[0].id, "east");
+    return out;
+  }
+
+  LocalFrame frame_;
+  std::optional<ContinuousPlanner> planner_;
+  MissionTime now_ = 0;
+};
+
+TEST_F(PlannerTest, LifecycleRunsRequestedPendingCommittedExecuted) {
+  MakePlanner(1800);
+  AddGoal("a", 1000, 0, 3);
+  AddGoal("b", 1000, 800, 2);
+  State(0, 0, {0, 0});
+  PlannerOutput out = planner_->Step(now_);
+  EXPECT_EQ(StateOf("a"), ObservationState::kCommitted);
+  EXPECT_EQ(StateOf("b"), ObservationState::kPending);
+  ASSERT_EQ(out.commits.size(), 1u);
+  EXPECT_EQ(out.commits[0].id, "a");
+  EXPECT_EQ(out.commits[0].kind, ActivityKind::kImage);
+  ExpectPlanFeasible();
+  Status("a", ActivityState::kStarted);
+  now_ = 125;
+  State(1000, 0, {0, 0});
+  Status("a", ActivityState::kCompleted);
+  out = planner_->Step(now_);
+  EXPECT_EQ(StateOf("a"), ObservationState::kExecuted);
+  EXPECT_EQ(StateOf("b"), ObservationState::kCommitted);
+  // Every transition is an event with its reason, in order.
+  std::vector<std::pair<ObservationState, ObservationState>> seen;
+  for (const auto& t : planner_->history()) {
+    if (t.goal_id != "a") continue;
+    EXPECT_FALSE(t.reason.empty());
+    seen.emplace_back(t.from, t.to);
+  }
+  const std::vector<std::pair<ObservationState, ObservationState>> expected = {
+      {ObservationState::kRequested, ObservationState::kRequested},
+      {ObservationState::kRequested, ObservationState::kPending},
+      {ObservationState::kPending, ObservationState::kCommitted},
+      {ObservationState::kCommitted, ObservationState::kExecuted}};
+  EXPECT_EQ(seen, expected);
+}
+
+TEST_F(PlannerTest, RescindsACommittedGoalThatNoLongerComesFirstAndReturnsItToRequested) {
+  PlannerOutput out = CommitEastThenAddUrgentWest();
+  if (HasFailure()) return;
+  EXPECT_EQ(StateOf("east"), ObservationState::kCommitted);  // until the executive answers
+  planner_->ProcessMessage(RescindReply{now_, "east", true, "not started"});
+  EXPECT_EQ(StateOf("east"), ObservationState::kRequested);
+  out = planner_->Step(now_);
+  EXPECT_EQ(StateOf("west-urgent"), ObservationState::kCommitted);
+  EXPECT_EQ(StateOf("east"), ObservationState::kPending);
+  ExpectPlanFeasible();
+}
+
+TEST_F(PlannerTest, ARefusedRescindKeepsTheGoalCommittedUntilExecuted) {
+  PlannerOutput out = CommitEastThenAddUrgentWest();
+  if (HasFailure()) return;
+  planner_->ProcessMessage(RescindReply{now_, "east", false, "already started at t=1.0 s"});
+  EXPECT_EQ(StateOf("east"), ObservationState::kCommitted);
+  now_ = 3;
+  out = planner_->Step(now_);
+  for (const auto& r : out.rescinds) ADD_FAILURE() << "rescind of " << r.id << ": " << r.reason;
+  ASSERT_FALSE(planner_->plan().observations.empty());
+  EXPECT_EQ(planner_->plan().observations.front().goal_id, "east");
+  ExpectPlanFeasible();
+  now_ = 190;
+  Status("east", ActivityState::kCompleted);
+  planner_->Step(now_);
+  EXPECT_EQ(StateOf("east"), ObservationState::kExecuted);
+}
+
+// Three goals in a line 1.8-2.2 km east, the route free to end at the last: in calm air all three
+// fit before the mission ends; a 3 m/s headwind on the way out makes the trip too long for all of
+// them, and a tailwind makes room again.
+TEST_F(PlannerTest, HeadwindShedsTheLowestPriorityGoalAndTailwindAddsItBack) {
+  MakePlanner(420, false);
+  AddGoal("high", 1800, 0, 5);
+  AddGoal("mid", 2000, 0, 3);
+  AddGoal("low", 2200, 0, 1);
+  State(0, 0, {0, 0});
+  planner_->Step(now_);
+  ASSERT_EQ(Planned().size(), 3u) << "all fit in calm air";
+  ExpectPlanFeasible();
+  ASSERT_EQ(StateOf("high"), ObservationState::kCommitted);
+  Status("high", ActivityState::kStarted);
+  now_ = 1;
+  State(8, 0, {-3.0, 0});  // a 3 m/s wind from the east
+  PlannerOutput out = planner_->Step(now_);
+  ExpectPlanFeasible();
+  EXPECT_EQ(StateOf("low"), ObservationState::kRequested);
+  EXPECT_NE(StateOf("high"), ObservationState::kRequested);
+  EXPECT_NE(StateOf("mid"), ObservationState::kRequested);
+  const auto shed = std::find_if(out.transitions.begin(), out.transitions.end(),
+                                 [](const auto& t) { return t.goal_id == "low"; });
+  ASSERT_NE(shed, out.transitions.end());
+  EXPECT_EQ(shed->from, ObservationState::kPending);
+  EXPECT_NE(shed->reason.find("repair"), std::string::npos) << shed->reason;
+  EXPECT_FALSE(out.eta_revisions.empty()) << "the headwind pushes the ETAs back";
+  // The wind turns: a tailwind out frees time, and the reserve goal comes back.
+  now_ = 2;
+  State(16, 0, {3.0, 0});
+  out = planner_->Step(now_);
+  ExpectPlanFeasible();
+  EXPECT_EQ(StateOf("low"), ObservationState::kPending);
+}
+
+TEST_F(PlannerTest, NeverPlansPastTheEnergyReserve) {
+  MakePlanner(3000, true);
+  for (int i = 0; i < 30; ++i) {
+    const double a = i * 2.4;
+    AddGoal("g" + std::to_string(i), 300 + 80.0 * i * std::cos(a), 80.0 * i * std::sin(a),
+            1 + i % 5);
+  }
+  std::size_t previous = 1000;
+  for (double soc : {1.0, 0.6, 0.45, 0.4}) {
+    now_ += 1;
+    State(0, 0, {2.0, -1.0}, soc);
+    planner_->Step(now_);
+    ExpectPlanFeasible();
+    ASSERT_FALSE(planner_->energy().projected().empty());
+    EXPECT_GE(planner_->energy().projected().back().value, planner_->energy().limit() - 1e-6);
+    EXPECT_LE(planner_->plan().observations.size(), previous) << "less energy, no more goals";
+    previous = planner_->plan().observations.size();
+  }
+  // With too little left even to hold station until the end, nothing is planned and the projected
+  // energy timeline shows the conflict instead of hiding it.
+  now_ += 1;
+  State(0, 0, {2.0, -1.0}, 0.25);
+  planner_->Step(now_);
+  EXPECT_TRUE(planner_->plan().observations.empty());
+  EXPECT_TRUE(planner_->energy().FirstViolation());
+}
+
+TEST_F(PlannerTest, RespectsTimeWindowsAndTheMissionEnd) {
+  MakePlanner(900);
+  ObservationGoal early;
+  early.id = "too-late-already";
+  early.target = At(3000, 0);
+  early.priority = 10;
+  early.window_close_s = 100;  // 3 km away: unreachable by then
+  ASSERT_TRUE(planner_->AddGoal(early, now_));
+  ObservationGoal later;
+  later.id = "after-noon";
+  later.target = At(400, 0);
+  later.priority = 1;
+  later.window_open_s = 300;
+  ASSERT_TRUE(planner_->AddGoal(later, now_));
+  AddGoal("beyond-end", 9000, 0, 20);  // cannot get there and back before the end
+  State(0, 0, {0, 0});
+  planner_->Step(now_);
+  ExpectPlanFeasible();
+  EXPECT_EQ(Planned(), std::vector<std::string>{"after-noon"});
+  ASSERT_EQ(planner_->plan().observations.size(), 1u);
+  EXPECT_GE(planner_->plan().observations[0].arrival_s, 300.0);
+  EXPECT_LE(planner_->plan().end_s, 900.0);
+}
+
+TEST_F(PlannerTest, RejectsInvalidAndDuplicateGoals) {
+  MakePlanner(900);
+  AddGoal("a", 100, 0, 1);
+  ObservationGoal dup;
+  dup.id = "a";
+  dup.target = At(0, 0);
+  EXPECT_FALSE(planner_->AddGoal(dup, 0));
+  ObservationGoal bad;
+  bad.id = "nan";
+  bad.target = {std::nan(""), 0, 0};
+  auto s = planner_->AddGoal(bad, 0);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("lat_deg"), std::string::npos) << s.error().message;
+}
+
+TEST_F(PlannerTest, IsDeterministicForASeed) {
+  std::vector<std::string> first;
+  for (int run = 0; run < 2; ++run) {
+    MakePlanner(2400);
+    for (int i = 0; i < 25; ++i)
+      AddGoal("g" + std::to_string(i), 150.0 * (i % 7) - 300, 170.0 * (i / 7) - 200,
+              1 + (i * 7) % 5);
+    State(0, 0, {1.5, 0.5});
+    planner_->Step(0);
+    if (run == 0)
+      first = Planned();
+    else
+      EXPECT_EQ(Planned(), first);
+  }
+}
+
+}  // namespace
+}  // namespace aeroasis
