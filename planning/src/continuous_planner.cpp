@@ -43,6 +43,15 @@ Status PlannerOptions::Validate() const {
   if (!(commit_lead_s >= 0)) return bad("commit_lead_s", ">= 0", commit_lead_s);
   if (iterations_per_step < 1) return bad("iterations_per_step", ">= 1", iterations_per_step);
   if (!(time_budget_s > 0)) return bad("time_budget_s", "> 0", time_budget_s);
+  for (std::size_t i = 0; i < downlink_windows.size(); ++i) {
+    const DownlinkWindow& w = downlink_windows[i];
+    if (!(w.end_s >= w.start_s && w.start_s >= 0 && w.rate_bytes_per_s >= 0)) {
+      return Fail(
+          fmt::format("planner.downlink_windows[{}]: expected 0 <= start_s <= end_s and "
+                      "rate_bytes_per_s >= 0, got [{}, {}] at {}",
+                      i, w.start_s, w.end_s, w.rate_bytes_per_s));
+    }
+  }
   if (home && !IsValidLatLon(home->lat_deg, home->lon_deg))
     return bad("home", "a valid lat/lon", home->lat_deg);
   return Ok();
@@ -147,6 +156,45 @@ void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
   }
 }
 
+void ContinuousPlanner::RecordDownlink(MissionTime t, double bytes) {
+  storage_used_bytes_ = std::max(0.0, storage_used_bytes_ - bytes);
+  storage_.Record(t, storage_used_bytes_);
+}
+
+double ContinuousPlanner::ProjectStorage(MissionTime now,
+                                         std::vector<std::pair<MissionTime, double>> additions,
+                                         std::vector<TimelineSample>* samples) const {
+  // Event times: each observation's data arriving, and each window opening and closing.
+  std::vector<MissionTime> times{now, options_.mission_end_s};
+  for (const auto& [t, b] : additions) times.push_back(t);
+  for (const DownlinkWindow& w : options_.downlink_windows) {
+    times.push_back(w.start_s);
+    times.push_back(w.end_s);
+  }
+  std::sort(times.begin(), times.end());
+  std::sort(additions.begin(), additions.end());
+  double level = storage_used_bytes_;
+  double peak = level;
+  std::size_t next_add = 0;
+  MissionTime t_prev = now;
+  for (MissionTime t : times) {
+    if (t < now || t > options_.mission_end_s) continue;
+    for (const DownlinkWindow& w : options_.downlink_windows) {
+      const double overlap = std::min(t, w.end_s) - std::max(t_prev, w.start_s);
+      if (overlap > 0) level = std::max(0.0, level - overlap * w.rate_bytes_per_s);
+    }
+    while (next_add < additions.size() && additions[next_add].first <= t) {
+      level += additions[next_add++].second;
+    }
+    peak = std::max(peak, level);
+    if (samples && (samples->empty() || samples->back().t != t || samples->back().value != level)) {
+      samples->push_back({t, level});
+    }
+    t_prev = t;
+  }
+  return peak;
+}
+
 CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
   CommittedActivity a;
   a.id = g.goal.id;
@@ -200,7 +248,16 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   p.energy_budget_wh =
       std::max(0.0, energy_now_wh - reserve_wh -
                         hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0);
-  p.storage_budget_bytes = std::max(0.0, options_.storage_capacity_bytes - storage_used_bytes_);
+  // Storage: the budget first counts what the downlink windows ahead can drain; if the projected
+  // timeline then overflows (data acquired before the pass that would drain it), the budget is cut
+  // by the overflow and the plan repaired, down to the no-downlink budget that is always safe.
+  const double free_bytes = std::max(0.0, options_.storage_capacity_bytes - storage_used_bytes_);
+  double drain_ahead_bytes = 0;
+  for (const DownlinkWindow& w : options_.downlink_windows) {
+    const double overlap = std::min(w.end_s, options_.mission_end_s) - std::max(w.start_s, now);
+    if (overlap > 0) drain_ahead_bytes += overlap * w.rate_bytes_per_s;
+  }
+  p.storage_budget_bytes = free_bytes + drain_ahead_bytes;
   std::map<std::string, int> node_of;
   for (Tracked* g : candidates) {
     RouteNode n;
@@ -251,7 +308,25 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   opt.max_removal_fraction = 0.2;
   opt.restart_stagnant_iterations = 20;
   opt.neighbor_count = 15;
-  const RouteOptimizerSummary summary = OptimizeRoute(p, opt, &warm);
+  RouteOptimizerSummary summary = OptimizeRoute(p, opt, &warm);
+  const auto storage_peak = [&](const RouteSolution& s) {
+    std::vector<std::pair<MissionTime, double>> adds;
+    for (std::size_t i = 0; i < s.visits.size(); ++i) {
+      adds.emplace_back(s.service_start_s[i], p.nodes[s.visits[i]].storage_bytes);
+    }
+    return ProjectStorage(now, std::move(adds), nullptr);
+  };
+  for (int round = 0; round < 4; ++round) {
+    const double overflow = storage_peak(summary.best) - options_.storage_capacity_bytes;
+    if (overflow <= 1e-6 || p.storage_budget_bytes <= free_bytes) break;
+    p.storage_budget_bytes =
+        round == 3 ? free_bytes : std::max(free_bytes, p.storage_budget_bytes - overflow);
+    const RouteSolution previous = summary.best;
+    std::vector<int> shed_before = summary.shed_by_repair;
+    summary = OptimizeRoute(p, opt, &previous);
+    summary.shed_by_repair.insert(summary.shed_by_repair.end(), shed_before.begin(),
+                                  shed_before.end());
+  }
   const RouteSolution& best = summary.best;
   const std::set<int> shed(summary.shed_by_repair.begin(), summary.shed_by_repair.end());
 
@@ -292,10 +367,10 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   plan.end_s = best.end_time_s;
   plan.iterations = summary.iterations;
   std::vector<TimelineSample> energy_projection{{now, energy_now_wh}};
-  std::vector<TimelineSample> storage_projection{{now, storage_used_bytes_}};
+  std::vector<TimelineSample> storage_projection;
+  std::vector<std::pair<MissionTime, double>> storage_additions;
   std::vector<PositionSample> track{{now, state_->position}};
   double extra_wh = 0;
-  double stored = storage_used_bytes_;
   int prev = kRouteStartNode;
   for (std::size_t i = 0; i < best.visits.size(); ++i) {
     const int v = best.visits[i];
@@ -305,11 +380,9 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     po.arrival_s = best.service_start_s[i];
     po.depart_s = po.arrival_s + p.nodes[v].service_s;
     extra_wh += p.TravelEnergyWh(prev, v) + p.nodes[v].service_energy_wh;
-    stored += p.nodes[v].storage_bytes;
     po.energy_after_wh = energy_now_wh - hold_w * (po.depart_s - now) / 3600.0 - extra_wh;
-    po.storage_after_bytes = stored;
     energy_projection.push_back({po.arrival_s, po.energy_after_wh});
-    storage_projection.push_back({po.arrival_s, stored});
+    storage_additions.emplace_back(po.arrival_s, p.nodes[v].storage_bytes);
     track.push_back({po.arrival_s, g.goal.target});
     if (g.eta_s && std::abs(*g.eta_s - po.arrival_s) > options_.eta_revision_threshold_s) {
       out.eta_revisions.push_back({now, g.goal.id, *g.eta_s, po.arrival_s});
@@ -325,6 +398,7 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       {options_.mission_end_s,
        energy_now_wh - hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0 - extra_wh});
   if (options_.home) track.push_back({best.end_time_s, *options_.home});
+  ProjectStorage(now, std::move(storage_additions), &storage_projection);
   energy_.SetProjection(std::move(energy_projection));
   storage_.SetProjection(std::move(storage_projection));
   position_.SetProjection(std::move(track));

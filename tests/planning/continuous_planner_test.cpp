@@ -276,3 +276,42 @@ TEST_F(PlannerTest, IsDeterministicForASeed) {
 
 }  // namespace
 }  // namespace aeroasis
+
+namespace aeroasis {
+namespace {
+
+// Five 40 MB observations along a line east, 100 MB of storage: without a downlink only two fit;
+// a pass that drains 1 MB/s between them makes room for more, and the projected storage never
+// overflows, including before the pass has drained what came first.
+TEST_F(PlannerTest, DownlinkWindowsEmptyStorageAndMakeRoomForMoreObservations) {
+  const auto run = [&](std::vector<DownlinkWindow> windows) {
+    PlannerOptions o;
+    o.mission_end_s = 3000;
+    o.altitude_m = 1050;
+    o.storage_capacity_bytes = 100e6;
+    o.downlink_windows = std::move(windows);
+    planner_.emplace(VehicleProfile::JplFieldAerobot(), frame_, o);
+    for (int i = 0; i < 5; ++i) {
+      ObservationGoal g;
+      g.id = "obs" + std::to_string(i);
+      g.target = At(400.0 * (i + 1), 0);
+      g.priority = 1;
+      g.storage_bytes = 40e6;
+      EXPECT_TRUE(planner_->AddGoal(g, 0));
+    }
+    State(0, 0, {0, 0});
+    planner_->Step(0);
+    ExpectPlanFeasible();
+    return planner_->plan().observations.size();
+  };
+  EXPECT_EQ(run({}), 2u);
+  const std::size_t with_pass = run({{120.0, 220.0, 1e6}});
+  EXPECT_GE(with_pass, 4u);
+  ASSERT_FALSE(planner_->storage().projected().empty());
+  for (const TimelineSample& s : planner_->storage().projected()) EXPECT_LE(s.value, 100e6 + 1);
+  planner_->RecordDownlink(1.0, 40e6);  // an acknowledged pass frees what it sent
+  EXPECT_DOUBLE_EQ(*planner_->storage().current(), 0.0);
+}
+
+}  // namespace
+}  // namespace aeroasis

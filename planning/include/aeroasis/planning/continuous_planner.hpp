@@ -21,6 +21,13 @@
 
 namespace aeroasis {
 
+// A pass over a ground station (or relay): stored data drains at rate_bytes_per_s while it lasts.
+struct DownlinkWindow {
+  MissionTime start_s = 0;
+  MissionTime end_s = 0;
+  double rate_bytes_per_s = 0;
+};
+
 struct PlannerOptions {
   double mission_end_s = 3600;            // every activity done, and the vehicle home, by then
   std::optional<GeoPoint> home;           // where the route must end; none: anywhere
@@ -28,6 +35,7 @@ struct PlannerOptions {
   double altitude_m = 0;                  // for air density and the power model
   double energy_reserve_fraction = 0.15;  // of battery capacity; never crossed by a plan
   double storage_capacity_bytes = 2e9;
+  std::vector<DownlinkWindow> downlink_windows;  // empty the storage timeline as they pass
   // Commit the next observation once the one before it is due within this long (or nothing is
   // executing): late enough to keep the choice open, early enough that the vehicle never idles.
   double commit_lead_s = 60;
@@ -71,7 +79,6 @@ struct PlannedObservation {
   MissionTime arrival_s = 0;  // reaching the target (service start, after any wait)
   MissionTime depart_s = 0;
   double energy_after_wh = 0;  // battery energy projected after it
-  double storage_after_bytes = 0;
 };
 
 struct Plan {
@@ -100,6 +107,8 @@ class ContinuousPlanner {
   Status AddGoal(ObservationGoal goal, MissionTime now);
   // State updates, activity status and rescind replies from the executive.
   void ProcessMessage(const ExecutiveMessage& message);
+  // Data sent to the ground (and acknowledged) frees storage.
+  void RecordDownlink(MissionTime t, double bytes);
   // One pass of the Figure 5 loop at mission time `now`.
   PlannerOutput Step(MissionTime now);
 
@@ -128,6 +137,10 @@ class ContinuousPlanner {
                   PlannerOutput* out);
   Tracked* Find(const std::string& id);
   CommittedActivity ToActivity(const Tracked& g) const;
+  // Storage over time for observations adding data at the given times, drained by the downlink
+  // windows; the samples are appended to `samples`, the peak level is returned.
+  double ProjectStorage(MissionTime now, std::vector<std::pair<MissionTime, double>> additions,
+                        std::vector<TimelineSample>* samples) const;
 
   VehicleProfile profile_;
   LocalFrame frame_;
