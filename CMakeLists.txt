@@ -53,6 +53,7 @@ add_subdirectory(core)
 add_subdirectory(vehicle)
 add_subdirectory(exec)
 add_subdirectory(planning)
+add_subdirectory(perception)
 add_subdirectory(apps)
 
 get_filename_component(AEROASIS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
