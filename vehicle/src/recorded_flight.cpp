@@ -835,7 +835,8 @@ Result<FlightRecorder> FlightRecorder::Create(const std::string& directory,
   if (ec) return Fail(fmt::format("{}: cannot create the folder: {}", directory, ec.message()));
 
   const std::string yaml = FormatCameraYaml(intrinsics);
-  if (auto written = WriteFileAtomically((dir / kCameraFile).string(), yaml.data(), yaml.size()); !written) {
+  if (auto written = WriteFileAtomically((dir / kCameraFile).string(), yaml.data(), yaml.size());
+      !written) {
     return tl::unexpected(written.error());
   }
   FlightRecorder recorder;

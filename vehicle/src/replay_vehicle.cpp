@@ -1,7 +1,5 @@
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 
-#include "aeroasis/vehicle/image_io.hpp"
-
 #include <fmt/format.h>
 
 #include <cassert>
@@ -12,6 +10,8 @@
 #include <iterator>
 #include <utility>
 #include <vector>
+
+#include "aeroasis/vehicle/image_io.hpp"
 
 namespace aeroasis {
 namespace {
