@@ -7,6 +7,7 @@ namespace aeroasis::apps {
 void RegisterSimCommand(CLI::App& app);
 void RegisterInspectCommand(CLI::App& app);
 void RegisterPlanCommand(CLI::App& app);
+void RegisterReplayCommand(CLI::App& app);
 
 int ExitCode();
 void SetExitCode(int code);

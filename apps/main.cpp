@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   aeroasis::apps::RegisterSimCommand(app);
   aeroasis::apps::RegisterInspectCommand(app);
   aeroasis::apps::RegisterPlanCommand(app);
+  aeroasis::apps::RegisterReplayCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,642 @@
+// `aeroasis replay DIR [--gps-denied] [--out OUT]`: runs the onboard navigation (registration,
+// IBME, the filter, loop closures, the smoother) over a recorded flight through the
+// ReplayVehicle, as the vehicle would have run it, and writes
+//   OUT/trajectory.csv  filename,t,lat,lon,alt,east_m,north_m,up_m,yaw_deg,status,inliers
+//   OUT/summary.json    frames, registrations, timing, and the error against the recorded GPS
+//   OUT/report.html     the estimated and GPS tracks and the error per frame (self-contained)
+//   OUT/events.jsonl    what happened frame by frame (rejections, resets, closures, skips)
+// Frames that cannot be used (a corrupt JPEG, wrong size) are reported by name and skipped; a
+// folder that cannot be read as a flight (truncated or malformed poses.csv, missing image) is
+// refused with the reader's message. Products that watch the frames go by (mosaic, terrain) plug
+// in as ReplayObservers: see MakeObservers().
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/pose.hpp"
+#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/vehicle/replay_vehicle.hpp"
+#include "commands.hpp"
+#include "event_log.hpp"
+
+namespace aeroasis::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ReplayArgs {
+  std::string directory;
+  std::string out_dir;  // empty: out/replay/<folder name>
+  bool gps_denied = false;
+  bool no_compass = false;
+  double fx_px = 0;                 // 0: the recording's intrinsics
+  std::string stabilized = "auto";  // auto|yes|no
+  double tilt_sigma_deg = 0;        // 0: 1 deg for a gimbal, 3 deg otherwise
+  double compass_sigma_deg = 0;     // 0: the filter's default
+  int max_frames = 0;               // 0: all
+  bool quiet = false;
+};
+
+// Everything the run produced for one frame, kept for the outputs.
+struct FrameRecord {
+  std::size_t index = 0;  // in the recording
+  FrameReport report;
+  Eigen::Vector3d gps_enu_m = Eigen::Vector3d::Zero();
+};
+
+// Watches the replay frame by frame and writes its products at the end. The mosaic and terrain
+// products (issue 4, built separately) are meant to be added as observers in MakeObservers().
+class ReplayObserver {
+ public:
+  virtual ~ReplayObserver() = default;
+  virtual std::string name() const = 0;
+  virtual void OnFrame(const CapturedImage& image, const FrameReport& report) = 0;
+  // Called once after the last frame with the final (smoothed) trajectory; may add its own
+  // figures to the summary.
+  virtual Status Finish(const std::vector<TrajectoryPoint>& trajectory, const fs::path& out_dir,
+                        nlohmann::json& summary) = 0;
+};
+
+std::vector<std::unique_ptr<ReplayObserver>> MakeObservers() {
+  std::vector<std::unique_ptr<ReplayObserver>> observers;
+  // observers.push_back(std::make_unique<MosaicObserver>(...));  -- added with the mosaic
+  return observers;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// The recording's camera is on a gimbal when its poses.csv carries gimbal angles (DJI).
+bool HasGimbalColumns(const fs::path& directory) {
+  std::ifstream in(directory / "poses.csv");
+  std::string header;
+  if (!in || !std::getline(in, header)) return false;
+  return header.find("gimbal_pitch_deg") != std::string::npos;
+}
+
+// Whether the recorded yaw is the GPS course over ground (SenseFly: yaw equals gps_track_deg on
+// every row): that heading is GPS, and must not stand in for a compass when GPS is denied.
+bool YawIsGpsCourse(const fs::path& directory) {
+  std::ifstream in(directory / "poses.csv");
+  std::string line;
+  if (!in || !std::getline(in, line)) return false;
+  const auto split = [](const std::string& text) {
+    std::vector<std::string> cells;
+    std::stringstream ss(text);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const char* name) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == name) return i;
+    }
+    return std::nullopt;
+  };
+  const auto yaw = column("yaw");
+  const auto track = column("gps_track_deg");
+  if (!yaw || !track) return false;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    if (cells.size() <= std::max(*yaw, *track)) continue;
+    try {
+      if (std::abs(std::stod(cells[*yaw]) - std::stod(cells[*track])) > 1e-3) return false;
+    } catch (const std::exception&) {
+      return false;  // an empty or malformed cell: not the same quantity
+    }
+    ++rows;
+  }
+  return rows > 0;
+}
+
+// Images in the folder that the flight does not list: with a poses.csv, a JPEG without a row has
+// no pose, and cannot be navigated with; the user should hear of it, not find it missing.
+std::vector<std::string> UnlistedImages(const RecordedFlight& flight) {
+  std::set<std::string> listed;
+  for (const auto& f : flight.frames) listed.insert(f.filename);
+  std::vector<std::string> unlisted;
+  std::error_code ec;
+  for (fs::directory_iterator it(flight.directory, ec), end; !ec && it != end; it.increment(ec)) {
+    std::string ext = it->path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if ((ext == ".jpg" || ext == ".jpeg") && !listed.count(it->path().filename().string())) {
+      unlisted.push_back(it->path().filename().string());
+    }
+  }
+  std::sort(unlisted.begin(), unlisted.end());
+  return unlisted;
+}
+
+// A one-line progress bar on a terminal; a line every tenth of the flight otherwise (logs).
+class Progress {
+ public:
+  Progress(std::size_t total, bool quiet) : total_(total), quiet_(quiet), tty_(isatty(2) != 0) {}
+  void Update(std::size_t done, const std::string& what) {
+    if (quiet_ || total_ == 0) return;
+    if (tty_) {
+      constexpr int kWidth = 30;
+      const int filled = static_cast<int>(kWidth * done / total_);
+      fmt::print(stderr, "\r[{}{}] {:>4}/{} {:<60.60}", std::string(filled, '#'),
+                 std::string(kWidth - filled, '.'), done, total_, what);
+      if (done == total_) fmt::print(stderr, "\n");
+    } else if (done * 10 / total_ != last_decile_ || done == total_) {
+      last_decile_ = done * 10 / total_;
+      spdlog::info("{}/{} {}", done, total_, what);
+    }
+  }
+
+ private:
+  std::size_t total_;
+  bool quiet_;
+  bool tty_;
+  std::size_t last_decile_ = 0;
+};
+
+Status WriteText(const fs::path& path, const std::string& text) {
+  return WriteFileAtomically(path.string(), text.data(), text.size());
+}
+
+std::string TrajectoryCsv(const std::vector<TrajectoryPoint>& trajectory,
+                          const std::vector<FrameRecord>& records) {
+  std::string csv = "filename,t,lat,lon,alt,east_m,north_m,up_m,yaw_deg,status,inliers\n";
+  for (std::size_t i = 0; i < trajectory.size(); ++i) {
+    const TrajectoryPoint& p = trajectory[i];
+    csv += fmt::format("{},{:.3f},{:.9f},{:.9f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n",
+                       p.frame_name, p.t, p.position.lat_deg, p.position.lon_deg, p.position.alt_m,
+                       p.position_enu_m.x(), p.position_enu_m.y(), p.position_enu_m.z(),
+                       WrapDeg360(p.heading_deg),
+                       NavigationStatusName(records[i].report.solution.status),
+                       records[i].report.registration.inliers);
+  }
+  return csv;
+}
+
+// --- report.html: inline SVG, no scripts, no external resources ---------------------------------
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+const char* StatusColour(NavigationStatus s) {
+  switch (s) {
+    case NavigationStatus::kTracked:
+      return "#1a9850";
+    case NavigationStatus::kCoasting:
+      return "#f08c00";
+    case NavigationStatus::kLost:
+      return "#d7191c";
+  }
+  return "#000";
+}
+
+// The two tracks in east/north metres, equal scale, north up.
+std::string TrackSvg(const std::vector<TrajectoryPoint>& est, const std::vector<FrameRecord>& rec) {
+  constexpr double kW = 640;
+  constexpr double kH = 520;
+  constexpr double kMargin = 40;
+  double min_e = 1e300, max_e = -1e300, min_n = 1e300, max_n = -1e300;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    for (const Eigen::Vector2d& p :
+         {est[i].position_enu_m.head<2>().eval(), rec[i].gps_enu_m.head<2>().eval()}) {
+      min_e = std::min(min_e, p.x());
+      max_e = std::max(max_e, p.x());
+      min_n = std::min(min_n, p.y());
+      max_n = std::max(max_n, p.y());
+    }
+  }
+  const double span = std::max({max_e - min_e, max_n - min_n, 1.0});
+  const double scale = std::min((kW - 2 * kMargin) / std::max(max_e - min_e, span * 0.05),
+                                (kH - 2 * kMargin) / std::max(max_n - min_n, span * 0.05));
+  const auto x = [&](double e) { return kMargin + (e - min_e) * scale; };
+  const auto y = [&](double n) { return kH - kMargin - (n - min_n) * scale; };
+  std::string svg = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{0}' height='{1}' viewBox='0 0 {0} {1}'>"
+      "<rect width='100%' height='100%' fill='#fafafa' stroke='#ccc'/>",
+      kW, kH);
+  std::string gps_path;
+  std::string est_path;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    gps_path += fmt::format("{}{:.1f},{:.1f} ", i ? "L" : "M", x(rec[i].gps_enu_m.x()),
+                            y(rec[i].gps_enu_m.y()));
+    est_path += fmt::format("{}{:.1f},{:.1f} ", i ? "L" : "M", x(est[i].position_enu_m.x()),
+                            y(est[i].position_enu_m.y()));
+  }
+  svg += fmt::format("<path d='{}' fill='none' stroke='#2c7bb6' stroke-width='2'/>", gps_path);
+  svg += fmt::format(
+      "<path d='{}' fill='none' stroke='#444' stroke-width='1.5' stroke-dasharray='5,3'/>",
+      est_path);
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    svg += fmt::format(
+        "<circle cx='{:.1f}' cy='{:.1f}' r='3.5' fill='{}'><title>{} ({})</title></circle>",
+        x(est[i].position_enu_m.x()), y(est[i].position_enu_m.y()),
+        StatusColour(rec[i].report.solution.status), Escape(est[i].frame_name),
+        NavigationStatusName(rec[i].report.solution.status));
+  }
+  // Scale bar: a round number of metres near a fifth of the plot.
+  const double target = (kW - 2 * kMargin) / scale / 5;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(std::max(target, 1e-3))));
+  const double bar = std::round(target / magnitude) * magnitude;
+  svg += fmt::format(
+      "<line x1='{0}' y1='{1}' x2='{2:.1f}' y2='{1}' stroke='#000' stroke-width='2'/>"
+      "<text x='{0}' y='{3}' font-size='12' font-family='sans-serif'>{4:g} m</text>"
+      "<text x='{5}' y='20' font-size='12' font-family='sans-serif'>N &#8593;</text>",
+      kMargin, kH - 12, kMargin + bar * scale, kH - 18, bar, kW - 40);
+  svg += "</svg>";
+  return svg;
+}
+
+// Horizontal error against GPS per frame: smoothed (solid) and causal (dashed).
+std::string ErrorSvg(const std::vector<double>& smoothed, const std::vector<double>& causal) {
+  constexpr double kW = 640;
+  constexpr double kH = 260;
+  constexpr double kLeft = 50;
+  constexpr double kBottom = 30;
+  constexpr double kTop = 15;
+  const double max_error =
+      std::max({1.0, smoothed.empty() ? 0.0 : *std::max_element(smoothed.begin(), smoothed.end()),
+                causal.empty() ? 0.0 : *std::max_element(causal.begin(), causal.end())});
+  const std::size_t n = smoothed.size();
+  const auto x = [&](std::size_t i) {
+    return kLeft +
+           (n > 1 ? static_cast<double>(i) / static_cast<double>(n - 1) : 0.0) * (kW - kLeft - 15);
+  };
+  const auto y = [&](double e) { return kH - kBottom - e / max_error * (kH - kBottom - kTop); };
+  std::string svg = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{0}' height='{1}' viewBox='0 0 {0} {1}'>"
+      "<rect width='100%' height='100%' fill='#fafafa' stroke='#ccc'/>",
+      kW, kH);
+  for (int k = 0; k <= 4; ++k) {
+    const double e = max_error * k / 4;
+    svg += fmt::format(
+        "<line x1='{0}' y1='{1:.1f}' x2='{2}' y2='{1:.1f}' stroke='#ddd'/>"
+        "<text x='5' y='{3:.1f}' font-size='11' font-family='sans-serif'>{4:.1f} m</text>",
+        kLeft, y(e), kW - 15, y(e) + 4, e);
+  }
+  const auto line = [&](const std::vector<double>& v, const char* style) {
+    std::string d;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      d += fmt::format("{}{:.1f},{:.1f} ", i ? "L" : "M", x(i), y(v[i]));
+    }
+    return fmt::format("<path d='{}' fill='none' {}/>", d, style);
+  };
+  svg += line(causal, "stroke='#f08c00' stroke-width='1.5' stroke-dasharray='4,3'");
+  svg += line(smoothed, "stroke='#2c7bb6' stroke-width='2'");
+  svg +=
+      fmt::format("<text x='{}' y='{}' font-size='11' font-family='sans-serif'>frame</text></svg>",
+                  kW / 2, kH - 8);
+  return svg;
+}
+
+std::string ReportHtml(const std::string& title, const nlohmann::json& summary,
+                       const std::string& track_svg, const std::string& error_svg,
+                       const std::vector<FrameRecord>& records,
+                       const std::vector<std::string>& skipped) {
+  std::ostringstream h;
+  h << "<!DOCTYPE html><html><head><meta charset='utf-8'><title>" << Escape(title)
+    << "</title><style>body{font-family:sans-serif;margin:20px;max-width:1000px}"
+       "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;"
+       "text-align:left}pre{background:#f4f4f4;padding:8px;font-size:12px;overflow:auto}"
+       ".key span{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px}</style>"
+       "</head><body><h1>"
+    << Escape(title) << "</h1>";
+  h << "<h2>Tracks</h2><p class='key'><span style='background:#2c7bb6'></span>GPS"
+       "<span style='background:#444'></span>estimate (smoothed) - points: "
+       "<span style='background:#1a9850'></span>tracked"
+       "<span style='background:#f08c00'></span>coasting"
+       "<span style='background:#d7191c'></span>lost</p>"
+    << track_svg;
+  h << "<h2>Position error against GPS</h2><p class='key'><span style='background:#2c7bb6'>"
+       "</span>smoothed<span style='background:#f08c00'></span>causal (as known in flight)</p>"
+    << error_svg;
+  h << "<h2>Summary</h2><pre>" << Escape(summary.dump(2)) << "</pre>";
+  if (!skipped.empty()) {
+    h << "<h2>Skipped</h2><ul>";
+    for (const auto& s : skipped) h << "<li>" << Escape(s) << "</li>";
+    h << "</ul>";
+  }
+  h << "<h2>Frames</h2><table><tr><th>#</th><th>frame</th><th>status</th><th>inliers</th>"
+       "<th>registration</th><th>loop closures</th><th>ms</th><th>notes</th></tr>";
+  for (const FrameRecord& r : records) {
+    const FrameReport& f = r.report;
+    h << "<tr><td>" << r.index << "</td><td>" << Escape(f.frame_name) << "</td><td>"
+      << NavigationStatusName(f.solution.status) << "</td><td>" << f.registration.inliers
+      << "</td><td>"
+      << Escape(r.index == 0 ? "first frame"
+                : f.registered
+                    ? std::string("used (") + KeypointMethodName(f.registration.method_used) + ")"
+                    : f.registration.reason)
+      << "</td><td>" << f.loop_closures << "</td><td>" << fmt::format("{:.0f}", f.processing_ms)
+      << "</td><td>";
+    for (const auto& note : f.notes) h << Escape(note) << "<br>";
+    h << "</td></tr>";
+  }
+  h << "</table></body></html>\n";
+  return h.str();
+}
+
+int RunReplay(const ReplayArgs& args) {
+  auto vehicle = ReplayVehicle::Open(args.directory);
+  if (!vehicle) {
+    spdlog::error("refusing the flight: {}", vehicle.error().message);
+    return 2;
+  }
+  const RecordedFlight& flight = vehicle->flight();
+  const fs::path dir(args.directory);
+  const std::string folder_name =
+      fs::absolute(dir).lexically_normal().filename().empty()
+          ? fs::absolute(dir).lexically_normal().parent_path().filename().string()
+          : fs::absolute(dir).lexically_normal().filename().string();
+  const fs::path out =
+      args.out_dir.empty() ? fs::path("out/replay") / folder_name : fs::path(args.out_dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) {
+    spdlog::error("{}: cannot create the output folder: {}", out.string(), ec.message());
+    return 2;
+  }
+  auto events = EventLog::Open((out / "events.jsonl").string());
+  if (!events) {
+    spdlog::error("{}", events.error().message);
+    return 2;
+  }
+
+  VisualNavigatorOptions options;
+  options.gps_denied = args.gps_denied;
+  options.use_compass = !args.no_compass;
+  const bool yaw_is_course = YawIsGpsCourse(dir);
+  if (args.gps_denied && yaw_is_course && options.use_compass) {
+    options.use_compass = false;
+    spdlog::warn(
+        "{}: the recorded yaw equals gps_track_deg on every row: it is the GPS course, so it is "
+        "not used as a compass with --gps-denied",
+        args.directory);
+  }
+  if (args.compass_sigma_deg > 0) options.filter.compass_sigma_deg = args.compass_sigma_deg;
+  const bool gimbal = HasGimbalColumns(dir);
+  options.camera_stabilized = args.stabilized == "yes" || (args.stabilized == "auto" && gimbal);
+  options.motion.tilt_prior_sigma_deg =
+      args.tilt_sigma_deg > 0 ? args.tilt_sigma_deg : (options.camera_stabilized ? 1.0 : 3.0);
+  if (args.fx_px > 0) {
+    const RecordedFrame& first = flight.frames.front();
+    CameraIntrinsics k;
+    k.width_px =
+        first.width_px > 0 ? first.width_px : (flight.intrinsics ? flight.intrinsics->width_px : 0);
+    k.height_px = first.height_px > 0 ? first.height_px
+                                      : (flight.intrinsics ? flight.intrinsics->height_px : 0);
+    if (k.width_px <= 0 || k.height_px <= 0) {
+      // Learn the size from the first image that decodes.
+      vehicle->AdvanceTo(vehicle->FrameTime(0));
+      auto image = vehicle->Capture(CameraId::kNavigation);
+      if (image) {
+        k.width_px = image->image.width;
+        k.height_px = image->image.height;
+      }
+    }
+    k.fx_px = k.fy_px = args.fx_px;
+    k.cx_px = (k.width_px - 1) / 2.0;
+    k.cy_px = (k.height_px - 1) / 2.0;
+    options.intrinsics = k;
+  } else if (!flight.intrinsics) {
+    spdlog::error(
+        "{}: no camera intrinsics (no camera.yaml and no EXIF 35 mm focal length): pass --fx-px "
+        "(focal length in pixels of the stored images)",
+        args.directory);
+    return 2;
+  }
+  auto navigator = VisualNavigator::Create(vehicle->frame(), options);
+  if (!navigator) {
+    spdlog::error("{}", navigator.error().message);
+    return 2;
+  }
+  SetRegistrationThreads(1);  // the per-frame budget is for one core; timings mean that
+  spdlog::info("replay {} ({} frames, {}), output {}", args.directory, flight.frames.size(),
+               flight.pose_source, out.string());
+  spdlog::info("options: {}", options.Describe());
+  if (gimbal && options.camera_stabilized) {
+    spdlog::info("poses.csv has gimbal angles: camera taken as stabilised (--stabilized-camera)");
+  }
+
+  std::vector<std::string> skipped;
+  for (const std::string& name : UnlistedImages(flight)) {
+    const std::string why =
+        fmt::format("{}: in the folder but not in {} (no pose): skipped", name, flight.pose_source);
+    spdlog::warn("{}", why);
+    events->Write(0, "frame_skipped", {{"frame", name}, {"reason", why}});
+    skipped.push_back(why);
+  }
+
+  auto observers = MakeObservers();
+  std::vector<FrameRecord> records;
+  const std::size_t total = args.max_frames > 0
+                                ? std::min<std::size_t>(args.max_frames, vehicle->frame_count())
+                                : vehicle->frame_count();
+  Progress progress(total, args.quiet);
+  for (std::size_t i = 0; i < total; ++i) {
+    const MissionTime t = vehicle->FrameTime(i);
+    vehicle->AdvanceTo(t);
+    const std::string& name = flight.frames[i].filename;
+    auto image = vehicle->Capture(CameraId::kNavigation);
+    if (!image) {
+      spdlog::warn("skipped {}", image.error().message);
+      events->Write(t, "frame_skipped", {{"frame", name}, {"reason", image.error().message}});
+      skipped.push_back(image.error().message);
+      progress.Update(i + 1, name + " skipped");
+      continue;
+    }
+    auto report = navigator->ProcessFrame(*image, vehicle->GetTelemetry());
+    if (!report) {
+      spdlog::warn("skipped {}", report.error().message);
+      events->Write(t, "frame_skipped", {{"frame", name}, {"reason", report.error().message}});
+      skipped.push_back(report.error().message);
+      progress.Update(i + 1, name + " skipped");
+      continue;
+    }
+    for (auto& o : observers) o->OnFrame(*image, *report);
+    nlohmann::json fields = {{"frame", name},
+                             {"status", NavigationStatusName(report->solution.status)},
+                             {"inliers", report->registration.inliers},
+                             {"registered", report->registered},
+                             {"loop_closures", report->loop_closures},
+                             {"processing_ms", report->processing_ms}};
+    if (!report->registered && !records.empty()) {
+      fields["registration"] = report->registration.reason;
+    }
+    if (!report->notes.empty()) fields["notes"] = report->notes;
+    events->Write(t, "frame", fields);
+    FrameRecord record;
+    record.index = i;
+    record.gps_enu_m = vehicle->frame().ToEnu(flight.frames[i].position);
+    record.report = std::move(*report);
+    progress.Update(i + 1, fmt::format("{} {} {} inliers", name,
+                                       NavigationStatusName(record.report.solution.status),
+                                       record.report.registration.inliers));
+    records.push_back(std::move(record));
+  }
+  if (records.empty()) {
+    spdlog::error("{}: no frame could be used ({} skipped)", args.directory, skipped.size());
+    return 1;
+  }
+
+  // --- Figures against the recorded GPS --------------------------------------------------------
+  const std::vector<TrajectoryPoint> trajectory = navigator->Trajectory();
+  std::vector<double> error_m;
+  std::vector<double> causal_error_m;
+  std::vector<double> ms;
+  std::vector<double> ibme_ms;
+  double distance_m = 0;
+  int registered = 0;
+  int loop_closures = 0;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const FrameRecord& r = records[i];
+    error_m.push_back((trajectory[i].position_enu_m - r.gps_enu_m).head<2>().norm());
+    causal_error_m.push_back((r.report.solution.position_enu_m - r.gps_enu_m).head<2>().norm());
+    ms.push_back(r.report.processing_ms);
+    ibme_ms.push_back(r.report.ibme_ms);
+    if (i > 0) distance_m += (r.gps_enu_m - records[i - 1].gps_enu_m).head<2>().norm();
+    if (r.report.registered) ++registered;
+    loop_closures += r.report.loop_closures;
+  }
+  const auto mean = [](const std::vector<double>& v) {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+  };
+  const auto pct = [&](double e) { return distance_m > 0 ? 100.0 * e / distance_m : 0.0; };
+  nlohmann::json summary = {
+      {"flight", args.directory},
+      {"gps_denied", args.gps_denied},
+      {"frames", flight.frames.size()},
+      {"frames_processed", records.size()},
+      {"frames_skipped", skipped.size()},
+      {"frames_registered", registered},
+      {"consecutive_pairs", records.size() - 1},
+      {"loop_closures", loop_closures},
+      {"median_processing_ms", Median(ms)},
+      {"median_ibme_ms", Median(ibme_ms)},
+      {"camera_stabilized", options.camera_stabilized},
+      {"compass_used", options.use_compass},
+      {"recorded_yaw_is_gps_course", yaw_is_course},
+      {"timing", "thread CPU time per frame, OpenCV on one thread"},
+  };
+  // Every recording here carries GPS per frame (it is how frames are located); in GPS-denied
+  // runs it is the reference the estimate is scored against.
+  summary["gps_error"] = {
+      {"distance_travelled_m", distance_m},
+      {"mean_m", mean(error_m)},
+      {"final_m", error_m.back()},
+      {"mean_pct_of_distance", pct(mean(error_m))},
+      {"final_pct_of_distance", pct(error_m.back())},
+      {"causal_mean_m", mean(causal_error_m)},
+      {"causal_final_m", causal_error_m.back()},
+      {"causal_mean_pct_of_distance", pct(mean(causal_error_m))},
+      {"definition",
+       "horizontal distance to the recorded GPS position per frame; smoothed = final estimate "
+       "after the last frame, causal = as known right after each frame; % of the GPS path "
+       "length"},
+  };
+  const NavigationSolution& last = records.back().report.solution;
+  summary["wind_estimate_en_mps"] = {last.wind_en_mps.x(), last.wind_en_mps.y()};
+  summary["ibme_scale_estimate"] = last.ibme_scale;
+  if (!skipped.empty()) summary["skipped"] = skipped;
+
+  for (auto& o : observers) {
+    if (auto s = o->Finish(trajectory, out, summary); !s) {
+      spdlog::error("{}: {}", o->name(), s.error().message);
+      summary["errors"].push_back(fmt::format("{}: {}", o->name(), s.error().message));
+    }
+  }
+
+  int code = 0;
+  const auto write = [&](const fs::path& path, const std::string& text) {
+    if (auto s = WriteText(path, text); !s) {
+      spdlog::error("{}", s.error().message);
+      code = 1;
+    }
+  };
+  write(out / "trajectory.csv", TrajectoryCsv(trajectory, records));
+  write(out / "summary.json", summary.dump(2) + "\n");
+  write(out / "report.html", ReportHtml(fmt::format("aeroasis replay: {}{}", folder_name,
+                                                    args.gps_denied ? " (GPS-denied)" : ""),
+                                        summary, TrackSvg(trajectory, records),
+                                        ErrorSvg(error_m, causal_error_m), records, skipped));
+  spdlog::info(
+      "{} of {} frames processed, {} registered, {} loop closures; error vs GPS mean {:.1f} m "
+      "({:.2f}% of {:.0f} m), final {:.1f} m; median {:.0f} ms/frame (IBME {:.0f} ms)",
+      records.size(), flight.frames.size(), registered, loop_closures, mean(error_m),
+      pct(mean(error_m)), distance_m, error_m.back(), Median(ms), Median(ibme_ms));
+  spdlog::info("wrote {}: trajectory.csv, summary.json, report.html, events.jsonl", out.string());
+  return code;
+}
+
+}  // namespace
+
+void RegisterReplayCommand(CLI::App& app) {
+  auto args = std::make_shared<ReplayArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "replay", "Run the onboard navigation over a recorded flight and score it against its GPS");
+  cmd->add_option("dir", args->directory, "recorded flight folder (poses.csv + images, or EXIF)")
+      ->required();
+  cmd->add_flag("--gps-denied", args->gps_denied,
+                "use GPS only for the first two frames (start position and heading)");
+  cmd->add_option("--out", args->out_dir, "output folder (default: out/replay/<folder name>)");
+  cmd->add_option("--fx-px", args->fx_px,
+                  "focal length in pixels of the stored images, overriding the recording's")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--stabilized-camera", args->stabilized,
+                  "camera on a stabilising gimbal: auto (poses.csv has gimbal angles), yes, no")
+      ->check(CLI::IsMember({"auto", "yes", "no"}))
+      ->capture_default_str();
+  cmd->add_option("--tilt-sigma-deg", args->tilt_sigma_deg,
+                  "how well pitch/roll describe the camera tilt (default 1 on a gimbal, else 3)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-compass", args->no_compass, "ignore the recorded heading");
+  cmd->add_option("--compass-sigma-deg", args->compass_sigma_deg,
+                  "how well the recorded heading stands for the camera's (default 5; Seneca's "
+                  "is the GPS course, off by the crab angle: 20)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-frames", args->max_frames, "process only the first N frames")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--quiet", args->quiet, "no progress display");
+  cmd->callback([args] { SetExitCode(RunReplay(*args)); });
+}
+
+}  // namespace aeroasis::apps

@@ -1,0 +1,247 @@
+// Image-based motion estimation on the real flights (issue 4 targets), GPS-denied: GPS only for
+// the first two frames, then the VisualNavigator (registration, IBME, filter, loop closures,
+// smoother) on its own. For each flight it prints
+//   - the mean and final horizontal position error against the recorded GPS, in metres and as
+//     a percentage of the distance travelled (the GPS path length): target mean <= 2 %;
+//   - the share of consecutive pairs that overlap (by the GPS positions and the footprint, see
+//     below) that were registered and used: target >= 95 %;
+//   - the median IBME time per frame (keypoints, registration, motion estimation; thread CPU
+//     time with OpenCV held to one thread): target <= 50 ms for a 1000x750 frame.
+//
+// Usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps]
+//                        [--min-overlap F] [--data DIR]
+//
+// "Overlapping": 1 - d / S >= min_overlap (default 0.2), with d the GPS distance between the two
+// frames and S the shorter side of the ground footprint at the lower of the two heights above
+// ground (the altimeter's, or the height the navigator carried when the flight has none): a
+// conservative linear overlap, as if the motion were along the footprint's short side.
+//
+// Intrinsics: the recordings carry none usable (Seneca and Caliterra have no EXIF 35 mm focal
+// length; Brighton's 20 mm equivalent is rounded), so each flight uses its README's nominal
+// focal length, as `aeroasis replay --fx-px` would.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/pose.hpp"
+#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/vehicle/replay_vehicle.hpp"
+
+namespace {
+
+using namespace aeroasis;  // NOLINT: a benchmark program
+
+struct FlightConfig {
+  const char* folder;
+  double fx_px;            // README nominal focal length at the stored width
+  bool camera_stabilized;  // gimballed camera (DJI): the airframe's pitch and roll do not tilt it
+  // Whether the recorded yaw may serve as a compass when GPS is denied. Seneca's is the GPS
+  // course over ground (its README; equal to its gps_track_deg column), which is GPS: `replay
+  // --gps-denied` detects that and drops it, and so does this benchmark. Caliterra records none.
+  bool compass;
+};
+
+constexpr FlightConfig kFlights[] = {
+    {"seneca_a", 694.0, false, false},
+    {"caliterra", 726.0, false, false},
+    {"brighton_beach", 585.0, true, true},
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct FlightResult {
+  std::string flight;
+  int frames = 0;
+  int pairs = 0;
+  int overlapping = 0;
+  int overlapping_registered = 0;
+  int registered = 0;
+  int loop_closures = 0;
+  double distance_m = 0;
+  double mean_error_m = 0;
+  double final_error_m = 0;
+  double mean_error_causal_m = 0;
+  double final_error_causal_m = 0;
+  double median_ibme_ms = 0;
+  double median_frame_ms = 0;
+};
+
+struct Args {
+  std::string only;
+  bool verbose = false;
+  bool no_compass = false;
+  bool with_gps = false;
+  double min_overlap = 0.2;
+  std::string data = AEROASIS_SHARED_DATA_DIR "/aerial";
+};
+
+std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& args) {
+  const std::string dir = args.data + "/" + config.folder;
+  auto vehicle = ReplayVehicle::Open(dir);
+  if (!vehicle) {
+    fmt::print(stderr, "{}: {}\n", config.folder, vehicle.error().message);
+    return std::nullopt;
+  }
+  const RecordedFlight& flight = vehicle->flight();
+  VisualNavigatorOptions options;
+  options.gps_denied = !args.with_gps;
+  options.use_compass = config.compass && !args.no_compass;
+  options.camera_stabilized = config.camera_stabilized;
+  options.motion.tilt_prior_sigma_deg = config.camera_stabilized ? 1.0 : 3.0;
+  CameraIntrinsics k;
+  k.width_px = flight.frames.front().width_px;
+  k.height_px = flight.frames.front().height_px;
+  k.fx_px = k.fy_px = config.fx_px;
+  k.cx_px = (k.width_px - 1) / 2.0;
+  k.cy_px = (k.height_px - 1) / 2.0;
+  options.intrinsics = k;
+  auto navigator = VisualNavigator::Create(vehicle->frame(), options);
+  if (!navigator) {
+    fmt::print(stderr, "{}: {}\n", config.folder, navigator.error().message);
+    return std::nullopt;
+  }
+
+  std::vector<FrameReport> reports;
+  std::vector<Eigen::Vector2d> gps_en;
+  for (std::size_t i = 0; i < vehicle->frame_count(); ++i) {
+    vehicle->AdvanceTo(vehicle->FrameTime(i));
+    auto image = vehicle->Capture(CameraId::kNavigation);
+    if (!image) {
+      fmt::print(stderr, "  skipped: {}\n", image.error().message);
+      continue;
+    }
+    auto report = navigator->ProcessFrame(*image, vehicle->GetTelemetry());
+    if (!report) {
+      fmt::print(stderr, "  skipped: {}\n", report.error().message);
+      continue;
+    }
+    reports.push_back(std::move(*report));
+    gps_en.push_back(vehicle->frame().ToEnu(flight.frames[i].position).head<2>());
+  }
+  const auto trajectory = navigator->Trajectory();
+
+  FlightResult r;
+  r.flight = config.folder;
+  r.frames = static_cast<int>(reports.size());
+  std::vector<double> ibme_ms;
+  std::vector<double> frame_ms;
+  double sum_error = 0;
+  double sum_error_causal = 0;
+  for (std::size_t i = 0; i < reports.size(); ++i) {
+    const FrameReport& rep = reports[i];
+    ibme_ms.push_back(rep.ibme_ms);
+    frame_ms.push_back(rep.processing_ms);
+    r.loop_closures += rep.loop_closures;
+    const double error = (trajectory[i].position_enu_m.head<2>() - gps_en[i]).norm();
+    const double error_causal = (rep.solution.position_enu_m.head<2>() - gps_en[i]).norm();
+    sum_error += error;
+    sum_error_causal += error_causal;
+    r.final_error_m = error;
+    r.final_error_causal_m = error_causal;
+    std::string overlap_text;
+    if (i > 0) {
+      const double d = (gps_en[i] - gps_en[i - 1]).norm();
+      r.distance_m += d;
+      ++r.pairs;
+      if (rep.registered) ++r.registered;
+      const double height = std::min(reports[i - 1].height_agl_m, rep.height_agl_m);
+      const double side = height * std::min(k.width_px / k.fx_px, k.height_px / k.fy_px);
+      const double overlap = side > 0 ? 1.0 - d / side : 1.0;
+      if (overlap >= args.min_overlap) {
+        ++r.overlapping;
+        if (rep.registered) ++r.overlapping_registered;
+      }
+      overlap_text = fmt::format("{:5.2f}", overlap);
+    }
+    if (args.verbose) {
+      fmt::print(
+          "  {:>3} {:14} {:8} inl {:4} ovl {:5} err {:6.1f} m (causal {:6.1f}) h {:5.1f} "
+          "hdg {:6.1f} ibme {:5.1f} ms lc {} k {:.3f} w {:4.1f},{:4.1f} {}{}\n",
+          i, rep.frame_name, NavigationStatusName(trajectory[i].status), rep.registration.inliers,
+          overlap_text, error, error_causal, rep.height_agl_m, trajectory[i].heading_deg,
+          rep.ibme_ms, rep.loop_closures, rep.solution.ibme_scale, rep.solution.wind_en_mps.x(),
+          rep.solution.wind_en_mps.y(), rep.registered || i == 0 ? "" : rep.registration.reason,
+          rep.notes.empty() ? "" : " | " + rep.notes.front());
+    }
+  }
+  if (r.frames > 0) {
+    r.mean_error_m = sum_error / r.frames;
+    r.mean_error_causal_m = sum_error_causal / r.frames;
+  }
+  r.median_ibme_ms = Median(ibme_ms);
+  r.median_frame_ms = Median(frame_ms);
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--flight" && i + 1 < argc) {
+      args.only = argv[++i];
+    } else if (a == "--verbose") {
+      args.verbose = true;
+    } else if (a == "--no-compass") {
+      args.no_compass = true;
+    } else if (a == "--with-gps") {
+      args.with_gps = true;
+    } else if (a == "--min-overlap" && i + 1 < argc) {
+      args.min_overlap = std::atof(argv[++i]);
+    } else if (a == "--data" && i + 1 < argc) {
+      args.data = argv[++i];
+    } else {
+      fmt::print(stderr,
+                 "usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps] "
+                 "[--min-overlap F] [--data DIR]\n");
+      return 2;
+    }
+  }
+  SetRegistrationThreads(1);
+  fmt::print("IBME benchmark: {} (GPS for the first two frames only: {}), compass {}\n", args.data,
+             args.with_gps ? "no, GPS throughout" : "yes",
+             args.no_compass ? "off" : "where the recorded heading is not GPS (Brighton Beach)");
+  std::vector<FlightResult> results;
+  for (const FlightConfig& config : kFlights) {
+    if (!args.only.empty() && args.only != config.folder) continue;
+    if (args.verbose) fmt::print("{}:\n", config.folder);
+    if (auto r = RunFlight(config, args)) results.push_back(*r);
+  }
+  fmt::print("\n{:15} {:>6} {:>9} {:>10} {:>11} {:>9} {:>11} {:>9} {:>11} {:>8} {:>8} {:>4}\n",
+             "flight", "frames", "dist m", "mean err m", "mean % dist", "final m", "final %",
+             "causal %", "registered", "IBME ms", "frame ms", "lc");
+  for (const FlightResult& r : results) {
+    fmt::print(
+        "{:15} {:>6} {:>9.1f} {:>10.2f} {:>10.2f}% {:>9.2f} {:>10.2f}% {:>8.2f}% {:>4}/{:<2} "
+        "{:>3.0f}% {:>8.1f} {:>8.1f} {:>4}\n",
+        r.flight, r.frames, r.distance_m, r.mean_error_m, 100 * r.mean_error_m / r.distance_m,
+        r.final_error_m, 100 * r.final_error_m / r.distance_m,
+        100 * r.mean_error_causal_m / r.distance_m, r.overlapping_registered, r.overlapping,
+        r.overlapping > 0 ? 100.0 * r.overlapping_registered / r.overlapping : 0.0,
+        r.median_ibme_ms, r.median_frame_ms, r.loop_closures);
+  }
+  std::vector<double> pct;
+  std::vector<double> reg;
+  std::vector<double> ms;
+  for (const FlightResult& r : results) {
+    pct.push_back(100 * r.mean_error_m / r.distance_m);
+    reg.push_back(r.overlapping > 0 ? 100.0 * r.overlapping_registered / r.overlapping : 0.0);
+    ms.push_back(r.median_ibme_ms);
+  }
+  fmt::print(
+      "\nmedians over flights: mean error {:.2f}% of distance (target <= 2%), overlapping pairs "
+      "registered {:.0f}% (target >= 95%), IBME {:.1f} ms/frame (target <= 50 ms)\n",
+      Median(pct), Median(reg), Median(ms));
+  return 0;
+}

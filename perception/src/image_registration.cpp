@@ -1,0 +1,703 @@
+#include "aeroasis/perception/image_registration.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/flann.hpp>
+#include <opencv2/imgproc.hpp>
+#include <utility>
+
+namespace aeroasis {
+
+const char* KeypointMethodName(KeypointMethod method) {
+  switch (method) {
+    case KeypointMethod::kOrb:
+      return "orb";
+    case KeypointMethod::kSift:
+      return "sift";
+    case KeypointMethod::kOrbThenSift:
+      return "orb-then-sift";
+    case KeypointMethod::kAffineSift:
+      return "affine-sift";
+  }
+  return "unknown";
+}
+
+const char* RegistrationStatusName(RegistrationStatus status) {
+  switch (status) {
+    case RegistrationStatus::kAccepted:
+      return "accepted";
+    case RegistrationStatus::kTooFewKeypoints:
+      return "too-few-keypoints";
+    case RegistrationStatus::kTooFewMatches:
+      return "too-few-matches";
+    case RegistrationStatus::kNoHomography:
+      return "no-homography";
+    case RegistrationStatus::kTooFewInliers:
+      return "too-few-inliers";
+    case RegistrationStatus::kLowInlierRatio:
+      return "low-inlier-ratio";
+    case RegistrationStatus::kHighResidual:
+      return "high-residual";
+    case RegistrationStatus::kClusteredInliers:
+      return "clustered-inliers";
+    case RegistrationStatus::kImplausibleHomography:
+      return "implausible-homography";
+  }
+  return "unknown";
+}
+
+Status RegistrationOptions::Validate() const {
+  const auto bad = [](const char* field, const std::string& expected, double got) {
+    return Fail(fmt::format("registration options: {}: expected {}, got {}", field, expected, got));
+  };
+  if (max_side_px < 64 || max_side_px > 8192) return bad("max_side_px", "[64, 8192]", max_side_px);
+  if (!(clahe_clip_limit >= 0 && clahe_clip_limit <= 40)) {
+    return bad("clahe_clip_limit", "[0, 40]", clahe_clip_limit);
+  }
+  if (clahe_tiles < 1 || clahe_tiles > 64) return bad("clahe_tiles", "[1, 64]", clahe_tiles);
+  if (max_orb_keypoints < 10 || max_orb_keypoints > 100000) {
+    return bad("max_orb_keypoints", "[10, 100000]", max_orb_keypoints);
+  }
+  if (max_sift_keypoints < 10 || max_sift_keypoints > 100000) {
+    return bad("max_sift_keypoints", "[10, 100000]", max_sift_keypoints);
+  }
+  if (!(sift_contrast_threshold > 0 && sift_contrast_threshold < 1)) {
+    return bad("sift_contrast_threshold", "(0, 1)", sift_contrast_threshold);
+  }
+  if (!(orb_scale > 0.1 && orb_scale <= 1)) return bad("orb_scale", "(0.1, 1]", orb_scale);
+  if (!(coarse_sift_scale == 0 || (coarse_sift_scale > 0.1 && coarse_sift_scale < 1))) {
+    return bad("coarse_sift_scale", "0 or (0.1, 1)", coarse_sift_scale);
+  }
+  if (affine_tilts < 0 || affine_tilts > 6) return bad("affine_tilts", "[0, 6]", affine_tilts);
+  if (!(ratio_test > 0 && ratio_test <= 1)) return bad("ratio_test", "(0, 1]", ratio_test);
+  if (!(ransac_threshold_px > 0 && ransac_threshold_px <= 100)) {
+    return bad("ransac_threshold_px", "(0, 100]", ransac_threshold_px);
+  }
+  if (max_ransac_iterations < 10 || max_ransac_iterations > 1000000) {
+    return bad("max_ransac_iterations", "[10, 1000000]", max_ransac_iterations);
+  }
+  if (!(ransac_confidence > 0.5 && ransac_confidence < 1)) {
+    return bad("ransac_confidence", "(0.5, 1)", ransac_confidence);
+  }
+  if (min_matches < 4) return bad("min_matches", ">= 4 (a homography needs 4)", min_matches);
+  if (min_inliers < 4) return bad("min_inliers", ">= 4 (a homography needs 4)", min_inliers);
+  if (!(min_inlier_ratio >= 0 && min_inlier_ratio <= 1)) {
+    return bad("min_inlier_ratio", "[0, 1]", min_inlier_ratio);
+  }
+  if (!(max_rms_px > 0)) return bad("max_rms_px", "> 0", max_rms_px);
+  if (!(min_inlier_spread >= 0 && min_inlier_spread < 1)) {
+    return bad("min_inlier_spread", "[0, 1)", min_inlier_spread);
+  }
+  if (!(min_scale > 0 && min_scale <= 1)) return bad("min_scale", "(0, 1]", min_scale);
+  if (!(max_scale >= 1)) return bad("max_scale", ">= 1", max_scale);
+  if (!(max_anisotropy >= 1)) return bad("max_anisotropy", ">= 1", max_anisotropy);
+  if (!(max_scale_variation >= 1)) return bad("max_scale_variation", ">= 1", max_scale_variation);
+  return Ok();
+}
+
+std::string RegistrationOptions::Describe() const {
+  return fmt::format(
+      "method={} max_side_px={} clahe_clip_limit={} clahe_tiles={} orb_scale={} "
+      "max_orb_keypoints={} max_sift_keypoints={} sift_contrast_threshold={} "
+      "coarse_sift_scale={} full_sift_fallback={} affine_tilts={} "
+      "ratio_test={} "
+      "ransac_threshold_px={} max_ransac_iterations={} ransac_confidence={} min_matches={} "
+      "min_inliers={} min_inlier_ratio={} max_rms_px={} min_inlier_spread={} min_scale={} "
+      "max_scale={} max_anisotropy={} max_scale_variation={}",
+      KeypointMethodName(method), max_side_px, clahe_clip_limit, clahe_tiles, orb_scale,
+      max_orb_keypoints, max_sift_keypoints, sift_contrast_threshold, coarse_sift_scale,
+      full_sift_fallback, affine_tilts, ratio_test, ransac_threshold_px, max_ransac_iterations,
+      ransac_confidence, min_matches, min_inliers, min_inlier_ratio, max_rms_px, min_inlier_spread,
+      min_scale, max_scale, max_anisotropy, max_scale_variation);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Keypoints
+
+namespace {
+
+// One kind of keypoints of a frame: positions in full-resolution pixels and their descriptors.
+struct KeypointSet {
+  bool extracted = false;
+  std::vector<cv::Point2f> points;
+  cv::Mat descriptors;  // one row per point; CV_8U (binary, ORB) or CV_32F (SIFT)
+};
+
+enum class Kind { kOrb = 0, kSift = 1, kCoarseSift = 2, kAffineSift = 3 };
+constexpr int kKinds = 4;
+
+const char* KindName(Kind kind) {
+  switch (kind) {
+    case Kind::kOrb:
+      return "orb";
+    case Kind::kSift:
+      return "sift";
+    case Kind::kCoarseSift:
+      return "coarse-sift";
+    case Kind::kAffineSift:
+      return "affine-sift";
+  }
+  return "unknown";
+}
+
+KeypointMethod MethodOf(Kind kind) {
+  switch (kind) {
+    case Kind::kOrb:
+      return KeypointMethod::kOrb;
+    case Kind::kSift:
+    case Kind::kCoarseSift:
+      return KeypointMethod::kSift;
+    case Kind::kAffineSift:
+      return KeypointMethod::kAffineSift;
+  }
+  return KeypointMethod::kOrb;
+}
+
+// The kinds a method tries, in order.
+std::vector<Kind> KindsOf(KeypointMethod method, double coarse_scale, bool full_sift) {
+  switch (method) {
+    case KeypointMethod::kOrb:
+      return {Kind::kOrb};
+    case KeypointMethod::kSift:
+      return {Kind::kSift};
+    case KeypointMethod::kOrbThenSift:
+      // The coarse copy first: it costs about half as much (SIFT's first octave doubles its
+      // input) and registers what full-size SIFT does on all but the faintest fields.
+      if (coarse_scale > 0 && full_sift) return {Kind::kOrb, Kind::kCoarseSift, Kind::kSift};
+      if (coarse_scale > 0) return {Kind::kOrb, Kind::kCoarseSift};
+      return {Kind::kOrb, Kind::kSift};
+    case KeypointMethod::kAffineSift:
+      return {Kind::kAffineSift};
+  }
+  return {Kind::kSift};
+}
+
+}  // namespace
+
+struct FrameKeypoints::Impl {
+  int width = 0;
+  int height = 0;
+  double scale = 1;  // shrunk = full * scale
+  cv::Mat shrunk;    // equalised 8-bit grey frame keypoints are found on; released once unneeded
+  KeypointSet sets[kKinds];
+};
+
+FrameKeypoints::FrameKeypoints() : impl_(std::make_unique<Impl>()) {}
+FrameKeypoints::~FrameKeypoints() = default;
+FrameKeypoints::FrameKeypoints(FrameKeypoints&&) noexcept = default;
+FrameKeypoints& FrameKeypoints::operator=(FrameKeypoints&&) noexcept = default;
+int FrameKeypoints::width_px() const { return impl_->width; }
+int FrameKeypoints::height_px() const { return impl_->height; }
+int FrameKeypoints::orb_count() const {
+  return static_cast<int>(impl_->sets[static_cast<int>(Kind::kOrb)].points.size());
+}
+int FrameKeypoints::sift_count() const {
+  return static_cast<int>(impl_->sets[static_cast<int>(Kind::kSift)].points.size());
+}
+std::size_t FrameKeypoints::memory_bytes() const {
+  std::size_t bytes = impl_->shrunk.total() * impl_->shrunk.elemSize();
+  for (const KeypointSet& set : impl_->sets) {
+    bytes += set.points.size() * sizeof(cv::Point2f) +
+             set.descriptors.total() * set.descriptors.elemSize();
+  }
+  return bytes;
+}
+
+struct RegistrationAccess {
+  static FrameKeypoints::Impl& Of(const FrameKeypoints& f) { return *f.impl_; }
+};
+
+namespace {
+
+// Extracts one kind of keypoints on the shrunk frame, storing positions in full-resolution pixels.
+void Extract(FrameKeypoints::Impl& f, Kind kind, const RegistrationOptions& options) {
+  KeypointSet& set = f.sets[static_cast<int>(kind)];
+  if (set.extracted) return;
+  assert(!f.shrunk.empty());
+  cv::Ptr<cv::Feature2D> detector;
+  switch (kind) {
+    case Kind::kOrb:
+      // A low FAST threshold keeps corners on faint field texture; the Harris score then keeps
+      // the strongest max_orb_keypoints of them.
+      detector = cv::ORB::create(options.max_orb_keypoints, 1.2F, 8, 31, 0, 2,
+                                 cv::ORB::HARRIS_SCORE, 31, 10);
+      break;
+    case Kind::kSift:
+    case Kind::kCoarseSift:
+      detector = cv::SIFT::create(options.max_sift_keypoints, 3, options.sift_contrast_threshold);
+      break;
+    case Kind::kAffineSift:
+      detector = cv::AffineFeature::create(
+          cv::SIFT::create(options.max_sift_keypoints, 3, options.sift_contrast_threshold),
+          options.affine_tilts, 0);
+      break;
+  }
+  std::vector<cv::KeyPoint> keypoints;
+  double scale = f.scale;
+  const double relative = kind == Kind::kOrb          ? options.orb_scale
+                          : kind == Kind::kCoarseSift ? options.coarse_sift_scale
+                                                      : 1.0;
+  if (relative < 1.0) {
+    cv::Mat smaller;
+    cv::resize(f.shrunk, smaller, cv::Size(), relative, relative, cv::INTER_AREA);
+    scale = f.scale * static_cast<double>(smaller.cols) / f.shrunk.cols;
+    detector->detectAndCompute(smaller, cv::noArray(), keypoints, set.descriptors);
+  } else {
+    detector->detectAndCompute(f.shrunk, cv::noArray(), keypoints, set.descriptors);
+  }
+  set.points.reserve(keypoints.size());
+  // Pixel centres: a shrunk pixel i covers full-resolution [i/s - 0.5, (i+1)/s - 0.5).
+  const double inv = 1.0 / scale;
+  for (const cv::KeyPoint& k : keypoints) {
+    set.points.emplace_back(static_cast<float>((k.pt.x + 0.5) * inv - 0.5),
+                            static_cast<float>((k.pt.y + 0.5) * inv - 0.5));
+  }
+  set.extracted = true;
+}
+
+// Whether the shrunk frame may still be needed for a kind not yet extracted. A frame may later be
+// registered with options other than those of this call (a loop closure's cheaper ones, then a
+// full attempt), so it is kept until every kind the tiered method can use has been extracted;
+// at 800 px that is under half a megabyte a frame, released with the frame.
+bool MayNeedShrunk(const FrameKeypoints::Impl& f, const RegistrationOptions& options) {
+  const KeypointMethod widest = options.method == KeypointMethod::kAffineSift
+                                    ? KeypointMethod::kAffineSift
+                                    : KeypointMethod::kOrbThenSift;
+  for (Kind kind : KindsOf(widest, options.coarse_sift_scale, true)) {
+    if (!f.sets[static_cast<int>(kind)].extracted) return true;
+  }
+  return false;
+}
+
+Eigen::Matrix3d ToEigen(const cv::Mat& m) {
+  Eigen::Matrix3d e;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) e(r, c) = m.at<double>(r, c);
+  return e;
+}
+
+}  // namespace
+
+void SetRegistrationThreads(int threads) { cv::setNumThreads(std::max(1, threads)); }
+
+Eigen::Vector2d ApplyHomography(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
+  const Eigen::Vector3d q = h * p.homogeneous();
+  return q.hnormalized();
+}
+
+Result<FrameKeypoints> ExtractKeypoints(const Image& image, const RegistrationOptions& options,
+                                        const std::string& name) {
+  if (auto valid = options.Validate(); !valid) return tl::unexpected(valid.error());
+  if (image.width < 16 || image.height < 16 || (image.channels != 1 && image.channels != 3) ||
+      image.pixels.size() !=
+          static_cast<std::size_t>(image.width) * image.height * image.channels) {
+    return Fail(
+        fmt::format("{}: expected an 8-bit 1- or 3-channel image of at least 16x16 pixels with "
+                    "width*height*channels bytes, got {}x{}x{} with {} bytes",
+                    name, image.width, image.height, image.channels, image.pixels.size()));
+  }
+  FrameKeypoints frame;
+  FrameKeypoints::Impl& f = RegistrationAccess::Of(frame);
+  f.width = image.width;
+  f.height = image.height;
+  // cv::Mat only reads through this pointer; the Image keeps ownership.
+  const cv::Mat wrapped(image.height, image.width, image.channels == 1 ? CV_8UC1 : CV_8UC3,
+                        const_cast<std::uint8_t*>(image.pixels.data()));
+  cv::Mat grey;
+  if (image.channels == 3) {
+    cv::cvtColor(wrapped, grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = wrapped;
+  }
+  const int longer = std::max(image.width, image.height);
+  if (longer > options.max_side_px) {
+    f.scale = static_cast<double>(options.max_side_px) / longer;
+    cv::resize(grey, f.shrunk, cv::Size(), f.scale, f.scale, cv::INTER_AREA);
+    // The achieved size is rounded; the scale that maps pixel centres must match it.
+    f.scale = static_cast<double>(f.shrunk.cols) / image.width;
+  } else {
+    f.shrunk = grey.clone();
+  }
+  if (options.clahe_clip_limit > 0) {
+    const auto clahe = cv::createCLAHE(options.clahe_clip_limit,
+                                       cv::Size(options.clahe_tiles, options.clahe_tiles));
+    clahe->apply(f.shrunk, f.shrunk);
+  }
+  Extract(f, KindsOf(options.method, options.coarse_sift_scale, true).front(), options);
+  if (!MayNeedShrunk(f, options)) f.shrunk.release();
+  return frame;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Matching, estimation and the gate
+
+namespace {
+
+struct Matches {
+  std::vector<cv::Point2f> a;
+  std::vector<cv::Point2f> b;
+};
+
+// The two nearest neighbours of each query among the train descriptors (Hamming distance).
+struct TwoNearest {
+  int best = -1;
+  int best_distance = 1 << 30;
+  int second_distance = 1 << 30;
+};
+
+// Brute force over 256-bit ORB descriptors, four 64-bit words each. Written out because
+// Debian's OpenCV is built for the baseline x86-64 ISA, whose software popcount makes its
+// BFMatcher take ~50 ms for 2000 x 2000 descriptors; with the POPCNT instruction this loop takes
+// under 10. The same source is compiled twice: with POPCNT enabled, and portable.
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define AEROASIS_HAVE_POPCNT_DISPATCH 1
+__attribute__((target("popcnt")))
+#endif
+void HammingTwoNearestPopcnt(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
+                             TwoNearest* out) {
+  for (int i = 0; i < nq; ++i) {
+    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
+    TwoNearest r;
+    for (int j = 0; j < nt; ++j) {
+      const std::uint64_t* t = train + 4 * static_cast<std::ptrdiff_t>(j);
+      const int d = __builtin_popcountll(q[0] ^ t[0]) + __builtin_popcountll(q[1] ^ t[1]) +
+                    __builtin_popcountll(q[2] ^ t[2]) + __builtin_popcountll(q[3] ^ t[3]);
+      if (d < r.second_distance) {
+        if (d < r.best_distance) {
+          r.second_distance = r.best_distance;
+          r.best_distance = d;
+          r.best = j;
+        } else {
+          r.second_distance = d;
+        }
+      }
+    }
+    out[i] = r;
+  }
+}
+
+void HammingTwoNearestPortable(const std::uint64_t* query, int nq, const std::uint64_t* train,
+                               int nt, TwoNearest* out) {
+  for (int i = 0; i < nq; ++i) {
+    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
+    TwoNearest r;
+    for (int j = 0; j < nt; ++j) {
+      const std::uint64_t* t = train + 4 * static_cast<std::ptrdiff_t>(j);
+      const int d = __builtin_popcountll(q[0] ^ t[0]) + __builtin_popcountll(q[1] ^ t[1]) +
+                    __builtin_popcountll(q[2] ^ t[2]) + __builtin_popcountll(q[3] ^ t[3]);
+      if (d < r.second_distance) {
+        if (d < r.best_distance) {
+          r.second_distance = r.best_distance;
+          r.best_distance = d;
+          r.best = j;
+        } else {
+          r.second_distance = d;
+        }
+      }
+    }
+    out[i] = r;
+  }
+}
+
+// Descriptor rows as packed 64-bit words (ORB's 32 bytes per row).
+std::vector<std::uint64_t> PackBinary(const cv::Mat& d) {
+  assert(d.type() == CV_8U && d.cols == 32);
+  std::vector<std::uint64_t> words(static_cast<std::size_t>(d.rows) * 4);
+  for (int r = 0; r < d.rows; ++r) {
+    std::memcpy(words.data() + 4 * static_cast<std::size_t>(r), d.ptr<std::uint8_t>(r), 32);
+  }
+  return words;
+}
+
+// Nearest neighbours a -> b with Lowe's ratio test, each point of b used at most once (the
+// closest claim wins): a many-to-one match would count one piece of evidence several times.
+Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio) {
+  Matches out;
+  if (a.descriptors.rows < 2 || b.descriptors.rows < 2) return out;
+  std::vector<TwoNearest> nearest(static_cast<std::size_t>(a.descriptors.rows));
+  if (a.descriptors.type() == CV_8U && a.descriptors.cols == 32) {
+    const std::vector<std::uint64_t> qa = PackBinary(a.descriptors);
+    const std::vector<std::uint64_t> tb = PackBinary(b.descriptors);
+#ifdef AEROASIS_HAVE_POPCNT_DISPATCH
+    if (__builtin_cpu_supports("popcnt")) {
+      HammingTwoNearestPopcnt(qa.data(), a.descriptors.rows, tb.data(), b.descriptors.rows,
+                              nearest.data());
+    } else {
+      HammingTwoNearestPortable(qa.data(), a.descriptors.rows, tb.data(), b.descriptors.rows,
+                                nearest.data());
+    }
+#else
+    HammingTwoNearestPortable(qa.data(), a.descriptors.rows, tb.data(), b.descriptors.rows,
+                              nearest.data());
+#endif
+  } else {
+    // Randomised k-d trees: approximate, an order of magnitude faster than brute force on 128-D
+    // SIFT descriptors; the ratio test discards the ambiguous cases the approximation affects.
+    std::vector<std::vector<cv::DMatch>> knn;
+    // FLANN draws its random trees from std::rand: seeding it here makes every registration
+    // depend on its two frames only, not on what the process registered before (a replay of one
+    // flight then gives the same figures alone or inside the benchmark).
+    std::srand(0x5eed);
+    cv::FlannBasedMatcher matcher(cv::makePtr<cv::flann::KDTreeIndexParams>(4),
+                                  cv::makePtr<cv::flann::SearchParams>(48));
+    matcher.knnMatch(a.descriptors, b.descriptors, knn, 2);
+    for (std::size_t i = 0; i < knn.size() && i < nearest.size(); ++i) {
+      if (knn[i].size() < 2) continue;
+      // Distances are compared as a ratio only, so float-to-int scaling is harmless here.
+      nearest[i].best = knn[i][0].trainIdx;
+      nearest[i].best_distance = static_cast<int>(knn[i][0].distance * 1024.0F);
+      nearest[i].second_distance = static_cast<int>(knn[i][1].distance * 1024.0F);
+    }
+  }
+  std::vector<int> best_for_b(static_cast<std::size_t>(b.descriptors.rows), -1);
+  std::vector<int> best_distance(static_cast<std::size_t>(b.descriptors.rows), 1 << 30);
+  for (std::size_t i = 0; i < nearest.size(); ++i) {
+    const TwoNearest& n = nearest[i];
+    if (n.best < 0 || !(n.best_distance < ratio * n.second_distance)) continue;
+    const auto j = static_cast<std::size_t>(n.best);
+    if (n.best_distance < best_distance[j]) {
+      best_distance[j] = n.best_distance;
+      best_for_b[j] = static_cast<int>(i);
+    }
+  }
+  for (std::size_t j = 0; j < best_for_b.size(); ++j) {
+    if (best_for_b[j] < 0) continue;
+    out.a.push_back(a.points[static_cast<std::size_t>(best_for_b[j])]);
+    out.b.push_back(b.points[j]);
+  }
+  return out;
+}
+
+// Jacobian of x -> H x at p (pixels).
+Eigen::Matrix2d LocalJacobian(const Eigen::Matrix3d& h, const Eigen::Vector2d& p) {
+  const Eigen::Vector3d q = h * p.homogeneous();
+  const double w = q.z();
+  Eigen::Matrix2d j;
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 2; ++c) j(r, c) = (h(r, c) * w - q(r) * h(2, c)) / (w * w);
+  }
+  return j;
+}
+
+// Fills the gate's geometric measures of a homography and returns what is implausible, if any.
+std::string CheckPlausibility(Registration& r, int width, int height,
+                              const RegistrationOptions& options) {
+  Eigen::Matrix3d& h = r.homography_b_from_a;
+  const Eigen::Vector2d centre((width - 1) / 2.0, (height - 1) / 2.0);
+  // Fix the projective sign so that the centre maps with a positive denominator.
+  if ((h * centre.homogeneous()).z() < 0) h = -h;
+  const std::array<Eigen::Vector2d, 4> corners = {
+      Eigen::Vector2d(0, 0), Eigen::Vector2d(width - 1, 0), Eigen::Vector2d(0, height - 1),
+      Eigen::Vector2d(width - 1, height - 1)};
+  for (const auto& c : corners) {
+    if ((h * c.homogeneous()).z() <= 0) {
+      return "the homography's horizon crosses the first image (a corner maps behind the camera)";
+    }
+  }
+  const Eigen::Matrix2d j = LocalJacobian(h, centre);
+  const double det = j.determinant();
+  Eigen::JacobiSVD<Eigen::Matrix2d> svd(j);
+  const Eigen::Vector2d sv = svd.singularValues();
+  r.scale = std::sqrt(std::abs(det));
+  r.anisotropy = sv(1) > 0 ? sv(0) / sv(1) : std::numeric_limits<double>::infinity();
+  r.rotation_deg =
+      std::atan2(j(1, 0) - j(0, 1), j(0, 0) + j(1, 1)) * 180.0 / 3.14159265358979323846;
+  double lo = r.scale;
+  double hi = r.scale;
+  for (const auto& c : corners) {
+    const double s = std::sqrt(std::abs(LocalJacobian(h, c).determinant()));
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  r.scale_variation = lo > 0 ? hi / lo : std::numeric_limits<double>::infinity();
+  if (det <= 0) return fmt::format("mirrored or degenerate map (local determinant {:.3g})", det);
+  if (r.scale < options.min_scale || r.scale > options.max_scale) {
+    return fmt::format("scale {:.3f} outside [{}, {}]", r.scale, options.min_scale,
+                       options.max_scale);
+  }
+  if (r.anisotropy > options.max_anisotropy) {
+    return fmt::format("anisotropy (shear) {:.3f} > {}", r.anisotropy, options.max_anisotropy);
+  }
+  if (r.scale_variation > options.max_scale_variation) {
+    return fmt::format("perspective: local scale varies {:.3f}x across the image > {}",
+                       r.scale_variation, options.max_scale_variation);
+  }
+  return {};
+}
+
+// Transfer errors of all matches under h, full-resolution pixels.
+std::vector<double> TransferErrors(const Eigen::Matrix3d& h, const Matches& m) {
+  std::vector<double> e(m.a.size());
+  for (std::size_t i = 0; i < m.a.size(); ++i) {
+    const Eigen::Vector2d pa(m.a[i].x, m.a[i].y);
+    const Eigen::Vector2d pb(m.b[i].x, m.b[i].y);
+    const Eigen::Vector3d q = h * pa.homogeneous();
+    e[i] = q.z() > 0 ? (q.hnormalized() - pb).norm() : std::numeric_limits<double>::infinity();
+  }
+  return e;
+}
+
+// One registration attempt with one keypoint kind.
+Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kind, int width,
+                          int height, const RegistrationOptions& options) {
+  Registration r;
+  r.method_used = MethodOf(kind);
+  const auto reject = [&](RegistrationStatus status, std::string why) {
+    r.status = status;
+    r.reason = fmt::format("{}: {}", KindName(kind), why);
+    return r;
+  };
+  const int na = static_cast<int>(ka.points.size());
+  const int nb = static_cast<int>(kb.points.size());
+  if (std::min(na, nb) < options.min_matches) {
+    return reject(
+        RegistrationStatus::kTooFewKeypoints,
+        fmt::format("too few keypoints ({} and {}, need {})", na, nb, options.min_matches));
+  }
+  const Matches m = MatchKeypoints(ka, kb, options.ratio_test);
+  r.matches = static_cast<int>(m.a.size());
+  if (r.matches < options.min_matches) {
+    return reject(RegistrationStatus::kTooFewMatches,
+                  fmt::format("too few matches after the ratio test ({} < {})", r.matches,
+                              options.min_matches));
+  }
+  cv::Mat mask;
+  const cv::Mat h_cv =
+      cv::findHomography(m.a, m.b, cv::USAC_MAGSAC, options.ransac_threshold_px, mask,
+                         options.max_ransac_iterations, options.ransac_confidence);
+  if (h_cv.empty()) {
+    return reject(
+        RegistrationStatus::kNoHomography,
+        fmt::format("the robust estimator found no homography from {} matches", r.matches));
+  }
+  Eigen::Matrix3d h = ToEigen(h_cv);
+  // Refinement: least squares (with OpenCV's Levenberg-Marquardt polish) on the inliers, then
+  // the inliers again under the refined model. MAGSAC's model is fitted to a minimal sample
+  // weighted by its own inlier scores; the polish takes the corner error on the graffiti pair
+  // from a few pixels to about one.
+  std::vector<double> errors = TransferErrors(h, m);
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<cv::Point2f> ia;
+    std::vector<cv::Point2f> ib;
+    for (std::size_t i = 0; i < errors.size(); ++i) {
+      if (errors[i] <= options.ransac_threshold_px) {
+        ia.push_back(m.a[i]);
+        ib.push_back(m.b[i]);
+      }
+    }
+    if (static_cast<int>(ia.size()) < 8) break;
+    const cv::Mat refined = cv::findHomography(ia, ib, 0);
+    if (refined.empty()) break;
+    const Eigen::Matrix3d candidate = ToEigen(refined);
+    const std::vector<double> candidate_errors = TransferErrors(candidate, m);
+    const auto count = [&](const std::vector<double>& e) {
+      return std::count_if(e.begin(), e.end(),
+                           [&](double x) { return x <= options.ransac_threshold_px; });
+    };
+    // Keep the refinement only when it does not lose support (a bad least-squares step on a
+    // nearly degenerate set can).
+    if (count(candidate_errors) < count(errors)) break;
+    h = candidate;
+    errors = candidate_errors;
+  }
+  h /= h(2, 2) != 0 ? h(2, 2) : 1.0;
+  r.homography_b_from_a = h;
+
+  double sum_sq = 0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    if (errors[i] > options.ransac_threshold_px) continue;
+    r.points_a.emplace_back(m.a[i].x, m.a[i].y);
+    r.points_b.emplace_back(m.b[i].x, m.b[i].y);
+    sum_sq += errors[i] * errors[i];
+    mean += r.points_a.back();
+  }
+  r.inliers = static_cast<int>(r.points_a.size());
+  r.inlier_ratio = static_cast<double>(r.inliers) / r.matches;
+  if (r.inliers > 0) {
+    r.rms_px = std::sqrt(sum_sq / r.inliers);
+    mean /= r.inliers;
+    double var = 0;
+    for (const auto& p : r.points_a) var += (p - mean).squaredNorm();
+    r.inlier_spread = std::sqrt(var / r.inliers) / std::hypot(static_cast<double>(width), height);
+  }
+  const std::string implausible = CheckPlausibility(r, width, height, options);
+
+  if (r.inliers < options.min_inliers) {
+    return reject(RegistrationStatus::kTooFewInliers,
+                  fmt::format("too few inliers ({} < {}, of {} matches)", r.inliers,
+                              options.min_inliers, r.matches));
+  }
+  if (r.inlier_ratio < options.min_inlier_ratio) {
+    return reject(RegistrationStatus::kLowInlierRatio,
+                  fmt::format("inlier ratio {:.2f} < {} ({} of {} matches)", r.inlier_ratio,
+                              options.min_inlier_ratio, r.inliers, r.matches));
+  }
+  if (r.rms_px > options.max_rms_px) {
+    return reject(RegistrationStatus::kHighResidual,
+                  fmt::format("inlier RMS {:.2f} px > {} px", r.rms_px, options.max_rms_px));
+  }
+  if (r.inlier_spread < options.min_inlier_spread) {
+    return reject(RegistrationStatus::kClusteredInliers,
+                  fmt::format("inliers clustered (spread {:.3f} of the diagonal < {})",
+                              r.inlier_spread, options.min_inlier_spread));
+  }
+  if (!implausible.empty()) return reject(RegistrationStatus::kImplausibleHomography, implausible);
+  r.status = RegistrationStatus::kAccepted;
+  r.reason.clear();
+  return r;
+}
+
+}  // namespace
+
+Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
+                            const RegistrationOptions& options) {
+  assert(options.Validate());
+  FrameKeypoints::Impl& fa = RegistrationAccess::Of(a);
+  FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
+  Registration result;
+  std::string reasons;
+  for (Kind kind : KindsOf(options.method, options.coarse_sift_scale, options.full_sift_fallback)) {
+    auto& sa = fa.sets[static_cast<int>(kind)];
+    auto& sb = fb.sets[static_cast<int>(kind)];
+    // A frame whose shrunk copy was released can no longer grow a new kind: it was made with a
+    // method that did not need it, so this pair is registered with what both frames have.
+    if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) continue;
+    Extract(fa, kind, options);
+    Extract(fb, kind, options);
+    if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
+    if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
+    result = RegisterWith(sa, sb, kind, fa.width, fa.height, options);
+    if (result.accepted()) return result;
+    reasons += (reasons.empty() ? "" : "; ") + result.reason;
+  }
+  if (reasons.empty()) {
+    result.status = RegistrationStatus::kTooFewKeypoints;
+    reasons = fmt::format("no keypoint kind of method {} is available on both frames",
+                          KeypointMethodName(options.method));
+  }
+  result.reason = reasons;
+  return result;
+}
+
+Result<Registration> RegisterImages(const Image& a, const Image& b,
+                                    const RegistrationOptions& options) {
+  auto ka = ExtractKeypoints(a, options, "first image");
+  if (!ka) return tl::unexpected(ka.error());
+  auto kb = ExtractKeypoints(b, options, "second image");
+  if (!kb) return tl::unexpected(kb.error());
+  return RegisterFrames(*ka, *kb, options);
+}
+
+}  // namespace aeroasis

@@ -1,0 +1,519 @@
+// The navigation pipeline (declared in navigation_filter.hpp): per frame, keypoints, registration
+// to the previous keyframe through the quality gate, IBME, the filter's updates, loop closures
+// against older keyframes over the same ground, and the pose-graph smoother fed back into the
+// filter.
+#include <fmt/format.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <deque>
+
+#include "aeroasis/core/pose.hpp"
+#include "aeroasis/perception/navigation_filter.hpp"
+
+namespace aeroasis {
+namespace {
+
+// CPU time of the calling thread, milliseconds: the cost of the work itself, unaffected by
+// other processes competing for the cores (the budget is "per frame on one core").
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Horizontal displacement direction, degrees clockwise from the level frame's forward axis.
+double DirectionInLevelDeg(const Eigen::Vector2d& d_level) {
+  return RadToDeg(std::atan2(-d_level.y(), d_level.x()));
+}
+
+}  // namespace
+
+Status VisualNavigatorOptions::Validate() const {
+  if (auto s = registration.Validate(); !s) return s;
+  if (auto s = motion.Validate(); !s) return s;
+  if (auto s = filter.Validate(); !s) return s;
+  if (auto s = smoother.Validate(); !s) return s;
+  if (gps_frames_when_denied < 1) {
+    return Fail(fmt::format(
+        "visual navigator options: gps_frames_when_denied: expected >= 1 (the start position), "
+        "got {}",
+        gps_frames_when_denied));
+  }
+  if (max_loop_closures_per_frame < 0 || max_loop_closures_per_frame > 20) {
+    return Fail(fmt::format(
+        "visual navigator options: max_loop_closures_per_frame: expected [0, 20], got {}",
+        max_loop_closures_per_frame));
+  }
+  if (max_loop_closures_when_coasting < 0 || max_loop_closures_when_coasting > 50) {
+    return Fail(fmt::format(
+        "visual navigator options: max_loop_closures_when_coasting: expected [0, 50], got {}",
+        max_loop_closures_when_coasting));
+  }
+  if (!(loop_closure_overlap > 0 && loop_closure_overlap <= 1.5)) {
+    return Fail(
+        fmt::format("visual navigator options: loop_closure_overlap: expected (0, 1.5], got {}",
+                    loop_closure_overlap));
+  }
+  if (!(max_keyframe_store_mb >= 1 && max_keyframe_store_mb <= 65536)) {
+    return Fail(
+        fmt::format("visual navigator options: max_keyframe_store_mb: expected [1, 65536], got {}",
+                    max_keyframe_store_mb));
+  }
+  if (!(initial_height_agl_m >= 0 && std::isfinite(initial_height_agl_m))) {
+    return Fail(fmt::format(
+        "visual navigator options: initial_height_agl_m: expected >= 0 (0: from GPS), got {}",
+        initial_height_agl_m));
+  }
+  if (intrinsics && !(intrinsics->fx_px > 0 && intrinsics->fy_px > 0 && intrinsics->width_px > 0 &&
+                      intrinsics->height_px > 0)) {
+    return Fail("visual navigator options: intrinsics: expected positive sizes and focal lengths");
+  }
+  return Ok();
+}
+
+std::string VisualNavigatorOptions::Describe() const {
+  return fmt::format(
+      "gps_denied={} gps_frames_when_denied={} camera_stabilized={} use_compass={} "
+      "intrinsics={} max_loop_closures_per_frame={} max_loop_closures_when_coasting={} "
+      "loop_closure_overlap={} loop_closure_orb_only={} loop_closure_orb_only_when_tracked={} "
+      "max_keyframe_store_mb={} initial_height_agl_m={}\n  registration: {}\n  motion: {}\n  "
+      "filter: {}\n  smoother: {}",
+      gps_denied, gps_frames_when_denied, camera_stabilized, use_compass,
+      intrinsics ? fmt::format("{}x{} fx {:.1f} fy {:.1f} cx {:.1f} cy {:.1f}",
+                               intrinsics->width_px, intrinsics->height_px, intrinsics->fx_px,
+                               intrinsics->fy_px, intrinsics->cx_px, intrinsics->cy_px)
+                 : std::string("from the frames"),
+      max_loop_closures_per_frame, max_loop_closures_when_coasting, loop_closure_overlap,
+      loop_closure_orb_only, loop_closure_orb_only_when_tracked, max_keyframe_store_mb,
+      initial_height_agl_m, registration.Describe(), motion.Describe(), filter.Describe(),
+      smoother.Describe());
+}
+
+struct VisualNavigator::Impl {
+  struct Keyframe {
+    int id = 0;  // smoother id = index of the frame among processed frames
+    FrameKeypoints keypoints;
+    ViewGeometry view;
+    double height_agl_m = 0;
+    Eigen::Matrix2d position_cov = Eigen::Matrix2d::Identity();
+  };
+
+  Impl(const LocalFrame& f, VisualNavigatorOptions o)
+      : frame(f), options(std::move(o)), filter(f, options.filter), smoother(options.smoother) {}
+
+  LocalFrame frame;
+  VisualNavigatorOptions options;
+  NavigationFilter filter;
+  TrajectorySmoother smoother;
+  SmootherSummary last_summary;
+  std::deque<Keyframe> keyframes;       // the ones still in the smoother's window
+  std::vector<TrajectoryPoint> points;  // every processed frame, by smoother id
+  std::vector<double> up_m;             // filter altitude (ENU up) per frame
+  int frames = 0;
+  bool heading_known = false;
+  std::optional<double> carried_height_m;  // for flights without an altimeter
+  int carried_frames = 0;
+  std::optional<Eigen::Vector3d> first_gps_enu;
+
+  bool GpsAllowed() const { return !options.gps_denied || frames < options.gps_frames_when_denied; }
+  Keyframe* FindKeyframe(int id) {
+    for (auto& k : keyframes)
+      if (k.id == id) return &k;
+    return nullptr;
+  }
+};
+
+VisualNavigator::VisualNavigator() = default;
+VisualNavigator::~VisualNavigator() = default;
+VisualNavigator::VisualNavigator(VisualNavigator&&) noexcept = default;
+VisualNavigator& VisualNavigator::operator=(VisualNavigator&&) noexcept = default;
+
+Result<VisualNavigator> VisualNavigator::Create(const LocalFrame& frame,
+                                                VisualNavigatorOptions options) {
+  if (auto s = options.Validate(); !s) return tl::unexpected(s.error());
+  // A receiver's velocity comes with its fix, but a recording's is differenced from the NEXT
+  // frame's position: with GPS denied after the first frames, it would let a later fix in.
+  if (options.gps_denied) options.filter.use_gps_velocity = false;
+  VisualNavigator nav;
+  nav.impl_ = std::make_unique<Impl>(frame, std::move(options));
+  return nav;
+}
+
+const NavigationFilter& VisualNavigator::filter() const { return impl_->filter; }
+const SmootherSummary& VisualNavigator::last_smoother_summary() const {
+  return impl_->last_summary;
+}
+
+void VisualNavigator::ProcessTelemetry(const Telemetry& telemetry) {
+  Impl& m = *impl_;
+  const SensorReadings& s = telemetry.sensors;
+  if (!m.filter.initialized()) {
+    if (!m.GpsAllowed() || !s.gps) return;  // nowhere to start from yet
+    m.filter.Initialize(telemetry.t, m.frame.ToEnu(s.gps->position), s.gps->horizontal_sigma_m,
+                        s.compass_heading_deg.value_or(0.0),
+                        s.compass_heading_deg ? m.options.filter.compass_sigma_deg : 180.0);
+    m.heading_known = s.compass_heading_deg.has_value() && m.options.use_compass;
+    return;
+  }
+  m.filter.Predict(telemetry.t, s.imu);
+  if (s.gps && m.GpsAllowed()) m.filter.UpdateGps(*s.gps);
+  if (s.compass_heading_deg && m.options.use_compass) {
+    if (m.filter.UpdateCompass(*s.compass_heading_deg) != UpdateOutcome::kRejected) {
+      m.heading_known = true;
+    }
+  }
+  if (s.anemometer) m.filter.UpdateAirspeed(*s.anemometer);
+  if (s.baro_altitude_m) m.filter.UpdateBaro(*s.baro_altitude_m);
+}
+
+Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
+                                                  const Telemetry& telemetry) {
+  Impl& m = *impl_;
+  const double cpu_start = ThreadCpuMs();
+  const ImageMetadata& meta = image.metadata;
+  const SensorReadings& sensors = telemetry.sensors;
+  const std::string name =
+      meta.frame_name.empty() ? fmt::format("frame {}", m.frames) : meta.frame_name;
+  FrameReport report;
+  report.frame_name = name;
+  report.t = meta.t;
+
+  // --- The frame's camera -----------------------------------------------------------------------
+  const std::optional<CameraIntrinsics> intrinsics =
+      m.options.intrinsics ? m.options.intrinsics : meta.intrinsics;
+  if (!intrinsics) {
+    return Fail(fmt::format(
+        "{}: no camera intrinsics (no camera.yaml, no EXIF 35 mm focal length, none given)", name));
+  }
+  if (intrinsics->width_px != image.image.width || intrinsics->height_px != image.image.height) {
+    return Fail(fmt::format("{}: image is {}x{} but the intrinsics are for {}x{}", name,
+                            image.image.width, image.image.height, intrinsics->width_px,
+                            intrinsics->height_px));
+  }
+  ViewGeometry view;
+  view.intrinsics = *intrinsics;
+  view.rotation_body_from_camera = meta.rotation_body_from_camera;
+  if (!m.options.camera_stabilized) {
+    if (meta.attitude) {
+      view.pitch_deg = meta.attitude->pitch_deg;
+      view.roll_deg = meta.attitude->roll_deg;
+    } else {
+      view.pitch_deg = sensors.inclinometer_pitch_deg.value_or(0.0);
+      view.roll_deg = sensors.inclinometer_roll_deg.value_or(0.0);
+    }
+  }
+  auto keypoints = ExtractKeypoints(image.image, m.options.registration, name);
+  if (!keypoints) return tl::unexpected(keypoints.error());
+  double ibme_ms = ThreadCpuMs() - cpu_start;
+
+  // A plain pair rather than an optional, for the same GCC false positive as the compass's.
+  double altimeter_m = sensors.laser_height_agl_m.value_or(meta.height_agl_m.value_or(0.0));
+  if (!std::isfinite(altimeter_m)) altimeter_m = 0;
+  const bool has_altimeter = altimeter_m > 0;  // not at or below the take-off point
+  const bool gps_allowed = m.GpsAllowed();
+  const std::optional<GpsFix> gps = gps_allowed ? sensors.gps : std::nullopt;
+  // A plain pair rather than an optional: GCC's -Wmaybe-uninitialized misreads the optional here.
+  const bool has_compass = m.options.use_compass && sensors.compass_heading_deg.has_value();
+  const double compass_deg = has_compass ? *sensors.compass_heading_deg : 0.0;
+
+  // --- First frame: start the filter
+  // --------------------------------------------------------------
+  Impl::Keyframe* previous = m.keyframes.empty() ? nullptr : &m.keyframes.back();
+  if (!m.filter.initialized()) {
+    const Eigen::Vector3d start = gps ? m.frame.ToEnu(gps->position) : Eigen::Vector3d::Zero();
+    // Without GPS the mission's origin is the start: navigation is relative to it.
+    m.filter.Initialize(meta.t, start, gps ? gps->horizontal_sigma_m : 1e-3, compass_deg,
+                        has_compass ? m.options.filter.compass_sigma_deg : 180.0);
+    m.heading_known = has_compass;
+    if (!gps) report.notes.push_back("no GPS at the first frame: navigating from the origin");
+    report.gps_used = gps.has_value();
+  } else {
+    m.filter.Predict(meta.t, sensors.imu);
+  }
+  if (gps) {
+    if (!m.first_gps_enu) m.first_gps_enu = m.frame.ToEnu(gps->position);
+    if (m.frames > 0) report.gps_used = m.filter.UpdateGps(*gps) == UpdateOutcome::kApplied;
+  }
+
+  // --- Registration to the previous keyframe and IBME
+  // ----------------------------------------------
+  double height_m = has_altimeter ? altimeter_m : m.carried_height_m.value_or(0.0);
+  if (previous) {
+    const double t0 = ThreadCpuMs();
+    report.registration = RegisterFrames(previous->keypoints, *keypoints, m.options.registration);
+    if (report.registration.accepted()) {
+      double height_a = previous->height_agl_m;
+      std::optional<double> baseline_height;
+      if (!(height_a > 0)) {
+        // No altimeter and no height carried yet: the first two GPS fixes give the baseline,
+        // the registration its size at unit height (done once, at the second frame).
+        auto unit =
+            EstimateGroundMotion(report.registration, previous->view, view, 1.0, m.options.motion);
+        if (unit && gps && m.first_gps_enu && unit->displacement_level_m.norm() > 1e-6) {
+          const double baseline_m =
+              (m.frame.ToEnu(gps->position) - *m.first_gps_enu).head<2>().norm();
+          if (baseline_m > 3.0 * gps->horizontal_sigma_m / 2.0) {
+            height_a = baseline_m / unit->displacement_level_m.norm();
+            baseline_height = height_a;
+            // The scale is as good as the baseline: two fixes' errors over its length.
+            const double sigma = std::sqrt(2.0) * gps->horizontal_sigma_m / baseline_m;
+            m.filter.SetScale(1.0, std::max(sigma, m.options.filter.initial_scale_sigma));
+            report.notes.push_back(fmt::format(
+                "no altimeter: height above ground {:.1f} m from the {:.1f} m GPS baseline",
+                height_a, baseline_m));
+          }
+        }
+        if (!(height_a > 0) && m.options.initial_height_agl_m > 0) {
+          height_a = m.options.initial_height_agl_m;
+          baseline_height = height_a;
+        }
+        if (baseline_height) previous->height_agl_m = height_a;
+      }
+      if (height_a > 0) {
+        MotionEstimationOptions motion_options = m.options.motion;
+        if (!has_altimeter && m.carried_height_m) {
+          // A carried height accumulates the error of every ratio it went through.
+          motion_options.height_sigma_fraction = std::hypot(
+              motion_options.height_sigma_fraction, 0.005 * std::sqrt(m.carried_frames + 1.0));
+        }
+        auto motion = EstimateGroundMotion(report.registration, previous->view, view, height_a,
+                                           motion_options);
+        if (motion) {
+          report.motion = *motion;
+          if (!has_altimeter) {
+            m.carried_height_m = height_a * motion->height_ratio;
+            ++m.carried_frames;
+            height_m = *m.carried_height_m;
+          }
+        } else {
+          report.notes.push_back(motion.error().message);
+        }
+      } else {
+        report.notes.push_back("registered, but no height above ground to scale it");
+      }
+    }
+    ibme_ms += ThreadCpuMs() - t0;
+  }
+  report.height_agl_m = height_m;
+
+  // --- Initial heading from the first two GPS fixes (when there is no compass)
+  // --------------------
+  if (report.motion && !m.heading_known && gps && m.first_gps_enu) {
+    const Eigen::Vector2d baseline = (m.frame.ToEnu(gps->position) - *m.first_gps_enu).head<2>();
+    if (baseline.norm() > 3.0 * gps->horizontal_sigma_m / 2.0) {
+      // Course over ground minus the direction of motion seen in the keyframe's level frame.
+      const double heading0 =
+          HeadingDegOf(baseline) - DirectionInLevelDeg(report.motion->displacement_level_m);
+      const double sigma =
+          RadToDeg(std::atan2(std::sqrt(2.0) * gps->horizontal_sigma_m, baseline.norm()));
+      m.filter.SetHeading(heading0, heading0 + report.motion->heading_change_deg,
+                          std::max(sigma, 1.0));
+      m.heading_known = true;
+      report.notes.push_back(
+          fmt::format("initial heading {:.1f} deg from the GPS course", WrapDeg360(heading0)));
+    }
+  }
+
+  if (report.motion) {
+    report.motion_outcome = m.filter.UpdateMotion(*report.motion);
+    report.registered = report.motion_outcome == UpdateOutcome::kApplied;
+    if (report.motion_outcome == UpdateOutcome::kRejected) {
+      report.notes.push_back("IBME rejected by the filter's innovation gate");
+    }
+  }
+  report.ibme_ms = ibme_ms;
+
+  // --- Other sensors at the frame time
+  // -------------------------------------------------------------
+  bool compass_accepted = false;
+  if (has_compass) {
+    const UpdateOutcome outcome = m.filter.UpdateCompass(compass_deg);
+    compass_accepted =
+        outcome == UpdateOutcome::kApplied || outcome == UpdateOutcome::kHeadingReset;
+    if (compass_accepted) m.heading_known = true;
+    if (outcome == UpdateOutcome::kRejected) {
+      report.notes.push_back(
+          fmt::format("compass {:.1f} deg rejected ({:.1f} deg from the estimate)", compass_deg,
+                      WrapDeg180(compass_deg - m.filter.Solution().heading_deg)));
+    } else if (outcome == UpdateOutcome::kHeadingReset) {
+      report.notes.push_back(fmt::format("heading reset to the compass, {:.1f} deg", compass_deg));
+    }
+  }
+  if (sensors.anemometer) m.filter.UpdateAirspeed(*sensors.anemometer);
+  if (sensors.baro_altitude_m) m.filter.UpdateBaro(*sensors.baro_altitude_m);
+
+  // --- Smoother
+  // --------------------------------------------------------------------------------------
+  NavigationSolution solution = m.filter.Solution();
+  const int id = m.smoother.AddKeyframe(
+      meta.t, Pose2D{solution.position_enu_m.head<2>(), solution.heading_deg});
+  assert(id == m.frames);
+  if (report.gps_used || (m.frames == 0 && gps)) {
+    const double s = gps->horizontal_sigma_m;
+    m.smoother.AddPositionPrior(id, m.frame.ToEnu(gps->position).head<2>(),
+                                Eigen::Matrix2d::Identity() * s * s);
+  } else if (m.frames == 0) {
+    m.smoother.AddPositionPrior(id, solution.position_enu_m.head<2>(),
+                                Eigen::Matrix2d::Identity() * 1e-6);
+  }
+  if (compass_accepted) {
+    m.smoother.AddHeadingPrior(id, compass_deg, m.options.filter.compass_sigma_deg);
+  } else if (m.frames == 0 || (m.frames == 1 && !has_compass)) {
+    // The start heading (compass or GPS course) anchors the graph's rotation when no compass
+    // follows.
+    m.smoother.AddHeadingPrior(id, solution.heading_deg, std::max(solution.heading_sigma_deg, 0.5));
+  }
+  m.smoother.SetScalePrior(std::log(solution.ibme_scale),
+                           std::max(solution.ibme_scale_sigma / solution.ibme_scale, 1e-4));
+  if (previous) {
+    if (report.registered) {
+      m.smoother.AddRelative(previous->id, id, report.motion->displacement_level_m,
+                             report.motion->heading_change_deg, report.motion->covariance,
+                             RelativeKind::kImageMotion);
+    } else {
+      const auto dr = m.filter.MotionSinceKeyframe();
+      m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
+                             dr.covariance, RelativeKind::kDeadReckoning);
+    }
+  }
+
+  // --- Loop closures -----------------------------------------------------------------------------
+  struct Candidate {
+    Impl::Keyframe* keyframe;
+    double distance_m;
+  };
+  std::vector<Candidate> candidates;
+  const int attempts = report.registered ? m.options.max_loop_closures_per_frame
+                                         : m.options.max_loop_closures_when_coasting;
+  if (attempts > 0 && height_m > 0) {
+    const CameraIntrinsics& k = view.intrinsics;
+    const double widen = 2.0 * solution.position_sigma_m.head<2>().norm();
+    for (auto& kf : m.keyframes) {
+      if (previous && kf.id == previous->id) continue;
+      const auto estimate = m.smoother.Estimate(kf.id);
+      if (!estimate || !(kf.height_agl_m > 0)) continue;
+      const double side = std::min(height_m, kf.height_agl_m) *
+                          std::min(k.width_px / k.fx_px, k.height_px / k.fy_px);
+      const double distance = (estimate->position_en_m - solution.position_enu_m.head<2>()).norm();
+      if (distance < m.options.loop_closure_overlap * side + widen) {
+        candidates.push_back({&kf, distance});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [](const Candidate& a, const Candidate& b) { return a.distance_m < b.distance_m; });
+    if (static_cast<int>(candidates.size()) > attempts) {
+      candidates.resize(static_cast<std::size_t>(attempts));
+    }
+  }
+  struct Closure {
+    Impl::Keyframe* keyframe;
+    GroundMotion motion;
+  };
+  std::vector<Closure> closures;
+  // Closures are optional and may be many: they stop short of full-size SIFT, and use ORB only
+  // when so configured (or while tracked, if closures are to stay cheap).
+  RegistrationOptions closure_registration = m.options.registration;
+  closure_registration.full_sift_fallback = false;
+  if (closure_registration.method == KeypointMethod::kOrbThenSift &&
+      (m.options.loop_closure_orb_only ||
+       (report.registered && m.options.loop_closure_orb_only_when_tracked))) {
+    closure_registration.method = KeypointMethod::kOrb;
+  }
+  for (const Candidate& c : candidates) {
+    const Registration r = RegisterFrames(c.keyframe->keypoints, *keypoints, closure_registration);
+    if (!r.accepted()) continue;
+    auto motion =
+        EstimateGroundMotion(r, c.keyframe->view, view, c.keyframe->height_agl_m, m.options.motion);
+    if (!motion) continue;
+    if (m.smoother.AddRelative(c.keyframe->id, id, motion->displacement_level_m,
+                               motion->heading_change_deg, motion->covariance,
+                               RelativeKind::kLoopClosure)) {
+      closures.push_back({c.keyframe, *motion});
+      ++report.loop_closures;
+    }
+  }
+
+  m.last_summary = m.smoother.Solve();
+  if (m.last_summary.termination == SmootherTermination::kConverged ||
+      m.last_summary.termination == SmootherTermination::kBudget) {
+    const auto smoothed = m.smoother.Estimate(id);
+    assert(smoothed);
+    // A loop closure is an image-based fix of the position: the filter takes the smoothed
+    // position with the closure's uncertainty (the older keyframe's plus the motion's), so its
+    // covariance shrinks as the position really is known again.
+    for (const Closure& c : closures) {
+      const auto older = m.smoother.Estimate(c.keyframe->id);
+      const Eigen::Matrix2d rot = EnFromLevel(older->heading_deg);
+      const Eigen::Matrix2d cov =
+          rot * c.motion.covariance.topLeftCorner<2, 2>() * rot.transpose() +
+          c.keyframe->position_cov;
+      const UpdateOutcome outcome = m.filter.UpdatePosition(meta.t, smoothed->position_en_m, cov);
+      if (outcome == UpdateOutcome::kRejected) {
+        report.notes.push_back(
+            fmt::format("loop closure to keyframe {} rejected by the filter", c.keyframe->id));
+      }
+    }
+    const NavigationSolution now = m.filter.Solution();
+    m.filter.ApplyCorrection(smoothed->position_en_m - now.position_enu_m.head<2>(),
+                             WrapDeg180(smoothed->heading_deg - now.heading_deg));
+  } else {
+    report.notes.push_back(fmt::format("smoother: {}", m.last_summary.message));
+  }
+  m.filter.CloneKeyframe();
+
+  // --- Keep the keyframe while the smoother can still use it -------------------------------------
+  solution = m.filter.Solution();
+  Impl::Keyframe kf;
+  kf.id = id;
+  kf.keypoints = std::move(*keypoints);
+  kf.view = view;
+  kf.height_agl_m = height_m;
+  kf.position_cov = Eigen::Vector2d(solution.position_sigma_m.x() * solution.position_sigma_m.x(),
+                                    solution.position_sigma_m.y() * solution.position_sigma_m.y())
+                        .asDiagonal();
+  m.keyframes.push_back(std::move(kf));
+  while (!m.keyframes.empty() && !m.smoother.InWindow(m.keyframes.front().id)) {
+    m.keyframes.pop_front();
+  }
+  // Bounded memory: a keyframe that needed every SIFT tier holds about 3.5 MB of keypoints; the
+  // oldest stop being closure candidates (they stay in the smoother) beyond the budget.
+  std::size_t bytes = 0;
+  for (const auto& k : m.keyframes) bytes += k.keypoints.memory_bytes();
+  while (m.keyframes.size() > 1 &&
+         bytes > static_cast<std::size_t>(m.options.max_keyframe_store_mb * 1024.0 * 1024.0)) {
+    bytes -= m.keyframes.front().keypoints.memory_bytes();
+    m.keyframes.pop_front();
+  }
+
+  TrajectoryPoint point;
+  point.frame_name = name;
+  point.t = meta.t;
+  point.status = solution.status;
+  point.inliers = report.registration.inliers;
+  m.points.push_back(point);
+  m.up_m.push_back(solution.position_enu_m.z());
+  ++m.frames;
+
+  report.solution = solution;
+  report.processing_ms = ThreadCpuMs() - cpu_start;
+  return report;
+}
+
+std::vector<TrajectoryPoint> VisualNavigator::Trajectory() const {
+  const Impl& m = *impl_;
+  std::vector<TrajectoryPoint> out = m.points;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const auto estimate = m.smoother.Estimate(static_cast<int>(i));
+    if (!estimate) continue;
+    out[i].position_enu_m =
+        Eigen::Vector3d(estimate->position_en_m.x(), estimate->position_en_m.y(), m.up_m[i]);
+    out[i].position = m.frame.ToGeo(out[i].position_enu_m);
+    out[i].heading_deg = estimate->heading_deg;
+  }
+  return out;
+}
+
+}  // namespace aeroasis
