@@ -630,8 +630,8 @@ void RegisterReplayCommand(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--no-compass", args->no_compass, "ignore the recorded heading");
   cmd->add_option("--compass-sigma-deg", args->compass_sigma_deg,
-                  "how well the recorded heading stands for the camera's (default 5; Seneca's "
-                  "is the GPS course, off by the crab angle: 20)")
+                  "one-sigma error of the recorded heading as the camera's, degrees (default 5); a "
+                  "heading that is the GPS course is not used with --gps-denied")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--max-frames", args->max_frames, "process only the first N frames")
       ->check(CLI::PositiveNumber);

@@ -4,7 +4,8 @@
 //   - the mean and final horizontal position error against the recorded GPS, in metres and as
 //     a percentage of the distance travelled (the GPS path length): target mean <= 2 %;
 //   - the share of consecutive pairs that overlap (by the GPS positions and the footprint, see
-//     below) that were registered and used: target >= 95 %;
+//     below) that were registered (accepted by the quality gate): target >= 95 %; and of those,
+//     how many the filter used (its innovation gate may still refuse one);
 //   - the median IBME time per frame (keypoints, registration, motion estimation; thread CPU
 //     time with OpenCV held to one thread): target <= 50 ms for a 1000x750 frame.
 //
@@ -64,7 +65,8 @@ struct FlightResult {
   int frames = 0;
   int pairs = 0;
   int overlapping = 0;
-  int overlapping_registered = 0;
+  int overlapping_registered = 0;  // accepted by the registration's quality gate
+  int overlapping_used = 0;        // and applied by the filter
   int registered = 0;
   int loop_closures = 0;
   double distance_m = 0;
@@ -159,7 +161,8 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
       const double overlap = side > 0 ? 1.0 - d / side : 1.0;
       if (overlap >= args.min_overlap) {
         ++r.overlapping;
-        if (rep.registered) ++r.overlapping_registered;
+        if (rep.registration.accepted()) ++r.overlapping_registered;
+        if (rep.registered) ++r.overlapping_used;
       }
       overlap_text = fmt::format("{:5.2f}", overlap);
     }
@@ -218,18 +221,19 @@ int main(int argc, char** argv) {
     if (args.verbose) fmt::print("{}:\n", config.folder);
     if (auto r = RunFlight(config, args)) results.push_back(*r);
   }
-  fmt::print("\n{:15} {:>6} {:>9} {:>10} {:>11} {:>9} {:>11} {:>9} {:>11} {:>8} {:>8} {:>4}\n",
-             "flight", "frames", "dist m", "mean err m", "mean % dist", "final m", "final %",
-             "causal %", "registered", "IBME ms", "frame ms", "lc");
+  fmt::print(
+      "\n{:15} {:>6} {:>9} {:>10} {:>11} {:>9} {:>11} {:>9} {:>11} {:>6} {:>8} {:>8} {:>4}\n",
+      "flight", "frames", "dist m", "mean err m", "mean % dist", "final m", "final %", "causal %",
+      "registered", "used", "IBME ms", "frame ms", "lc");
   for (const FlightResult& r : results) {
     fmt::print(
         "{:15} {:>6} {:>9.1f} {:>10.2f} {:>10.2f}% {:>9.2f} {:>10.2f}% {:>8.2f}% {:>4}/{:<2} "
-        "{:>3.0f}% {:>8.1f} {:>8.1f} {:>4}\n",
+        "{:>3.0f}% {:>6} {:>8.1f} {:>8.1f} {:>4}\n",
         r.flight, r.frames, r.distance_m, r.mean_error_m, 100 * r.mean_error_m / r.distance_m,
         r.final_error_m, 100 * r.final_error_m / r.distance_m,
         100 * r.mean_error_causal_m / r.distance_m, r.overlapping_registered, r.overlapping,
         r.overlapping > 0 ? 100.0 * r.overlapping_registered / r.overlapping : 0.0,
-        r.median_ibme_ms, r.median_frame_ms, r.loop_closures);
+        r.overlapping_used, r.median_ibme_ms, r.median_frame_ms, r.loop_closures);
   }
   std::vector<double> pct;
   std::vector<double> reg;

@@ -96,6 +96,10 @@ Status RegistrationOptions::Validate() const {
     return bad("min_inlier_ratio", "[0, 1]", min_inlier_ratio);
   }
   if (!(max_rms_px > 0)) return bad("max_rms_px", "> 0", max_rms_px);
+  if (bucket_grid < 1 || bucket_grid > 64) return bad("bucket_grid", "[1, 64]", bucket_grid);
+  if (max_matches_per_bucket < 0) {
+    return bad("max_matches_per_bucket", ">= 0 (0: no limit)", max_matches_per_bucket);
+  }
   if (!(min_inlier_spread >= 0 && min_inlier_spread < 1)) {
     return bad("min_inlier_spread", "[0, 1)", min_inlier_spread);
   }
@@ -112,14 +116,16 @@ std::string RegistrationOptions::Describe() const {
       "max_orb_keypoints={} max_sift_keypoints={} sift_contrast_threshold={} "
       "coarse_sift_scale={} full_sift_fallback={} affine_tilts={} "
       "ratio_test={} "
+      "bucket_grid={} max_matches_per_bucket={} "
       "ransac_threshold_px={} max_ransac_iterations={} ransac_confidence={} min_matches={} "
       "min_inliers={} min_inlier_ratio={} max_rms_px={} min_inlier_spread={} min_scale={} "
       "max_scale={} max_anisotropy={} max_scale_variation={}",
       KeypointMethodName(method), max_side_px, clahe_clip_limit, clahe_tiles, orb_scale,
       max_orb_keypoints, max_sift_keypoints, sift_contrast_threshold, coarse_sift_scale,
-      full_sift_fallback, affine_tilts, ratio_test, ransac_threshold_px, max_ransac_iterations,
-      ransac_confidence, min_matches, min_inliers, min_inlier_ratio, max_rms_px, min_inlier_spread,
-      min_scale, max_scale, max_anisotropy, max_scale_variation);
+      full_sift_fallback, affine_tilts, ratio_test, bucket_grid, max_matches_per_bucket,
+      ransac_threshold_px, max_ransac_iterations, ransac_confidence, min_matches, min_inliers,
+      min_inlier_ratio, max_rms_px, min_inlier_spread, min_scale, max_scale, max_anisotropy,
+      max_scale_variation);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -347,6 +353,7 @@ namespace {
 struct Matches {
   std::vector<cv::Point2f> a;
   std::vector<cv::Point2f> b;
+  std::vector<double> quality;  // best / second-best distance: lower is more distinctive
 };
 
 // The two nearest neighbours of each query among the train descriptors (Hamming distance).
@@ -445,10 +452,11 @@ Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio)
     // Randomised k-d trees: approximate, an order of magnitude faster than brute force on 128-D
     // SIFT descriptors; the ratio test discards the ambiguous cases the approximation affects.
     std::vector<std::vector<cv::DMatch>> knn;
-    // FLANN draws its random trees from std::rand: seeding it here makes every registration
-    // depend on its two frames only, not on what the process registered before (a replay of one
-    // flight then gives the same figures alone or inside the benchmark).
+    // FLANN draws its random trees from std::rand and OpenCV's global RNG: seeding both here
+    // makes every registration depend on its two frames only, not on what the process did
+    // before (a replay of one flight gives the same figures alone or inside the benchmark).
     std::srand(0x5eed);
+    cv::theRNG().state = 0x5eed;
     cv::FlannBasedMatcher matcher(cv::makePtr<cv::flann::KDTreeIndexParams>(4),
                                   cv::makePtr<cv::flann::SearchParams>(48));
     matcher.knnMatch(a.descriptors, b.descriptors, knn, 2);
@@ -473,8 +481,36 @@ Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio)
   }
   for (std::size_t j = 0; j < best_for_b.size(); ++j) {
     if (best_for_b[j] < 0) continue;
+    const TwoNearest& n = nearest[static_cast<std::size_t>(best_for_b[j])];
     out.a.push_back(a.points[static_cast<std::size_t>(best_for_b[j])]);
     out.b.push_back(b.points[j]);
+    out.quality.push_back(
+        n.second_distance > 0 ? static_cast<double>(n.best_distance) / n.second_distance : 0.0);
+  }
+  return out;
+}
+
+// Keeps at most `per_cell` matches (the most distinctive) in each cell of a grid over the first
+// image. Texture is rarely spread evenly: a dense patch (a lawn, a strip of wall at the bottom
+// of the frame) would otherwise outvote the rest of the overlap, and a patch off the main plane
+// then bends the homography toward itself.
+Matches Bucket(const Matches& m, int width, int height, int cells, int per_cell) {
+  if (per_cell <= 0 || cells <= 0) return m;
+  std::vector<std::vector<std::size_t>> grid(static_cast<std::size_t>(cells * cells));
+  for (std::size_t i = 0; i < m.a.size(); ++i) {
+    const int cx = std::clamp(static_cast<int>(m.a[i].x * cells / width), 0, cells - 1);
+    const int cy = std::clamp(static_cast<int>(m.a[i].y * cells / height), 0, cells - 1);
+    grid[static_cast<std::size_t>(cy * cells + cx)].push_back(i);
+  }
+  Matches out;
+  for (auto& cell : grid) {
+    std::sort(cell.begin(), cell.end(),
+              [&](std::size_t x, std::size_t y) { return m.quality[x] < m.quality[y]; });
+    for (std::size_t k = 0; k < cell.size() && k < static_cast<std::size_t>(per_cell); ++k) {
+      out.a.push_back(m.a[cell[k]]);
+      out.b.push_back(m.b[cell[k]]);
+      out.quality.push_back(m.quality[cell[k]]);
+    }
   }
   return out;
 }
@@ -565,7 +601,8 @@ Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kin
         RegistrationStatus::kTooFewKeypoints,
         fmt::format("too few keypoints ({} and {}, need {})", na, nb, options.min_matches));
   }
-  const Matches m = MatchKeypoints(ka, kb, options.ratio_test);
+  const Matches m = Bucket(MatchKeypoints(ka, kb, options.ratio_test), width, height,
+                           options.bucket_grid, options.max_matches_per_bucket);
   r.matches = static_cast<int>(m.a.size());
   if (r.matches < options.min_matches) {
     return reject(RegistrationStatus::kTooFewMatches,

@@ -23,6 +23,11 @@ RegistrationOptions GraffitiOptions() {
   RegistrationOptions o;
   o.method = KeypointMethod::kSift;
   o.max_side_px = 800;  // full resolution
+  // No CLAHE: it maps each tile's intensities differently in the two views and so moves
+  // keypoints a little; on faint fields that is worth the keypoints it brings, on a contrasty
+  // wall it only costs accuracy (about 2 px at the corners with it, about 1 without).
+  o.clahe_clip_limit = 0;
+  o.sift_contrast_threshold = 0.04;  // OpenCV's default: a wall of graffiti is not faint
   o.max_sift_keypoints = 4000;
   o.min_scale = 0.3;
   o.max_scale = 3.0;

@@ -64,6 +64,11 @@ struct RegistrationOptions {
   // --- Matching and estimation ---------------------------------------------------------------
   // Lowe's ratio: a match is kept when its best distance is below this fraction of the second.
   double ratio_test = 0.8;
+  // Spatial bucketing of the matches before estimation: at most max_matches_per_bucket (the most
+  // distinctive) in each cell of a bucket_grid x bucket_grid grid over the first image (0: no
+  // limit). A dense patch off the main plane would otherwise outvote the rest of the overlap.
+  int bucket_grid = 8;
+  int max_matches_per_bucket = 8;
   // Inlier threshold of the robust homography, full-resolution pixels.
   double ransac_threshold_px = 3.0;
   int max_ransac_iterations = 4000;
