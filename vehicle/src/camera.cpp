@@ -11,6 +11,14 @@
 
 namespace aeroasis {
 
+Eigen::Matrix3d NadirRotationBodyFromCamera() {
+  Eigen::Matrix3d r;
+  r.col(0) = Eigen::Vector3d(0.0, -1.0, 0.0);
+  r.col(1) = Eigen::Vector3d(-1.0, 0.0, 0.0);
+  r.col(2) = Eigen::Vector3d(0.0, 0.0, -1.0);
+  return r;
+}
+
 CameraModel CameraModel::DownLooking(const CameraSpec& spec) {
   // The scenario loader validates camera specs; reaching here with a bad one is a bug.
   assert(spec.width_px > 0 && spec.height_px > 0);
@@ -23,10 +31,7 @@ CameraModel CameraModel::DownLooking(const CameraSpec& spec) {
   model.intrinsics.fy_px = model.intrinsics.fx_px;
   model.intrinsics.cx_px = 0.5 * (spec.width_px - 1);
   model.intrinsics.cy_px = 0.5 * (spec.height_px - 1);
-  // Optical axis straight down, image top toward the nose, image right toward the right wing.
-  model.rotation_body_from_camera.col(0) = Eigen::Vector3d(0.0, -1.0, 0.0);
-  model.rotation_body_from_camera.col(1) = Eigen::Vector3d(-1.0, 0.0, 0.0);
-  model.rotation_body_from_camera.col(2) = Eigen::Vector3d(0.0, 0.0, -1.0);
+  model.rotation_body_from_camera = NadirRotationBodyFromCamera();
   model.channels = spec.channels;
   model.noise_stddev = spec.noise_stddev;
   return model;

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "aeroasis/vehicle/camera.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
 namespace aeroasis {
@@ -19,16 +20,6 @@ namespace {
 constexpr const char* kNotCommandable = "replay vehicle: a recorded flight cannot be commanded";
 // Consumer GPS receivers quote a few metres horizontally; the recordings carry no per-fix sigma.
 constexpr double kGpsHorizontalSigmaM = 3.0;
-
-// A nadir camera with the image top pointing forward: camera x (right) is body -y (right),
-// camera y (down in the image) is body -x (backwards), the optical axis z is body -z (down).
-Eigen::Matrix3d NadirRotationBodyFromCamera() {
-  Eigen::Matrix3d r;
-  r.col(0) = Eigen::Vector3d(0, -1, 0);
-  r.col(1) = Eigen::Vector3d(-1, 0, 0);
-  r.col(2) = Eigen::Vector3d(0, 0, -1);
-  return r;
-}
 
 }  // namespace
 

@@ -11,6 +11,10 @@
 
 namespace aeroasis {
 
+// The mount of a nadir camera whose image top points forward: camera x (right) is body -y,
+// camera y (down the image) is body -x, the optical axis is body -z.
+Eigen::Matrix3d NadirRotationBodyFromCamera();
+
 struct CameraModel {
   CameraIntrinsics intrinsics;
   // Columns are the camera axes (x right, y down, z optical) expressed in the body FLU frame.
