@@ -12,6 +12,12 @@ endif()
 option(AEROASIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(AEROASIS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 
+# Several build folders over one checkout (sanitizer, release) share compiles when ccache is there.
+find_program(AEROASIS_CCACHE ccache)
+if(AEROASIS_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${AEROASIS_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d ximgproc stitching)
@@ -24,10 +30,14 @@ find_package(GeographicLib REQUIRED)
 find_package(tl-expected REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(exiv2 REQUIRED)
+find_package(SQLite3 REQUIRED)
 
 add_library(aeroasis_warnings INTERFACE)
 target_compile_options(aeroasis_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-                                                   -Wnon-virtual-dtor -Wno-missing-field-initializers)
+                                                   -Wnon-virtual-dtor -Wno-missing-field-initializers
+                                                   # GCC 12 misreports std::string concatenation
+                                                   # at -O2 (GCC bug 105329).
+                                                   $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 if(AEROASIS_SANITIZE)
   target_compile_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined)
@@ -51,6 +61,7 @@ endfunction()
 
 add_subdirectory(core)
 add_subdirectory(vehicle)
+add_subdirectory(data)
 add_subdirectory(exec)
 add_subdirectory(planning)
 add_subdirectory(perception)

@@ -3,6 +3,6 @@ file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(aeroasis_cli ${app_sources})
 set_target_properties(aeroasis_cli PROPERTIES OUTPUT_NAME aeroasis
                                               RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
-target_link_libraries(aeroasis_cli PRIVATE aeroasis::core aeroasis::vehicle aeroasis::exec aeroasis::planning aeroasis::perception
+target_link_libraries(aeroasis_cli PRIVATE aeroasis::core aeroasis::vehicle aeroasis::exec aeroasis::planning aeroasis::perception aeroasis::data
                       CLI11::CLI11 spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
                       aeroasis_warnings)

@@ -6,8 +6,8 @@ description: JPL aerobot over the Mojave near Victorville in a strong westerly
 vehicle: jpl-field-aerobot
 seed: 7
 start_utc: 2008-11-15T18:00:00Z
-duration_s: 1800
-nav_frame_interval_s: 2.0
+duration_s: 3600
+nav_frame_interval_s: 3.0
 origin: {lat_deg: 34.5975, lon_deg: -117.3830, alt_m: 850}
 start: {alt_m: 1250, heading_deg: 90, airspeed_mps: 7}
 terrain:
@@ -32,9 +32,21 @@ sensors:
   gps_dropout_rate_per_s: 0.002
   gps_mean_dropout_s: 15
 cameras:
-  navigation: {width_px: 640, height_px: 480, hfov_deg: 50, channels: 1, noise_stddev: 2}
+  navigation: {width_px: 320, height_px: 240, hfov_deg: 50, channels: 1, noise_stddev: 2}
   science: {width_px: 1024, height_px: 768, hfov_deg: 75, channels: 3, noise_stddev: 2}
 route:
   - {id: ground-goal-1, kind: image, lat_deg: 34.5990, lon_deg: -117.3650, tolerance_m: 30, airspeed_mps: 8}
   - {id: ground-goal-2, kind: image, lat_deg: 34.5935, lon_deg: -117.3935, tolerance_m: 30, airspeed_mps: 9}
   - {id: loiter-home, kind: station_keep, lat_deg: 34.5975, lon_deg: -117.3830, radius_m: 60, duration_s: 300}
+# `aeroasis fly`: the ground's two imaging goals (a goal file's fields), flown by the planner.
+goals:
+  - {id: ground-goal-1, lat_deg: 34.5990, lon_deg: -117.3650, priority: 10, tolerance_m: 30, storage_mb: 3}
+  - {id: ground-goal-2, lat_deg: 34.5935, lon_deg: -117.3935, priority: 10, tolerance_m: 30, storage_mb: 3}
+mission:
+  home: {lat_deg: 34.5910, lon_deg: -117.3935}   # the recovery site, south of goal 2
+  energy_reserve_fraction: 0.15
+  airspeed_mps: 10
+  planner_interval_s: 10
+  science_interval_s: 20
+  downlink:
+    - {start_s: 3000, end_s: 3600, rate_kbps: 256}

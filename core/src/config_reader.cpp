@@ -280,6 +280,15 @@ std::optional<ConfigNode> ConfigNode::OptionalChild(std::string_view key) const 
   return Child(key);
 }
 
+std::optional<std::string> ConfigNode::SubtreeYaml(std::string_view key) const {
+  state_->read_paths.insert(FieldPath(key));
+  const YAML::Node value = (*node_)[std::string(key)];
+  if (!value.IsDefined() || value.IsNull()) return std::nullopt;
+  YAML::Emitter out;
+  out << YAML::BeginMap << YAML::Key << std::string(key) << YAML::Value << value << YAML::EndMap;
+  return std::string(out.c_str());
+}
+
 std::vector<ConfigNode> ConfigNode::List(std::string_view key, bool required) const {
   const std::string field = FieldPath(key);
   state_->read_paths.insert(field);

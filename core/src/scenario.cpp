@@ -109,6 +109,37 @@ ScriptedActivity ReadActivity(const ConfigNode& n) {
   return a;
 }
 
+MissionSpec ReadMission(const ConfigNode& root, const Scenario& s) {
+  MissionSpec m;
+  m.home = s.origin;
+  m.home.alt_m = 0;
+  m.goals_yaml = root.SubtreeYaml("goals").value_or("");
+  const auto n = root.OptionalChild("mission");
+  if (!n) return m;
+  if (auto home = n->OptionalChild("home")) m.home = ReadGeoPoint(*home, 0.0);
+  m.energy_reserve_fraction =
+      n->Number("energy_reserve_fraction", 0, 0.9, m.energy_reserve_fraction);
+  m.airspeed_mps = n->Number("airspeed_mps", 0, 100, 0.0);
+  m.storage_capacity_bytes = n->Number("storage_capacity_mb", 1, 1e9, 2000) * 1e6;
+  m.planner_interval_s = n->Number("planner_interval_s", 0.1, 3600, m.planner_interval_s);
+  m.science_interval_s = n->Number("science_interval_s", 0, 86400, m.science_interval_s);
+  m.signatures = n->String("signatures", "");
+  for (const ConfigNode& u : n->List("uplinks", false)) {
+    m.uplink_at_s.emplace_back(u.String("goal"), u.Number("at_s", 0, s.duration_s));
+  }
+  for (const ConfigNode& d : n->List("downlink", false)) {
+    DownlinkPass pass;
+    pass.start_s = d.Number("start_s", 0, 1e9);
+    pass.end_s = d.Number("end_s", 0, 1e9);
+    if (pass.end_s <= pass.start_s) {
+      d.Reject("end_s", "a time after start_s", fmt::format("{}", pass.end_s));
+    }
+    pass.rate_bytes_per_s = d.Number("rate_kbps", 1e-3, 1e9) * 1000 / 8;
+    m.downlink.push_back(pass);
+  }
+  return m;
+}
+
 }  // namespace
 
 Result<Scenario> ParseScenario(std::string_view yaml_text, const std::string& source_name) {
@@ -140,6 +171,7 @@ Result<Scenario> ParseScenario(std::string_view yaml_text, const std::string& so
   s.nav_camera = ReadCamera(cameras.Child("navigation"), nav_defaults);
   s.science_camera = ReadCamera(cameras.Child("science"), science_defaults);
   for (const ConfigNode& item : root.List("route", false)) s.route.push_back(ReadActivity(item));
+  s.mission = ReadMission(root, s);
   if (auto status = doc->Finish(); !status) return tl::unexpected(status.error());
   // Relative paths in a scenario file are relative to the file, as a user would expect.
   if (s.terrain.source == TerrainSpec::Source::kOrthophoto &&

@@ -137,6 +137,14 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
       // A grazing pass leaves the circle before its closest approach is reached: take the image
       // on the last tick inside.
       const bool leaving = (r + v * tick_s).norm() > a.tolerance_m;
+      if (now < a.window_open_s) {
+        // Early for the window: hold station over the target instead of overflying it.
+        if (inside && !run.holding_for_window) {
+          vehicle.StationKeep({a.target, options_.fire_fraction * a.tolerance_m});
+          run.holding_for_window = true;
+        }
+        break;
+      }
       const bool fire =
           inside && (d <= options_.fire_fraction * a.tolerance_m || at_closest || leaving);
       if (fire) {
@@ -153,7 +161,7 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
       break;
     }
     case ActivityKind::kStationKeep:
-      if (now - run.started_at >= a.duration_s) {
+      if (now - std::max(run.started_at, a.window_open_s) >= a.duration_s) {
         Finish(now, ActivityState::kCompleted, "held station", d);
         return;
       }

@@ -206,7 +206,7 @@ CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
   a.kind = g.goal.duration_s > 0 ? ActivityKind::kStationKeep : ActivityKind::kImage;
   a.radius_m = g.goal.tolerance_m;
   a.duration_s = g.goal.duration_s;
-  if (g.goal.window_open_s) a.earliest_start_s = *g.goal.window_open_s;
+  if (g.goal.window_open_s) a.window_open_s = *g.goal.window_open_s;
   a.deadline_s =
       std::min(options_.mission_end_s,
                g.goal.window_close_s.value_or(options_.mission_end_s) + g.goal.duration_s);

@@ -91,6 +91,21 @@ TEST(Executive, FiresWithinToleranceOnAGustyFlight) {
   EXPECT_GT(h.Final("upwind")->t - h.Final("downwind")->t, 2.0 * h.Final("downwind")->t);
 }
 
+TEST(Executive, HoldsOverAnImageTargetReachedBeforeItsWindowAndCapturesWhenItOpens) {
+  Harness h(FlatWorldScenario(3.0, 270.0));
+  CommittedActivity a = Image("windowed", h.At(600, 0), 30.0);
+  a.window_open_s = 400.0;  // the vehicle gets there in about a minute
+  h.exec.Commit(a);
+  h.RunUntil(600);
+  const ActivityStatus* st = h.Final("windowed");
+  ASSERT_NE(st, nullptr);
+  EXPECT_EQ(st->state, ActivityState::kCompleted) << st->reason;
+  EXPECT_GE(st->t, 400.0);
+  EXPECT_LT(st->t, 460.0);  // taken soon after the window opened, not on some later pass
+  ASSERT_TRUE(h.true_miss_m.count("windowed"));
+  EXPECT_LT(h.true_miss_m["windowed"], 30.0);
+}
+
 TEST(Executive, StartsTheNextActivityTheMomentOneCompletes) {
   Harness h(FlatWorldScenario(4.0, 270.0));
   CommittedActivity leg;

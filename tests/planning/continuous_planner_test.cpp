@@ -85,7 +85,9 @@ class PlannerTest : public ::testing::Test {
     now_ = 2;
     PlannerOutput out = planner_->Step(now_);
     EXPECT_EQ(out.rescinds.size(), 1u);
-    if (!out.rescinds.empty()) EXPECT_EQ(out.rescinds[0].id, "east");
+    if (!out.rescinds.empty()) {
+      EXPECT_EQ(out.rescinds[0].id, "east");
+    }
     return out;
   }
 

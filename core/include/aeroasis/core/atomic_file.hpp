@@ -1,6 +1,7 @@
 #pragma once
 #include <cstddef>
 #include <string>
+#include <string_view>
 
 #include "aeroasis/core/result.hpp"
 
@@ -9,5 +10,8 @@ namespace aeroasis {
 // Writes bytes to a temporary name beside `path`, fsyncs and renames, so a reader (or a power cut)
 // sees either the old file or the whole new one, never a torn one.
 Status WriteFileAtomically(const std::string& path, const void* data, std::size_t size);
+inline Status WriteFileAtomically(const std::string& path, std::string_view text) {
+  return WriteFileAtomically(path, text.data(), text.size());
+}
 
 }  // namespace aeroasis

@@ -67,6 +67,11 @@ class ConfigNode {
   // A sequence of mappings; an absent key gives an empty list when optional.
   std::vector<ConfigNode> List(std::string_view key, bool required) const;
 
+  // The key and its value as YAML text ("key:" then the value), for a reader in a module above
+  // core that parses it as a document of its own (a scenario's goals are read by planning);
+  // nullopt when absent. Field paths in that reader's errors then start at `key`.
+  std::optional<std::string> SubtreeYaml(std::string_view key) const;
+
   // Records a problem with a field that the typed reads cannot express (a cross-field rule).
   void Reject(std::string_view key, std::string_view expected, std::string_view got) const;
 

@@ -3,6 +3,7 @@
 // asked of it. Plain data, validated at load; the vehicle layer and the apps interpret it.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aeroasis/core/geodesy.hpp"
@@ -71,6 +72,32 @@ struct ScriptedActivity {
   double radius_m = 0;      // station-keep radius
 };
 
+// A pass over a ground station (or an orbiter relay): data drains at rate_bytes_per_s while it
+// lasts.
+struct DownlinkPass {
+  double start_s = 0;
+  double end_s = 0;
+  double rate_bytes_per_s = 0;
+};
+
+// What the autonomous mission (`aeroasis fly`) is asked to do, beyond the world it flies in.
+struct MissionSpec {
+  // The ground goals, as the text of a goal file (`goals:` and its list): planning reads them, so
+  // one parser serves goal files and scenarios and its errors name this scenario's fields.
+  std::string goals_yaml;
+  // Uplink times of the ground goals by id (absent: known at the start).
+  std::vector<std::pair<std::string, double>> uplink_at_s;
+  GeoPoint home;                          // where the route ends (default: the origin)
+  double energy_reserve_fraction = 0.15;  // of battery capacity, never crossed by a plan
+  double airspeed_mps = 0;                // commanded on traverses; 0: the vehicle's cruise
+  double storage_capacity_bytes = 2e9;
+  double planner_interval_s = 10;  // between planner steps (updates trigger one sooner)
+  double science_interval_s = 30;  // between science-camera survey frames on traverses
+  std::vector<DownlinkPass> downlink;
+  // The signatures onboard analysis matches against: an embedded name or a file path.
+  std::string signatures = "";
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -90,7 +117,8 @@ struct Scenario {
   SensorSpec sensors;
   CameraSpec nav_camera;
   CameraSpec science_camera;
-  std::vector<ScriptedActivity> route;
+  std::vector<ScriptedActivity> route;  // flown by `sim`
+  MissionSpec mission;                  // flown by `fly`
 };
 
 // Loads a scenario file, or the embedded scenario of that name when `name_or_path` names one.

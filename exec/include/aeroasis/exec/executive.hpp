@@ -44,6 +44,7 @@ class Executive {
   struct Running {
     CommittedActivity activity;
     MissionTime started_at = 0;
+    bool holding_for_window = false;  // an image reached its target before its window opened
   };
   void Start(MissionTime now, Vehicle& vehicle);
   void Finish(MissionTime now, ActivityState state, std::string reason,

@@ -38,6 +38,10 @@ struct CommittedActivity {
   double duration_s = 0;
   double radius_m = 0;
   MissionTime earliest_start_s = 0;
+  // Image and station-keep: the observation itself (the capture, the timed hold) waits for this,
+  // while the vehicle flies to the target at once and holds station there until then -- waiting
+  // where the data will be taken, not where the previous activity ended.
+  MissionTime window_open_s = 0;
   MissionTime deadline_s = std::numeric_limits<double>::infinity();
 };
 

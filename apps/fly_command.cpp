@@ -1,0 +1,109 @@
+// `aeroasis fly`: the full onboard autonomy on a simulated mission (see mission.hpp).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "aeroasis/core/atomic_file.hpp"
+#include "commands.hpp"
+#include "mission.hpp"
+
+namespace aeroasis::apps {
+namespace {
+
+struct FlyArgs {
+  std::string scenario = "field-demo";
+  std::optional<std::uint64_t> seed;
+  std::string out_dir;
+  bool realtime = false;
+  double gps_outage_at_s = 0;
+  double gps_outage_s = 0;
+};
+
+nlohmann::json SummaryJson(const MissionResult& r) {
+  nlohmann::json goals = nlohmann::json::array();
+  for (const GoalOutcome& g : r.goals) {
+    nlohmann::json j = {{"id", g.id},
+                        {"origin", g.origin},
+                        {"kind", g.kind},
+                        {"priority", g.priority},
+                        {"state", g.state},
+                        {"captured_at", nullptr},
+                        {"miss_distance_m", nullptr}};
+    if (g.captured_at_s) j["captured_at"] = *g.captured_at_s;
+    if (g.miss_distance_m) j["miss_distance_m"] = *g.miss_distance_m;
+    if (!g.signature.empty()) j["signature"] = g.signature;
+    goals.push_back(j);
+  }
+  return {{"scenario", r.scenario},
+          {"seed", r.seed},
+          {"policy", r.policy},
+          {"mission_s", r.mission_s},
+          {"wall_s", r.wall_s},
+          {"goals", goals},
+          {"goals_achieved", r.goals_achieved},
+          {"science_value", r.science_value},
+          {"energy_used_wh", r.energy_used_wh},
+          {"distance_m", r.distance_m},
+          {"downlinked_bytes", r.downlinked_bytes}};
+}
+
+int RunFly(const FlyArgs& args) {
+  auto scenario = LoadScenario(args.scenario);
+  if (!scenario) {
+    spdlog::error("{}", scenario.error().message);
+    return 2;
+  }
+  if (args.seed) scenario->seed = *args.seed;
+  MissionOptions options;
+  options.out_dir = args.out_dir.empty() ? fmt::format("out/{}", scenario->name) : args.out_dir;
+  options.realtime = args.realtime;
+  options.gps_outage_at_s = args.gps_outage_at_s;
+  options.gps_outage_s = args.gps_outage_s;
+  spdlog::info("fly {} ({}), seed {}, {:.0f} s of mission, output {}", scenario->name,
+               scenario->source, scenario->seed, scenario->duration_s, options.out_dir);
+  auto result = RunMission(*scenario, options);
+  if (!result) {
+    spdlog::error("{}", result.error().message);
+    return 2;
+  }
+  const std::filesystem::path out(options.out_dir);
+  if (auto s =
+          WriteFileAtomically((out / "summary.json").string(), SummaryJson(*result).dump(2) + "\n");
+      !s) {
+    spdlog::error("{}", s.error().message);
+    return 1;
+  }
+  spdlog::info(
+      "{} of {} goals achieved, science value {:.1f}, {:.0f} m flown, {:.1f} Wh, {:.1f} s "
+      "wall ({:.0f}x real time)",
+      result->goals_achieved, result->goals.size(), result->science_value, result->distance_m,
+      result->energy_used_wh, result->wall_s, result->mission_s / std::max(1e-9, result->wall_s));
+  spdlog::info("report: {}", (out / "report.html").string());
+  return 0;
+}
+
+}  // namespace
+
+void RegisterFlyCommand(CLI::App& app) {
+  auto args = std::make_shared<FlyArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "fly",
+      "Fly a simulated mission with the full onboard autonomy (perception, analysis, "
+      "planning, execution)");
+  cmd->add_option("--scenario", args->scenario,
+                  "embedded scenario name (field-demo, titan-huygens) or a scenario YAML file")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
+  cmd->add_option("--out", args->out_dir, "output folder (default: out/<scenario>)");
+  cmd->add_flag("--realtime", args->realtime, "pace the simulated clock to the wall clock");
+  cmd->add_option("--gps-outage-at", args->gps_outage_at_s,
+                  "fault injection: start a GPS outage at this mission time (s)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--gps-outage", args->gps_outage_s, "fault injection: outage length (s)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->callback([args] { SetExitCode(RunFly(*args)); });
+}
+
+}  // namespace aeroasis::apps

@@ -1,0 +1,385 @@
+#include "mission.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/exec/executive.hpp"
+#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/planning/continuous_planner.hpp"
+#include "aeroasis/vehicle/simulated_aerobot.hpp"
+#include "event_log.hpp"
+#include "mission_report.hpp"
+
+namespace aeroasis::apps {
+
+const char* PlanningPolicyName(PlanningPolicy policy) {
+  switch (policy) {
+    case PlanningPolicy::kContinuous:
+      return "continuous";
+    case PlanningPolicy::kStatic:
+      return "static";
+    case PlanningPolicy::kOracle:
+      return "oracle";
+  }
+  return "unknown";
+}
+
+namespace {
+
+// The planning time charged in events.jsonl: the planner's iterations at the modelled cost of
+// one on the flight computer. A measured wall time would make two runs of one seed differ; the
+// measured figures go to summary.json instead.
+constexpr double kModelledPlanningMsPerIteration = 0.01;
+// A capture this much before (after) its first predicted arrival counts as early (late).
+constexpr double kArrivalSurpriseS = 30;
+
+// Events go to the JSONL log when there is one; the report reads the same records.
+class MissionEvents {
+ public:
+  explicit MissionEvents(std::optional<EventLog> log) : log_(std::move(log)) {}
+  void Write(double t, const std::string& type, nlohmann::json fields) {
+    if (log_) log_->Write(t, type, fields);
+    fields["t"] = t;
+    fields["type"] = type;
+    records_.push_back(std::move(fields));
+  }
+  const std::vector<nlohmann::json>& records() const { return records_; }
+
+ private:
+  std::optional<EventLog> log_;
+  std::vector<nlohmann::json> records_;
+};
+
+NavigationEstimate ToEstimate(const NavigationSolution& s) {
+  NavigationEstimate e;
+  e.t = s.t;
+  e.position = s.position;
+  e.velocity_enu_mps = s.velocity_enu_mps;
+  e.wind_en_mps = s.wind_en_mps;
+  e.dead_reckoning = s.status != NavigationStatus::kTracked;
+  return e;
+}
+
+// The mission's mean true wind over the area the goals span: what the oracle plans with.
+Eigen::Vector2d MeanTrueWind(const SimulatedAerobot& vehicle, const LocalFrame& frame,
+                             const std::vector<ObservationGoal>& goals, double duration_s) {
+  std::vector<Eigen::Vector3d> places = {vehicle.truth().position_enu_m};
+  for (const ObservationGoal& g : goals) {
+    Eigen::Vector3d p = frame.ToEnu(g.target);
+    p.z() = vehicle.truth().position_enu_m.z();
+    places.push_back(p);
+  }
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (double t = 0; t <= duration_s; t += 30) {
+    for (const Eigen::Vector3d& p : places) {
+      sum += vehicle.wind().Wind(p, t).head<2>();
+      ++n;
+    }
+  }
+  return sum / n;
+}
+
+}  // namespace
+
+Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  const MissionSpec& spec = scenario.mission;
+  if (spec.goals_yaml.empty()) {
+    return Fail(fmt::format("{}: goals: expected the mission's ground goals, got nothing",
+                            scenario.source));
+  }
+  auto ground_goals = ParseGoalFile(spec.goals_yaml, scenario.source);
+  if (!ground_goals) return tl::unexpected(ground_goals.error());
+  std::map<std::string, double> uplink_at;
+  for (const auto& [id, at] : spec.uplink_at_s) {
+    const bool known = std::any_of(ground_goals->begin(), ground_goals->end(),
+                                   [&](const ObservationGoal& g) { return g.id == id; });
+    if (!known) {
+      return Fail(fmt::format("{}: mission.uplinks: goal '{}' is not among the goals",
+                              scenario.source, id));
+    }
+    uplink_at[id] = at;
+  }
+
+  const LocalFrame frame(scenario.origin, scenario.body);
+  auto terrain = MakeTerrain(scenario.terrain, frame, scenario.source);
+  if (!terrain) return tl::unexpected(terrain.error());
+  auto shared_terrain = std::make_shared<const Terrain>(std::move(*terrain));
+  auto made = SimulatedAerobot::FromScenario(scenario, shared_terrain);
+  if (!made) return tl::unexpected(made.error());
+  SimulatedAerobot& vehicle = **made;
+
+  std::optional<EventLog> log;
+  const std::filesystem::path out(options.out_dir);
+  if (!options.out_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (ec)
+      return Fail(
+          fmt::format("{}: cannot create the output folder: {}", out.string(), ec.message()));
+    auto opened = EventLog::Open((out / "events.jsonl").string());
+    if (!opened) return tl::unexpected(opened.error());
+    log = std::move(*opened);
+  }
+  MissionEvents events(std::move(log));
+
+  // --- The planner ---------------------------------------------------------------------------
+  PlannerOptions planner_options;
+  planner_options.mission_end_s = scenario.duration_s;
+  planner_options.home = spec.home;
+  planner_options.altitude_m = scenario.start_altitude_m;
+  planner_options.energy_reserve_fraction = spec.energy_reserve_fraction;
+  planner_options.airspeed_mps = spec.airspeed_mps;
+  planner_options.storage_capacity_bytes = spec.storage_capacity_bytes;
+  for (const DownlinkPass& pass : spec.downlink) {
+    planner_options.downlink_windows.push_back({pass.start_s, pass.end_s, pass.rate_bytes_per_s});
+  }
+  planner_options.seed = scenario.seed;
+  // Iterations bound each step, never the clock, so a seed replays exactly.
+  planner_options.time_budget_s = 30;
+  const bool open_loop = options.policy != PlanningPolicy::kContinuous;
+  if (open_loop) planner_options.commit_lead_s = 1e12;  // commit the whole plan at once
+  if (auto s = planner_options.Validate(); !s) {
+    return Fail(fmt::format("{}: mission: {}", scenario.source, s.error().message));
+  }
+  ContinuousPlanner planner(vehicle.profile(), frame, planner_options);
+
+  // --- Navigation: the EKF over IBME and the sensors
+  // ----------------------------------------------
+  VisualNavigatorOptions nav_options;
+  auto navigator = VisualNavigator::Create(frame, nav_options);
+  if (!navigator) return tl::unexpected(navigator.error());
+
+  // --- The executive ---------------------------------------------------------------------------
+  std::map<std::string, GoalOutcome> outcomes;
+  std::map<std::string, double> first_eta;  // the first predicted arrival of each observation
+  Executive executive({}, [&](const CommittedActivity& a, const CapturedImage& image) {
+    const double miss = (vehicle.truth().position_enu_m - frame.ToEnu(a.target)).head<2>().norm();
+    GoalOutcome& o = outcomes[a.observation_id];
+    o.captured_at_s = image.metadata.t;
+    o.miss_distance_m = miss;
+    nlohmann::json fields = {
+        {"id", a.observation_id}, {"miss_distance_m", miss}, {"tolerance_m", a.tolerance_m}};
+    // Against the first prediction the plan made for it: the wind's surprise.
+    if (auto eta = first_eta.find(a.observation_id); eta != first_eta.end()) {
+      fields["first_eta"] = eta->second;
+      fields["arrival"] = image.metadata.t < eta->second - kArrivalSurpriseS   ? "early"
+                          : image.metadata.t > eta->second + kArrivalSurpriseS ? "late"
+                                                                               : "on_time";
+    }
+    events.Write(image.metadata.t, "capture", fields);
+  });
+
+  auto add_goal = [&](ObservationGoal g, MissionTime t) {
+    g.received_at_s = t;
+    GoalOutcome& o = outcomes[g.id];
+    o.id = g.id;
+    o.origin = GoalOriginName(g.origin);
+    o.kind = ObservationKindName(g.kind);
+    o.signature = g.signature;
+    o.priority = g.priority;
+    o.state = "requested";
+    nlohmann::json fields = {{"id", g.id},
+                             {"origin", o.origin},
+                             {"kind", o.kind},
+                             {"priority", g.priority},
+                             {"lat_deg", g.target.lat_deg},
+                             {"lon_deg", g.target.lon_deg},
+                             {"tolerance_m", g.tolerance_m}};
+    if (!g.signature.empty()) fields["signature"] = g.signature;
+    events.Write(t, "goal_received", fields);
+    if (auto s = planner.AddGoal(std::move(g), t); !s) {
+      events.Write(t, "fault", {{"what", "goal refused"}, {"reason", s.error().message}});
+    }
+  };
+  std::vector<ObservationGoal> to_uplink;
+  for (ObservationGoal& g : *ground_goals) {
+    if (uplink_at.count(g.id)) {
+      to_uplink.push_back(std::move(g));
+    } else {
+      add_goal(std::move(g), 0);
+    }
+  }
+
+  const double dt = 1.0 / executive.options().tick_rate_hz;
+  const auto ticks = static_cast<long>(std::ceil(scenario.duration_s / dt));
+  const long ticks_per_frame = std::max(1L, std::lround(scenario.nav_frame_interval_s / dt));
+  const long ticks_per_plan = std::max(1L, std::lround(spec.planner_interval_s / dt));
+  std::optional<Eigen::Vector2d> oracle_wind;
+  if (options.policy == PlanningPolicy::kOracle) {
+    std::vector<ObservationGoal> all = planner.goals();
+    all.insert(all.end(), to_uplink.begin(), to_uplink.end());
+    oracle_wind = MeanTrueWind(vehicle, frame, all, scenario.duration_s);
+  }
+  bool planned_once = false;
+  bool replan_now = true;
+  bool depleted_reported = false;
+  bool outage_injected = false;
+  long next_progress = 0;
+  MissionReportData report;
+  report.scenario = scenario.name;
+  std::optional<NavigationEstimate> nav;
+  int frames = 0, frames_registered = 0;
+
+  auto handle_status = [&](const ActivityStatus& st) {
+    nlohmann::json fields = {{"id", st.id}, {"state", ActivityStateName(st.state)}};
+    if (!st.reason.empty()) fields["reason"] = st.reason;
+    if (st.miss_distance_m) fields["estimated_miss_distance_m"] = *st.miss_distance_m;
+    events.Write(st.t, "activity_status", fields);
+    if (st.state != ActivityState::kStarted) replan_now = true;
+  };
+
+  for (long k = 0; k <= ticks; ++k) {
+    const MissionTime t = k * dt;
+    vehicle.AdvanceTo(t);
+    if (options.gps_outage_s > 0 && !outage_injected && t >= options.gps_outage_at_s) {
+      vehicle.InjectGpsOutage(options.gps_outage_s);
+      outage_injected = true;
+      events.Write(t, "fault", {{"what", "gps outage"}, {"duration_s", options.gps_outage_s}});
+    }
+    const Telemetry tm = vehicle.GetTelemetry();
+
+    // Navigation: a camera frame when one is due (it carries the sensor updates of its tick),
+    // the sensors alone otherwise.
+    if (k % ticks_per_frame == 0) {
+      auto image = vehicle.Capture(CameraId::kNavigation);
+      if (!image) {
+        events.Write(t, "fault",
+                     {{"what", "navigation capture"}, {"reason", image.error().message}});
+      } else if (auto frame_report = navigator->ProcessFrame(*image, tm); !frame_report) {
+        events.Write(t, "fault",
+                     {{"what", "navigation frame"}, {"reason", frame_report.error().message}});
+      } else {
+        ++frames;
+        frames_registered += frame_report->registered ? 1 : 0;
+      }
+    } else {
+      navigator->ProcessTelemetry(tm);
+    }
+    if (navigator->filter().initialized()) {
+      nav = ToEstimate(navigator->filter().Solution());
+      nav->t = t;
+    }
+    if (k % 10 == 0) {
+      if (nav) report.estimated_track.push_back({t, frame.ToEnu(nav->position).head<2>()});
+      report.true_track.push_back({t, vehicle.truth().position_enu_m.head<2>()});
+    }
+    if (nav) executive.Tick(t, vehicle, *nav);
+
+    for (const ExecutiveMessage& m : executive.TakeMessages()) {
+      if (const auto* st = std::get_if<ActivityStatus>(&m)) handle_status(*st);
+      planner.ProcessMessage(m);
+    }
+    for (auto it = to_uplink.begin(); it != to_uplink.end();) {
+      if (uplink_at[it->id] <= t) {
+        add_goal(std::move(*it), t);
+        it = to_uplink.erase(it);
+        replan_now = true;
+      } else {
+        ++it;
+      }
+    }
+
+    // The planner: every planner interval, and at once after an update that changes the plan.
+    const bool planner_due = open_loop ? !planned_once : (replan_now || k % ticks_per_plan == 0);
+    if (planner_due && nav) {
+      if (oracle_wind) {
+        VehicleStateUpdate truth_wind;
+        truth_wind.t = t;
+        truth_wind.position = nav->position;
+        truth_wind.velocity_enu_mps = nav->velocity_enu_mps;
+        truth_wind.wind_en_mps = *oracle_wind;
+        truth_wind.battery_soc = tm.battery_soc;
+        truth_wind.energy_used_wh = tm.energy_used_wh;
+        planner.ProcessMessage(truth_wind);
+      }
+      PlannerOutput step = planner.Step(t);
+      if (planner.plan().made_at_s == t || step.plan_changed) planned_once = true;
+      replan_now = false;
+      for (const ObservationTransition& tr : step.transitions) {
+        events.Write(tr.t, "observation_state",
+                     {{"id", tr.goal_id},
+                      {"from", ObservationStateName(tr.from)},
+                      {"to", ObservationStateName(tr.to)},
+                      {"reason", tr.reason}});
+        outcomes[tr.goal_id].state = ObservationStateName(tr.to);
+      }
+      for (const EtaRevision& r : step.eta_revisions) {
+        events.Write(r.t, "eta_revised",
+                     {{"id", r.goal_id}, {"old_eta", r.old_eta_s}, {"new_eta", r.new_eta_s}});
+      }
+      for (const PlannedObservation& po : planner.plan().observations) {
+        first_eta.try_emplace(po.goal_id, po.arrival_s);
+      }
+      if (step.plan_changed) {
+        nlohmann::json order = nlohmann::json::array();
+        for (const PlannedObservation& po : planner.plan().observations)
+          order.push_back(po.goal_id);
+        events.Write(
+            t, "plan_updated",
+            {{"score", planner.plan().score},
+             {"activities", order},
+             {"iterations", planner.plan().iterations},
+             {"planning_ms", planner.plan().iterations * kModelledPlanningMsPerIteration}});
+        report.planning_wall_ms.push_back(planner.plan().planning_ms);
+      }
+      for (const RescindRequest& r : step.rescinds) {
+        const RescindReply reply = executive.Rescind(r, t);
+        events.Write(t, "rescind",
+                     {{"id", r.id},
+                      {"honoured", reply.honoured},
+                      {"reason", r.reason},
+                      {"reply", reply.reason}});
+        planner.ProcessMessage(reply);
+      }
+      for (const CommittedActivity& a : step.commits) {
+        executive.Commit(a);
+        events.Write(t, "commit", {{"id", a.id}, {"kind", ActivityKindName(a.kind)}});
+      }
+    }
+
+    if (vehicle.truth().battery_depleted && !depleted_reported) {
+      depleted_reported = true;
+      events.Write(t, "fault", {{"what", "battery depleted"}});
+    }
+    if (options.progress && k >= next_progress) {
+      spdlog::info("t={:6.0f}/{:.0f} s  frames {} ({} registered)  battery {:.0f}%  flown {:.0f} m",
+                   t, scenario.duration_s, frames, frames_registered,
+                   100 * vehicle.truth().battery_soc, vehicle.truth().distance_flown_m);
+      next_progress += std::max(1L, ticks / 10);
+    }
+    if (options.realtime) {
+      std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(t));
+    }
+  }
+
+  MissionResult result;
+  result.scenario = scenario.name;
+  result.seed = scenario.seed;
+  result.policy = PlanningPolicyName(options.policy);
+  result.mission_s = scenario.duration_s;
+  result.energy_used_wh = vehicle.truth().energy_used_wh;
+  result.distance_m = vehicle.truth().distance_flown_m;
+  for (auto& [id, o] : outcomes) {
+    if (auto state = planner.StateOf(id)) o.state = ObservationStateName(*state);
+    if (o.state == "executed") {
+      result.science_value += o.priority;
+      ++result.goals_achieved;
+    }
+    result.goals.push_back(o);
+  }
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return result;
+}
+
+}  // namespace aeroasis::apps

@@ -1,0 +1,66 @@
+#pragma once
+// One autonomous mission on the simulated aerobot: the whole onboard stack wired together (the
+// topology, in F Prime's sense). The navigation camera feeds IBME and the navigation EKF, whose
+// estimate -- never the simulator's truth -- is what the executive steers by and the planner plans
+// from; the science camera feeds analysis, whose products go to the store and the downlink queue
+// and whose site selections become onboard goals; the planner and executive fly the plan.
+// `aeroasis fly` runs one; `aeroasis campaign` runs many, one per seed and policy.
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/result.hpp"
+#include "aeroasis/core/scenario.hpp"
+
+namespace aeroasis::apps {
+
+// How the mission plans.
+enum class PlanningPolicy {
+  kContinuous,  // the continuous planner, replanning on every update (the onboard system)
+  kStatic,      // one plan at the start from the initial wind estimate, flown open-loop
+  kOracle,      // one plan at the start with the true mean wind of the mission, flown open-loop
+};
+const char* PlanningPolicyName(PlanningPolicy policy);
+
+struct MissionOptions {
+  PlanningPolicy policy = PlanningPolicy::kContinuous;
+  // Output folder (events.jsonl, summary.json, store/, report.html); empty: nothing is written
+  // (a campaign run), and the result alone says what happened.
+  std::string out_dir;
+  bool realtime = false;  // pace the simulated clock to the wall clock
+  bool progress = true;   // a progress line every tenth of the mission
+  // Fault injection: a GPS outage of gps_outage_s starting at gps_outage_at_s (0: none).
+  double gps_outage_at_s = 0;
+  double gps_outage_s = 0;
+};
+
+struct GoalOutcome {
+  std::string id;
+  std::string origin;  // "ground" | "onboard"
+  std::string kind;
+  std::string signature;  // onboard goals: what raised it
+  double priority = 0;
+  std::string state;
+  std::optional<double> captured_at_s;
+  std::optional<double> miss_distance_m;  // true horizontal miss at capture
+};
+
+struct MissionResult {
+  std::string scenario;
+  std::uint64_t seed = 0;
+  std::string policy;
+  double mission_s = 0;
+  double wall_s = 0;
+  double science_value = 0;  // sum of the priorities of the goals achieved
+  int goals_achieved = 0;
+  double energy_used_wh = 0;
+  double distance_m = 0;
+  double downlinked_bytes = 0;
+  std::vector<GoalOutcome> goals;
+};
+
+// Errors: the scenario's goals or signatures do not load, the output folder cannot be written.
+Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options);
+
+}  // namespace aeroasis::apps
