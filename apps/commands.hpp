@@ -9,6 +9,8 @@ void RegisterInspectCommand(CLI::App& app);
 void RegisterPlanCommand(CLI::App& app);
 void RegisterReplayCommand(CLI::App& app);
 void RegisterFlyCommand(CLI::App& app);
+void RegisterCampaignCommand(CLI::App& app);
+void RegisterFlyCommand(CLI::App& app);
 
 int ExitCode();
 void SetExitCode(int code);

@@ -14,6 +14,8 @@ int main(int argc, char** argv) {
   aeroasis::apps::RegisterPlanCommand(app);
   aeroasis::apps::RegisterReplayCommand(app);
   aeroasis::apps::RegisterFlyCommand(app);
+  aeroasis::apps::RegisterCampaignCommand(app);
+  aeroasis::apps::RegisterFlyCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -147,7 +147,6 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   // Iterations bound each step, never the clock, so a seed replays exactly.
   planner_options.time_budget_s = 30;
   const bool open_loop = options.policy != PlanningPolicy::kContinuous;
-  if (open_loop) planner_options.commit_lead_s = 1e12;  // commit the whole plan at once
   if (auto s = planner_options.Validate(); !s) {
     return Fail(fmt::format("{}: mission: {}", scenario.source, s.error().message));
   }
@@ -236,6 +235,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (st.miss_distance_m) fields["estimated_miss_distance_m"] = *st.miss_distance_m;
     events.Write(st.t, "activity_status", fields);
     if (st.state != ActivityState::kStarted) replan_now = true;
+    if (open_loop && !st.observation_id.empty() && st.state != ActivityState::kStarted) {
+      outcomes[st.observation_id].state =
+          st.state == ActivityState::kCompleted ? "executed" : "failed";
+    }
   };
 
   for (long k = 0; k <= ticks; ++k) {
@@ -292,18 +295,23 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     // The planner: every planner interval, and at once after an update that changes the plan.
     const bool planner_due = open_loop ? !planned_once : (replan_now || k % ticks_per_plan == 0);
     if (planner_due && nav) {
-      if (oracle_wind) {
-        VehicleStateUpdate truth_wind;
-        truth_wind.t = t;
-        truth_wind.position = nav->position;
-        truth_wind.velocity_enu_mps = nav->velocity_enu_mps;
-        truth_wind.wind_en_mps = *oracle_wind;
-        truth_wind.battery_soc = tm.battery_soc;
-        truth_wind.energy_used_wh = tm.energy_used_wh;
-        planner.ProcessMessage(truth_wind);
+      if (open_loop) {
+        // The one plan of an open-loop policy is made with the wind it is given, not the EKF's
+        // estimate (which has not converged at the start).
+        VehicleStateUpdate given;
+        given.t = t;
+        given.position = nav->position;
+        given.velocity_enu_mps = nav->velocity_enu_mps;
+        given.wind_en_mps =
+            oracle_wind
+                ? *oracle_wind
+                : Eigen::Vector2d(vehicle.wind().Wind(vehicle.truth().position_enu_m, t).head<2>());
+        given.battery_soc = tm.battery_soc;
+        given.energy_used_wh = tm.energy_used_wh;
+        planner.ProcessMessage(given);
       }
       PlannerOutput step = planner.Step(t);
-      if (planner.plan().made_at_s == t || step.plan_changed) planned_once = true;
+      planned_once = true;
       replan_now = false;
       for (const ObservationTransition& tr : step.transitions) {
         events.Write(tr.t, "observation_state",
@@ -341,7 +349,18 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                       {"reply", reply.reason}});
         planner.ProcessMessage(reply);
       }
-      for (const CommittedActivity& a : step.commits) {
+      std::vector<CommittedActivity> commits = step.commits;
+      if (open_loop) {
+        // Flown open-loop: the whole route goes to the executive now, in the plan's order.
+        for (const PlannedObservation& po : planner.plan().observations) {
+          const bool sent =
+              std::any_of(commits.begin(), commits.end(),
+                          [&](const CommittedActivity& c) { return c.id == po.goal_id; });
+          if (!sent) commits.push_back(*planner.ActivityFor(po.goal_id));
+          outcomes[po.goal_id].state = "committed";
+        }
+      }
+      for (const CommittedActivity& a : commits) {
         executive.Commit(a);
         events.Write(t, "commit", {{"id", a.id}, {"kind", ActivityKindName(a.kind)}});
       }
@@ -370,7 +389,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   result.energy_used_wh = vehicle.truth().energy_used_wh;
   result.distance_m = vehicle.truth().distance_flown_m;
   for (auto& [id, o] : outcomes) {
-    if (auto state = planner.StateOf(id)) o.state = ObservationStateName(*state);
+    if (!open_loop) {
+      if (auto state = planner.StateOf(id)) o.state = ObservationStateName(*state);
+    }
     if (o.state == "executed") {
       result.science_value += o.priority;
       ++result.goals_achieved;

@@ -213,6 +213,12 @@ CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
   return a;
 }
 
+std::optional<CommittedActivity> ContinuousPlanner::ActivityFor(const std::string& goal_id) const {
+  const auto it = goals_.find(goal_id);
+  if (it == goals_.end()) return std::nullopt;
+  return ToActivity(it->second);
+}
+
 PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   const auto wall_start = std::chrono::steady_clock::now();
   PlannerOutput out;

@@ -112,6 +112,10 @@ class ContinuousPlanner {
   // One pass of the Figure 5 loop at mission time `now`.
   PlannerOutput Step(MissionTime now);
 
+  // The activity that executes a goal, as Step would commit it (a static plan flown open-loop
+  // commits its whole route at once); nullopt for an unknown id.
+  std::optional<CommittedActivity> ActivityFor(const std::string& goal_id) const;
+
   const Plan& plan() const { return plan_; }
   std::optional<ObservationState> StateOf(const std::string& goal_id) const;
   const std::vector<ObservationTransition>& history() const { return history_; }
