@@ -32,6 +32,7 @@
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "commands.hpp"
 #include "event_log.hpp"
+#include "html_report.hpp"
 
 namespace aeroasis::apps {
 namespace {
@@ -69,6 +70,11 @@ class ReplayObserver {
   // figures to the summary.
   virtual Status Finish(const std::vector<TrajectoryPoint>& trajectory, const fs::path& out_dir,
                         nlohmann::json& summary) = 0;
+  // Called after Finish(), to add the product to report.html: e.g. the mosaic under the tracks
+  // (map.background = MapBackground{png bytes, its ENU extent}; EncodeRaster shrinks a large one)
+  // and/or sections of its own (report.AddSection("mosaic", "Mosaic")...), which follow the
+  // error plot. The map is drawn after every observer has run.
+  virtual void AddToReport(MapFigure& /*map*/, HtmlReport& /*report*/) const {}
 };
 
 std::vector<std::unique_ptr<ReplayObserver>> MakeObservers() {
@@ -191,186 +197,131 @@ std::string TrajectoryCsv(const std::vector<TrajectoryPoint>& trajectory,
   return csv;
 }
 
-// --- report.html: inline SVG, no scripts, no external resources ---------------------------------
+// --- report.html (apps/html_report.hpp: self-contained, no scripts, no external resources) ------
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
-const char* StatusColour(NavigationStatus s) {
-  switch (s) {
-    case NavigationStatus::kTracked:
-      return "#1a9850";
-    case NavigationStatus::kCoasting:
-      return "#f08c00";
-    case NavigationStatus::kLost:
-      return "#d7191c";
-  }
-  return "#000";
-}
-
-// The two tracks in east/north metres, equal scale, north up.
-std::string TrackSvg(const std::vector<TrajectoryPoint>& est, const std::vector<FrameRecord>& rec) {
-  constexpr double kW = 640;
-  constexpr double kH = 520;
-  constexpr double kMargin = 40;
-  double min_e = 1e300, max_e = -1e300, min_n = 1e300, max_n = -1e300;
+// The tracks on the map: recorded GPS, the smoothed estimate, and the estimate at each frame as a
+// dot coloured by navigation status. Observers can add to it before it is drawn (the mosaic as
+// its background): ReplayObserver::AddToReport().
+MapFigure TrackMap(const std::vector<TrajectoryPoint>& est, const std::vector<FrameRecord>& rec) {
+  MapFigure map;
+  map.caption =
+      "Recorded GPS track and the onboard estimate after smoothing; dots: the estimate at each "
+      "frame, coloured by navigation status (hover for the frame)";
+  MapPolyline gps{"GPS (recorded)", report_colour::kGps, false, 2.5, {}};
+  MapPolyline estimate{"estimate (smoothed)", report_colour::kEstimate, true, 1.6, {}};
   for (std::size_t i = 0; i < est.size(); ++i) {
-    for (const Eigen::Vector2d& p :
-         {est[i].position_enu_m.head<2>().eval(), rec[i].gps_enu_m.head<2>().eval()}) {
-      min_e = std::min(min_e, p.x());
-      max_e = std::max(max_e, p.x());
-      min_n = std::min(min_n, p.y());
-      max_n = std::max(max_n, p.y());
-    }
+    gps.points.push_back({rec[i].gps_enu_m.x(), rec[i].gps_enu_m.y()});
+    estimate.points.push_back({est[i].position_enu_m.x(), est[i].position_enu_m.y()});
+    const char* status = NavigationStatusName(rec[i].report.solution.status);
+    MapMarker dot;
+    dot.position = estimate.points.back();
+    dot.legend = status;
+    dot.tooltip = fmt::format("{} ({})", est[i].frame_name, status);
+    dot.radius_px = 3.2;
+    map.markers.push_back(std::move(dot));
   }
-  const double span = std::max({max_e - min_e, max_n - min_n, 1.0});
-  const double scale = std::min((kW - 2 * kMargin) / std::max(max_e - min_e, span * 0.05),
-                                (kH - 2 * kMargin) / std::max(max_n - min_n, span * 0.05));
-  const auto x = [&](double e) { return kMargin + (e - min_e) * scale; };
-  const auto y = [&](double n) { return kH - kMargin - (n - min_n) * scale; };
-  std::string svg = fmt::format(
-      "<svg xmlns='http://www.w3.org/2000/svg' width='{0}' height='{1}' viewBox='0 0 {0} {1}'>"
-      "<rect width='100%' height='100%' fill='#fafafa' stroke='#ccc'/>",
-      kW, kH);
-  std::string gps_path;
-  std::string est_path;
-  for (std::size_t i = 0; i < est.size(); ++i) {
-    gps_path += fmt::format("{}{:.1f},{:.1f} ", i ? "L" : "M", x(rec[i].gps_enu_m.x()),
-                            y(rec[i].gps_enu_m.y()));
-    est_path += fmt::format("{}{:.1f},{:.1f} ", i ? "L" : "M", x(est[i].position_enu_m.x()),
-                            y(est[i].position_enu_m.y()));
-  }
-  svg += fmt::format("<path d='{}' fill='none' stroke='#2c7bb6' stroke-width='2'/>", gps_path);
-  svg += fmt::format(
-      "<path d='{}' fill='none' stroke='#444' stroke-width='1.5' stroke-dasharray='5,3'/>",
-      est_path);
-  for (std::size_t i = 0; i < est.size(); ++i) {
-    svg += fmt::format(
-        "<circle cx='{:.1f}' cy='{:.1f}' r='3.5' fill='{}'><title>{} ({})</title></circle>",
-        x(est[i].position_enu_m.x()), y(est[i].position_enu_m.y()),
-        StatusColour(rec[i].report.solution.status), Escape(est[i].frame_name),
-        NavigationStatusName(rec[i].report.solution.status));
-  }
-  // Scale bar: a round number of metres near a fifth of the plot.
-  const double target = (kW - 2 * kMargin) / scale / 5;
-  const double magnitude = std::pow(10.0, std::floor(std::log10(std::max(target, 1e-3))));
-  const double bar = std::round(target / magnitude) * magnitude;
-  svg += fmt::format(
-      "<line x1='{0}' y1='{1}' x2='{2:.1f}' y2='{1}' stroke='#000' stroke-width='2'/>"
-      "<text x='{0}' y='{3}' font-size='12' font-family='sans-serif'>{4:g} m</text>"
-      "<text x='{5}' y='20' font-size='12' font-family='sans-serif'>N &#8593;</text>",
-      kMargin, kH - 12, kMargin + bar * scale, kH - 18, bar, kW - 40);
-  svg += "</svg>";
-  return svg;
+  map.polylines = {std::move(gps), std::move(estimate)};
+  return map;
 }
 
 // Horizontal error against GPS per frame: smoothed (solid) and causal (dashed).
-std::string ErrorSvg(const std::vector<double>& smoothed, const std::vector<double>& causal) {
-  constexpr double kW = 640;
-  constexpr double kH = 260;
-  constexpr double kLeft = 50;
-  constexpr double kBottom = 30;
-  constexpr double kTop = 15;
-  const double max_error =
-      std::max({1.0, smoothed.empty() ? 0.0 : *std::max_element(smoothed.begin(), smoothed.end()),
-                causal.empty() ? 0.0 : *std::max_element(causal.begin(), causal.end())});
-  const std::size_t n = smoothed.size();
-  const auto x = [&](std::size_t i) {
-    return kLeft +
-           (n > 1 ? static_cast<double>(i) / static_cast<double>(n - 1) : 0.0) * (kW - kLeft - 15);
-  };
-  const auto y = [&](double e) { return kH - kBottom - e / max_error * (kH - kBottom - kTop); };
-  std::string svg = fmt::format(
-      "<svg xmlns='http://www.w3.org/2000/svg' width='{0}' height='{1}' viewBox='0 0 {0} {1}'>"
-      "<rect width='100%' height='100%' fill='#fafafa' stroke='#ccc'/>",
-      kW, kH);
-  for (int k = 0; k <= 4; ++k) {
-    const double e = max_error * k / 4;
-    svg += fmt::format(
-        "<line x1='{0}' y1='{1:.1f}' x2='{2}' y2='{1:.1f}' stroke='#ddd'/>"
-        "<text x='5' y='{3:.1f}' font-size='11' font-family='sans-serif'>{4:.1f} m</text>",
-        kLeft, y(e), kW - 15, y(e) + 4, e);
+LinePlot ErrorPlot(const std::vector<FrameRecord>& records, const std::vector<double>& smoothed,
+                   const std::vector<double>& causal) {
+  LinePlot plot;
+  plot.caption =
+      "Horizontal distance between the estimate and the recorded GPS at each frame, in metres: "
+      "after smoothing over the whole flight, and causal (as known right after each frame, in "
+      "flight)";
+  plot.x_label = "frame (index in the recording)";
+  plot.y_label = "error against GPS";
+  plot.y_unit = "m";
+  PlotSeries causal_series{"causal (as known in flight)", "#f08c00", true, false, false, {}, {}};
+  PlotSeries smoothed_series{"smoothed", report_colour::kGps, false, false, false, {}, {}};
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const double frame = static_cast<double>(records[i].index);
+    causal_series.x.push_back(frame);
+    causal_series.y.push_back(causal[i]);
+    smoothed_series.x.push_back(frame);
+    smoothed_series.y.push_back(smoothed[i]);
   }
-  const auto line = [&](const std::vector<double>& v, const char* style) {
-    std::string d;
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      d += fmt::format("{}{:.1f},{:.1f} ", i ? "L" : "M", x(i), y(v[i]));
-    }
-    return fmt::format("<path d='{}' fill='none' {}/>", d, style);
-  };
-  svg += line(causal, "stroke='#f08c00' stroke-width='1.5' stroke-dasharray='4,3'");
-  svg += line(smoothed, "stroke='#2c7bb6' stroke-width='2'");
-  svg +=
-      fmt::format("<text x='{}' y='{}' font-size='11' font-family='sans-serif'>frame</text></svg>",
-                  kW / 2, kH - 8);
-  return svg;
+  plot.series = {std::move(causal_series), std::move(smoothed_series)};
+  return plot;
 }
 
-std::string ReportHtml(const std::string& title, const nlohmann::json& summary,
-                       const std::string& track_svg, const std::string& error_svg,
-                       const std::vector<FrameRecord>& records,
-                       const std::vector<std::string>& skipped) {
-  std::ostringstream h;
-  h << "<!DOCTYPE html><html><head><meta charset='utf-8'><title>" << Escape(title)
-    << "</title><style>body{font-family:sans-serif;margin:20px;max-width:1000px}"
-       "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;"
-       "text-align:left}pre{background:#f4f4f4;padding:8px;font-size:12px;overflow:auto}"
-       ".key span{display:inline-block;width:12px;height:12px;margin:0 4px 0 12px}</style>"
-       "</head><body><h1>"
-    << Escape(title) << "</h1>";
-  h << "<h2>Tracks</h2><p class='key'><span style='background:#2c7bb6'></span>GPS"
-       "<span style='background:#444'></span>estimate (smoothed) - points: "
-       "<span style='background:#1a9850'></span>tracked"
-       "<span style='background:#f08c00'></span>coasting"
-       "<span style='background:#d7191c'></span>lost</p>"
-    << track_svg;
-  h << "<h2>Position error against GPS</h2><p class='key'><span style='background:#2c7bb6'>"
-       "</span>smoothed<span style='background:#f08c00'></span>causal (as known in flight)</p>"
-    << error_svg;
-  h << "<h2>Summary</h2><pre>" << Escape(summary.dump(2)) << "</pre>";
-  if (!skipped.empty()) {
-    h << "<h2>Skipped</h2><ul>";
-    for (const auto& s : skipped) h << "<li>" << Escape(s) << "</li>";
-    h << "</ul>";
-  }
-  h << "<h2>Frames</h2><table><tr><th>#</th><th>frame</th><th>status</th><th>inliers</th>"
-       "<th>registration</th><th>loop closures</th><th>ms</th><th>notes</th></tr>";
+KeyValues SummaryValues(const nlohmann::json& s) {
+  const nlohmann::json& e = s["gps_error"];
+  const auto wind = s["wind_estimate_en_mps"];
+  return {
+      {"frames processed", fmt::format("{} of {} ({} skipped)", s["frames_processed"].get<int>(),
+                                       s["frames"].get<int>(), s["frames_skipped"].get<int>())},
+      {"consecutive pairs registered", fmt::format("{} of {}", s["frames_registered"].get<int>(),
+                                                   s["consecutive_pairs"].get<int>())},
+      {"loop closures", fmt::format("{}", s["loop_closures"].get<int>())},
+      {"GPS", s["gps_denied"].get<bool>() ? "denied (first two frames only)" : "used"},
+      {"distance travelled (GPS)",
+       fmt::format("{:.0f} m", e["distance_travelled_m"].get<double>())},
+      {"mean error, smoothed",
+       fmt::format("{:.1f} m ({:.2f}% of distance)", e["mean_m"].get<double>(),
+                   e["mean_pct_of_distance"].get<double>())},
+      {"final error, smoothed",
+       fmt::format("{:.1f} m ({:.2f}% of distance)", e["final_m"].get<double>(),
+                   e["final_pct_of_distance"].get<double>())},
+      {"mean error, causal",
+       fmt::format("{:.1f} m ({:.2f}% of distance)", e["causal_mean_m"].get<double>(),
+                   e["causal_mean_pct_of_distance"].get<double>())},
+      {"median processing per frame",
+       fmt::format("{:.0f} ms (IBME {:.0f} ms), one thread",
+                   s["median_processing_ms"].get<double>(), s["median_ibme_ms"].get<double>())},
+      {"wind estimate (east, north)",
+       fmt::format("{:.1f}, {:.1f} m/s", wind[0].get<double>(), wind[1].get<double>())},
+      {"compass used", s["compass_used"].get<bool>() ? "yes" : "no"},
+      {"camera stabilised", s["camera_stabilized"].get<bool>() ? "yes" : "no"},
+  };
+}
+
+Table FrameTable(const std::vector<FrameRecord>& records) {
+  Table table;
+  table.caption =
+      "Every processed frame: navigation status, registration inliers and outcome, "
+      "processing time in milliseconds (thread CPU time)";
+  table.header = {"#",  "frame", "status", "inliers", "registration", "loop closures",
+                  "ms", "notes"};
   for (const FrameRecord& r : records) {
     const FrameReport& f = r.report;
-    h << "<tr><td>" << r.index << "</td><td>" << Escape(f.frame_name) << "</td><td>"
-      << NavigationStatusName(f.solution.status) << "</td><td>" << f.registration.inliers
-      << "</td><td>"
-      << Escape(r.index == 0 ? "first frame"
-                : f.registered
-                    ? std::string("used (") + KeypointMethodName(f.registration.method_used) + ")"
-                    : f.registration.reason)
-      << "</td><td>" << f.loop_closures << "</td><td>" << fmt::format("{:.0f}", f.processing_ms)
-      << "</td><td>";
-    for (const auto& note : f.notes) h << Escape(note) << "<br>";
-    h << "</td></tr>";
+    std::string notes;
+    for (const auto& note : f.notes) notes += (notes.empty() ? "" : "; ") + note;
+    table.rows.push_back(
+        {std::to_string(r.index), f.frame_name, NavigationStatusName(f.solution.status),
+         std::to_string(f.registration.inliers),
+         r.index == 0 ? "first frame"
+         : f.registered
+             ? std::string("used (") + KeypointMethodName(f.registration.method_used) + ")"
+             : f.registration.reason,
+         std::to_string(f.loop_closures), fmt::format("{:.0f}", f.processing_ms), notes});
   }
-  h << "</table></body></html>\n";
-  return h.str();
+  return table;
+}
+
+HtmlReport ReplayReport(const std::string& title, const nlohmann::json& summary,
+                        const std::vector<TrajectoryPoint>& trajectory,
+                        const std::vector<FrameRecord>& records, const std::vector<double>& error_m,
+                        const std::vector<double>& causal_error_m,
+                        const std::vector<std::string>& skipped,
+                        const std::vector<std::unique_ptr<ReplayObserver>>& observers) {
+  HtmlReport report(title, fmt::format("Onboard navigation replayed over the recorded flight {}, "
+                                       "scored against its GPS.",
+                                       summary["flight"].get<std::string>()));
+  report.AddSection("summary", "Summary").Summary(SummaryValues(summary));
+  ReportSection& map_section = report.AddSection("map", "Tracks");
+  report.AddSection("error", "Position error against GPS")
+      .Plot(ErrorPlot(records, error_m, causal_error_m));
+  MapFigure map = TrackMap(trajectory, records);
+  for (const auto& o : observers) o->AddToReport(map, report);  // their sections follow
+  map_section.Map(map);
+  if (!skipped.empty()) report.AddSection("skipped", "Skipped").BulletList(skipped);
+  report.AddSection("frames", "Frames").AddTable(FrameTable(records));
+  report.AddSection("details", "summary.json").Preformatted(summary.dump(2));
+  return report;
 }
 
 int RunReplay(const ReplayArgs& args) {
@@ -594,10 +545,13 @@ int RunReplay(const ReplayArgs& args) {
   };
   write(out / "trajectory.csv", TrajectoryCsv(trajectory, records));
   write(out / "summary.json", summary.dump(2) + "\n");
-  write(out / "report.html", ReportHtml(fmt::format("aeroasis replay: {}{}", folder_name,
-                                                    args.gps_denied ? " (GPS-denied)" : ""),
-                                        summary, TrackSvg(trajectory, records),
-                                        ErrorSvg(error_m, causal_error_m), records, skipped));
+  const HtmlReport report = ReplayReport(
+      fmt::format("aeroasis replay: {}{}", folder_name, args.gps_denied ? " (GPS-denied)" : ""),
+      summary, trajectory, records, error_m, causal_error_m, skipped, observers);
+  if (auto s = report.Write((out / "report.html").string()); !s) {
+    spdlog::error("{}", s.error().message);
+    code = 1;
+  }
   spdlog::info(
       "{} of {} frames processed, {} registered, {} loop closures; error vs GPS mean {:.1f} m "
       "({:.2f}% of {:.0f} m), final {:.1f} m; median {:.0f} ms/frame (IBME {:.0f} ms)",

@@ -6,8 +6,10 @@ packages=(
   build-essential cmake ninja-build pkg-config clang-format
   libeigen3-dev libopencv-dev libopencv-contrib-dev libceres-dev
   libgtest-dev libgmock-dev
+  chromium  # headless, renders report.html in tests/apps/report_browser_test.cpp
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev libgeographiclib-dev
   libexpected-dev nlohmann-json3-dev libexiv2-dev libsqlite3-dev
+  libpcl-dev
 )
 missing=()
 for p in "${packages[@]}"; do
