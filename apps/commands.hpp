@@ -8,6 +8,7 @@ void RegisterSimCommand(CLI::App& app);
 void RegisterInspectCommand(CLI::App& app);
 void RegisterPlanCommand(CLI::App& app);
 void RegisterReplayCommand(CLI::App& app);
+void RegisterDownlinkCommand(CLI::App& app);
 void RegisterFlyCommand(CLI::App& app);
 void RegisterCampaignCommand(CLI::App& app);
 void RegisterFlyCommand(CLI::App& app);

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   aeroasis::apps::RegisterInspectCommand(app);
   aeroasis::apps::RegisterPlanCommand(app);
   aeroasis::apps::RegisterReplayCommand(app);
+  aeroasis::apps::RegisterDownlinkCommand(app);
   aeroasis::apps::RegisterFlyCommand(app);
   aeroasis::apps::RegisterCampaignCommand(app);
   aeroasis::apps::RegisterFlyCommand(app);

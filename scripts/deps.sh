@@ -9,6 +9,7 @@ packages=(
   chromium  # headless, renders report.html in tests/apps/report_browser_test.cpp
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev libgeographiclib-dev
   libexpected-dev nlohmann-json3-dev libexiv2-dev libsqlite3-dev
+  zlib1g-dev  # crc32 of the data store's payloads
   libpcl-dev
 )
 missing=()

@@ -1,0 +1,148 @@
+#pragma once
+// The persistent data-product store and its downlink queue.
+//
+// A store is a folder:
+//   DIR/catalog.sqlite   the catalog (SQLite, WAL, synchronous=FULL): products, values, passes,
+//   acks DIR/payloads/        one file per product, written atomically, its CRC-32 in the catalog
+//   DIR/store.lock       held (flock) by every open store; see Open
+//
+// Durability (Put): the payload is written to a temporary file, fsynced, renamed to its final
+// name and the folder fsynced; only then is the catalog row inserted, in its own transaction
+// (synchronous=FULL: durable at COMMIT); only then does Put return Ok. So a process killed at any
+// moment, or a power cut, never leaves a catalog row without its payload, and every product Put
+// reported stored is there after a restart. A kill between the rename and the COMMIT leaves a
+// payload file no row refers to (an orphan); Open removes orphans when it is the only user of the
+// store. Product ids are unique (a catalog constraint), so nothing is ever stored twice.
+//
+// One ProductStore object is not thread-safe; several processes may open one store (SQLite
+// serializes the writes; a writer waits up to busy_timeout_ms for another).
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "aeroasis/core/result.hpp"
+#include "aeroasis/data/data_product.hpp"
+#include "aeroasis/data/downlink.hpp"
+
+namespace aeroasis {
+
+struct ProductStoreOptions {
+  // Make an empty store when DIR does not exist (or is an empty folder). When false, a missing
+  // store is an error (the downlink command, which must not invent a store).
+  bool create_if_missing = true;
+  // fsync each payload file and the payloads folder before its catalog row commits. Turning it
+  // off keeps the order of operations, so a killed process still loses nothing reported stored,
+  // but a power cut may then lose payloads whose rows committed: for building large fixtures
+  // (benchmarks, tests) only, never on the vehicle.
+  bool sync_payloads = true;
+  // How long a write waits for another process holding the catalog's write lock.
+  int busy_timeout_ms = 5000;
+  // A downlink pass reads back each product it would select and checks its CRC-32; a bad one is
+  // skipped and reported (DownlinkPass::skipped_corrupt) and the pass goes on.
+  bool verify_payloads_in_pass = true;
+
+  Status Validate() const;
+};
+
+// One product as the catalog holds it.
+struct StoredProduct {
+  DataProduct product;
+  std::string payload_file;       // the payload file's path
+  std::uint32_t crc32 = 0;        // CRC-32 (zlib) of the payload
+  std::int64_t sent_in_pass = 0;  // the pass whose acknowledgement marked it sent; 0: unsent
+};
+
+// One product to Put in a batch.
+struct ProductToPut {
+  DataProduct product;
+  std::span<const std::uint8_t> payload;
+};
+
+// A re-prioritization: `id`'s science value becomes `value` (>= 0).
+struct ValueUpdate {
+  std::string id;
+  double value = 0;
+};
+
+// The result of ProductStore::Check.
+struct StoreCheckReport {
+  std::string integrity = "ok";  // PRAGMA integrity_check: "ok" or what SQLite found
+  std::int64_t products = 0;
+  std::vector<PayloadProblem> bad_payloads;  // missing, unreadable or failing the checksum
+  std::vector<std::string> orphan_files;     // payload folder files no catalog row refers to
+  bool ok() const { return integrity == "ok" && bad_payloads.empty(); }
+};
+
+class ProductStore {
+ public:
+  // Opens the store in `dir`, making it when missing and options.create_if_missing. Errors name
+  // the path: a `dir` that is a file, a folder with other things in it and no catalog, a catalog
+  // that is not an SQLite database or not a product store's. When no other process has the store
+  // open, removes orphaned payload files (see orphans_removed()).
+  static Result<ProductStore> Open(const std::string& dir, const ProductStoreOptions& options = {});
+
+  ProductStore(ProductStore&& other) noexcept;
+  ProductStore& operator=(ProductStore&& other) noexcept;
+  ~ProductStore();
+
+  const std::string& dir() const;
+  // A random id made with the store; manifests carry it so an ack for another store is refused.
+  const std::string& store_id() const;
+  // Orphaned payload files Open removed.
+  std::int64_t orphans_removed() const;
+
+  // Stores one product; its payload's size is product.bytes (0 means "take it from the payload";
+  // any other mismatch is an error). Returns Ok only once product and payload are durable. An id
+  // already in the store is an error and changes nothing. Errors name the product id.
+  Status Put(const DataProduct& product, std::span<const std::uint8_t> payload);
+  Status Put(const DataProduct& product, std::string_view payload);
+  // Stores several products in one catalog transaction (all or none); the payloads are written
+  // first, then the folder synced once. Much faster than one Put each when payloads are small.
+  Status PutBatch(std::span<const ProductToPut> products);
+
+  // The catalog entry of `id`; an unknown id is an error.
+  Result<StoredProduct> Get(std::string_view id) const;
+  // The payload of `id`, checked against the catalog's size and CRC-32; an error names the
+  // product and the payload file.
+  Result<std::vector<std::uint8_t>> ReadPayload(std::string_view id) const;
+  // Every product id, in the order they were stored.
+  Result<std::vector<std::string>> Ids() const;
+  Result<std::int64_t> Count() const;
+  Result<std::int64_t> UnsentCount() const;
+
+  // Re-prioritization: new information (analysis, redundancy with what is queued) changes a
+  // product's value and so its place in the queue. SetValues is one transaction: an unknown id or
+  // a bad value rejects the whole update. Changing a sent product's value is allowed and has no
+  // effect on the queue.
+  Status SetValue(std::string_view id, double value);
+  Status SetValues(std::span<const ValueUpdate> updates);
+
+  // The downlink queue: unsent products in send order (value descending, then oldest created_s
+  // first, then id). `limit` < 0: all.
+  Result<std::vector<StoredProduct>> Queue(std::int64_t limit = -1) const;
+
+  // One downlink pass under `budget_bytes` (the rule is in downlink.hpp). The pass is recorded
+  // in the catalog so its acknowledgement can be checked; it does not change the queue: until
+  // the ground acknowledges, the next pass selects the same products again (a lost downlink is
+  // resent).
+  Result<DownlinkPass> PlanPass(std::uint64_t budget_bytes);
+
+  // Records the ground's acknowledgement: every listed product is marked sent in `ack.pass` and
+  // never selected again. All or nothing; errors name ack.source and the field: a store_id of
+  // another store, a pass this store never made, an unknown id or one not in that pass.
+  Result<AckReport> Acknowledge(const DownlinkAck& ack);
+
+  // A full check: PRAGMA integrity_check, every payload against its size and CRC-32, and payload
+  // files no row refers to. Reads every payload: for tests and ground tools, not the flight loop.
+  Result<StoreCheckReport> Check() const;
+
+ private:
+  struct Impl;
+  explicit ProductStore(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace aeroasis

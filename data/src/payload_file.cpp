@@ -1,0 +1,90 @@
+#include "payload_file.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <system_error>
+
+#include "aeroasis/core/atomic_file.hpp"
+
+namespace aeroasis::data_internal {
+
+namespace fs = std::filesystem;
+
+std::uint32_t Crc32(std::span<const std::uint8_t> bytes) {
+  return static_cast<std::uint32_t>(
+      crc32_z(crc32_z(0L, Z_NULL, 0), bytes.data(), static_cast<z_size_t>(bytes.size())));
+}
+
+Status SyncDirectory(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) {
+    return Fail(fmt::format("{}: cannot open the folder to sync it: {}", dir.string(),
+                            std::strerror(errno)));
+  }
+  const int rc = ::fsync(fd);
+  const int error = errno;
+  ::close(fd);
+  if (rc != 0) {
+    return Fail(fmt::format("{}: cannot sync the folder: {}", dir.string(), std::strerror(error)));
+  }
+  return Ok();
+}
+
+Status WritePayloadFile(const fs::path& dir, const std::string& name,
+                        std::span<const std::uint8_t> bytes, bool sync) {
+  const fs::path path = dir / name;
+  if (sync) {
+    // Temp file, fsync, rename (core's atomic write), then the folder entry.
+    if (auto s = WriteFileAtomically(path.string(), bytes.data(), bytes.size()); !s) return s;
+    return SyncDirectory(dir);
+  }
+  const fs::path temp = fs::path(path).concat(".tmp");
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+    if (!out.flush()) return Fail(fmt::format("{}: write failed", temp.string()));
+  }
+  std::error_code ec;
+  fs::rename(temp, path, ec);
+  if (ec) {
+    fs::remove(temp, ec);
+    return Fail(
+        fmt::format("{}: cannot rename from {}: {}", path.string(), temp.string(), ec.message()));
+  }
+  return Ok();
+}
+
+int ReadFileAt(int dir_fd, const std::string& name, std::uint64_t expected_size,
+               std::vector<std::uint8_t>* bytes) {
+  const int fd = ::openat(dir_fd, name.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return errno;
+  // Ask for one byte more than expected: a read of a regular file that comes back with exactly
+  // the expected size has met the end, so the usual case is open, one read, close.
+  bytes->resize(static_cast<std::size_t>(expected_size) + 1);
+  std::size_t size = 0;
+  for (;;) {
+    if (size == bytes->size()) bytes->resize(bytes->size() * 2);
+    const ssize_t n = ::read(fd, bytes->data() + size, bytes->size() - size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int error = errno;
+      ::close(fd);
+      return error;
+    }
+    size += static_cast<std::size_t>(n);
+    if (n == 0 || size == expected_size) break;
+  }
+  ::close(fd);
+  bytes->resize(size);
+  return 0;
+}
+
+}  // namespace aeroasis::data_internal

@@ -1,0 +1,317 @@
+// The downlink queue and passes: order, the budget rule, acknowledgement, re-prioritization,
+// corrupt payloads, and the manifest's JSON form.
+#include "aeroasis/data/downlink.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/random.hpp"
+#include "aeroasis/data/product_store.hpp"
+#include "data/store_test_util.hpp"
+
+namespace aeroasis {
+namespace {
+
+using testing::FlipByte;
+using testing::MakePayload;
+using testing::MakeProduct;
+
+// "p<i>" (built with += rather than operator+, which trips GCC 12's -Wrestrict false positive).
+std::string Pid(int i) {
+  std::string id = "p";
+  id += std::to_string(i);
+  return id;
+}
+
+class DownlinkTest : public testing::StoreTest {
+ protected:
+  void SetUp() override {
+    StoreTest::SetUp();
+    auto store = ProductStore::Open(store_dir());
+    ASSERT_TRUE(store) << store.error().message;
+    store_.emplace(std::move(*store));
+  }
+  void TearDown() override {
+    store_.reset();
+    StoreTest::TearDown();
+  }
+  void Put(const std::string& id, double value, double created_s, std::size_t bytes) {
+    auto s = store_->Put(MakeProduct(id, value, created_s), MakePayload(bytes));
+    ASSERT_TRUE(s) << s.error().message;
+  }
+  std::vector<std::string> QueueIds() {
+    std::vector<std::string> ids;
+    auto queue = store_->Queue();
+    EXPECT_TRUE(queue) << queue.error().message;
+    for (const auto& p : *queue) ids.push_back(p.product.id);
+    return ids;
+  }
+  static std::vector<std::string> Ids(const DownlinkPass& pass) {
+    std::vector<std::string> ids;
+    for (const auto& item : pass.selected) ids.push_back(item.id);
+    return ids;
+  }
+  DownlinkAck AckOf(const DownlinkPass& pass) {
+    auto ack = ParseManifest(ManifestToJson(pass), "manifest.json");
+    EXPECT_TRUE(ack) << ack.error().message;
+    return *ack;
+  }
+  std::optional<ProductStore> store_;
+};
+
+TEST_F(DownlinkTest, QueueOrdersByValueThenOldestFirstThenId) {
+  Put("low", 1, 0, 10);
+  Put("tie-new", 5, 200, 10);
+  Put("high", 9, 300, 10);
+  Put("tie-old", 5, 100, 10);
+  Put("tie-old-b", 5, 100, 10);
+  Put("tie-old-a", 5, 100, 10);
+  EXPECT_EQ(QueueIds(), (std::vector<std::string>{"high", "tie-old", "tie-old-a", "tie-old-b",
+                                                  "tie-new", "low"}));
+  EXPECT_EQ(store_->Queue(2)->size(), 2u);
+}
+
+TEST_F(DownlinkTest, ATooBigProductIsDeferredAndSmallerLaterOnesStillGo) {
+  Put("a", 9, 0, 600);
+  Put("b", 8, 0, 500);  // does not fit after a
+  Put("c", 7, 0, 300);
+  Put("d", 6, 0, 200);  // does not fit after c
+  Put("e", 5, 0, 100);
+  Put("huge", 4, 0, 5000);
+  auto pass = store_->PlanPass(1000);
+  ASSERT_TRUE(pass) << pass.error().message;
+  EXPECT_EQ(Ids(*pass), (std::vector<std::string>{"a", "c", "e"}));
+  EXPECT_EQ(pass->total_bytes, 1000u);
+  EXPECT_EQ(pass->budget_bytes, 1000u);
+  EXPECT_EQ(pass->deferred_count, 3);
+  EXPECT_EQ(pass->oversize_count, 1) << "huge never fits a 1000-byte pass";
+  EXPECT_EQ(pass->pass, 1);
+  EXPECT_EQ(pass->store_id, store_->store_id());
+  EXPECT_EQ(pass->selected[0].bytes, 600u);
+  EXPECT_EQ(pass->selected[0].value, 9);
+  EXPECT_EQ(pass->selected[0].crc32, store_->Get("a")->crc32);
+
+  auto empty = store_->PlanPass(0);
+  ASSERT_TRUE(empty);
+  EXPECT_TRUE(empty->selected.empty());
+  EXPECT_EQ(empty->deferred_count, 6);
+  EXPECT_EQ(empty->pass, 2) << "pass numbers go up";
+}
+
+// Property check over seeded random stores and budgets: the manifest never exceeds the budget,
+// lists products in queue order, and defers a product only when it did not fit what was left.
+TEST_F(DownlinkTest, ManifestNeverExceedsTheBudgetAndFollowsTheQueueOrder) {
+  Rng rng(17);
+  for (int i = 0; i < 60; ++i) {
+    // Few distinct values and times, so ties are common.
+    Put(Pid(i), rng.UniformInt(0, 5), rng.UniformInt(0, 3),
+        static_cast<std::size_t>(rng.UniformInt(1, 400)));
+  }
+  const auto queue = store_->Queue().value();
+  for (int trial = 0; trial < 25; ++trial) {
+    const auto budget = static_cast<std::uint64_t>(rng.UniformInt(0, 12000));
+    auto pass = store_->PlanPass(budget);
+    ASSERT_TRUE(pass) << pass.error().message;
+    EXPECT_LE(pass->total_bytes, budget);
+    std::uint64_t sum = 0;
+    for (const auto& item : pass->selected) sum += item.bytes;
+    EXPECT_EQ(sum, pass->total_bytes);
+    // Walk the queue as the rule says and compare.
+    std::vector<std::string> expected;
+    std::uint64_t left = budget;
+    for (const auto& p : queue) {
+      if (p.product.bytes <= left) {
+        expected.push_back(p.product.id);
+        left -= p.product.bytes;
+      }
+    }
+    EXPECT_EQ(Ids(*pass), expected) << "budget " << budget;
+    EXPECT_EQ(pass->deferred_count,
+              static_cast<std::int64_t>(queue.size() - pass->selected.size()));
+  }
+}
+
+TEST_F(DownlinkTest, AckThenASecondPassNeverResends) {
+  for (int i = 0; i < 20; ++i) Put(Pid(i), 20 - i, i, 100);
+  std::set<std::string> sent;
+  for (int round = 0; round < 6; ++round) {
+    auto pass = store_->PlanPass(450);  // four per pass
+    ASSERT_TRUE(pass) << pass.error().message;
+    for (const auto& id : Ids(*pass)) {
+      EXPECT_FALSE(sent.count(id)) << id << " sent twice (pass " << pass->pass << ")";
+    }
+    auto report = store_->Acknowledge(AckOf(*pass));
+    ASSERT_TRUE(report) << report.error().message;
+    EXPECT_EQ(report->marked_sent, static_cast<std::int64_t>(pass->selected.size()));
+    for (const auto& id : Ids(*pass)) sent.insert(id);
+  }
+  EXPECT_EQ(sent.size(), 20u);
+  EXPECT_EQ(store_->UnsentCount().value(), 0);
+  EXPECT_EQ(store_->Get("p0")->sent_in_pass, 1);
+  EXPECT_EQ(store_->Get("p19")->sent_in_pass, 5);
+
+  // Still true after a restart.
+  store_.reset();
+  auto reopened = ProductStore::Open(store_dir());
+  ASSERT_TRUE(reopened) << reopened.error().message;
+  EXPECT_TRUE(reopened->PlanPass(1'000'000)->selected.empty());
+}
+
+TEST_F(DownlinkTest, WithoutAnAckTheNextPassResendsAndARepeatedAckIsHarmless) {
+  Put("a", 2, 0, 100);
+  Put("b", 1, 0, 100);
+  auto first = store_->PlanPass(1000).value();
+  auto second = store_->PlanPass(1000).value();
+  EXPECT_EQ(Ids(first), Ids(second)) << "an unacknowledged pass may have been lost: resend";
+  ASSERT_TRUE(store_->Acknowledge(AckOf(second)));
+  auto repeat = store_->Acknowledge(AckOf(second));
+  ASSERT_TRUE(repeat) << repeat.error().message;
+  EXPECT_EQ(repeat->marked_sent, 0);
+  EXPECT_EQ(repeat->already_sent, 2);
+  // The late ack of the first pass, for products the second already covered, is harmless too.
+  auto late = store_->Acknowledge(AckOf(first));
+  ASSERT_TRUE(late) << late.error().message;
+  EXPECT_EQ(late->already_sent, 2);
+  EXPECT_EQ(store_->Get("a")->sent_in_pass, second.pass);
+}
+
+TEST_F(DownlinkTest, ThePartOfAManifestTheGroundReceivedCanBeAcknowledgedAlone) {
+  Put("a", 3, 0, 100);
+  Put("b", 2, 0, 100);
+  Put("c", 1, 0, 100);
+  auto pass = store_->PlanPass(1000).value();
+  DownlinkAck ack = AckOf(pass);
+  ack.ids = {"b"};
+  ASSERT_TRUE(store_->Acknowledge(ack));
+  EXPECT_EQ(Ids(store_->PlanPass(1000).value()), (std::vector<std::string>{"a", "c"}));
+}
+
+TEST_F(DownlinkTest, RePrioritizationChangesTheOrder) {
+  Put("dune-1", 5, 0, 100);
+  Put("dune-10", 5, 10, 100);
+  Put("crater", 4, 5, 100);
+  EXPECT_EQ(QueueIds(), (std::vector<std::string>{"dune-1", "dune-10", "crater"}));
+  EXPECT_EQ(Ids(store_->PlanPass(250).value()), (std::vector<std::string>{"dune-1", "dune-10"}));
+  // Analysis finds the tenth image of the dune field redundant and the crater novel.
+  const std::vector<ValueUpdate> updates = {{"dune-10", 0.5}, {"crater", 8}};
+  ASSERT_TRUE(store_->SetValues(updates));
+  EXPECT_EQ(QueueIds(), (std::vector<std::string>{"crater", "dune-1", "dune-10"}));
+  EXPECT_EQ(Ids(store_->PlanPass(250).value()), (std::vector<std::string>{"crater", "dune-1"}));
+}
+
+TEST_F(DownlinkTest, ACorruptPayloadIsSkippedReportedAndThePassGoesOn) {
+  Put("first", 9, 0, 300);
+  Put("rotten", 8, 0, 300);
+  Put("missing", 7, 0, 300);
+  Put("after", 6, 0, 300);
+  const std::string rotten = store_->Get("rotten")->payload_file;
+  const std::string missing = store_->Get("missing")->payload_file;
+  FlipByte(rotten, 7);
+  std::filesystem::remove(missing);
+  auto pass = store_->PlanPass(900);
+  ASSERT_TRUE(pass) << pass.error().message;
+  EXPECT_EQ(Ids(*pass), (std::vector<std::string>{"first", "after"}))
+      << "the bad ones take no budget";
+  ASSERT_EQ(pass->skipped_corrupt.size(), 2u);
+  EXPECT_EQ(pass->skipped_corrupt[0].id, "rotten");
+  EXPECT_EQ(pass->skipped_corrupt[0].file, rotten);
+  EXPECT_NE(pass->skipped_corrupt[0].reason.find("checksum mismatch"), std::string::npos);
+  EXPECT_EQ(pass->skipped_corrupt[1].id, "missing");
+  EXPECT_EQ(pass->skipped_corrupt[1].file, missing);
+  EXPECT_EQ(pass->deferred_count, 0);
+  const std::string json = ManifestToJson(*pass);
+  EXPECT_NE(json.find("\"skipped_corrupt\""), std::string::npos);
+  EXPECT_NE(json.find(rotten), std::string::npos);
+  // A skipped product is not in the pass, so it cannot be acknowledged from it.
+  DownlinkAck ack = AckOf(*pass);
+  ack.ids.push_back("rotten");
+  auto refused = store_->Acknowledge(ack);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("selected[2].id: product \"rotten\" was not selected"),
+            std::string::npos)
+      << refused.error().message;
+}
+
+TEST_F(DownlinkTest, AckRefusesAnotherStoresManifestAnUnknownPassAndUnknownIds) {
+  Put("a", 2, 0, 100);
+  Put("b", 1, 0, 100);
+  auto pass = store_->PlanPass(150).value();  // only a
+  ASSERT_EQ(Ids(pass), std::vector<std::string>{"a"});
+  auto expect_refused = [&](const DownlinkAck& ack, const std::string& text) {
+    auto r = store_->Acknowledge(ack);
+    ASSERT_FALSE(r) << text;
+    EXPECT_NE(r.error().message.find(text), std::string::npos) << r.error().message;
+  };
+  DownlinkAck other = AckOf(pass);
+  other.store_id = "0123456789abcdef0123456789abcdef";
+  expect_refused(other, "manifest.json: store_id: expected \"" + store_->store_id());
+  DownlinkAck future = AckOf(pass);
+  future.pass = 99;
+  expect_refused(future, "manifest.json: pass: expected a pass the store");
+  DownlinkAck unknown = AckOf(pass);
+  unknown.ids = {"a", "zzz"};
+  expect_refused(unknown, "manifest.json: selected[1].id: no product \"zzz\"");
+  DownlinkAck not_in_pass = AckOf(pass);
+  not_in_pass.ids = {"b"};
+  expect_refused(not_in_pass, "selected[0].id: product \"b\" was not selected in pass 1");
+  EXPECT_EQ(store_->UnsentCount().value(), 2) << "a refused ack marks nothing";
+}
+
+TEST(DownlinkManifest, JsonCarriesTheFieldsAndReadsBack) {
+  DownlinkPass pass;
+  pass.store_id = "abc";
+  pass.pass = 4;
+  pass.budget_bytes = 1000;
+  pass.total_bytes = 700;
+  pass.selected = {{"s1", ProductKind::kSummary, 200, 9.5, 10, 0xdeadbeef},
+                   {"img/7", ProductKind::kImage, 500, 3, 20, 1},
+                   {R"(odd "id" \ here)", ProductKind::kMosaic, 0, 0.125, 1e9, 2}};
+  pass.skipped_corrupt = {{"bad", "/tmp/caf\xc3\xa9/\"x\".bin", "checksum mismatch"}};
+  pass.deferred_count = 12;
+  const std::string json = ManifestToJson(pass);
+  for (const char* field :
+       {"\"budget_bytes\": 1000", "\"deferred_count\": 12", "\"pass\": 4", "\"kind\": \"summary\"",
+        "\"crc32\": \"deadbeef\"", "\"value\": 9.5", "\"total_bytes\": 700"}) {
+    EXPECT_NE(json.find(field), std::string::npos) << field << "\n" << json;
+  }
+  EXPECT_LT(json.find("\"s1\""), json.find("\"img/7\"")) << "send order";
+  auto ack = ParseManifest(json, "m.json");
+  ASSERT_TRUE(ack) << ack.error().message;
+  EXPECT_EQ(ack->store_id, "abc");
+  EXPECT_EQ(ack->pass, 4);
+  EXPECT_EQ(ack->ids, (std::vector<std::string>{"s1", "img/7", R"(odd "id" \ here)"}));
+  EXPECT_EQ(ack->source, "m.json");
+}
+
+TEST(DownlinkManifest, MalformedManifestsNameTheFileAndField) {
+  const std::map<std::string, std::string> cases = {
+      {"{not json", "m.json: not valid JSON"},
+      {"[1, 2]", "m.json: expected a manifest object"},
+      {R"({"pass": 1, "selected": []})", "m.json: store_id:"},
+      {R"({"store_id": "s", "pass": 0, "selected": []})", "m.json: pass: expected a pass number"},
+      {R"({"store_id": "s", "pass": "1", "selected": []})", "m.json: pass:"},
+      {R"({"store_id": "s", "pass": 1})", "m.json: selected: expected an array"},
+      {R"({"store_id": "s", "pass": 1, "selected": [{"id": "a"}, {"bytes": 3}]})",
+       "m.json: selected[1].id: expected a product id"},
+      {R"({"store_id": "s", "pass": 1, "selected": [{"id": "a"}, {"id": 5}]})",
+       "m.json: selected[1].id:"},
+      {R"({"store_id": "s", "pass": 1, "selected": [{"id": "a"}, {"id": "a"}]})",
+       "m.json: selected[1].id: \"a\" is listed twice"},
+      {R"({"format": "other", "store_id": "s", "pass": 1, "selected": []})", "m.json: format:"},
+  };
+  for (const auto& [text, expected] : cases) {
+    auto ack = ParseManifest(text, "m.json");
+    ASSERT_FALSE(ack) << text;
+    EXPECT_NE(ack.error().message.find(expected), std::string::npos)
+        << text << " -> " << ack.error().message;
+  }
+  EXPECT_FALSE(ReadManifestFile("/nonexistent/m.json"));
+}
+
+}  // namespace
+}  // namespace aeroasis
