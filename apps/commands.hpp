@@ -11,7 +11,8 @@ void RegisterReplayCommand(CLI::App& app);
 void RegisterDownlinkCommand(CLI::App& app);
 void RegisterFlyCommand(CLI::App& app);
 void RegisterCampaignCommand(CLI::App& app);
-void RegisterFlyCommand(CLI::App& app);
+void RegisterSignaturesCommand(CLI::App& app);
+void RegisterAnalyzeCommand(CLI::App& app);
 
 int ExitCode();
 void SetExitCode(int code);

@@ -17,6 +17,7 @@ struct FlyArgs {
   std::optional<std::uint64_t> seed;
   std::string out_dir;
   bool realtime = false;
+  double duration_s = 0;  // 0: the scenario's
   double gps_outage_at_s = 0;
   double gps_outage_s = 0;
 };
@@ -56,6 +57,7 @@ int RunFly(const FlyArgs& args) {
     return 2;
   }
   if (args.seed) scenario->seed = *args.seed;
+  if (args.duration_s > 0) scenario->duration_s = args.duration_s;
   MissionOptions options;
   options.out_dir = args.out_dir.empty() ? fmt::format("out/{}", scenario->name) : args.out_dir;
   options.realtime = args.realtime;
@@ -97,6 +99,9 @@ void RegisterFlyCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
   cmd->add_option("--out", args->out_dir, "output folder (default: out/<scenario>)");
+  cmd->add_option("--duration", args->duration_s,
+                  "mission seconds to fly (default: the scenario's)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--realtime", args->realtime, "pace the simulated clock to the wall clock");
   cmd->add_option("--gps-outage-at", args->gps_outage_at_s,
                   "fault injection: start a GPS outage at this mission time (s)")

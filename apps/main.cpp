@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
   aeroasis::apps::RegisterDownlinkCommand(app);
   aeroasis::apps::RegisterFlyCommand(app);
   aeroasis::apps::RegisterCampaignCommand(app);
-  aeroasis::apps::RegisterFlyCommand(app);
+  aeroasis::apps::RegisterSignaturesCommand(app);
+  aeroasis::apps::RegisterAnalyzeCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

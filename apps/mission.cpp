@@ -16,7 +16,9 @@
 #include "aeroasis/planning/continuous_planner.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
 #include "event_log.hpp"
+#include "html_report.hpp"
 #include "mission_report.hpp"
+#include "onboard_science.hpp"
 
 namespace aeroasis::apps {
 
@@ -38,6 +40,38 @@ namespace {
 // one on the flight computer. A measured wall time would make two runs of one seed differ; the
 // measured figures go to summary.json instead.
 constexpr double kModelledPlanningMsPerIteration = 0.01;
+// An onboard site's planner priority per unit of its analysis value: even a certain, most
+// valuable site ranks below the ground's goals (priority 10 in the scenarios).
+constexpr double kOnboardPriorityPerValue = 6;
+constexpr double kOnboardGoalStorageBytes = 3e6;
+// A low-altitude survey holds over the site this long.
+constexpr double kSurveyDurationS = 60;
+
+ObservationGoal GoalForSite(const ObservationRequest& r, int serial) {
+  ObservationGoal g;
+  g.id = fmt::format("onboard-{}-{}", r.signature, serial);
+  g.origin = GoalOrigin::kOnboard;
+  switch (r.kind) {
+    case SiteRequestKind::kCloseUpImage:
+      g.kind = ObservationKind::kImage;
+      break;
+    case SiteRequestKind::kLowAltitudeSurvey:
+      g.kind = ObservationKind::kLowAltitudeSurvey;
+      g.duration_s = kSurveyDurationS;
+      break;
+    case SiteRequestKind::kSondeDrop:
+      g.kind = ObservationKind::kSondeDrop;
+      break;
+  }
+  g.priority = std::max(1e-3, kOnboardPriorityPerValue * r.value);
+  g.target = r.location;
+  g.target.alt_m = 0;
+  g.tolerance_m = std::clamp(0.5 * r.extent_m, 30.0, 150.0);
+  g.storage_bytes = kOnboardGoalStorageBytes;
+  g.signature = r.signature;
+  return g;
+}
+
 // A capture this much before (after) its first predicted arrival counts as early (late).
 constexpr double kArrivalSurpriseS = 30;
 
@@ -88,6 +122,34 @@ Eigen::Vector2d MeanTrueWind(const SimulatedAerobot& vehicle, const LocalFrame& 
   return sum / n;
 }
 
+std::vector<TrackSample> PlannedTrack(const ContinuousPlanner& planner, const LocalFrame& frame) {
+  std::vector<TrackSample> track;
+  for (const PositionSample& p : planner.position().projected()) {
+    track.push_back({p.t, frame.ToEnu(p.position).head<2>()});
+  }
+  return track;
+}
+
+// The terrain's albedo as the report's map background, at most kBackgroundSidePx on a side.
+constexpr int kBackgroundSidePx = 900;
+Result<std::vector<std::uint8_t>> TerrainBackground(const Terrain& terrain) {
+  const int step = std::max(
+      1, (std::max(terrain.cols(), terrain.rows()) + kBackgroundSidePx - 1) / kBackgroundSidePx);
+  const int w = terrain.cols() / step, h = terrain.rows() / step;
+  const int bands = terrain.bands() == 3 ? 3 : 1;
+  std::vector<std::uint8_t> pixels(static_cast<std::size_t>(w) * h * bands);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      for (int b = 0; b < bands; ++b) {
+        const double a = terrain.albedo(c * step, r * step, b);
+        pixels[(static_cast<std::size_t>(r) * w + c) * bands + b] =
+            static_cast<std::uint8_t>(std::clamp(a * 255.0, 0.0, 255.0));
+      }
+    }
+  }
+  return EncodeRaster(w, h, bands, pixels.data(), 0, 85);
+}
+
 }  // namespace
 
 Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options) {
@@ -135,12 +197,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   // --- The planner ---------------------------------------------------------------------------
   PlannerOptions planner_options;
   planner_options.mission_end_s = scenario.duration_s;
-  planner_options.home = spec.home;
+  if (spec.return_home) planner_options.home = spec.home;
   planner_options.altitude_m = scenario.start_altitude_m;
   planner_options.energy_reserve_fraction = spec.energy_reserve_fraction;
   planner_options.airspeed_mps = spec.airspeed_mps;
   planner_options.storage_capacity_bytes = spec.storage_capacity_bytes;
-  for (const DownlinkPass& pass : spec.downlink) {
+  for (const DownlinkOpportunity& pass : spec.downlink) {
     planner_options.downlink_windows.push_back({pass.start_s, pass.end_s, pass.rate_bytes_per_s});
   }
   planner_options.seed = scenario.seed;
@@ -157,6 +219,19 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   VisualNavigatorOptions nav_options;
   auto navigator = VisualNavigator::Create(frame, nav_options);
   if (!navigator) return tl::unexpected(navigator.error());
+
+  // --- Onboard science: analysis, the product store, site selection ------------------------------
+  std::unique_ptr<OnboardScience> science;
+  if (!spec.signatures.empty()) {
+    auto made_science = OnboardScience::Create(
+        spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string());
+    if (!made_science) {
+      return Fail(
+          fmt::format("{}: mission.signatures: {}", scenario.source, made_science.error().message));
+    }
+    science = std::move(*made_science);
+  }
+  std::vector<CapturedImage> goal_images;  // captured by the executive, analysed after its tick
 
   // --- The executive ---------------------------------------------------------------------------
   std::map<std::string, GoalOutcome> outcomes;
@@ -176,6 +251,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                                                                                : "on_time";
     }
     events.Write(image.metadata.t, "capture", fields);
+    if (science) goal_images.push_back(image);
   });
 
   auto add_goal = [&](ObservationGoal g, MissionTime t) {
@@ -219,6 +295,11 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     all.insert(all.end(), to_uplink.begin(), to_uplink.end());
     oracle_wind = MeanTrueWind(vehicle, frame, all, scenario.duration_s);
   }
+  const long ticks_per_science =
+      std::max(1L, std::lround(std::max(spec.science_interval_s, dt) / dt));
+  std::vector<bool> pass_started(spec.downlink.size(), false);
+  double downlinked_bytes = 0;
+  int onboard_serial = 0;
   bool planned_once = false;
   bool replan_now = true;
   bool depleted_reported = false;
@@ -282,6 +363,83 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       if (const auto* st = std::get_if<ActivityStatus>(&m)) handle_status(*st);
       planner.ProcessMessage(m);
     }
+    // Science: a survey frame every science interval, and every goal's image.
+    if (science && spec.science_interval_s > 0 && t >= spec.science_start_s &&
+        k % ticks_per_science == 0) {
+      auto image = vehicle.Capture(CameraId::kScience);
+      if (image) {
+        goal_images.push_back(std::move(*image));
+      } else {
+        events.Write(t, "fault", {{"what", "science capture"}, {"reason", image.error().message}});
+      }
+    }
+    for (const CapturedImage& image : goal_images) {
+      auto analysed = science->ProcessFrame(image, t);
+      if (!analysed) {
+        events.Write(t, "fault", {{"what", "analysis"}, {"reason", analysed.error().message}});
+        continue;
+      }
+      nlohmann::json fields = {{"id", analysed->product_id},
+                               {"bad_data", analysed->bad_data},
+                               {"novelty", analysed->novelty},
+                               {"value", analysed->value},
+                               {"products", analysed->products_stored}};
+      if (!analysed->best_signature.empty()) {
+        fields["signature"] = analysed->best_signature;
+        fields["match_score"] = analysed->match_score;
+      }
+      events.Write(t, "science_frame", fields);
+      for (const ObservationRequest& r : analysed->new_requests) {
+        if (onboard_serial >= spec.max_onboard_requests) break;
+        ObservationGoal g = GoalForSite(r, ++onboard_serial);
+        events.Write(t, "opportunistic_request",
+                     {{"id", g.id},
+                      {"signature", r.signature},
+                      {"value", r.value},
+                      {"kind", SiteRequestKindName(r.kind)},
+                      {"lat_deg", r.location.lat_deg},
+                      {"lon_deg", r.location.lon_deg},
+                      {"support", r.support}});
+        add_goal(std::move(g), t);
+        replan_now = true;
+      }
+    }
+    goal_images.clear();
+
+    // Downlink passes: the pass's budget drains the queue by value; the ground acknowledges.
+    for (std::size_t i = 0; i < spec.downlink.size(); ++i) {
+      const DownlinkOpportunity& pass = spec.downlink[i];
+      if (pass_started[i] || t < pass.start_s || !science) continue;
+      pass_started[i] = true;
+      const auto budget =
+          static_cast<std::uint64_t>(pass.rate_bytes_per_s * (pass.end_s - pass.start_s));
+      auto sent = science->Downlink(t, budget);
+      if (!sent) {
+        events.Write(t, "fault", {{"what", "downlink"}, {"reason", sent.error().message}});
+        continue;
+      }
+      if (!*sent) continue;
+      const aeroasis::DownlinkPass& manifest = **sent;
+      events.Write(t, "downlink",
+                   {{"pass", manifest.pass},
+                    {"bytes", manifest.total_bytes},
+                    {"products", manifest.selected.size()},
+                    {"budget_bytes", manifest.budget_bytes},
+                    {"deferred", manifest.deferred_count}});
+      planner.RecordDownlink(t, static_cast<double>(manifest.total_bytes));
+      downlinked_bytes += static_cast<double>(manifest.total_bytes);
+      report.manifests.push_back(nlohmann::json::parse(ManifestToJson(manifest)));
+      if (!options.out_dir.empty()) {
+        std::filesystem::create_directories(out / "downlink");
+        if (auto w = WriteFileAtomically(
+                (out / "downlink" / fmt::format("pass-{}.json", manifest.pass)).string(),
+                ManifestToJson(manifest));
+            !w) {
+          events.Write(t, "fault", {{"what", "manifest"}, {"reason", w.error().message}});
+        }
+      }
+    }
+
     for (auto it = to_uplink.begin(); it != to_uplink.end();) {
       if (uplink_at[it->id] <= t) {
         add_goal(std::move(*it), t);
@@ -312,6 +470,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       }
       PlannerOutput step = planner.Step(t);
       planned_once = true;
+      if (report.first_plan.empty()) report.first_plan = PlannedTrack(planner, frame);
       replan_now = false;
       for (const ObservationTransition& tr : step.transitions) {
         events.Write(tr.t, "observation_state",
@@ -388,6 +547,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   result.mission_s = scenario.duration_s;
   result.energy_used_wh = vehicle.truth().energy_used_wh;
   result.distance_m = vehicle.truth().distance_flown_m;
+  result.downlinked_bytes = downlinked_bytes;
   for (auto& [id, o] : outcomes) {
     if (!open_loop) {
       if (auto state = planner.StateOf(id)) o.state = ObservationStateName(*state);
@@ -400,6 +560,57 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   }
   result.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (options.out_dir.empty()) return result;
+
+  // --- report.html ---------------------------------------------------------------------------
+  report.description = scenario.description;
+  report.seed = scenario.seed;
+  report.policy = result.policy;
+  report.mission_s = scenario.duration_s;
+  if (auto bg = TerrainBackground(vehicle.terrain()); bg) {
+    report.background = std::move(*bg);
+    report.west_m = vehicle.terrain().west_m();
+    report.east_m = vehicle.terrain().east_m();
+    report.south_m = vehicle.terrain().south_m();
+    report.north_m = vehicle.terrain().north_m();
+  }
+  report.last_plan = PlannedTrack(planner, frame);
+  for (const ObservationGoal& g : planner.goals()) {
+    const GoalOutcome& o = outcomes[g.id];
+    report.goals.push_back(
+        {g.id, o.origin, o.state, g.priority, frame.ToEnu(g.target).head<2>(), g.tolerance_m});
+  }
+  for (const TimelineSample& x : planner.energy().past())
+    report.energy_wh.past.push_back({x.t, x.value});
+  for (const TimelineSample& x : planner.energy().projected()) {
+    report.energy_wh.projected.push_back({x.t, x.value});
+  }
+  report.energy_reserve_wh = planner.energy().limit();
+  for (const TimelineSample& x : planner.storage().past()) {
+    report.storage_mb.past.push_back({x.t, x.value / 1e6});
+  }
+  for (const TimelineSample& x : planner.storage().projected()) {
+    report.storage_mb.projected.push_back({x.t, x.value / 1e6});
+  }
+  report.storage_capacity_mb = planner.storage().limit() / 1e6;
+  for (const DownlinkOpportunity& pass : spec.downlink) {
+    report.downlink_windows_s.push_back({pass.start_s, pass.end_s});
+  }
+  report.summary = {
+      {"scenario", fmt::format("{} ({})", scenario.name, scenario.source)},
+      {"goals achieved", fmt::format("{} of {}", result.goals_achieved, result.goals.size())},
+      {"science value", fmt::format("{:.2f}", result.science_value)},
+      {"distance flown", fmt::format("{:.0f} m", result.distance_m)},
+      {"energy used", fmt::format("{:.1f} Wh", result.energy_used_wh)},
+      {"navigation frames", fmt::format("{} ({} registered)", frames, frames_registered)},
+      {"science frames", science ? std::to_string(science->frames()) : "none (no signatures)"},
+      {"downlinked", fmt::format("{:.2f} MB", result.downlinked_bytes / 1e6)},
+      {"wall time", fmt::format("{:.1f} s ({:.0f}x real time)", result.wall_s,
+                                scenario.duration_s / std::max(1e-9, result.wall_s))},
+  };
+  if (auto s = WriteMissionReport((out / "report.html").string(), report, events.records()); !s) {
+    return tl::unexpected(s.error());
+  }
   return result;
 }
 

@@ -10,6 +10,7 @@ set(embedded_cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_scenarios.cpp)
 add_custom_command(
   OUTPUT ${embedded_cpp}
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded_cpp} -DINPUTS="${scenario_files}"
+          -DFUNCTION=EmbeddedScenarioTexts
           -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_scenarios.cmake
   DEPENDS ${scenario_files} ${CMAKE_CURRENT_SOURCE_DIR}/embed_scenarios.cmake
   COMMENT "Embedding scenarios")

@@ -1,3 +1,8 @@
+# Point clouds for terrain structure (PLY, outlier removal). PCL's VTK asks for MPI, whose CMake
+# module needs the C compiler.
+enable_language(C)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
 aeroasis_module(perception
   PUBLIC_DEPS aeroasis::vehicle
-  PRIVATE_DEPS ${OpenCV_LIBS} Ceres::ceres fmt::fmt)
+  PRIVATE_DEPS ${OpenCV_LIBS} Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json
+               pcl_common pcl_io pcl_filters)

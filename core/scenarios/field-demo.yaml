@@ -47,6 +47,8 @@ mission:
   energy_reserve_fraction: 0.15
   airspeed_mps: 10
   planner_interval_s: 10
-  science_interval_s: 20
+  science_interval_s: 30
+  science_start_s: 100   # survey imaging begins after the launch leg
+  signatures: mojave-units
   downlink:
     - {start_s: 3000, end_s: 3600, rate_kbps: 256}

@@ -38,3 +38,24 @@ route:
   - {id: survey-east, kind: image, lat_deg: -10.22, lon_deg: 167.72, tolerance_m: 400, airspeed_mps: 2.0}
   - {id: survey-south, kind: image, lat_deg: -10.40, lon_deg: 167.66, tolerance_m: 400, airspeed_mps: 2.0}
   - {id: survey-west, kind: image, lat_deg: -10.32, lon_deg: 167.48, tolerance_m: 400, airspeed_mps: 2.0}
+# `aeroasis fly`: more ground goals than fit in four hours at 1.5 m/s (the planner chooses), and
+# no ground goal at the lake, the drainage system or the dunes: onboard analysis must find those
+# in the survey imagery and request them itself.
+goals:
+  - {id: ground-plains-ne, lat_deg: -10.2055, lon_deg: 167.7357, priority: 6, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-plains-s, lat_deg: -10.4058, lon_deg: 167.6678, priority: 5, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-flow-sw, lat_deg: -10.3390, lon_deg: 167.4643, priority: 8, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-crater-nw, lat_deg: -10.1165, lon_deg: 167.4191, priority: 7, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-plains-se, lat_deg: -10.4503, lon_deg: 167.8035, priority: 4, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-plains-n, lat_deg: -10.0498, lon_deg: 167.6000, priority: 3, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-plains-ssw, lat_deg: -10.4725, lon_deg: 167.5548, priority: 5, tolerance_m: 400, storage_mb: 4}
+  - {id: ground-plains-far-ne, lat_deg: -10.0720, lon_deg: 167.8261, priority: 6, tolerance_m: 400, storage_mb: 4}
+mission:
+  return_home: false
+  energy_reserve_fraction: 0.2
+  planner_interval_s: 60
+  science_interval_s: 300
+  signatures: titan-units
+  downlink:
+    - {start_s: 5000, end_s: 5600, rate_kbps: 32}
+    - {start_s: 12000, end_s: 12600, rate_kbps: 32}

@@ -117,18 +117,22 @@ MissionSpec ReadMission(const ConfigNode& root, const Scenario& s) {
   const auto n = root.OptionalChild("mission");
   if (!n) return m;
   if (auto home = n->OptionalChild("home")) m.home = ReadGeoPoint(*home, 0.0);
+  m.return_home = n->Bool("return_home", true);
   m.energy_reserve_fraction =
       n->Number("energy_reserve_fraction", 0, 0.9, m.energy_reserve_fraction);
   m.airspeed_mps = n->Number("airspeed_mps", 0, 100, 0.0);
   m.storage_capacity_bytes = n->Number("storage_capacity_mb", 1, 1e9, 2000) * 1e6;
   m.planner_interval_s = n->Number("planner_interval_s", 0.1, 3600, m.planner_interval_s);
   m.science_interval_s = n->Number("science_interval_s", 0, 86400, m.science_interval_s);
+  m.science_start_s = n->Number("science_start_s", 0, 1e7, 0.0);
+  m.max_onboard_requests =
+      static_cast<int>(n->Integer("max_onboard_requests", 0, 1000, m.max_onboard_requests));
   m.signatures = n->String("signatures", "");
   for (const ConfigNode& u : n->List("uplinks", false)) {
     m.uplink_at_s.emplace_back(u.String("goal"), u.Number("at_s", 0, s.duration_s));
   }
   for (const ConfigNode& d : n->List("downlink", false)) {
-    DownlinkPass pass;
+    DownlinkOpportunity pass;
     pass.start_s = d.Number("start_s", 0, 1e9);
     pass.end_s = d.Number("end_s", 0, 1e9);
     if (pass.end_s <= pass.start_s) {

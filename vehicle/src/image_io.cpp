@@ -100,29 +100,37 @@ Result<Image> ReadImageFile(const std::string& file) {
   return image;
 }
 
-Status WriteImageFile(const Image& image, const std::string& path, int jpeg_quality) {
+Result<std::vector<std::uint8_t>> EncodeImage(const Image& image, const std::string& extension,
+                                              const std::string& name, int jpeg_quality) {
   if (image.empty() || (image.channels != 1 && image.channels != 3) ||
       image.pixels.size() !=
           static_cast<std::size_t>(image.width) * image.height * image.channels) {
     return Fail(
-        fmt::format("{}: refusing to write a malformed image ({}x{}, {} channels, {} bytes)", path,
+        fmt::format("{}: refusing to encode a malformed image ({}x{}, {} channels, {} bytes)", name,
                     image.width, image.height, image.channels, image.pixels.size()));
   }
   // cv::Mat over the caller's buffer without copying; imencode only reads it.
   const cv::Mat mat(image.height, image.width, image.channels == 1 ? CV_8UC1 : CV_8UC3,
                     const_cast<std::uint8_t*>(image.pixels.data()));
-  const std::string ext = LowerExtension(path);
   std::vector<int> params;
-  if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
+  if (extension == ".jpg" || extension == ".jpeg")
+    params = {cv::IMWRITE_JPEG_QUALITY, jpeg_quality};
   std::vector<std::uint8_t> bytes;
   try {
-    if (!cv::imencode(ext.empty() ? ".png" : ext, mat, bytes, params)) {
-      return Fail(fmt::format("{}: cannot encode the image as '{}'", path, ext));
+    if (!cv::imencode(extension, mat, bytes, params)) {
+      return Fail(fmt::format("{}: cannot encode the image as '{}'", name, extension));
     }
   } catch (const cv::Exception& e) {
-    return Fail(fmt::format("{}: cannot encode the image: {}", path, e.what()));
+    return Fail(fmt::format("{}: cannot encode the image: {}", name, e.what()));
   }
-  return WriteFileAtomically(path, bytes.data(), bytes.size());
+  return bytes;
+}
+
+Status WriteImageFile(const Image& image, const std::string& path, int jpeg_quality) {
+  const std::string ext = LowerExtension(path);
+  auto bytes = EncodeImage(image, ext.empty() ? ".png" : ext, path, jpeg_quality);
+  if (!bytes) return tl::unexpected(bytes.error());
+  return WriteFileAtomically(path, bytes->data(), bytes->size());
 }
 
 }  // namespace aeroasis

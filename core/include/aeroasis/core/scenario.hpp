@@ -74,7 +74,7 @@ struct ScriptedActivity {
 
 // A pass over a ground station (or an orbiter relay): data drains at rate_bytes_per_s while it
 // lasts.
-struct DownlinkPass {
+struct DownlinkOpportunity {
   double start_s = 0;
   double end_s = 0;
   double rate_bytes_per_s = 0;
@@ -88,12 +88,15 @@ struct MissionSpec {
   // Uplink times of the ground goals by id (absent: known at the start).
   std::vector<std::pair<std::string, double>> uplink_at_s;
   GeoPoint home;                          // where the route ends (default: the origin)
+  bool return_home = true;                // false: the route may end anywhere
   double energy_reserve_fraction = 0.15;  // of battery capacity, never crossed by a plan
   double airspeed_mps = 0;                // commanded on traverses; 0: the vehicle's cruise
   double storage_capacity_bytes = 2e9;
   double planner_interval_s = 10;  // between planner steps (updates trigger one sooner)
   double science_interval_s = 30;  // between science-camera survey frames on traverses
-  std::vector<DownlinkPass> downlink;
+  double science_start_s = 0;      // survey imaging begins (goal images are analysed from t=0)
+  int max_onboard_requests = 5;    // opportunistic requests onboard analysis may raise
+  std::vector<DownlinkOpportunity> downlink;
   // The signatures onboard analysis matches against: an embedded name or a file path.
   std::string signatures = "";
 };

@@ -1,0 +1,64 @@
+#pragma once
+// Site selection: clusters of high-value signature matches on the ground become observation
+// requests for the planner. Analysis does not depend on planning; apps/ turns each
+// ObservationRequest into a planner goal.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aeroasis/analysis/image_analyzer.hpp"
+#include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/result.hpp"
+
+namespace aeroasis {
+
+enum class SiteRequestKind {
+  kCloseUpImage,       // one compact site: image it from closer
+  kLowAltitudeSurvey,  // a spread-out unit: fly a low pass over it
+  kSondeDrop,          // a compact site of the highest value: drop a sonde on it
+};
+const char* SiteRequestKindName(SiteRequestKind kind);
+
+// One located match (a region's or an image's) fed to site selection.
+struct GroundMatch {
+  GeoPoint location;
+  double area_m2 = 0;
+  int signature = -1;  // index in the SignatureSet
+  double score = 0;    // match score [0, 1]
+};
+
+struct ObservationRequest {
+  GeoPoint location;  // area-weighted centroid of the cluster
+  double value = 0;   // [0, 1]
+  SiteRequestKind kind = SiteRequestKind::kCloseUpImage;
+  std::string signature;  // the signature that raised it
+  int support = 0;        // matches in the cluster
+  double extent_m = 0;    // largest distance of a member from the centroid
+  double area_m2 = 0;     // summed area of the members
+};
+
+struct SiteSelectionOptions {
+  double min_match_score = 0.6;   // weaker matches are ignored
+  double min_value = 0.3;         // match value = score * science_value; weaker ones ignored
+  double cluster_radius_m = 150;  // matches this close (single linkage) form one cluster
+  int min_support = 1;            // clusters with fewer matches are dropped
+  // A cluster spreading wider than this asks for a low-altitude survey instead of a close-up.
+  double survey_min_extent_m = 250;
+  // A compact cluster at least this valuable asks for a sonde drop.
+  double sonde_min_value = 0.9;
+  int max_requests = 20;  // best first
+  Status Validate() const;
+};
+
+// The matches of a scene worth considering: its regions that are not bad data, located, whose best
+// signature is not an artefact.
+std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene);
+
+// Clusters matches per signature and returns requests, highest value first. A cluster's value
+// combines its members as independent evidence, 1 - prod(1 - score_i * science_value), so more
+// matching ground raises it, never above 1.
+std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
+                                            const SignatureSet& signatures,
+                                            const SiteSelectionOptions& options = {});
+
+}  // namespace aeroasis

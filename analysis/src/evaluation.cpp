@@ -1,0 +1,180 @@
+#include "aeroasis/analysis/evaluation.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "aeroasis/core/random.hpp"
+
+namespace aeroasis {
+
+namespace {
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cell += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(cell);
+      cell.clear();
+    } else if (c != '\r') {
+      cell += c;
+    }
+  }
+  out.push_back(cell);
+  return out;
+}
+
+int Column(const std::vector<std::string>& header, std::initializer_list<const char*> names) {
+  for (const char* n : names) {
+    const auto it = std::find(header.begin(), header.end(), n);
+    if (it != header.end()) return static_cast<int>(it - header.begin());
+  }
+  return -1;
+}
+
+}  // namespace
+
+Result<std::vector<LabelRow>> ReadLabelsCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Fail(path + ": cannot open file");
+  std::string line;
+  if (!std::getline(in, line)) return Fail(path + ": empty file (expected a header line)");
+  const std::vector<std::string> header = SplitCsvLine(line);
+  const int file_col = Column(header, {"filename"});
+  const int label_col = Column(header, {"class_name", "label"});
+  const int group_col = Column(header, {"source_observation", "group"});
+  if (file_col < 0 || label_col < 0) {
+    return Fail(
+        fmt::format("{}: line 1: expected a header with columns filename and class_name "
+                    "(or label), got '{}'",
+                    path, line));
+  }
+  std::vector<LabelRow> rows;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> cells = SplitCsvLine(line);
+    const int need = std::max({file_col, label_col, group_col}) + 1;
+    if (static_cast<int>(cells.size()) < need) {
+      return Fail(fmt::format("{}: line {}: expected at least {} columns, got {}", path, line_no,
+                              need, cells.size()));
+    }
+    LabelRow r{cells[static_cast<std::size_t>(file_col)],
+               cells[static_cast<std::size_t>(label_col)],
+               group_col >= 0 ? cells[static_cast<std::size_t>(group_col)] : ""};
+    if (r.filename.empty() || r.label.empty()) {
+      return Fail(fmt::format("{}: line {}: {}: expected a non-empty value", path, line_no,
+                              r.filename.empty() ? "filename" : header[label_col]));
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+std::vector<int> GroupedFolds(const std::vector<std::string>& labels,
+                              const std::vector<std::string>& groups, int k, std::uint64_t seed) {
+  const std::size_t n = labels.size();
+  std::map<std::string, std::vector<std::size_t>> members;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string key =
+        i < groups.size() && !groups[i].empty() ? "g:" + groups[i] : fmt::format("item:{}", i);
+    members[key].push_back(i);
+  }
+  struct Group {
+    std::vector<std::size_t> items;
+    std::string main_label;
+    std::uint64_t tie = 0;
+  };
+  std::vector<Group> list;
+  for (auto& [key, items] : members) {
+    std::map<std::string, int> count;
+    for (const std::size_t i : items) ++count[labels[i]];
+    const auto main =
+        std::max_element(count.begin(), count.end(),
+                         [](const auto& a, const auto& b) { return a.second < b.second; });
+    list.push_back(Group{items, main->first, Mix64(seed ^ std::hash<std::string>{}(key))});
+  }
+  std::sort(list.begin(), list.end(), [](const Group& a, const Group& b) {
+    if (a.items.size() != b.items.size()) return a.items.size() > b.items.size();
+    return a.tie < b.tie;
+  });
+  std::vector<int> fold(n, 0);
+  std::map<std::string, std::vector<int>> label_count;
+  std::vector<int> total(static_cast<std::size_t>(k), 0);
+  for (const Group& g : list) {
+    std::vector<int>& lc = label_count[g.main_label];
+    lc.resize(static_cast<std::size_t>(k), 0);
+    int best = 0;
+    for (int f = 1; f < k; ++f) {
+      const auto fs = static_cast<std::size_t>(f), bs = static_cast<std::size_t>(best);
+      if (lc[fs] < lc[bs] || (lc[fs] == lc[bs] && total[fs] < total[bs])) best = f;
+    }
+    for (const std::size_t i : g.items) {
+      fold[i] = best;
+      std::vector<int>& counts = label_count[labels[i]];
+      counts.resize(static_cast<std::size_t>(k), 0);
+      ++counts[static_cast<std::size_t>(best)];
+    }
+    total[static_cast<std::size_t>(best)] += static_cast<int>(g.items.size());
+  }
+  return fold;
+}
+
+double BalancedAccuracy(const std::vector<std::string>& truth,
+                        const std::vector<std::string>& predicted) {
+  std::map<std::string, std::pair<int, int>> per;  // label -> (correct, total)
+  for (std::size_t i = 0; i < truth.size() && i < predicted.size(); ++i) {
+    auto& [correct, total] = per[truth[i]];
+    ++total;
+    if (predicted[i] == truth[i]) ++correct;
+  }
+  if (per.empty()) return 0.0;
+  double sum = 0;
+  for (const auto& [label, ct] : per) sum += double(ct.first) / ct.second;
+  return sum / static_cast<double>(per.size());
+}
+
+double Auroc(const std::vector<double>& scores, const std::vector<bool>& positive) {
+  std::vector<std::size_t> order(scores.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return scores[a] < scores[b]; });
+  double pos = 0, neg = 0, rank_sum = 0;
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i;
+    while (j < order.size() && scores[order[j]] == scores[order[i]]) ++j;
+    const double mid_rank = 0.5 * (double(i) + double(j - 1)) + 1.0;
+    for (std::size_t t = i; t < j; ++t) {
+      if (positive[order[t]]) {
+        rank_sum += mid_rank;
+        ++pos;
+      } else {
+        ++neg;
+      }
+    }
+    i = j;
+  }
+  if (pos == 0 || neg == 0) return 0.5;
+  return (rank_sum - pos * (pos + 1) / 2) / (pos * neg);
+}
+
+}  // namespace aeroasis

@@ -1,0 +1,136 @@
+#include "aeroasis/analysis/image_analyzer.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <utility>
+
+namespace aeroasis {
+
+Status AnalyzerOptions::Validate() const {
+  if (Status s = features.Validate(); !s) return s;
+  if (Status s = quality.Validate(); !s) return s;
+  if (Status s = novelty.Validate(); !s) return s;
+  if (!(novelty_match_weight >= 0 && novelty_match_weight <= 1)) {
+    return Fail(fmt::format("AnalyzerOptions.novelty_match_weight = {}: expected 0 .. 1",
+                            novelty_match_weight));
+  }
+  return Ok();
+}
+
+struct ImageAnalyzer::Impl {
+  AnalyzerOptions options;
+  SignatureSet signatures;
+  FeatureExtractor extractor;
+  NoveltyModel novelty;
+
+  Impl(AnalyzerOptions o, SignatureSet s, FeatureExtractor e, NoveltyModel n)
+      : options(std::move(o)),
+        signatures(std::move(s)),
+        extractor(std::move(e)),
+        novelty(std::move(n)) {}
+
+  bool IsArtefactMatch(const SignatureMatches& m) const {
+    return m.best >= 0 && signatures.signatures[static_cast<std::size_t>(m.best)].artefact &&
+           m.best_score >= 0.5;
+  }
+
+  ImageAnalysis Analyze(std::vector<double> features, int channels) {
+    ImageAnalysis a;
+    a.channels = channels;
+    a.matches = MatchAll(signatures, features);
+    a.quality = AssessDataQuality(features, channels, options.quality);
+    a.bad_data = a.quality.bad || IsArtefactMatch(a.matches);
+    for (std::size_t i = 0; i < signatures.signatures.size(); ++i) {
+      if (signatures.signatures[i].artefact) continue;
+      if (a.best_science < 0 || a.matches.scores[i] > a.best_science_score) {
+        a.best_science = static_cast<int>(i);
+        a.best_science_score = a.matches.scores[i];
+      }
+    }
+    a.novelty_detail = novelty.Score(features);
+    const double w = options.novelty_match_weight;
+    a.novelty = w * (1.0 - a.best_science_score) + (1.0 - w) * a.novelty_detail.score;
+    if (options.observe_after_scoring && !a.bad_data) novelty.Observe(features);
+    a.features = std::move(features);
+    return a;
+  }
+};
+
+ImageAnalyzer::ImageAnalyzer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ImageAnalyzer::ImageAnalyzer(ImageAnalyzer&&) noexcept = default;
+ImageAnalyzer& ImageAnalyzer::operator=(ImageAnalyzer&&) noexcept = default;
+ImageAnalyzer::~ImageAnalyzer() = default;
+
+Result<ImageAnalyzer> ImageAnalyzer::Create(SignatureSet signatures,
+                                            const AnalyzerOptions& options) {
+  if (Status s = options.Validate(); !s) return tl::unexpected(s.error());
+  Result<FeatureExtractor> extractor = FeatureExtractor::Create(options.features);
+  if (!extractor) return tl::unexpected(extractor.error());
+  Result<NoveltyModel> novelty =
+      NoveltyModel::ForCatalog(signatures.feature_channels, options.novelty);
+  if (!novelty) return tl::unexpected(novelty.error());
+  return ImageAnalyzer(std::make_unique<Impl>(options, std::move(signatures), std::move(*extractor),
+                                              std::move(*novelty)));
+}
+
+namespace {
+
+Status CheckChannels(const Image& image, int layout_channels) {
+  if (image.channels != layout_channels && !(layout_channels == 1 && image.channels == 3)) {
+    return Fail(
+        fmt::format("image has {} channels but the signatures are over the {}-channel "
+                    "feature layout",
+                    image.channels, layout_channels));
+  }
+  return Ok();
+}
+
+}  // namespace
+
+Result<ImageAnalysis> ImageAnalyzer::AnalyzeImage(const Image& image) {
+  if (Status s = CheckChannels(image, impl_->signatures.feature_channels); !s) {
+    return tl::unexpected(s.error());
+  }
+  Result<std::vector<double>> f = impl_->extractor.ExtractImageFeatures(image);
+  if (!f) return tl::unexpected(f.error());
+  return impl_->Analyze(std::move(*f), image.channels);
+}
+
+Result<SceneAnalysis> ImageAnalyzer::AnalyzeScene(const Image& image, const ImageMetadata* metadata,
+                                                  const LocalFrame* frame) {
+  if (Status s = CheckChannels(image, impl_->signatures.feature_channels); !s) {
+    return tl::unexpected(s.error());
+  }
+  Result<FeatureExtractionResult> r = impl_->extractor.Extract(image, metadata, frame);
+  if (!r) return tl::unexpected(r.error());
+  SceneAnalysis scene;
+  scene.geolocation = r->geolocation;
+  scene.image_ground = r->image_ground;
+  for (const RegionFeatures& region : r->regions) {
+    RegionAnalysis ra;
+    ra.region_id = region.id;
+    ra.area_px = region.area_px;
+    ra.centroid_px = region.centroid_px;
+    ra.matches = MatchAll(impl_->signatures, region.values);
+    ra.bad_data = AssessDataQuality(region.values, r->channels, impl_->options.quality).bad ||
+                  impl_->IsArtefactMatch(ra.matches);
+    ra.ground = region.ground;
+    scene.regions.push_back(std::move(ra));
+  }
+  scene.image = impl_->Analyze(std::move(r->image_features), r->channels);
+  return scene;
+}
+
+ImageAnalysis ImageAnalyzer::AnalyzeFeatures(std::vector<double> features, int channels) {
+  return impl_->Analyze(std::move(features), channels);
+}
+
+void ImageAnalyzer::Observe(const std::vector<double>& features) {
+  impl_->novelty.Observe(features);
+}
+
+const SignatureSet& ImageAnalyzer::signatures() const { return impl_->signatures; }
+const NoveltyModel& ImageAnalyzer::novelty_model() const { return impl_->novelty; }
+
+}  // namespace aeroasis

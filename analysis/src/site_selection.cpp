@@ -1,0 +1,133 @@
+#include "aeroasis/analysis/site_selection.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace aeroasis {
+
+const char* SiteRequestKindName(SiteRequestKind kind) {
+  switch (kind) {
+    case SiteRequestKind::kCloseUpImage:
+      return "close_up_image";
+    case SiteRequestKind::kLowAltitudeSurvey:
+      return "low_altitude_survey";
+    case SiteRequestKind::kSondeDrop:
+      return "sonde_drop";
+  }
+  return "unknown";
+}
+
+Status SiteSelectionOptions::Validate() const {
+  auto check = [](const char* field, double v, double lo, double hi) -> Status {
+    if (!std::isfinite(v) || v < lo || v > hi) {
+      return Fail(fmt::format("SiteSelectionOptions.{} = {}: expected {} .. {}", field, v, lo, hi));
+    }
+    return Ok();
+  };
+  for (const Status& s :
+       {check("min_match_score", min_match_score, 0, 1), check("min_value", min_value, 0, 1),
+        check("cluster_radius_m", cluster_radius_m, 0, 1e7),
+        check("min_support", min_support, 1, 1e9),
+        check("survey_min_extent_m", survey_min_extent_m, 0, 1e7),
+        check("sonde_min_value", sonde_min_value, 0, 1),
+        check("max_requests", max_requests, 0, 1e6)}) {
+    if (!s) return s;
+  }
+  return Ok();
+}
+
+std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene) {
+  std::vector<GroundMatch> out;
+  if (scene.image.bad_data) return out;
+  for (const RegionAnalysis& r : scene.regions) {
+    if (r.bad_data || r.matches.best < 0 || !r.ground || !r.ground->centroid_geo) continue;
+    out.push_back(GroundMatch{*r.ground->centroid_geo, r.ground->area_m2, r.matches.best,
+                              r.matches.best_score});
+  }
+  return out;
+}
+
+std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
+                                            const SignatureSet& signatures,
+                                            const SiteSelectionOptions& options) {
+  std::vector<ObservationRequest> requests;
+  // Candidates: strong enough matches of science (not artefact) signatures.
+  std::vector<std::size_t> cand;
+  for (std::size_t i = 0; i < matches.size(); ++i) {
+    const GroundMatch& m = matches[i];
+    if (m.signature < 0 || static_cast<std::size_t>(m.signature) >= signatures.signatures.size()) {
+      continue;
+    }
+    const Signature& s = signatures.signatures[static_cast<std::size_t>(m.signature)];
+    if (s.artefact || m.score < options.min_match_score ||
+        m.score * s.science_value < options.min_value) {
+      continue;
+    }
+    cand.push_back(i);
+  }
+  // Single-linkage clusters per signature (union-find over pairs within the radius).
+  std::vector<std::size_t> parent(cand.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&parent](std::size_t a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  for (std::size_t a = 0; a < cand.size(); ++a) {
+    for (std::size_t b = a + 1; b < cand.size(); ++b) {
+      const GroundMatch& ma = matches[cand[a]];
+      const GroundMatch& mb = matches[cand[b]];
+      if (ma.signature != mb.signature) continue;
+      if (SurfaceDistanceM(ma.location, mb.location) <= options.cluster_radius_m) {
+        parent[find(a)] = find(b);
+      }
+    }
+  }
+  std::vector<std::vector<std::size_t>> clusters(cand.size());
+  for (std::size_t a = 0; a < cand.size(); ++a) clusters[find(a)].push_back(cand[a]);
+  for (const std::vector<std::size_t>& members : clusters) {
+    if (members.empty() || static_cast<int>(members.size()) < options.min_support) continue;
+    const GroundMatch& first = matches[members.front()];
+    const Signature& s = signatures.signatures[static_cast<std::size_t>(first.signature)];
+    // Centroid in a local frame at the first member (weights: area, or 1 when unknown).
+    const LocalFrame frame(first.location);
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double wsum = 0, miss = 1, area = 0;
+    for (const std::size_t i : members) {
+      const GroundMatch& m = matches[i];
+      const double w = m.area_m2 > 0 ? m.area_m2 : 1.0;
+      sum += w * frame.ToEnu(m.location);
+      wsum += w;
+      area += m.area_m2;
+      miss *= 1.0 - std::clamp(m.score * s.science_value, 0.0, 1.0);
+    }
+    ObservationRequest r;
+    r.location = frame.ToGeo(sum / wsum);
+    r.value = 1.0 - miss;
+    r.signature = s.name;
+    r.support = static_cast<int>(members.size());
+    r.area_m2 = area;
+    for (const std::size_t i : members) {
+      r.extent_m = std::max(r.extent_m, SurfaceDistanceM(r.location, matches[i].location));
+    }
+    if (r.extent_m > options.survey_min_extent_m) {
+      r.kind = SiteRequestKind::kLowAltitudeSurvey;
+    } else if (r.value >= options.sonde_min_value) {
+      r.kind = SiteRequestKind::kSondeDrop;
+    } else {
+      r.kind = SiteRequestKind::kCloseUpImage;
+    }
+    requests.push_back(r);
+  }
+  std::sort(
+      requests.begin(), requests.end(),
+      [](const ObservationRequest& a, const ObservationRequest& b) { return a.value > b.value; });
+  if (requests.size() > static_cast<std::size_t>(options.max_requests)) {
+    requests.resize(static_cast<std::size_t>(options.max_requests));
+  }
+  return requests;
+}
+
+}  // namespace aeroasis

@@ -1,0 +1,141 @@
+#include "onboard_science.hpp"
+
+#include <fmt/format.h>
+
+#include "aeroasis/analysis/signature_library.hpp"
+#include "aeroasis/vehicle/image_io.hpp"
+
+namespace aeroasis::apps {
+namespace {
+
+// Two requests for one signature closer than this are one site.
+constexpr double kSameSiteM = 600;
+
+// Onboard requests cost the plan time and energy: only strong, well-supported evidence raises one.
+SiteSelectionOptions OnboardSiteSelection() {
+  SiteSelectionOptions o;
+  o.min_match_score = 0.8;
+  o.min_value = 0.5;
+  o.min_support = 3;
+  return o;
+}
+constexpr int kJpegQuality = 90;
+
+}  // namespace
+
+Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(const std::string& signatures,
+                                                               const LocalFrame& frame,
+                                                               const std::string& store_dir) {
+  auto set = LoadSignatureSet(signatures);
+  if (!set) return tl::unexpected(set.error());
+  std::unique_ptr<OnboardScience> s(new OnboardScience());
+  s->signatures_ = std::make_unique<SignatureSet>(std::move(*set));
+  auto analyzer = ImageAnalyzer::Create(*s->signatures_);
+  if (!analyzer) return tl::unexpected(analyzer.error());
+  s->analyzer_.emplace(std::move(*analyzer));
+  s->prioritizer_.emplace(*s->signatures_);
+  s->summary_.emplace(*s->signatures_);
+  s->frame_ = frame;
+  if (!store_dir.empty()) {
+    auto store = ProductStore::Open(store_dir);
+    if (!store) return tl::unexpected(store.error());
+    s->store_.emplace(std::move(*store));
+  }
+  return s;
+}
+
+bool OnboardScience::AlreadyRequested(const ObservationRequest& request) const {
+  for (const ObservationRequest& r : requested_) {
+    if (r.signature == request.signature &&
+        SurfaceDistanceM(r.location, request.location, frame_.body()) < kSameSiteM) {
+      return true;
+    }
+  }
+  return false;
+}
+
+Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& image, MissionTime t) {
+  ScienceFrameResult out;
+  out.product_id = fmt::format("sci-{:05d}", frames_++);
+  auto scene = analyzer_->AnalyzeScene(image.image, &image.metadata, &frame_);
+  if (!scene) {
+    return Fail(fmt::format("science frame {} at t={:.1f} s: {}", out.product_id, t,
+                            scene.error().message));
+  }
+  const ImageAnalysis& a = scene->image;
+  out.bad_data = a.bad_data;
+  out.novelty = a.novelty;
+  if (a.best_science >= 0) {
+    out.best_signature = signatures_->signatures[static_cast<std::size_t>(a.best_science)].name;
+    out.match_score = a.best_science_score;
+  }
+  summary_->AddScene(out.product_id, *scene);
+
+  // Site selection over everything located so far: a unit seen in several frames is one site,
+  // and its evidence grows with each view.
+  for (const GroundMatch& m : GroundMatches(*scene)) matches_.push_back(m);
+  for (ObservationRequest& r : SelectSites(matches_, *signatures_, OnboardSiteSelection())) {
+    if (AlreadyRequested(r)) continue;
+    requested_.push_back(r);
+    out.new_requests.push_back(std::move(r));
+  }
+
+  ImageRecord record;
+  record.id = out.product_id;
+  record.created_s = t;
+  record.width_px = image.image.width;
+  record.height_px = image.image.height;
+  if (scene->image_ground && scene->image_ground->centroid_geo) {
+    record.location = scene->image_ground->centroid_geo;
+  }
+  record.provenance = fmt::format("science camera t={:.1f} s", t);
+  auto full = EncodeImage(image.image, ".jpg", out.product_id, kJpegQuality);
+  if (!full) return tl::unexpected(full.error());
+  record.bytes = full->size();
+  std::vector<PlannedProduct> products = prioritizer_->Queue(record, a, &image.image);
+  out.value = products.front().product.value;
+  if (!store_) return out;
+  for (PlannedProduct& p : products) {
+    std::vector<std::uint8_t> payload;
+    if (p.product.kind == ProductKind::kImage) {
+      payload = *full;
+    } else if (p.image) {
+      auto encoded = EncodeImage(*p.image, ".jpg", p.product.id, kJpegQuality);
+      if (!encoded) return tl::unexpected(encoded.error());
+      payload = std::move(*encoded);
+    } else {
+      payload.assign(p.text.begin(), p.text.end());
+    }
+    p.product.bytes = payload.size();
+    if (auto s = store_->Put(p.product, payload); !s) return tl::unexpected(s.error());
+    ++out.products_stored;
+  }
+  return out;
+}
+
+Result<std::optional<DownlinkPass>> OnboardScience::Downlink(MissionTime t,
+                                                             std::uint64_t budget_bytes) {
+  if (!store_) return std::optional<DownlinkPass>();
+  // The summary so far goes first: the ground sees everything in outline before anything in full.
+  DataProduct summary;
+  summary.id = fmt::format("summary-{:03d}", ++summaries_);
+  summary.kind = ProductKind::kSummary;
+  summary.value = kSummaryValueBase + 1.0;
+  summary.created_s = t;
+  summary.provenance = fmt::format("onboard analysis summary of {} science frames", frames_);
+  if (auto s = store_->Put(summary, summary_->Json()); !s) return tl::unexpected(s.error());
+  auto pass = store_->PlanPass(budget_bytes);
+  if (!pass) return tl::unexpected(pass.error());
+  DownlinkAck ack;
+  ack.source = fmt::format("simulated ground, pass {}", pass->pass);
+  ack.store_id = pass->store_id;
+  ack.pass = pass->pass;
+  for (const ManifestItem& item : pass->selected) {
+    ack.ids.push_back(item.id);
+    prioritizer_->Forget(item.id);
+  }
+  if (auto acked = store_->Acknowledge(ack); !acked) return tl::unexpected(acked.error());
+  return std::optional<DownlinkPass>(std::move(*pass));
+}
+
+}  // namespace aeroasis::apps

@@ -1,0 +1,399 @@
+// Mosaicking speed and completeness against OpenCV's cv::Stitcher (issue 4 target: faster than
+// cv::Stitcher in SCANS mode on the same frames, measured side by side in one run, while keeping
+// every frame).
+//
+// For each flight the frames are decoded once, before any timing. Then, alternately for each run:
+//   - ours, on two threads (the vehicle's two cores: navigation, and the mosaic taking each frame
+//     as navigation hands it over): the navigation pipeline as `aeroasis replay` runs it with GPS
+//     (keypoints, registration, IBME, the filter and the smoother: the poses; without the
+//     navigator's loop closures, which GPS makes moot and the mosaic's own overlap registrations
+//     replace) and the mosaic (its own keypoints and overlap registrations, incremental
+//     compositing, the Ceres refinement over all frames, gains, the final compositing and the
+//     overview), from the decoded frames and their telemetry to the finished mosaic in memory;
+//   - cv::Stitcher::create(SCANS)->stitch() on the same decoded frames, to its panorama in memory.
+// Both run with OpenCV's default thread count. Wall-clock time, median over the runs; the frames
+// each kept (the stitcher keeps the largest group of frames it could match, and says which through
+// component(); ours renders every frame, placing the ones no registration reaches by their poses)
+// and the size of what each produced.
+//
+// Two configurations of ours are timed (see RunFlight): the navigator as the replay runs it, less
+// its loop closures; and "fast", also without its last-resort full-size SIFT.
+//
+// Usage: perception_mosaic [--flight seneca_a|caliterra|brighton_beach|all] [--runs N]
+//                          [--frames N] [--no-stitcher] [--out DIR] [--data DIR]
+// Default: seneca_a, its 40 frames, 3 runs. --out writes our products and the stitcher's panorama
+// after the timed runs.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/stitching.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aeroasis/perception/frame_pose.hpp"
+#include "aeroasis/perception/mosaic.hpp"
+#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/vehicle/replay_vehicle.hpp"
+
+namespace {
+
+using namespace aeroasis;  // NOLINT: a benchmark program
+
+// The same per-flight settings as bench/perception_ibme.cpp: the README's nominal focal length,
+// the gimbal, whether the recorded yaw may serve as a compass.
+struct FlightConfig {
+  const char* folder;
+  double fx_px;
+  bool camera_stabilized;
+  bool compass;
+};
+
+constexpr FlightConfig kFlights[] = {
+    {"seneca_a", 694.0, false, false},
+    {"caliterra", 726.0, false, false},
+    {"brighton_beach", 585.0, true, true},
+};
+
+struct Args {
+  std::string only = "seneca_a";
+  int runs = 3;
+  int frames = 40;
+  bool stitcher = true;
+  std::string out;
+  std::string data = AEROASIS_SHARED_DATA_DIR "/aerial";
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double NowMs() {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+struct Recorded {
+  std::vector<CapturedImage> images;
+  std::vector<Telemetry> telemetry;
+};
+
+struct OursResult {
+  double ms = 0;
+  double navigation_ms = 0;   // of which the navigator
+  double median_ibme_ms = 0;  // per frame, the navigator's own (thread CPU) figures
+  double median_frame_ms = 0;
+  int frames_kept = 0;
+  int width = 0, height = 0;
+  double metres_per_pixel = 0;
+  MosaicSummary summary;
+};
+
+VisualNavigatorOptions NavigatorOptions(const FlightConfig& config, const RecordedFlight& flight) {
+  VisualNavigatorOptions options;
+  options.use_compass = config.compass;
+  options.camera_stabilized = config.camera_stabilized;
+  options.motion.tilt_prior_sigma_deg = config.camera_stabilized ? 1.0 : 3.0;
+  // With GPS the navigator's loop closures add nothing to the georeference, and the mosaic makes
+  // its own registrations between overlapping frames: they are off here.
+  options.max_loop_closures_per_frame = 0;
+  options.max_loop_closures_when_coasting = 0;
+  CameraIntrinsics k;
+  k.width_px = flight.frames.front().width_px;
+  k.height_px = flight.frames.front().height_px;
+  k.fx_px = k.fy_px = config.fx_px;
+  k.cx_px = (k.width_px - 1) / 2.0;
+  k.cy_px = (k.height_px - 1) / 2.0;
+  options.intrinsics = k;
+  return options;
+}
+
+std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigatorOptions& options,
+                                  const Recorded& recorded, const std::string& out_dir) {
+  const double start = NowMs();
+  auto navigator = VisualNavigator::Create(frame, options);
+  MosaicOptions mopt;
+  if (std::getenv("MSIDE")) mopt.registration.max_side_px = std::atoi(std::getenv("MSIDE"));
+  if (std::getenv("MORB")) mopt.registration.max_orb_keypoints = std::atoi(std::getenv("MORB"));
+  auto mosaic = MosaicBuilder::Create(frame, mopt);
+  if (!navigator || !mosaic) return std::nullopt;
+  double navigation_ms = 0;
+  std::vector<double> ibme_ms, frame_ms;
+  std::vector<FramePose> poses;
+  FramePoseStream stream(options);
+  std::vector<std::string> dropped;
+  // Two threads, as the vehicle's two cores would run it: navigation, and the mosaic taking each
+  // frame as navigation hands it over (a queue between them).
+  std::deque<FramePoseStream::Ready> queue;
+  bool done = false;
+  std::mutex mutex;
+  std::condition_variable ready_or_done;
+  std::thread mapper([&] {
+    while (true) {
+      std::unique_lock lock(mutex);
+      ready_or_done.wait(lock, [&] { return !queue.empty() || done; });
+      if (queue.empty()) return;
+      FramePoseStream::Ready ready = std::move(queue.front());
+      queue.pop_front();
+      lock.unlock();
+      auto added = mosaic->AddFrame(ready.image.image, ready.pose,
+                                    ready.registered_to_previous ? &ready.to_previous : nullptr);
+      if (!added) {
+        fmt::print(stderr, "  mosaic: {}\n", added.error().message);
+        continue;
+      }
+      poses.push_back(ready.pose);
+    }
+  });
+  for (std::size_t i = 0; i < recorded.images.size(); ++i) {
+    const double t0 = NowMs();
+    auto report = navigator->ProcessFrame(recorded.images[i], recorded.telemetry[i]);
+    navigation_ms += NowMs() - t0;
+    if (!report) {
+      fmt::print(stderr, "  navigator: {}\n", report.error().message);
+      continue;
+    }
+    ibme_ms.push_back(report->ibme_ms);
+    frame_ms.push_back(report->processing_ms);
+    auto ready = stream.Push(recorded.images[i], *report, &dropped);
+    {
+      const std::lock_guard lock(mutex);
+      for (auto& r : ready) queue.push_back(std::move(r));
+    }
+    ready_or_done.notify_one();
+  }
+  stream.Finish(&dropped);
+  {
+    const std::lock_guard lock(mutex);
+    done = true;
+  }
+  ready_or_done.notify_one();
+  mapper.join();
+  for (const auto& d : dropped) fmt::print(stderr, "  dropped: {}\n", d);
+  const auto trajectory = navigator->Trajectory();
+  std::map<std::string, const TrajectoryPoint*> smoothed;
+  for (const TrajectoryPoint& p : trajectory) smoothed[p.frame_name] = &p;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const auto it = smoothed.find(poses[i].frame_name);
+    if (it == smoothed.end()) continue;
+    ApplyTrajectoryPoint(*it->second, &poses[i]);
+    mosaic->UpdatePose(i, poses[i]);
+  }
+  auto summary = mosaic->Finish();
+  if (!summary) {
+    fmt::print(stderr, "  mosaic: {}\n", summary.error().message);
+    return std::nullopt;
+  }
+  OursResult r;
+  r.ms = NowMs() - start;
+  r.navigation_ms = navigation_ms;
+  r.median_ibme_ms = Median(ibme_ms);
+  r.median_frame_ms = Median(frame_ms);
+  r.frames_kept = summary->frames_rendered;
+  r.width = summary->overview.width_px;
+  r.height = summary->overview.height_px;
+  r.metres_per_pixel = summary->overview.metres_per_pixel;
+  r.summary = *summary;
+  if (!out_dir.empty()) {
+    if (auto s = mosaic->WriteProducts(out_dir); !s) {
+      fmt::print(stderr, "  {}\n", s.error().message);
+    }
+  }
+  return r;
+}
+
+struct StitcherResult {
+  double ms = 0;
+  int status = 0;
+  int frames_kept = 0;
+  int width = 0, height = 0;
+};
+
+StitcherResult RunStitcher(const std::vector<cv::Mat>& frames, const std::string& out_path) {
+  StitcherResult r;
+  cv::Ptr<cv::Stitcher> stitcher = cv::Stitcher::create(cv::Stitcher::SCANS);
+  cv::Mat panorama;
+  const double start = NowMs();
+  const cv::Stitcher::Status status = stitcher->stitch(frames, panorama);
+  r.ms = NowMs() - start;
+  r.status = static_cast<int>(status);
+  r.frames_kept = status == cv::Stitcher::OK ? static_cast<int>(stitcher->component().size()) : 0;
+  r.width = panorama.cols;
+  r.height = panorama.rows;
+  if (!out_path.empty() && !panorama.empty()) cv::imwrite(out_path, panorama);
+  return r;
+}
+
+const char* StitcherStatusName(int status) {
+  switch (status) {
+    case cv::Stitcher::OK:
+      return "OK";
+    case cv::Stitcher::ERR_NEED_MORE_IMGS:
+      return "ERR_NEED_MORE_IMGS";
+    case cv::Stitcher::ERR_HOMOGRAPHY_EST_FAIL:
+      return "ERR_HOMOGRAPHY_EST_FAIL";
+    case cv::Stitcher::ERR_CAMERA_PARAMS_ADJUST_FAIL:
+      return "ERR_CAMERA_PARAMS_ADJUST_FAIL";
+  }
+  return "unknown";
+}
+
+int RunFlight(const FlightConfig& config, const Args& args) {
+  const std::string dir = args.data + "/" + config.folder;
+  auto vehicle = ReplayVehicle::Open(dir);
+  if (!vehicle) {
+    fmt::print(stderr, "{}: {}\n", config.folder, vehicle.error().message);
+    return 1;
+  }
+  const RecordedFlight& flight = vehicle->flight();
+  Recorded recorded;
+  std::vector<cv::Mat> mats;
+  const std::size_t n = std::min<std::size_t>(vehicle->frame_count(), args.frames);
+  for (std::size_t i = 0; i < n; ++i) {
+    vehicle->AdvanceTo(vehicle->FrameTime(i));
+    auto image = vehicle->Capture(CameraId::kNavigation);
+    if (!image) {
+      fmt::print(stderr, "  skipped: {}\n", image.error().message);
+      continue;
+    }
+    recorded.telemetry.push_back(vehicle->GetTelemetry());
+    const Image& im = image->image;
+    cv::Mat m(im.height, im.width, im.channels == 1 ? CV_8UC1 : CV_8UC3,
+              const_cast<std::uint8_t*>(im.pixels.data()));
+    mats.push_back(m.clone());
+    recorded.images.push_back(std::move(*image));
+  }
+  // Two configurations of ours: the navigator as the replay runs it (less its loop closures),
+  // and "fast", also without the navigator's last-resort full-size SIFT, which on Seneca's faint
+  // fields costs a few hundred ms on the frames that need it: a pair it would have rescued is
+  // then placed by the poses (GPS) and the mosaic's own registrations.
+  struct Variant {
+    const char* name;
+    VisualNavigatorOptions options;
+    std::vector<double> ms, nav_ms;
+    std::optional<OursResult> last;
+  };
+  std::vector<Variant> variants = {{"ours", NavigatorOptions(config, flight), {}, {}, {}},
+                                   {"ours (fast)", NavigatorOptions(config, flight), {}, {}, {}}};
+  variants[1].options.registration.full_sift_fallback = false;
+  fmt::print("{}: {} frames {}x{}, OpenCV threads {}, {} runs\n", config.folder,
+             recorded.images.size(), mats.front().cols, mats.front().rows, cv::getNumThreads(),
+             args.runs);
+  std::vector<double> stitcher_ms;
+  std::optional<StitcherResult> stitched;
+  for (int run = 0; run < args.runs; ++run) {
+    fmt::print("  run {}:", run + 1);
+    for (Variant& v : variants) {
+      auto o = RunOurs(vehicle->frame(), v.options, recorded, "");
+      if (!o) return 1;
+      v.ms.push_back(o->ms);
+      v.nav_ms.push_back(o->navigation_ms);
+      v.last = o;
+      fmt::print(" {} {:.0f} ms ({} frames kept);", v.name, o->ms, o->frames_kept);
+    }
+    if (args.stitcher) {
+      const StitcherResult st = RunStitcher(mats, "");
+      stitcher_ms.push_back(st.ms);
+      stitched = st;
+      fmt::print(" cv::Stitcher {:.0f} ms ({}, {} frames kept)", st.ms,
+                 StitcherStatusName(st.status), st.frames_kept);
+    }
+    fmt::print("\n");
+  }
+  const int frames = static_cast<int>(recorded.images.size());
+  for (const Variant& v : variants) {
+    const OursResult& o = *v.last;
+    const MosaicSummary& s = o.summary;
+    fmt::print(
+        "  {:<12} median {:7.0f} ms (navigation {:.0f} ms, mosaic {:.0f} ms), kept {}/{} frames, "
+        "overview {}x{} at {:.3f} m/px (full resolution {:.3f} m/px, {} tiles); pairs {} "
+        "consecutive + {} overlap, refinement {} (pair RMS {:.2f} -> {:.2f} m)\n",
+        v.name, Median(v.ms), Median(v.nav_ms), Median(v.ms) - Median(v.nav_ms), o.frames_kept,
+        frames, o.width, o.height, o.metres_per_pixel, s.metres_per_pixel, s.tiles,
+        s.consecutive_pairs_registered, s.overlap_pairs_registered, s.refinement_termination,
+        s.pair_rms_before_m, s.pair_rms_after_m);
+    fmt::print(
+        "  {:<12} mosaic CPU: adding frames {:.0f} ms (compositing {:.0f} ms), finish {:.0f} ms "
+        "(refinement {:.0f} ms); navigator per frame: median {:.0f} ms (IBME {:.0f} ms)\n",
+        "", s.add_frames_ms, s.render_ms, s.finish_ms, s.refinement_ms, o.median_frame_ms,
+        o.median_ibme_ms);
+  }
+  if (stitched) {
+    fmt::print("  {:<12} median {:7.0f} ms, {}, kept {}/{} frames, panorama {}x{}\n",
+               "cv::Stitcher", Median(stitcher_ms), StitcherStatusName(stitched->status),
+               stitched->frames_kept, frames, stitched->width, stitched->height);
+    for (const Variant& v : variants) {
+      fmt::print(
+          "  ratio cv::Stitcher / {} = {:.2f}x (wall-clock medians, same frames, same run)\n",
+          v.name, Median(stitcher_ms) / Median(v.ms));
+    }
+  }
+  if (!args.out.empty()) {
+    const std::string out = args.out + "/" + config.folder;
+    std::filesystem::create_directories(out);
+    RunOurs(vehicle->frame(), variants[0].options, recorded, out);
+    if (args.stitcher) RunStitcher(mats, out + "/stitcher.jpg");
+    fmt::print("  wrote {}\n", out);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  for (int i = 1; i < argc; ++i) {
+    const auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= argc) {
+        fmt::print(stderr, "{} needs a value\n", name);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (!std::strcmp(argv[i], "--flight")) {
+      args.only = value("--flight");
+    } else if (!std::strcmp(argv[i], "--runs")) {
+      args.runs = std::max(1, std::atoi(value("--runs")));
+    } else if (!std::strcmp(argv[i], "--frames")) {
+      args.frames = std::max(2, std::atoi(value("--frames")));
+    } else if (!std::strcmp(argv[i], "--no-stitcher")) {
+      args.stitcher = false;
+    } else if (!std::strcmp(argv[i], "--out")) {
+      args.out = value("--out");
+    } else if (!std::strcmp(argv[i], "--data")) {
+      args.data = value("--data");
+    } else {
+      fmt::print(stderr,
+                 "usage: perception_mosaic [--flight NAME|all] [--runs N] [--frames N] "
+                 "[--no-stitcher] [--out DIR] [--data DIR]\n");
+      return 2;
+    }
+  }
+  int code = 0;
+  bool any = false;
+  for (const FlightConfig& config : kFlights) {
+    if (args.only != "all" && args.only != config.folder) continue;
+    any = true;
+    code |= RunFlight(config, args);
+  }
+  if (!any) {
+    fmt::print(stderr, "no flight named {}\n", args.only);
+    return 2;
+  }
+  return code;
+}

@@ -1,0 +1,836 @@
+#include "aeroasis/perception/mosaic.hpp"
+
+#include <fmt/format.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+
+#include "aeroasis/core/pose.hpp"
+#include "mosaic_products.hpp"
+#include "mosaic_refinement.hpp"
+#include "mosaic_tiles.hpp"
+
+namespace aeroasis {
+
+using mosaic_internal::BlockMeans;
+using mosaic_internal::PairConstraint;
+using mosaic_internal::TileStore;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+cv::Mat Wrap(const Image& image) {
+  // cv::Mat only reads through this pointer; the Image keeps ownership.
+  return cv::Mat(image.height, image.width, image.channels == 1 ? CV_8UC1 : CV_8UC3,
+                 const_cast<std::uint8_t*>(image.pixels.data()));
+}
+
+cv::Matx33d ToCv(const Eigen::Matrix3d& m) {
+  cv::Matx33d out;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out(r, c) = m(r, c);
+  return out;
+}
+
+// Inliers evenly spread over the list (they come in keypoint order, which is spatially mixed).
+void KeepEvenly(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::Vector2d>& b,
+                int max_points, PairConstraint* pair) {
+  const std::size_t n = a.size();
+  const std::size_t keep = std::min<std::size_t>(n, static_cast<std::size_t>(max_points));
+  for (std::size_t i = 0; i < keep; ++i) {
+    const std::size_t j = keep == n ? i : i * n / keep;
+    pair->points_a.push_back(a[j]);
+    pair->points_b.push_back(b[j]);
+  }
+}
+
+// The feather weight of each pixel: (tent x * tent y)^p, highest at the centre.
+cv::Mat FeatherWeights(int width, int height, double exponent) {
+  cv::Mat w(height, width, CV_32F);
+  std::vector<float> tx(static_cast<std::size_t>(width));
+  for (int x = 0; x < width; ++x) {
+    tx[static_cast<std::size_t>(x)] =
+        static_cast<float>(1.0 - std::abs(2.0 * (x + 0.5) / width - 1.0));
+  }
+  for (int y = 0; y < height; ++y) {
+    const double ty = 1.0 - std::abs(2.0 * (y + 0.5) / height - 1.0);
+    float* row = w.ptr<float>(y);
+    for (int x = 0; x < width; ++x) {
+      row[x] = static_cast<float>(std::pow(ty * tx[static_cast<std::size_t>(x)], exponent));
+    }
+  }
+  return w;
+}
+
+}  // namespace
+
+// --- Options
+// --------------------------------------------------------------------------------------
+
+Status MosaicOptions::Validate() const {
+  const auto bad = [](const char* field, const char* expected, double got) {
+    return Fail(fmt::format("mosaic options: {}: expected {}, got {}", field, expected, got));
+  };
+  if (!(metres_per_pixel >= 0 && std::isfinite(metres_per_pixel))) {
+    return bad("metres_per_pixel", ">= 0 (0: from the first frame)", metres_per_pixel);
+  }
+  if (!(resolution_factor >= 0.25 && resolution_factor <= 64)) {
+    return bad("resolution_factor", "[0.25, 64]", resolution_factor);
+  }
+  if (preview_factor < 1 || preview_factor > 64 || (preview_factor & (preview_factor - 1)) != 0) {
+    return bad("preview_factor", "a power of two in [1, 64]", preview_factor);
+  }
+  if (!(max_mosaic_megapixels >= 0.01 && max_mosaic_megapixels <= 4096)) {
+    return bad("max_mosaic_megapixels", "[0.01, 4096]", max_mosaic_megapixels);
+  }
+  if (tile_size_px < 32 || tile_size_px > 4096)
+    return bad("tile_size_px", "[32, 4096]", tile_size_px);
+  if (max_cached_tiles < 1 || max_cached_tiles > 100000) {
+    return bad("max_cached_tiles", "[1, 100000]", max_cached_tiles);
+  }
+  if (max_overview_side_px < 64 || max_overview_side_px > 32768) {
+    return bad("max_overview_side_px", "[64, 32768]", max_overview_side_px);
+  }
+  if (!(max_frames_in_memory_mb >= 0 && max_frames_in_memory_mb <= 1e6)) {
+    return bad("max_frames_in_memory_mb", "[0, 1e6]", max_frames_in_memory_mb);
+  }
+  if (frame_jpeg_quality < 50 || frame_jpeg_quality > 100) {
+    return bad("frame_jpeg_quality", "[50, 100]", frame_jpeg_quality);
+  }
+  if (auto s = registration.Validate(); !s) return s;
+  if (max_overlap_registrations_per_frame < 0 || max_overlap_registrations_per_frame > 50) {
+    return bad("max_overlap_registrations_per_frame", "[0, 50]",
+               max_overlap_registrations_per_frame);
+  }
+  if (!(overlap_fraction > 0 && overlap_fraction <= 2)) {
+    return bad("overlap_fraction", "(0, 2]", overlap_fraction);
+  }
+  if (keypoint_frames < 1 || keypoint_frames > 10000) {
+    return bad("keypoint_frames", "[1, 10000]", keypoint_frames);
+  }
+  if (!(max_keypoint_store_mb >= 1 && max_keypoint_store_mb <= 65536)) {
+    return bad("max_keypoint_store_mb", "[1, 65536]", max_keypoint_store_mb);
+  }
+  if (!(overlap_consistency_sigmas > 0)) {
+    return bad("overlap_consistency_sigmas", "> 0", overlap_consistency_sigmas);
+  }
+  if (correspondences_per_pair < 4 || correspondences_per_pair > 10000) {
+    return bad("correspondences_per_pair", "[4, 10000]", correspondences_per_pair);
+  }
+  if (!(pixel_sigma_px > 0)) return bad("pixel_sigma_px", "> 0", pixel_sigma_px);
+  if (!(huber_sigmas > 0)) return bad("huber_sigmas", "> 0", huber_sigmas);
+  if (max_iterations < 1 || max_iterations > 10000) {
+    return bad("max_iterations", "[1, 10000]", max_iterations);
+  }
+  if (!(max_solver_time_s > 0 && max_solver_time_s <= 3600)) {
+    return bad("max_solver_time_s", "(0, 3600]", max_solver_time_s);
+  }
+  if (!(feather_exponent >= 0 && feather_exponent <= 16)) {
+    return bad("feather_exponent", "[0, 16]", feather_exponent);
+  }
+  if (!(min_corner_depression_deg >= 1 && min_corner_depression_deg < 90)) {
+    return bad("min_corner_depression_deg", "[1, 90)", min_corner_depression_deg);
+  }
+  return Ok();
+}
+
+std::string MosaicOptions::Describe() const {
+  return fmt::format(
+      "metres_per_pixel={} resolution_factor={} preview_factor={} max_mosaic_megapixels={} "
+      "tile_size_px={} "
+      "max_cached_tiles={} work_dir={} max_overview_side_px={} max_frames_in_memory_mb={} "
+      "frame_jpeg_quality={} "
+      "max_overlap_registrations_per_frame={} overlap_fraction={} keypoint_frames={} "
+      "max_keypoint_store_mb={} overlap_consistency_sigmas={} correspondences_per_pair={} "
+      "refine={} pixel_sigma_px={} "
+      "huber_sigmas={} max_iterations={} max_solver_time_s={} feather_exponent={} "
+      "gain_compensation={} vignetting_correction={} min_corner_depression_deg={}\n  "
+      "registration: {}",
+      metres_per_pixel, resolution_factor, preview_factor, max_mosaic_megapixels, tile_size_px,
+      max_cached_tiles, work_dir.empty() ? "(temporary)" : work_dir, max_overview_side_px,
+      max_frames_in_memory_mb, frame_jpeg_quality, max_overlap_registrations_per_frame,
+      overlap_fraction, keypoint_frames, max_keypoint_store_mb, overlap_consistency_sigmas,
+      correspondences_per_pair, refine, pixel_sigma_px, huber_sigmas, max_iterations,
+      max_solver_time_s, feather_exponent, gain_compensation, vignetting_correction,
+      min_corner_depression_deg, registration.Describe());
+}
+
+Eigen::Vector2d MosaicGeoreference::PixelToEn(const Eigen::Vector2d& pixel) const {
+  return {west_m + (pixel.x() + 0.5) * metres_per_pixel,
+          north_m - (pixel.y() + 0.5) * metres_per_pixel};
+}
+
+Eigen::Vector2d MosaicGeoreference::EnToPixel(const Eigen::Vector2d& en) const {
+  return {(en.x() - west_m) / metres_per_pixel - 0.5, (north_m - en.y()) / metres_per_pixel - 0.5};
+}
+
+// --- The builder
+// ----------------------------------------------------------------------------------
+
+struct MosaicBuilder::Impl {
+  struct Frame {
+    FramePose pose;  // the estimate (prior); refined after Finish
+    fs::path stored;
+    double stored_scale = 1;  // stored pixels per full-resolution pixel
+    cv::Mat kept;             // the stored copy in memory, while the budget allows
+    bool renderable = false;
+    std::string reason;
+    BlockMeans blocks;
+    double gain = 1;
+    int pairs = 0;
+  };
+  struct Keypoints {
+    std::size_t index;
+    FrameKeypoints keypoints;
+  };
+
+  Impl(const LocalFrame& f, MosaicOptions o, fs::path dir, bool owns)
+      : frame(f),
+        options(std::move(o)),
+        work_dir(std::move(dir)),
+        owns_work_dir(owns),
+        tiles(options.tile_size_px, options.max_cached_tiles, work_dir / "tiles") {}
+  ~Impl() {
+    std::error_code ec;
+    for (const Frame& f : frames) fs::remove(f.stored, ec);
+    if (owns_work_dir) fs::remove_all(work_dir, ec);
+  }
+
+  LocalFrame frame;
+  MosaicOptions options;
+  fs::path work_dir;
+  bool owns_work_dir;
+  TileStore tiles;
+  double metres_per_pixel = 0;  // of the tiles now: the preview's until Finish
+  double final_mpp = 0;         // of the final mosaic
+  double frames_in_memory_bytes = 0;
+  std::vector<Frame> frames;
+  std::vector<PairConstraint> pairs;
+  std::deque<Keypoints> keypoints;
+  std::map<std::pair<int, int>, cv::Mat> feather_cache;         // by stored size
+  std::optional<mosaic_internal::RadialVignetting> vignetting;  // fitted at Finish
+  std::map<std::pair<int, int>, cv::Mat> devignette_cache;      // 1 / v(r), by stored size
+  MosaicSummary summary;
+  bool finished = false;
+  cv::Mat final_overview;  // BGRA, after Finish
+  MosaicGeoreference final_georeference;
+
+  const cv::Mat& Feather(int width, int height) {
+    auto& w = feather_cache[{width, height}];
+    if (w.empty()) w = FeatherWeights(width, height, options.feather_exponent);
+    return w;
+  }
+
+  // Global grid pixel from ground (east, north): centres at integers.
+  cv::Matx33d GlobalFromGround() const {
+    const double s = 1.0 / metres_per_pixel;
+    return cv::Matx33d(s, 0, -0.5, 0, -s, -0.5, 0, 0, 1);
+  }
+
+  // Halves the resolution of the final mosaic, and of the tiles held now.
+  void Coarsen() {
+    tiles.Coarsen();
+    metres_per_pixel *= 2;
+    final_mpp *= 2;
+    ++summary.coarsenings;
+  }
+
+  // The final mosaic's size, as the tiles held now say (the preview's scaled up).
+  double FinalMegapixels() const {
+    const double up = metres_per_pixel / final_mpp;
+    return tiles.tile_count() * static_cast<double>(options.tile_size_px) * options.tile_size_px *
+           up * up / 1e6;
+  }
+
+  // The frame with the camera's fall-off taken out (when one was fitted).
+  cv::Mat Devignetted(const cv::Mat& bgr) {
+    if (!vignetting) return bgr;
+    cv::Mat& map = devignette_cache[{bgr.cols, bgr.rows}];
+    if (map.empty()) {
+      map.create(bgr.rows, bgr.cols, CV_32F);
+      for (int y = 0; y < bgr.rows; ++y) {
+        const double dy = (y + 0.5) / bgr.rows * 2 - 1;
+        for (int x = 0; x < bgr.cols; ++x) {
+          const double dx = (x + 0.5) / bgr.cols * 2 - 1;
+          map.at<float>(y, x) =
+              static_cast<float>(1.0 / vignetting->At(std::sqrt((dx * dx + dy * dy) / 2)));
+        }
+      }
+    }
+    cv::Mat out(bgr.size(), CV_8UC3);
+    for (int y = 0; y < bgr.rows; ++y) {
+      const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
+      const float* k = map.ptr<float>(y);
+      cv::Vec3b* o = out.ptr<cv::Vec3b>(y);
+      for (int x = 0; x < bgr.cols; ++x) {
+        for (int c = 0; c < 3; ++c) o[x][c] = cv::saturate_cast<std::uint8_t>(in[x][c] * k[x]);
+      }
+    }
+    return out;
+  }
+
+  // Renders one frame at its pose into the tiles: `stored` is its kept copy, read back from disk
+  // when not given; false when it cannot be read.
+  bool Render(const Frame& f, double gain, cv::Mat stored = cv::Mat()) {
+    if (stored.empty()) stored = f.kept;
+    if (stored.empty()) stored = cv::imread(f.stored.string(), cv::IMREAD_COLOR);
+    if (stored.empty()) return false;
+    stored = Devignetted(stored);
+    double scale = f.stored_scale;  // stored px per full-res px
+    // A frame finer than the mosaic is shrunk first, so that the warp does not alias.
+    const double gsd_stored = f.pose.GroundSampleDistanceM() / scale;
+    if (gsd_stored < metres_per_pixel / 1.5) {
+      const double shrink = gsd_stored / metres_per_pixel;
+      cv::Mat smaller;
+      cv::resize(stored, smaller, cv::Size(), shrink, shrink, cv::INTER_AREA);
+      scale *= static_cast<double>(smaller.cols) / stored.cols;
+      stored = smaller;
+    }
+    const cv::Mat& weight = Feather(stored.cols, stored.rows);
+    // Pixel centres onto pixel centres.
+    const double half = 0.5 / scale - 0.5;
+    const cv::Matx33d full_from_stored(1.0 / scale, 0, half, 0, 1.0 / scale, half, 0, 0, 1);
+    const cv::Matx33d global_from_image =
+        GlobalFromGround() * ToCv(f.pose.GroundFromPixel()) * full_from_stored;
+    // The footprint's bounding box in the global grid.
+    std::vector<cv::Point2f> corners = {
+        {0, 0},
+        {static_cast<float>(stored.cols), 0},
+        {static_cast<float>(stored.cols), static_cast<float>(stored.rows)},
+        {0, static_cast<float>(stored.rows)}};
+    std::vector<cv::Point2f> projected;
+    cv::perspectiveTransform(corners, projected, cv::Mat(global_from_image));
+    const cv::Rect bounds = cv::boundingRect(projected) + cv::Size(2, 2) - cv::Point(1, 1);
+    tiles.Splat(stored, weight, static_cast<float>(gain), global_from_image, bounds);
+    return true;
+  }
+
+  MosaicGeoreference OverviewGeoreference(cv::Rect* bounds, int* factor) const {
+    *bounds = tiles.Bounds();
+    int f = 1;
+    while (std::max(bounds->width, bounds->height) / f > options.max_overview_side_px &&
+           f < options.tile_size_px) {
+      f *= 2;
+    }
+    *factor = f;
+    MosaicGeoreference g;
+    g.metres_per_pixel = metres_per_pixel * f;
+    g.west_m = bounds->x * metres_per_pixel;
+    g.north_m = -bounds->y * metres_per_pixel;
+    g.width_px = (bounds->width + f - 1) / f;
+    g.height_px = (bounds->height + f - 1) / f;
+    return g;
+  }
+
+  // Streams the tiles into a downsampled BGRA overview, cropped to where frames reach.
+  cv::Mat BuildOverview(MosaicGeoreference* georeference) {
+    cv::Rect bounds;
+    int factor = 1;
+    MosaicGeoreference g = OverviewGeoreference(&bounds, &factor);
+    if (bounds.empty()) {
+      *georeference = g;
+      return cv::Mat();
+    }
+    cv::Mat sums(g.height_px, g.width_px, CV_32FC4, cv::Scalar::all(0));
+    const int t = options.tile_size_px;
+    const int small = t / factor;
+    cv::Mat reduced;
+    tiles.ForEach([&](const mosaic_internal::TileKey& k, const cv::Mat& data) {
+      if (factor == 1) {
+        reduced = data;
+      } else {
+        cv::resize(data, reduced, cv::Size(small, small), 0, 0, cv::INTER_AREA);
+      }
+      const int x = (k.col * t - bounds.x) / factor;
+      const int y = (k.row * t - bounds.y) / factor;
+      const cv::Rect dst = cv::Rect(x, y, small, small) & cv::Rect(0, 0, g.width_px, g.height_px);
+      if (dst.empty()) return;
+      sums(dst) += reduced(cv::Rect(dst.x - x, dst.y - y, dst.width, dst.height));
+    });
+    cv::Mat bgra(g.height_px, g.width_px, CV_8UC4, cv::Scalar::all(0));
+    int x0 = g.width_px, y0 = g.height_px, x1 = -1, y1 = -1;
+    constexpr float kMinWeight = 1e-6F;
+    for (int y = 0; y < g.height_px; ++y) {
+      const cv::Vec4f* s = sums.ptr<cv::Vec4f>(y);
+      cv::Vec4b* o = bgra.ptr<cv::Vec4b>(y);
+      for (int x = 0; x < g.width_px; ++x) {
+        const float w = s[x][3];
+        if (w <= kMinWeight) continue;
+        for (int c = 0; c < 3; ++c) o[x][c] = cv::saturate_cast<std::uint8_t>(s[x][c] / w);
+        o[x][3] = 255;
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+    }
+    if (x1 < 0) {
+      *georeference = g;
+      return cv::Mat();
+    }
+    g.west_m += x0 * g.metres_per_pixel;
+    g.north_m -= y0 * g.metres_per_pixel;
+    g.width_px = x1 - x0 + 1;
+    g.height_px = y1 - y0 + 1;
+    *georeference = g;
+    return bgra(cv::Rect(x0, y0, g.width_px, g.height_px)).clone();
+  }
+
+  // Registers the new frame with older frames whose footprints overlap its own.
+  void RegisterOverlaps(std::size_t index, const FrameKeypoints& current,
+                        MosaicFrameReport* report) {
+    const FramePose& pose = frames[index].pose;
+    const auto centre_of = [](const FramePose& p) {
+      const CameraIntrinsics& k = p.view.intrinsics;
+      return p.GroundPoint({k.cx_px, k.cy_px}, 1).value_or(p.position_enu_m.head<2>());
+    };
+    const auto side_of = [](const FramePose& p) {
+      const CameraIntrinsics& k = p.view.intrinsics;
+      return p.GroundSampleDistanceM() * std::min(k.width_px, k.height_px);
+    };
+    const Eigen::Vector2d centre = centre_of(pose);
+    struct Candidate {
+      const Keypoints* entry;
+      double distance_m;
+    };
+    std::vector<Candidate> candidates;
+    for (const Keypoints& k : keypoints) {
+      if (k.index + 1 == index) continue;  // the predecessor: registered already
+      const FramePose& other = frames[k.index].pose;
+      const double d = (centre_of(other) - centre).norm();
+      if (d < options.overlap_fraction * std::min(side_of(other), side_of(pose))) {
+        candidates.push_back({&k, d});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [](const Candidate& a, const Candidate& b) { return a.distance_m < b.distance_m; });
+    int accepted = 0;
+    for (const Candidate& c : candidates) {
+      if (accepted >= options.max_overlap_registrations_per_frame) break;
+      const Registration r = RegisterFrames(c.entry->keypoints, current, options.registration);
+      if (!r.accepted()) continue;
+      // Where the registration puts the two frames against where the poses do: the ground
+      // points of the inlier centroid in each.
+      Eigen::Vector2d mean_a = Eigen::Vector2d::Zero(), mean_b = Eigen::Vector2d::Zero();
+      for (std::size_t i = 0; i < r.points_a.size(); ++i) {
+        mean_a += r.points_a[i];
+        mean_b += r.points_b[i];
+      }
+      mean_a /= static_cast<double>(r.points_a.size());
+      mean_b /= static_cast<double>(r.points_b.size());
+      const FramePose& older = frames[c.entry->index].pose;
+      const auto ga = older.GroundPoint(mean_a, 1);
+      const auto gb = pose.GroundPoint(mean_b, 1);
+      const double tolerance = options.overlap_consistency_sigmas *
+                                   std::hypot(older.position_sigma_m, pose.position_sigma_m) +
+                               0.1 * std::min(side_of(older), side_of(pose));
+      if (!ga || !gb || (*ga - *gb).norm() > tolerance) {
+        ++report->overlap_rejected;
+        ++summary.overlap_pairs_rejected;
+        continue;
+      }
+      PairConstraint pair;
+      pair.a = c.entry->index;
+      pair.b = index;
+      pair.consecutive = false;
+      KeepEvenly(r.points_a, r.points_b, options.correspondences_per_pair, &pair);
+      pairs.push_back(std::move(pair));
+      ++frames[c.entry->index].pairs;
+      ++frames[index].pairs;
+      ++accepted;
+      ++summary.overlap_pairs_registered;
+    }
+    report->overlap_registrations = accepted;
+  }
+
+  void FillTileFigures() {
+    summary.metres_per_pixel = final_mpp;
+    summary.tile_size_px = options.tile_size_px;
+    summary.tiles = tiles.tile_count();
+    summary.max_tiles_in_memory = tiles.max_resident();
+    summary.tile_cache_limit = options.max_cached_tiles;
+    summary.tiles_written_to_disk = tiles.written();
+    summary.tiles_read_from_disk = tiles.read();
+  }
+};
+
+MosaicBuilder::MosaicBuilder() = default;
+MosaicBuilder::~MosaicBuilder() = default;
+MosaicBuilder::MosaicBuilder(MosaicBuilder&&) noexcept = default;
+MosaicBuilder& MosaicBuilder::operator=(MosaicBuilder&&) noexcept = default;
+
+Result<MosaicBuilder> MosaicBuilder::Create(const LocalFrame& frame, MosaicOptions options) {
+  if (auto s = options.Validate(); !s) return tl::unexpected(s.error());
+  std::error_code ec;
+  fs::path dir;
+  bool owns = false;
+  if (options.work_dir.empty()) {
+    static int counter = 0;
+    dir = fs::temp_directory_path(ec) / fmt::format("aeroasis-mosaic-{}-{}-{}", getpid(), counter++,
+                                                    static_cast<long long>(ThreadCpuMs() * 1000));
+    owns = true;
+  } else {
+    dir = options.work_dir;
+  }
+  fs::create_directories(dir / "tiles", ec);
+  if (!ec) fs::create_directories(dir / "frames", ec);
+  if (ec) {
+    return Fail(
+        fmt::format("{}: mosaic work folder: cannot create it: {}", dir.string(), ec.message()));
+  }
+  MosaicBuilder builder;
+  builder.impl_ = std::make_unique<Impl>(frame, std::move(options), dir, owns);
+  return builder;
+}
+
+const MosaicOptions& MosaicBuilder::options() const { return impl_->options; }
+std::size_t MosaicBuilder::frame_count() const { return impl_->frames.size(); }
+bool MosaicBuilder::finished() const { return impl_->finished; }
+int MosaicBuilder::tiles_in_memory() const { return impl_->tiles.resident(); }
+const MosaicSummary& MosaicBuilder::summary() const { return impl_->summary; }
+const FramePose& MosaicBuilder::pose(std::size_t index) const {
+  assert(index < impl_->frames.size());
+  return impl_->frames[index].pose;
+}
+
+bool MosaicBuilder::UpdatePose(std::size_t index, const FramePose& pose) {
+  if (index >= impl_->frames.size() || impl_->finished) return false;
+  impl_->frames[index].pose = pose;
+  return true;
+}
+
+Result<MosaicFrameReport> MosaicBuilder::AddFrame(const Image& image, const FramePose& pose,
+                                                  const Registration* to_previous) {
+  Impl& m = *impl_;
+  const double start = ThreadCpuMs();
+  if (m.finished) return Fail(fmt::format("{}: the mosaic is finished already", pose.frame_name));
+  if (auto s = pose.Validate(); !s) return tl::unexpected(s.error());
+  if (image.empty() || (image.channels != 1 && image.channels != 3) ||
+      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height *
+                                 static_cast<std::size_t>(image.channels)) {
+    return Fail(fmt::format("{}: image: expected 8-bit grey or BGR pixels, got {}x{}x{}",
+                            pose.frame_name, image.width, image.height, image.channels));
+  }
+  if (image.width != pose.view.intrinsics.width_px ||
+      image.height != pose.view.intrinsics.height_px) {
+    return Fail(fmt::format("{}: image is {}x{} but the intrinsics are for {}x{}", pose.frame_name,
+                            image.width, image.height, pose.view.intrinsics.width_px,
+                            pose.view.intrinsics.height_px));
+  }
+  const std::size_t index = m.frames.size();
+  MosaicFrameReport report;
+  report.index = index;
+  report.frame_name = pose.frame_name;
+  const double gsd = pose.GroundSampleDistanceM();
+  report.ground_sample_distance_m = gsd;
+
+  // --- Resolution -------------------------------------------------------------------------------
+  if (m.final_mpp == 0) {
+    m.final_mpp = m.options.metres_per_pixel > 0 ? m.options.metres_per_pixel
+                                                 : gsd * m.options.resolution_factor;
+    m.metres_per_pixel = m.final_mpp * m.options.preview_factor;
+  }
+  while (gsd > 2.0 * m.final_mpp && m.options.metres_per_pixel == 0) m.Coarsen();
+
+  Impl::Frame frame;
+  frame.pose = pose;
+  const cv::Mat wrapped = Wrap(image);
+  cv::Mat bgr;
+  if (image.channels == 1) {
+    cv::cvtColor(wrapped, bgr, cv::COLOR_GRAY2BGR);
+  } else {
+    bgr = wrapped;
+  }
+
+  // --- Keep the frame, no finer than the mosaic, for the final rendering: in memory while the
+  // budget allows, on disk beyond -------------------------------------------------------------
+  frame.stored = m.work_dir / "frames" / fmt::format("{:06d}.jpg", index);
+  cv::Mat to_store = bgr;
+  {
+    const double scale = std::min(1.0, gsd / m.final_mpp);
+    frame.stored_scale = 1.0;
+    if (scale < 0.95) {
+      cv::resize(bgr, to_store, cv::Size(), scale, scale, cv::INTER_AREA);
+      frame.stored_scale = static_cast<double>(to_store.cols) / bgr.cols;
+    }
+    const double bytes = static_cast<double>(to_store.total() * to_store.elemSize());
+    if (m.frames_in_memory_bytes + bytes <= m.options.max_frames_in_memory_mb * 1024.0 * 1024.0) {
+      frame.kept = to_store.data == wrapped.data ? to_store.clone() : to_store;
+      m.frames_in_memory_bytes += bytes;
+    } else if (!cv::imwrite(frame.stored.string(), to_store,
+                            {cv::IMWRITE_JPEG_QUALITY, m.options.frame_jpeg_quality})) {
+      return Fail(
+          fmt::format("{}: cannot keep the frame for the final rendering", frame.stored.string()));
+    }
+  }
+
+  // --- Registration -----------------------------------------------------------------------------
+  std::optional<FrameKeypoints> keypoints;
+  // Without a registration handed in, this frame may have to register with its successor too.
+  const bool need_keypoints =
+      m.options.max_overlap_registrations_per_frame > 0 || to_previous == nullptr;
+  if (need_keypoints) {
+    auto k = ExtractKeypoints(image, m.options.registration, pose.frame_name);
+    if (k) keypoints = std::move(*k);  // a featureless frame is still mosaicked, unregistered
+  }
+  m.frames.push_back(std::move(frame));
+  if (index > 0) {
+    Registration own;
+    const Registration* r = to_previous;
+    if (r == nullptr && keypoints && !m.keypoints.empty() &&
+        m.keypoints.back().index + 1 == index) {
+      own = RegisterFrames(m.keypoints.back().keypoints, *keypoints, m.options.registration);
+      r = &own;
+    }
+    if (r != nullptr && r->accepted()) {
+      PairConstraint pair;
+      pair.a = index - 1;
+      pair.b = index;
+      KeepEvenly(r->points_a, r->points_b, m.options.correspondences_per_pair, &pair);
+      m.pairs.push_back(std::move(pair));
+      ++m.frames[index - 1].pairs;
+      ++m.frames[index].pairs;
+      report.registered_to_previous = true;
+      ++m.summary.consecutive_pairs_registered;
+    }
+  }
+  if (keypoints && m.options.max_overlap_registrations_per_frame > 0) {
+    m.RegisterOverlaps(index, *keypoints, &report);
+  }
+  if (keypoints) {
+    m.keypoints.push_back({index, std::move(*keypoints)});
+    // Bounded: by count and by bytes (a frame that needed SIFT holds a few MB); only the newest
+    // when there are no overlap registrations to make.
+    const std::size_t keep = m.options.max_overlap_registrations_per_frame > 0
+                                 ? static_cast<std::size_t>(m.options.keypoint_frames)
+                                 : 1;
+    std::size_t bytes = 0;
+    for (const auto& k : m.keypoints) bytes += k.keypoints.memory_bytes();
+    const double budget = m.options.max_keypoint_store_mb * 1024.0 * 1024.0;
+    while (m.keypoints.size() > 1 &&
+           (m.keypoints.size() > keep || static_cast<double>(bytes) > budget)) {
+      bytes -= m.keypoints.front().keypoints.memory_bytes();
+      m.keypoints.pop_front();
+    }
+  }
+
+  // --- Exposure statistics ----------------------------------------------------------------------
+  {
+    cv::Mat grey;
+    if (image.channels == 1) {
+      grey = wrapped;
+    } else {
+      cv::cvtColor(wrapped, grey, cv::COLOR_BGR2GRAY);
+    }
+    cv::Mat blocks;
+    cv::resize(grey, blocks, cv::Size(mosaic_internal::kGainBlocksX, mosaic_internal::kGainBlocksY),
+               0, 0, cv::INTER_AREA);
+    BlockMeans& means = m.frames.back().blocks;
+    means.reserve(blocks.total());
+    for (int y = 0; y < blocks.rows; ++y)
+      for (int x = 0; x < blocks.cols; ++x) means.push_back(blocks.at<std::uint8_t>(y, x));
+  }
+
+  Impl::Frame& f = m.frames.back();
+  // --- Incremental mosaic -----------------------------------------------------------------------
+  if (pose.CornersBelowHorizon(m.options.min_corner_depression_deg)) {
+    f.renderable = true;
+    const double render_start = ThreadCpuMs();
+    if (!m.Render(f, 1.0, to_store)) {
+      f.renderable = false;
+      f.reason = "the kept copy of the frame could not be read back";
+    }
+    m.summary.render_ms += ThreadCpuMs() - render_start;
+    while (m.FinalMegapixels() > m.options.max_mosaic_megapixels) m.Coarsen();
+  } else {
+    f.reason = fmt::format(
+        "view too oblique: a corner ray is less than {:.0f} deg below the horizon (pitch {:.1f}, "
+        "roll {:.1f} deg)",
+        m.options.min_corner_depression_deg, pose.view.pitch_deg, pose.view.roll_deg);
+  }
+  report.rendered = f.renderable;
+  report.reason = f.reason;
+  if (!m.tiles.error().empty()) return Fail(m.tiles.error());
+  ++m.summary.frames;
+  if (f.renderable) ++m.summary.frames_rendered;
+  report.ms = ThreadCpuMs() - start;
+  m.summary.add_frames_ms += report.ms;
+  m.FillTileFigures();
+  return report;
+}
+
+Result<MosaicSummary> MosaicBuilder::Finish() {
+  Impl& m = *impl_;
+  if (m.finished) return m.summary;
+  const double start = ThreadCpuMs();
+  MosaicSummary& s = m.summary;
+  m.keypoints.clear();  // no more registrations
+
+  // --- Refinement -------------------------------------------------------------------------------
+  std::vector<FramePose> priors;
+  priors.reserve(m.frames.size());
+  for (const auto& f : m.frames) priors.push_back(f.pose);
+  s.frames_without_registration = 0;
+  for (const auto& f : m.frames) {
+    if (f.pairs == 0) ++s.frames_without_registration;
+  }
+  std::vector<FramePose> refined = priors;
+  if (m.options.refine) {
+    const double t0 = ThreadCpuMs();
+    auto r = mosaic_internal::RefinePoses(priors, m.pairs, m.options);
+    s.refinement_ms = ThreadCpuMs() - t0;
+    s.refinement_termination = r.termination;
+    s.refinement_message = r.message;
+    s.refinement_iterations = r.iterations;
+    s.pair_rms_before_m = r.rms_before_m;
+    s.pair_rms_after_m = r.rms_after_m;
+    s.refined = r.termination == "converged" || r.termination == "budget";
+    refined = std::move(r.poses);
+  } else {
+    s.refinement_termination = "not-run";
+    s.pair_rms_before_m = s.pair_rms_after_m = mosaic_internal::PairRmsM(priors, m.pairs);
+  }
+  double sum_move = 0, max_move = 0, sum_heading = 0;
+  for (std::size_t i = 0; i < refined.size(); ++i) {
+    const double d = (refined[i].position_enu_m - priors[i].position_enu_m).head<2>().norm();
+    sum_move += d;
+    max_move = std::max(max_move, d);
+    sum_heading += std::abs(WrapDeg180(refined[i].heading_deg - priors[i].heading_deg));
+    m.frames[i].pose = refined[i];
+  }
+  if (!refined.empty()) {
+    s.mean_position_change_m = sum_move / static_cast<double>(refined.size());
+    s.max_position_change_m = max_move;
+    s.mean_heading_change_deg = sum_heading / static_cast<double>(refined.size());
+  }
+
+  // --- The camera's fall-off, then gains --------------------------------------------------------
+  std::vector<BlockMeans> blocks;
+  for (const auto& f : m.frames) blocks.push_back(f.blocks);
+  if (m.options.vignetting_correction && !m.frames.empty()) {
+    bool one_camera = true;
+    const CameraIntrinsics& k0 = m.frames.front().pose.view.intrinsics;
+    for (const auto& f : m.frames) {
+      one_camera = one_camera && f.pose.view.intrinsics.width_px == k0.width_px &&
+                   f.pose.view.intrinsics.height_px == k0.height_px;
+    }
+    if (one_camera) m.vignetting = mosaic_internal::FitVignetting(blocks);
+    if (m.vignetting) {
+      s.vignetting_corner = m.vignetting->At(1.0);
+      for (BlockMeans& b : blocks) {
+        for (int by = 0; by < mosaic_internal::kGainBlocksY; ++by) {
+          for (int bx = 0; bx < mosaic_internal::kGainBlocksX; ++bx) {
+            const double dx = (bx + 0.5) / mosaic_internal::kGainBlocksX * 2 - 1;
+            const double dy = (by + 0.5) / mosaic_internal::kGainBlocksY * 2 - 1;
+            float& v = b[static_cast<std::size_t>(by * mosaic_internal::kGainBlocksX + bx)];
+            v = static_cast<float>(v / m.vignetting->At(std::sqrt((dx * dx + dy * dy) / 2)));
+          }
+        }
+      }
+    }
+  }
+  if (m.options.gain_compensation) {
+    const auto gains = mosaic_internal::FitGains(refined, blocks, m.pairs);
+    s.gain_min = s.gain_max = 1;
+    for (std::size_t i = 0; i < gains.size(); ++i) {
+      m.frames[i].gain = gains[i];
+      s.gain_min = std::min(s.gain_min, gains[i]);
+      s.gain_max = std::max(s.gain_max, gains[i]);
+    }
+  }
+
+  // --- Final rendering --------------------------------------------------------------------------
+  m.tiles.Clear();
+  m.metres_per_pixel = m.final_mpp;  // from the preview to the full resolution
+  const double render_start = ThreadCpuMs();
+  s.frames_rendered = 0;
+  for (auto& f : m.frames) {
+    if (!f.pose.CornersBelowHorizon(m.options.min_corner_depression_deg)) {
+      f.renderable = false;
+      if (f.reason.empty()) f.reason = "view too oblique after refinement";
+      continue;
+    }
+    if (!m.Render(f, f.gain)) {
+      f.renderable = false;
+      f.reason = "the kept copy of the frame could not be read back";
+      continue;
+    }
+    f.renderable = true;
+    ++s.frames_rendered;
+    while (m.FinalMegapixels() > m.options.max_mosaic_megapixels) m.Coarsen();
+  }
+  s.render_ms += ThreadCpuMs() - render_start;
+  m.final_overview = m.BuildOverview(&m.final_georeference);
+  s.overview = m.final_georeference;
+  if (!m.tiles.error().empty()) return Fail(m.tiles.error());
+  m.FillTileFigures();
+  m.finished = true;
+  s.finish_ms = ThreadCpuMs() - start;
+  return s;
+}
+
+Image MosaicBuilder::Overview(MosaicGeoreference* georeference) {
+  Impl& m = *impl_;
+  cv::Mat bgra;
+  MosaicGeoreference g;
+  if (m.finished) {
+    bgra = m.final_overview;
+    g = m.final_georeference;
+  } else {
+    bgra = m.BuildOverview(&g);
+  }
+  if (georeference) *georeference = g;
+  Image out;
+  if (bgra.empty()) return out;
+  out.width = bgra.cols;
+  out.height = bgra.rows;
+  out.channels = 4;
+  out.pixels.assign(bgra.data, bgra.data + bgra.total() * bgra.elemSize());
+  return out;
+}
+
+Status MosaicBuilder::WriteProducts(const std::string& out_dir, const std::string& prefix) {
+  const Impl& m = *impl_;
+  if (!m.finished) return Fail(fmt::format("{}: the mosaic is not finished yet", out_dir));
+  std::vector<mosaic_internal::FrameFootprint> footprints;
+  footprints.reserve(m.frames.size());
+  for (const Impl::Frame& f : m.frames) {
+    mosaic_internal::FrameFootprint fp;
+    fp.name = f.pose.frame_name;
+    fp.rendered = f.renderable;
+    fp.reason = f.reason;
+    fp.pairs = f.pairs;
+    fp.gain = f.gain;
+    fp.camera_enu_m = f.pose.position_enu_m;
+    const CameraIntrinsics& k = f.pose.view.intrinsics;
+    std::vector<Eigen::Vector2d> corners;
+    for (const Eigen::Vector2d& c :
+         {Eigen::Vector2d(0, 0), Eigen::Vector2d(k.width_px, 0),
+          Eigen::Vector2d(k.width_px, k.height_px), Eigen::Vector2d(0, k.height_px)}) {
+      if (auto g = f.pose.GroundPoint(c, 1)) corners.push_back(*g);
+    }
+    if (corners.size() == 4) fp.corners_en = corners;
+    footprints.push_back(std::move(fp));
+  }
+  return mosaic_internal::WriteMosaicProducts(out_dir, prefix, m.frame, m.final_overview,
+                                              m.final_georeference, m.summary, footprints);
+}
+
+}  // namespace aeroasis

@@ -1,0 +1,93 @@
+#pragma once
+// The mosaic's tile store (internal to mosaic.cpp): an unbounded grid of square tiles of
+// weighted colour sums (B, G, R premultiplied by the feather weight, and the weight itself;
+// CV_32FC4), of which at most a fixed number are in memory. The least recently used tile goes to
+// disk (float16, 8 bytes a pixel) and comes back when it is touched again.
+//
+// Pixel (X, Y) of the global grid has its centre at east = (X + 0.5) * m, north = -(Y + 0.5) * m
+// for m metres per pixel; tile (c, r) holds X in [c T, c T + T), Y in [r T, r T + T). Halving the
+// resolution (Coarsen) maps tile (c, r) of the new level onto tiles (2c..2c+1, 2r..2r+1) of the
+// old one, so the grid stays anchored at the ENU origin.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <list>
+#include <opencv2/core.hpp>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+namespace aeroasis::mosaic_internal {
+
+struct TileKey {
+  int col = 0;
+  int row = 0;
+  bool operator==(const TileKey& o) const { return col == o.col && row == o.row; }
+};
+
+struct TileKeyHash {
+  std::size_t operator()(const TileKey& k) const {
+    return std::hash<std::int64_t>()((static_cast<std::int64_t>(k.col) << 32) ^
+                                     static_cast<std::uint32_t>(k.row));
+  }
+};
+
+class TileStore {
+ public:
+  TileStore(int tile_px, int max_cached, std::filesystem::path dir);
+  ~TileStore();
+  TileStore(const TileStore&) = delete;
+  TileStore& operator=(const TileStore&) = delete;
+
+  int tile_px() const { return tile_px_; }
+  // Adds a BGR image (CV_8UC3) times `gain`, weighted by `weight` (CV_32F, same size), warped by
+  // global_from_image (image pixel -> global grid pixel, 3x3) into the tiles covering
+  // `global_bounds` (the warped image's bounding box).
+  void Splat(const cv::Mat& bgr, const cv::Mat& weight, float gain,
+             const cv::Matx33d& global_from_image, const cv::Rect& global_bounds);
+  // Visits every tile (loading the ones on disk as it goes, within the cache limit).
+  void ForEach(const std::function<void(const TileKey&, const cv::Mat&)>& visit);
+  // Global pixel bounds of all tiles (empty when there are none).
+  cv::Rect Bounds() const;
+  // Halves the resolution, streaming tile by tile.
+  void Coarsen();
+  // Drops every tile, in memory and on disk.
+  void Clear();
+
+  int tile_count() const { return static_cast<int>(keys_.size()); }
+  int resident() const { return static_cast<int>(cache_.size()); }
+  int max_resident() const { return max_resident_; }
+  long long written() const { return written_; }
+  long long read() const { return read_; }
+  // The first disk failure (a full or vanished work folder), empty while there was none; a tile
+  // that could not be read back counts as empty.
+  const std::string& error() const { return error_; }
+
+ private:
+  struct Entry {
+    cv::Mat data;
+    std::list<TileKey>::iterator lru;
+    bool dirty = true;
+  };
+  cv::Mat& Acquire(const TileKey& key);  // creates (zeros), loads or touches; may evict
+  void EvictOne();
+  void Write(const TileKey& key, const cv::Mat& data);
+  cv::Mat Read(const TileKey& key);
+  std::filesystem::path PathOf(const TileKey& key) const;
+
+  int tile_px_;
+  int max_cached_;
+  std::filesystem::path dir_;
+  int generation_ = 0;                             // file names of a level or rendering pass
+  std::unordered_set<TileKey, TileKeyHash> keys_;  // every tile, in memory or on disk
+  std::unordered_set<TileKey, TileKeyHash> on_disk_;
+  std::unordered_map<TileKey, Entry, TileKeyHash> cache_;
+  std::list<TileKey> lru_;  // front: most recently used
+  int max_resident_ = 0;
+  long long written_ = 0;
+  long long read_ = 0;
+  std::string error_;
+};
+
+}  // namespace aeroasis::mosaic_internal

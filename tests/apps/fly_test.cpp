@@ -1,0 +1,225 @@
+// `aeroasis fly` on the embedded field-demo scenario, asserted from what it writes: the paper's
+// field demonstration storyline in events.jsonl, the summary, determinism, and a GPS dropout.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/run_cli.hpp"
+
+namespace aeroasis {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::RunCli;
+
+std::vector<nlohmann::json> ReadEvents(const fs::path& file) {
+  std::vector<nlohmann::json> events;
+  std::ifstream in(file);
+  for (std::string line; std::getline(in, line);) events.push_back(nlohmann::json::parse(line));
+  return events;
+}
+
+std::string ReadText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::optional<nlohmann::json> FirstEvent(const std::vector<nlohmann::json>& events,
+                                         const std::string& type, const std::string& id = "") {
+  for (const auto& e : events) {
+    if (e["type"] == type && (id.empty() || e.value("id", "") == id)) return e;
+  }
+  return std::nullopt;
+}
+
+// One full field-demo mission (about a minute), checked as the paper's field demonstration. One
+// test, not one per check: ctest runs every test in a process of its own.
+void CheckRunsAndSaysWhereTheReportIs(const fs::path& dir, const testing::CliRun& run) {
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find((dir / "report.html").string()), std::string::npos) << run.output;
+  EXPECT_TRUE(fs::exists(dir / "report.html"));
+  EXPECT_TRUE(fs::exists(dir / "store" / "catalog.sqlite"));
+}
+
+void CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(
+    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+  (void)dir;
+  (void)events;
+  const auto capture = FirstEvent(events, "capture", "ground-goal-1");
+  ASSERT_TRUE(capture) << "no capture of ground-goal-1";
+  EXPECT_EQ((*capture)["arrival"], "early") << capture->dump();
+  EXPECT_LT((*capture)["t"].get<double>(), (*capture)["first_eta"].get<double>() - 30);
+  EXPECT_LE((*capture)["miss_distance_m"].get<double>(), (*capture)["tolerance_m"].get<double>());
+  // The early arrival was seen coming: the planner revised the goal's ETA earlier.
+  bool revised_earlier = false;
+  for (const auto& e : events) {
+    if (e["type"] == "eta_revised" && e["id"] == "ground-goal-1" &&
+        e["new_eta"].get<double>() < e["old_eta"].get<double>()) {
+      revised_earlier = true;
+    }
+  }
+  EXPECT_TRUE(revised_earlier);
+}
+
+void CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(
+    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+  (void)dir;
+  (void)events;
+  const auto first = FirstEvent(events, "capture", "ground-goal-1");
+  const auto second = FirstEvent(events, "capture", "ground-goal-2");
+  ASSERT_TRUE(first && second);
+  EXPECT_GT((*second)["t"].get<double>(), (*first)["t"].get<double>());
+  EXPECT_EQ((*second)["arrival"], "late") << second->dump();
+  EXPECT_LE((*second)["miss_distance_m"].get<double>(), (*second)["tolerance_m"].get<double>());
+}
+
+void CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(
+    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+  (void)dir;
+  (void)events;
+  const auto second = FirstEvent(events, "capture", "ground-goal-2");
+  ASSERT_TRUE(second);
+  std::vector<nlohmann::json> requests;
+  for (const auto& e : events) {
+    if (e["type"] == "opportunistic_request") requests.push_back(e);
+  }
+  ASSERT_FALSE(requests.empty()) << "onboard analysis raised no request";
+  bool achieved_after_second = false;
+  for (const auto& r : requests) {
+    EXPECT_FALSE(r["signature"].get<std::string>().empty());
+    const std::string id = r["id"];
+    // Raised while flying the second leg, from imagery, and added to the plan.
+    const auto pending = [&] {
+      for (const auto& e : events) {
+        if (e["type"] == "observation_state" && e["id"] == id && e["to"] == "pending") return true;
+      }
+      return false;
+    }();
+    const auto capture = FirstEvent(events, "capture", id);
+    if (pending && capture && (*capture)["t"].get<double>() > (*second)["t"].get<double>() &&
+        (*capture)["miss_distance_m"].get<double>() <= (*capture)["tolerance_m"].get<double>()) {
+      achieved_after_second = true;
+    }
+  }
+  EXPECT_TRUE(achieved_after_second);
+}
+
+void CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(
+    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+  (void)dir;
+  (void)events;
+  int transitions = 0;
+  for (const auto& e : events) {
+    ASSERT_TRUE(e.contains("t") && e.contains("type")) << e.dump();
+    if (e["type"] == "observation_state") {
+      ++transitions;
+      EXPECT_FALSE(e["reason"].get<std::string>().empty()) << e.dump();
+      EXPECT_TRUE(e.contains("from") && e.contains("to") && e.contains("id"));
+    }
+    if (e["type"] == "plan_updated") {
+      EXPECT_TRUE(e.contains("score") && e.contains("activities") && e.contains("planning_ms"));
+    }
+  }
+  EXPECT_GT(transitions, 4);
+}
+
+void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir,
+                                               const std::vector<nlohmann::json>& events) {
+  (void)dir;
+  (void)events;
+  const auto summary = nlohmann::json::parse(ReadText(dir / "summary.json"));
+  for (const char* key : {"scenario", "seed", "mission_s", "wall_s", "goals", "science_value",
+                          "energy_used_wh", "distance_m", "downlinked_bytes"}) {
+    EXPECT_TRUE(summary.contains(key)) << key;
+  }
+  EXPECT_EQ(summary["scenario"], "field-demo");
+  EXPECT_DOUBLE_EQ(summary["mission_s"].get<double>(), 3600.0);
+  int ground_executed = 0;
+  for (const auto& g : summary["goals"]) {
+    for (const char* key :
+         {"id", "origin", "priority", "state", "captured_at", "miss_distance_m"}) {
+      EXPECT_TRUE(g.contains(key)) << key;
+    }
+    if (g["origin"] == "ground" && g["state"] == "executed") ++ground_executed;
+  }
+  EXPECT_EQ(ground_executed, 2);
+  EXPECT_GT(summary["science_value"].get<double>(), 20.0);  // both ground goals and more
+  EXPECT_GT(summary["downlinked_bytes"].get<double>(), 0.0);
+}
+
+TEST(FieldDemoMission, FliesThePapersFieldDemonstration) {
+  const fs::path dir = fs::temp_directory_path() / "aeroasis_fly_field_demo";
+  fs::remove_all(dir);
+  const testing::CliRun run = RunCli("fly --out " + dir.string());
+  CheckRunsAndSaysWhereTheReportIs(dir, run);
+  if (::testing::Test::HasFatalFailure()) return;
+  const std::vector<nlohmann::json> events = ReadEvents(dir / "events.jsonl");
+  {
+    SCOPED_TRACE("DownwindGoalArrivesEarlyAndIsCapturedWithinTolerance");
+    CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(dir, events);
+  }
+  {
+    SCOPED_TRACE("UpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose");
+    CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(dir, events);
+  }
+  {
+    SCOPED_TRACE("OnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal");
+    CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(dir, events);
+  }
+  {
+    SCOPED_TRACE("EveryTransitionHasAReasonAndEventsHaveTimeAndType");
+    CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(dir, events);
+  }
+  {
+    SCOPED_TRACE("SummaryReportsEveryGoalAndTheFigures");
+    CheckSummaryReportsEveryGoalAndTheFigures(dir, events);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(FlyCommand, SameSeedGivesTheSameEventsByteForByte) {
+  const fs::path a = fs::temp_directory_path() / "aeroasis_fly_same_seed_a";
+  const fs::path b = fs::temp_directory_path() / "aeroasis_fly_same_seed_b";
+  for (const fs::path& d : {a, b}) {
+    fs::remove_all(d);
+    const auto r = RunCli("fly --duration 240 --seed 3 --out " + d.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const std::string first = ReadText(a / "events.jsonl");
+  EXPECT_GT(first.size(), 1000u);
+  EXPECT_EQ(first, ReadText(b / "events.jsonl"));
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(FlyCommand, SurvivesAGpsDropoutOnImageBasedNavigation) {
+  const fs::path d = fs::temp_directory_path() / "aeroasis_fly_gps_dropout";
+  fs::remove_all(d);
+  // GPS lost from t=30 s for ten minutes: the first goal is flown to and imaged on IBME.
+  const auto r =
+      RunCli("fly --duration 600 --gps-outage-at 30 --gps-outage 600 --out " + d.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto events = ReadEvents(d / "events.jsonl");
+  ASSERT_TRUE(FirstEvent(events, "fault"));
+  const auto capture = FirstEvent(events, "capture", "ground-goal-1");
+  ASSERT_TRUE(capture) << "ground-goal-1 not captured during the outage";
+  EXPECT_LE((*capture)["miss_distance_m"].get<double>(), (*capture)["tolerance_m"].get<double>());
+  fs::remove_all(d);
+}
+
+TEST(FlyCommand, RejectsAnUnknownScenarioNamingIt) {
+  const auto r = RunCli("fly --scenario no-such-mission --out /tmp/aeroasis_fly_unknown");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("no-such-mission"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace aeroasis

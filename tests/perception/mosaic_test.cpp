@@ -1,0 +1,305 @@
+// The georeferenced mosaic on a simulated survey with known truth: a landmark painted on the
+// simulated ground lands within a few pixels of its true latitude and longitude; the refinement
+// pulls badly placed frames together; every frame is kept across a gap with no overlap; the tile
+// cache and the mosaic size stay within their limits; the products parse.
+#include "aeroasis/perception/mosaic.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+
+#include "aeroasis/core/geodesy.hpp"
+#include "perception/mapping_test_world.hpp"
+
+namespace aeroasis {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::FlySurvey;
+using testing::MappingRun;
+using testing::PoseOf;
+
+// A white 8 m square in a black 16 m square, on the first line of the survey.
+const Eigen::Vector2d kLandmarkEn(110, 3);
+
+void PaintLandmark(Terrain& t) {
+  for (int row = 0; row < t.rows(); ++row) {
+    for (int col = 0; col < t.cols(); ++col) {
+      const Eigen::Vector2d d = t.CellCentre(col, row) - kLandmarkEn;
+      const double r = d.cwiseAbs().maxCoeff();
+      if (r > 8) continue;
+      for (int b = 0; b < t.bands(); ++b) t.albedo(col, row, b) = r <= 4 ? 1.0F : 0.02F;
+    }
+  }
+}
+
+const MappingRun& Survey() {
+  static const MappingRun run = [] {
+    testing::SurveySpec spec;
+    spec.edit_terrain = PaintLandmark;
+    return FlySurvey(spec);
+  }();
+  return run;
+}
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("aeroasis_mosaic_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Builds the mosaic of the survey the way the replay does: the navigator's registrations and
+// poses, the smoothed trajectory as the final estimate.
+MosaicBuilder BuildMosaic(const MappingRun& run, MosaicOptions options = {},
+                          const std::function<FramePose(std::size_t, FramePose)>& perturb = {}) {
+  auto builder = MosaicBuilder::Create(run.frame, options);
+  EXPECT_TRUE(builder) << builder.error().message;
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    FramePose pose = PoseOf(run, i);
+    if (perturb) pose = perturb(i, pose);
+    const Registration* r = i > 0 ? &run.frames[i].report.registration : nullptr;
+    auto added = builder->AddFrame(run.frames[i].image.image, pose, r);
+    EXPECT_TRUE(added) << added.error().message;
+  }
+  auto summary = builder->Finish();
+  EXPECT_TRUE(summary) << summary.error().message;
+  return std::move(*builder);
+}
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Mosaic, LandmarkLandsWithinThreePixelsOfItsTrueLatLon) {
+  const MappingRun& run = Survey();
+  ASSERT_EQ(run.frames.size(), 24U);
+  MosaicBuilder mosaic = BuildMosaic(run);
+  const fs::path dir = FreshDir("landmark");
+  ASSERT_TRUE(mosaic.WriteProducts(dir.string()));
+
+  // Read the products back as a map tool would: the PNG and its geotransform in degrees.
+  const nlohmann::json georef = nlohmann::json::parse(ReadText(dir / "mosaic.json"));
+  const cv::Mat png = cv::imread((dir / "mosaic.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(png.empty());
+  ASSERT_EQ(png.channels(), 4);
+  ASSERT_EQ(png.cols, georef["width_px"].get<int>());
+  ASSERT_EQ(png.rows, georef["height_px"].get<int>());
+  EXPECT_EQ(georef["frame_count"].get<int>(), 24);
+  EXPECT_EQ(georef["frames_rendered"].get<int>(), 24);
+  const auto gt = georef["geotransform_deg"].get<std::vector<double>>();
+  const double mpp = georef["metres_per_pixel"].get<double>();
+  EXPECT_NEAR(mpp, 0.28, 0.03);  // the first frame's ground sample distance
+
+  // Where the truth says the landmark is, in pixels of the PNG.
+  const GeoPoint truth =
+      run.frame.ToGeo(Eigen::Vector3d(kLandmarkEn.x(), kLandmarkEn.y(),
+                                      run.terrain->ElevationAt(kLandmarkEn.x(), kLandmarkEn.y())));
+  const double expected_col = (truth.lon_deg - gt[0]) / gt[1] - 0.5;
+  const double expected_row = (truth.lat_deg - gt[3]) / gt[5] - 0.5;
+  ASSERT_GT(expected_col, 40);
+  ASSERT_GT(expected_row, 40);
+  ASSERT_LT(expected_col, png.cols - 40);
+  ASSERT_LT(expected_row, png.rows - 40);
+  // The white square's centroid near there (the search window is ten times the bound).
+  const cv::Rect window(static_cast<int>(expected_col) - 30, static_cast<int>(expected_row) - 30,
+                        61, 61);
+  cv::Mat grey;
+  cv::cvtColor(png(window), grey, cv::COLOR_BGRA2GRAY);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(grey, &lo, &hi);
+  ASSERT_GT(hi - lo, 100) << "no landmark in the window";
+  cv::Mat bright = grey > 0.5 * (lo + hi);
+  const cv::Moments m = cv::moments(bright, true);
+  ASSERT_GT(m.m00, 100);  // about 28 x 28 px
+  const double col = window.x + m.m10 / m.m00;
+  const double row = window.y + m.m01 / m.m00;
+  // Back to latitude and longitude through the product's geotransform, and the distance.
+  GeoPoint found;
+  found.lon_deg = gt[0] + (col + 0.5) * gt[1];
+  found.lat_deg = gt[3] + (row + 0.5) * gt[5];
+  const double error_m = SurfaceDistanceM(found, truth);
+  const double error_px = error_m / mpp;
+  RecordProperty("landmark_error_px", std::to_string(error_px));
+  std::cout << "landmark error " << error_m << " m = " << error_px << " px\n";
+  EXPECT_LT(error_px, 3.0);
+
+  // The refinement had pairs to work with, including across the two lines.
+  const MosaicSummary& s = mosaic.summary();
+  EXPECT_TRUE(s.refined) << s.refinement_message;
+  EXPECT_GE(s.consecutive_pairs_registered, 20);
+  EXPECT_GE(s.overlap_pairs_registered, 3);
+  EXPECT_LE(s.pair_rms_after_m, s.pair_rms_before_m);
+  EXPECT_LT(s.pair_rms_after_m, 0.5);
+}
+
+TEST(Mosaic, RefinementPullsMisplacedFramesTogether) {
+  const MappingRun& run = Survey();
+  // Every other frame 3 m off and turned 2 degrees, and told so by its sigmas.
+  MosaicBuilder mosaic = BuildMosaic(run, {}, [](std::size_t i, FramePose p) {
+    const double sign = i % 2 ? 1.0 : -1.0;
+    p.position_enu_m.x() += 3.0 * sign;
+    p.heading_deg += 2.0 * sign;
+    p.position_sigma_m = 3;
+    p.heading_sigma_deg = 2;
+    return p;
+  });
+  const MosaicSummary& s = mosaic.summary();
+  std::cout << "pair RMS " << s.pair_rms_before_m << " m -> " << s.pair_rms_after_m << " m, "
+            << s.refinement_message << "\n";
+  EXPECT_TRUE(s.refined);
+  EXPECT_GT(s.pair_rms_before_m, 2.0);
+  EXPECT_LT(s.pair_rms_after_m, 0.5);
+  EXPECT_GT(s.mean_position_change_m, 1.5);
+}
+
+TEST(Mosaic, KeepsEveryFrameAcrossAGapWithNoOverlap) {
+  const MappingRun& run = Survey();
+  // The first line with its middle frames missing: the frame after the gap shares no ground with
+  // the one before it. The mosaic registers the frames itself.
+  MosaicOptions options;
+  options.max_overlap_registrations_per_frame = 0;
+  auto mosaic = MosaicBuilder::Create(run.frame, options);
+  ASSERT_TRUE(mosaic);
+  int added = 0;
+  for (std::size_t i = 0; i < 11; ++i) {
+    if (i >= 3 && i < 9) continue;
+    auto r = mosaic->AddFrame(run.frames[i].image.image, PoseOf(run, i));
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_TRUE(r->rendered) << r->reason;
+    EXPECT_EQ(r->registered_to_previous, added > 0 && i != 9) << "frame " << i;
+    ++added;
+  }
+  auto s = mosaic->Finish();
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->frames, 5);
+  EXPECT_EQ(s->frames_rendered, 5);
+  EXPECT_EQ(s->consecutive_pairs_registered, 3);
+  // Both ends are in the overview.
+  MosaicGeoreference g;
+  const Image overview = mosaic->Overview(&g);
+  ASSERT_FALSE(overview.empty());
+  for (std::size_t i : {std::size_t{0}, std::size_t{10}}) {
+    const Eigen::Vector2d p = g.EnToPixel(run.frames[i].truth.position_enu_m.head<2>());
+    const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+    ASSERT_TRUE(x >= 0 && y >= 0 && x < overview.width && y < overview.height) << "frame " << i;
+    EXPECT_EQ(overview.at(x, y, 3), 255) << "frame " << i << " is not in the mosaic";
+  }
+}
+
+TEST(Mosaic, TileCacheAndMosaicSizeStayWithinTheirLimits) {
+  const MappingRun& run = Survey();
+  MosaicOptions options;
+  options.tile_size_px = 32;
+  options.max_cached_tiles = 6;
+  options.max_mosaic_megapixels = 0.1;  // the survey covers about 0.4 Mpx at full resolution
+  options.max_overview_side_px = 200;
+  MosaicBuilder mosaic = BuildMosaic(run, options);
+  const MosaicSummary& s = mosaic.summary();
+  std::cout << "tiles " << s.tiles << ", max in memory " << s.max_tiles_in_memory << ", written "
+            << s.tiles_written_to_disk << ", read " << s.tiles_read_from_disk << ", coarsenings "
+            << s.coarsenings << ", " << s.metres_per_pixel << " m/px\n";
+  EXPECT_LE(s.max_tiles_in_memory, 6);
+  EXPECT_LE(mosaic.tiles_in_memory(), 6);
+  EXPECT_GT(s.tiles, 6);  // most of the mosaic lived on disk
+  EXPECT_GT(s.tiles_written_to_disk, s.tiles);
+  EXPECT_GE(s.coarsenings, 1);
+  EXPECT_LE(s.tiles * 32.0 * 32.0, 0.1e6);
+  EXPECT_LE(std::max(s.overview.width_px, s.overview.height_px), 200);
+  EXPECT_EQ(s.frames_rendered, 24);
+}
+
+TEST(Mosaic, ProductsParseAndAgree) {
+  const MappingRun& run = Survey();
+  MosaicBuilder mosaic = BuildMosaic(run);
+  const fs::path dir = FreshDir("products");
+  ASSERT_TRUE(mosaic.WriteProducts(dir.string()));
+  const nlohmann::json georef = nlohmann::json::parse(ReadText(dir / "mosaic.json"));
+  EXPECT_EQ(georef["image"], "mosaic.png");
+  EXPECT_EQ(georef["frames"].size(), 24U);
+  const auto gt_enu = georef["geotransform_enu_m"].get<std::vector<double>>();
+  ASSERT_EQ(gt_enu.size(), 6U);
+  EXPECT_GT(gt_enu[1], 0);
+  EXPECT_LT(gt_enu[5], 0);
+  const auto nw = georef["corners_lat_lon_deg"]["north_west"].get<std::vector<double>>();
+  const auto se = georef["corners_lat_lon_deg"]["south_east"].get<std::vector<double>>();
+  EXPECT_GT(nw[0], se[0]);  // north of
+  EXPECT_LT(nw[1], se[1]);  // west of
+  EXPECT_NEAR(nw[0], 34.6, 0.01);
+  EXPECT_NEAR(nw[1], -117.38, 0.01);
+
+  const nlohmann::json geojson = nlohmann::json::parse(ReadText(dir / "mosaic.geojson"));
+  EXPECT_EQ(geojson["type"], "FeatureCollection");
+  ASSERT_EQ(geojson["features"].size(), 24U + 2U);  // the mosaic, each frame, the track
+  const auto& outline = geojson["features"][0];
+  EXPECT_EQ(outline["geometry"]["type"], "Polygon");
+  const auto& ring = outline["geometry"]["coordinates"][0];
+  ASSERT_EQ(ring.size(), 5U);
+  EXPECT_EQ(ring.front(), ring.back());
+  EXPECT_NEAR(ring[0][0].get<double>(), nw[1], 1e-9);  // GeoJSON is lon, lat
+  EXPECT_NEAR(ring[0][1].get<double>(), nw[0], 1e-9);
+  EXPECT_EQ(geojson["features"].back()["geometry"]["type"], "LineString");
+
+  const std::string kml = ReadText(dir / "mosaic.kml");
+  EXPECT_NE(kml.find("<GroundOverlay>"), std::string::npos);
+  EXPECT_NE(kml.find("<href>mosaic.png</href>"), std::string::npos);
+  const auto tag = [&](const std::string& name) {
+    const auto a = kml.find("<" + name + ">");
+    const auto b = kml.find("</" + name + ">");
+    EXPECT_NE(a, std::string::npos) << name;
+    return std::stod(kml.substr(a + name.size() + 2, b - a - name.size() - 2));
+  };
+  EXPECT_GT(tag("north"), tag("south"));
+  EXPECT_GT(tag("east"), tag("west"));
+
+  // The run summary's JSON is the same figures.
+  const nlohmann::json summary = nlohmann::json::parse(MosaicSummaryJson(mosaic.summary()));
+  EXPECT_EQ(summary["frames"], 24);
+  EXPECT_EQ(summary["overview"]["width_px"], georef["width_px"]);
+}
+
+TEST(Mosaic, RefusesBadInputNamingTheFrame) {
+  const MappingRun& run = Survey();
+  auto mosaic = MosaicBuilder::Create(run.frame, {});
+  ASSERT_TRUE(mosaic);
+  FramePose pose = PoseOf(run, 0);
+  pose.frame_name = "NAV_0001.jpg";
+  Image small = run.frames[0].image.image;
+  small.width /= 2;
+  auto r = mosaic->AddFrame(small, pose);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("NAV_0001.jpg"), std::string::npos) << r.error().message;
+  pose.height_agl_m = -3;
+  r = mosaic->AddFrame(run.frames[0].image.image, pose);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("height_agl_m"), std::string::npos) << r.error().message;
+  EXPECT_EQ(mosaic->frame_count(), 0U);
+  EXPECT_FALSE(mosaic->WriteProducts(FreshDir("unfinished").string()));
+}
+
+TEST(MosaicOptions, ValidationNamesTheField) {
+  MosaicOptions o;
+  EXPECT_TRUE(o.Validate());
+  o.max_cached_tiles = 0;
+  auto v = o.Validate();
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().message.find("max_cached_tiles"), std::string::npos);
+  o = {};
+  o.feather_exponent = -1;
+  v = o.Validate();
+  ASSERT_FALSE(v);
+  EXPECT_NE(v.error().message.find("feather_exponent"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace aeroasis
