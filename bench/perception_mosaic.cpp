@@ -127,10 +127,7 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
                                   const Recorded& recorded, const std::string& out_dir) {
   const double start = NowMs();
   auto navigator = VisualNavigator::Create(frame, options);
-  MosaicOptions mopt;
-  if (std::getenv("MSIDE")) mopt.registration.max_side_px = std::atoi(std::getenv("MSIDE"));
-  if (std::getenv("MORB")) mopt.registration.max_orb_keypoints = std::atoi(std::getenv("MORB"));
-  auto mosaic = MosaicBuilder::Create(frame, mopt);
+  auto mosaic = MosaicBuilder::Create(frame, {});
   if (!navigator || !mosaic) return std::nullopt;
   double navigation_ms = 0;
   std::vector<double> ibme_ms, frame_ms;
