@@ -5,8 +5,6 @@
 //   OUT/summary.json    frames, registrations, timing, and the error against the recorded GPS
 //   OUT/report.html     the estimated and GPS tracks and the error per frame (self-contained)
 //   OUT/events.jsonl    what happened frame by frame (rejections, resets, closures, skips)
-//   OUT/mosaic.png, mosaic.json, mosaic.geojson, mosaic.kml   the georeferenced mosaic
-//   OUT/terrain.ply, terrain_grid.csv, terrain_elevation.png, terrain.json   terrain structure
 // Frames that cannot be used (a corrupt JPEG, wrong size) are reported by name and skipped; a
 // folder that cannot be read as a flight (truncated or malformed poses.csv, missing image) is
 // refused with the reader's message. Products that watch the frames go by (mosaic, terrain) plug
@@ -35,8 +33,6 @@
 #include "commands.hpp"
 #include "event_log.hpp"
 #include "html_report.hpp"
-#include "replay_observer.hpp"
-#include "replay_products.hpp"
 
 namespace aeroasis::apps {
 namespace {
@@ -63,12 +59,27 @@ struct FrameRecord {
   Eigen::Vector3d gps_enu_m = Eigen::Vector3d::Zero();
 };
 
-// The products that watch the frames go by (apps/replay_observer.hpp).
-std::vector<std::unique_ptr<ReplayObserver>> MakeObservers(const LocalFrame& frame,
-                                                           const VisualNavigatorOptions& options) {
+// Watches the replay frame by frame and writes its products at the end. The mosaic and terrain
+// products (issue 4, built separately) are meant to be added as observers in MakeObservers().
+class ReplayObserver {
+ public:
+  virtual ~ReplayObserver() = default;
+  virtual std::string name() const = 0;
+  virtual void OnFrame(const CapturedImage& image, const FrameReport& report) = 0;
+  // Called once after the last frame with the final (smoothed) trajectory; may add its own
+  // figures to the summary.
+  virtual Status Finish(const std::vector<TrajectoryPoint>& trajectory, const fs::path& out_dir,
+                        nlohmann::json& summary) = 0;
+  // Called after Finish(), to add the product to report.html: e.g. the mosaic under the tracks
+  // (map.background = MapBackground{png bytes, its ENU extent}; EncodeRaster shrinks a large one)
+  // and/or sections of its own (report.AddSection("mosaic", "Mosaic")...), which follow the
+  // error plot. The map is drawn after every observer has run.
+  virtual void AddToReport(MapFigure& /*map*/, HtmlReport& /*report*/) const {}
+};
+
+std::vector<std::unique_ptr<ReplayObserver>> MakeObservers() {
   std::vector<std::unique_ptr<ReplayObserver>> observers;
-  observers.push_back(MakeMosaicObserver(frame, options));
-  observers.push_back(MakeTerrainObserver(frame, options));
+  // observers.push_back(std::make_unique<MosaicObserver>(...));  -- added with the mosaic
   return observers;
 }
 
@@ -404,7 +415,7 @@ int RunReplay(const ReplayArgs& args) {
     skipped.push_back(why);
   }
 
-  auto observers = MakeObservers(vehicle->frame(), options);
+  auto observers = MakeObservers();
   std::vector<FrameRecord> records;
   const std::size_t total = args.max_frames > 0
                                 ? std::min<std::size_t>(args.max_frames, vehicle->frame_count())
