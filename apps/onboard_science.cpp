@@ -10,15 +10,6 @@ namespace {
 
 // Two requests for one signature closer than this are one site.
 constexpr double kSameSiteM = 600;
-
-// Onboard requests cost the plan time and energy: only strong, well-supported evidence raises one.
-SiteSelectionOptions OnboardSiteSelection() {
-  SiteSelectionOptions o;
-  o.min_match_score = 0.8;
-  o.min_value = 0.5;
-  o.min_support = 3;
-  return o;
-}
 constexpr int kJpegQuality = 90;
 
 }  // namespace
@@ -74,7 +65,7 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
   // Site selection over everything located so far: a unit seen in several frames is one site,
   // and its evidence grows with each view.
   for (const GroundMatch& m : GroundMatches(*scene)) matches_.push_back(m);
-  for (ObservationRequest& r : SelectSites(matches_, *signatures_, OnboardSiteSelection())) {
+  for (ObservationRequest& r : SelectSites(matches_, *signatures_, OnboardSiteSelectionOptions())) {
     if (AlreadyRequested(r)) continue;
     requested_.push_back(r);
     out.new_requests.push_back(std::move(r));

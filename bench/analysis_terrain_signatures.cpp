@@ -54,16 +54,6 @@ using namespace aeroasis;
 
 namespace {
 
-// The site selection `aeroasis fly` uses (apps/onboard_science.cpp's OnboardSiteSelection when
-// this was written; the bench cannot link apps/): only strong, well-supported evidence.
-SiteSelectionOptions OnboardSiteSelection() {
-  SiteSelectionOptions o;
-  o.min_match_score = 0.8;
-  o.min_value = 0.5;
-  o.min_support = 3;
-  return o;
-}
-
 struct ToolOptions {
   std::string scenario = "field-demo";
   std::string out_path;    // write the learned set here
@@ -76,7 +66,7 @@ struct ToolOptions {
   double drainage_fraction = 0.15;  // plains with this much channel are channel (RegionUnit)
   std::optional<double> agl_m;
   bool transect = true;
-  SiteSelectionOptions sites = OnboardSiteSelection();  // for the transect
+  SiteSelectionOptions sites = OnboardSiteSelectionOptions();  // for the transect
   // Learn a background signature (kMixedClass, science value 0) from the mixed regions too, so
   // that regions straddling units -- a dune field's edge, a shore -- are not claimed by the unit
   // that fits them least badly (at Titan, mostly the channel signature).

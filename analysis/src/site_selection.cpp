@@ -39,6 +39,14 @@ Status SiteSelectionOptions::Validate() const {
   return Ok();
 }
 
+SiteSelectionOptions OnboardSiteSelectionOptions() {
+  SiteSelectionOptions o;
+  o.min_match_score = 0.8;
+  o.min_value = 0.5;
+  o.min_support = 3;
+  return o;
+}
+
 std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene) {
   std::vector<GroundMatch> out;
   if (scene.image.bad_data) return out;

@@ -366,13 +366,11 @@ struct TwoNearest {
 // Brute force over 256-bit ORB descriptors, four 64-bit words each. Written out because
 // Debian's OpenCV is built for the baseline x86-64 ISA, whose software popcount makes its
 // BFMatcher take ~50 ms for 2000 x 2000 descriptors; with the POPCNT instruction this loop takes
-// under 10. The same source is compiled twice: with POPCNT enabled, and portable.
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-#define AEROASIS_HAVE_POPCNT_DISPATCH 1
-__attribute__((target("popcnt")))
-#endif
-void HammingTwoNearestPopcnt(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
-                             TwoNearest* out) {
+// under 10. The loop is inlined into two entry points below, one compiled with POPCNT enabled
+// and one portable.
+[[gnu::always_inline]] inline void HammingTwoNearestLoop(const std::uint64_t* query, int nq,
+                                                         const std::uint64_t* train, int nt,
+                                                         TwoNearest* out) {
   for (int i = 0; i < nq; ++i) {
     const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
     TwoNearest r;
@@ -394,27 +392,18 @@ void HammingTwoNearestPopcnt(const std::uint64_t* query, int nq, const std::uint
   }
 }
 
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define AEROASIS_HAVE_POPCNT_DISPATCH 1
+__attribute__((target("popcnt")))
+#endif
+void HammingTwoNearestPopcnt(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
+                             TwoNearest* out) {
+  HammingTwoNearestLoop(query, nq, train, nt, out);
+}
+
 void HammingTwoNearestPortable(const std::uint64_t* query, int nq, const std::uint64_t* train,
                                int nt, TwoNearest* out) {
-  for (int i = 0; i < nq; ++i) {
-    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
-    TwoNearest r;
-    for (int j = 0; j < nt; ++j) {
-      const std::uint64_t* t = train + 4 * static_cast<std::ptrdiff_t>(j);
-      const int d = __builtin_popcountll(q[0] ^ t[0]) + __builtin_popcountll(q[1] ^ t[1]) +
-                    __builtin_popcountll(q[2] ^ t[2]) + __builtin_popcountll(q[3] ^ t[3]);
-      if (d < r.second_distance) {
-        if (d < r.best_distance) {
-          r.second_distance = r.best_distance;
-          r.best_distance = d;
-          r.best = j;
-        } else {
-          r.second_distance = d;
-        }
-      }
-    }
-    out[i] = r;
-  }
+  HammingTwoNearestLoop(query, nq, train, nt, out);
 }
 
 // Descriptor rows as packed 64-bit words (ORB's 32 bytes per row).

@@ -1,14 +1,13 @@
 // The `aeroasis` command as a user runs it: exit codes, messages and the files it writes.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 
 #include "aeroasis/vehicle/replay_vehicle.hpp"
+#include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
 
 namespace aeroasis {
@@ -16,22 +15,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-RunResult RunCli(const std::string& args) {
-  const std::string cmd = std::string(AEROASIS_CLI_PATH) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using RunResult = testing::CliRun;
+using testing::RunCli;
 
 class CliTest : public ::testing::Test {
  protected:

@@ -4,11 +4,8 @@
 // and the plotted lines are there in their colours. Without chromium the tests skip locally and
 // fail under CI=true (like tests that need ../shared/data).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +18,7 @@
 
 #include "aeroasis/vehicle/image_io.hpp"
 #include "apps/sample_report.hpp"
+#include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
 
 namespace aeroasis {
@@ -28,22 +26,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Shell {
-  int exit_code = -1;
-  std::string output;  // stdout
-};
-
-Shell RunShell(const std::string& command) {
-  Shell r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 65536> buf{};
-  for (std::size_t n; (n = fread(buf.data(), 1, buf.size(), pipe)) > 0;)
-    r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Shell = testing::CliRun;
+using testing::RunShell;
 
 bool ChromiumInstalled() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
 

@@ -1,6 +1,6 @@
 #pragma once
-// Runs the `aeroasis` command as a user does (AEROASIS_CLI_PATH, set by tests/CMakeLists.txt) and
-// returns its exit code and everything it printed.
+// Runs commands as a user does: a shell command line, or the `aeroasis` command
+// (AEROASIS_CLI_PATH, set by tests/CMakeLists.txt), returning the exit code and what it printed.
 #include <sys/wait.h>
 
 #include <array>
@@ -11,19 +11,24 @@ namespace aeroasis::testing {
 
 struct CliRun {
   int exit_code = -1;
-  std::string output;  // stdout and stderr together
+  std::string output;  // the command's standard output (RunCli: stdout and stderr together)
 };
 
-inline CliRun RunCli(const std::string& args) {
-  const std::string cmd = std::string(AEROASIS_CLI_PATH) + " " + args + " 2>&1";
+// `command` through /bin/sh; its output is read whole, binary-safe.
+inline CliRun RunShell(const std::string& command) {
   CliRun r;
-  FILE* pipe = popen(cmd.c_str(), "r");
+  FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), pipe)) r.output += buf.data();
+  std::array<char, 65536> buf{};
+  for (std::size_t n; (n = fread(buf.data(), 1, buf.size(), pipe)) > 0;)
+    r.output.append(buf.data(), n);
   const int status = pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+inline CliRun RunCli(const std::string& args) {
+  return RunShell(std::string(AEROASIS_CLI_PATH) + " " + args + " 2>&1");
 }
 
 }  // namespace aeroasis::testing

@@ -50,6 +50,11 @@ struct SiteSelectionOptions {
   Status Validate() const;
 };
 
+// The settings onboard flight uses (`aeroasis fly`, and the signature tool's transect check): an
+// onboard request costs the plan time and energy, so only strong, well-supported evidence raises
+// one.
+SiteSelectionOptions OnboardSiteSelectionOptions();
+
 // The matches of a scene worth considering: its regions that are not bad data, located, whose best
 // signature is not an artefact.
 std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene);

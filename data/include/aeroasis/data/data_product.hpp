@@ -36,7 +36,7 @@ struct DataProduct {
   // Science value, >= 0: what sending it is worth (analysis sets it; re-prioritization changes
   // it). The downlink queue sends higher values first, and among equal values the oldest first.
   double value = 0;
-  MissionTime created_s = 0;        // mission time it was made
+  MissionTime created_s = 0;         // mission time it was made
   std::optional<GeoPoint> location;  // where on the ground it shows, when known
   // Where it came from, for a person reading a manifest: camera and frame, the signature that
   // matched, the product it summarises.
