@@ -437,25 +437,37 @@ std::string RenderMap(const MapFigure& figure) {
                     Num(py(n)), Num(plot_w), grid_colour, Num(grid_opacity, 2));
   }
 
-  Legend legend;
-  for (const MapPolyline& line : figure.polylines) {
-    const auto runs = PolylineRuns(line.points, [&](const EnPoint& p) {
+  // Every halo goes down before any line: a halo drawn after a line would whiten it out where two
+  // tracks run together over imagery (estimated and GPS tracks often do).
+  std::vector<std::vector<std::string>> runs_of(figure.polylines.size());
+  for (std::size_t i = 0; i < figure.polylines.size(); ++i) {
+    runs_of[i] = PolylineRuns(figure.polylines[i].points, [&](const EnPoint& p) {
       return std::pair{px(p.east_m), py(p.north_m)};
     });
-    for (const std::string& points : runs) {
-      if (!mime.empty()) {  // a light halo keeps the line readable over imagery
+  }
+  if (!mime.empty()) {  // a light halo keeps the lines readable over imagery
+    for (std::size_t i = 0; i < figure.polylines.size(); ++i) {
+      for (const std::string& points : runs_of[i]) {
         svg += fmt::format(
             "<polyline points='{}' fill='none' stroke='#fff' stroke-opacity='0.7' "
             "stroke-width='{}' stroke-linejoin='round' stroke-linecap='round'/>",
-            points, Num(line.width_px + 2.5));
+            points, Num(figure.polylines[i].width_px + 2.5));
       }
+    }
+  }
+  Legend legend;
+  for (std::size_t i = 0; i < figure.polylines.size(); ++i) {
+    const MapPolyline& line = figure.polylines[i];
+    for (const std::string& points : runs_of[i]) {
       svg += fmt::format(
           "<polyline points='{}' fill='none' stroke='{}' stroke-width='{}' "
           "stroke-linejoin='round' stroke-linecap='round'{}>{}</polyline>",
           points, EscapeHtml(line.colour), Num(line.width_px),
           DashAttribute(line.dashed, line.width_px), Title(line.name));
     }
-    if (!runs.empty()) legend.Add(LineSwatch(line.colour, line.dashed, line.width_px), line.name);
+    if (!runs_of[i].empty()) {
+      legend.Add(LineSwatch(line.colour, line.dashed, line.width_px), line.name);
+    }
   }
   bool any_tolerance = false;
   for (const MapMarker& m : figure.markers) {

@@ -5,11 +5,14 @@
 //   OUT/summary.json    frames, registrations, timing, and the error against the recorded GPS
 //   OUT/report.html     the estimated and GPS tracks and the error per frame (self-contained)
 //   OUT/events.jsonl    what happened frame by frame (rejections, resets, closures, skips)
+//   OUT/mosaic.png, mosaic.json, mosaic.geojson, mosaic.kml   the georeferenced mosaic
+//   OUT/terrain.ply, terrain_grid.csv, terrain_elevation.png, terrain.json   terrain structure
 // Frames that cannot be used (a corrupt JPEG, wrong size) are reported by name and skipped; a
 // folder that cannot be read as a flight (truncated or malformed poses.csv, missing image) is
 // refused with the reader's message. Products that watch the frames go by (mosaic, terrain) plug
 // in as ReplayObservers: see MakeObservers().
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -33,6 +36,8 @@
 #include "commands.hpp"
 #include "event_log.hpp"
 #include "html_report.hpp"
+#include "replay_observer.hpp"
+#include "replay_products.hpp"
 
 namespace aeroasis::apps {
 namespace {
@@ -59,27 +64,12 @@ struct FrameRecord {
   Eigen::Vector3d gps_enu_m = Eigen::Vector3d::Zero();
 };
 
-// Watches the replay frame by frame and writes its products at the end. The mosaic and terrain
-// products (issue 4, built separately) are meant to be added as observers in MakeObservers().
-class ReplayObserver {
- public:
-  virtual ~ReplayObserver() = default;
-  virtual std::string name() const = 0;
-  virtual void OnFrame(const CapturedImage& image, const FrameReport& report) = 0;
-  // Called once after the last frame with the final (smoothed) trajectory; may add its own
-  // figures to the summary.
-  virtual Status Finish(const std::vector<TrajectoryPoint>& trajectory, const fs::path& out_dir,
-                        nlohmann::json& summary) = 0;
-  // Called after Finish(), to add the product to report.html: e.g. the mosaic under the tracks
-  // (map.background = MapBackground{png bytes, its ENU extent}; EncodeRaster shrinks a large one)
-  // and/or sections of its own (report.AddSection("mosaic", "Mosaic")...), which follow the
-  // error plot. The map is drawn after every observer has run.
-  virtual void AddToReport(MapFigure& /*map*/, HtmlReport& /*report*/) const {}
-};
-
-std::vector<std::unique_ptr<ReplayObserver>> MakeObservers() {
+// The products that watch the frames go by (apps/replay_observer.hpp).
+std::vector<std::unique_ptr<ReplayObserver>> MakeObservers(const LocalFrame& frame,
+                                                           const VisualNavigatorOptions& options) {
   std::vector<std::unique_ptr<ReplayObserver>> observers;
-  // observers.push_back(std::make_unique<MosaicObserver>(...));  -- added with the mosaic
+  observers.push_back(MakeMosaicObserver(frame, options));
+  observers.push_back(MakeTerrainObserver(frame, options));
   return observers;
 }
 
@@ -415,7 +405,7 @@ int RunReplay(const ReplayArgs& args) {
     skipped.push_back(why);
   }
 
-  auto observers = MakeObservers();
+  auto observers = MakeObservers(vehicle->frame(), options);
   std::vector<FrameRecord> records;
   const std::size_t total = args.max_frames > 0
                                 ? std::min<std::size_t>(args.max_frames, vehicle->frame_count())
@@ -557,7 +547,12 @@ int RunReplay(const ReplayArgs& args) {
       "({:.2f}% of {:.0f} m), final {:.1f} m; median {:.0f} ms/frame (IBME {:.0f} ms)",
       records.size(), flight.frames.size(), registered, loop_closures, mean(error_m),
       pct(mean(error_m)), distance_m, error_m.back(), Median(ms), Median(ibme_ms));
-  spdlog::info("wrote {}: trajectory.csv, summary.json, report.html, events.jsonl", out.string());
+  std::vector<std::string> written;
+  for (const auto& entry : fs::directory_iterator(out)) {
+    if (entry.is_regular_file()) written.push_back(entry.path().filename().string());
+  }
+  std::sort(written.begin(), written.end());
+  spdlog::info("wrote {}: {}", out.string(), fmt::join(written, ", "));
   return code;
 }
 

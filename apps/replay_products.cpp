@@ -127,19 +127,25 @@ class MosaicObserver final : public FrameProduct {
       return;
     }
     const MosaicSummary& s = mosaic_->summary();
-    map.background = MapBackground{std::move(*encoded),
-                                   g.west_m,
-                                   g.west_m + g.width_px * g.metres_per_pixel,
-                                   g.north_m - g.height_px * g.metres_per_pixel,
-                                   g.north_m,
-                                   fmt::format("mosaic of {} frames (mosaic.png, {:.2f} m/px)",
-                                               s.frames_rendered, g.metres_per_pixel)};
+    // Its own map, with the tracks of the Tracks map over it: the mosaic reaches well beyond the
+    // tracks (a frame's footprint), and the Tracks map keeps the scale where their gap shows.
+    MapFigure mosaic_map;
+    mosaic_map.caption = "The mosaic with the tracks of the map above over it";
+    mosaic_map.polylines = map.polylines;
+    mosaic_map.background =
+        MapBackground{std::move(*encoded),
+                      g.west_m,
+                      g.west_m + g.width_px * g.metres_per_pixel,
+                      g.north_m - g.height_px * g.metres_per_pixel,
+                      g.north_m,
+                      fmt::format("mosaic of {} frames (mosaic.png, {:.2f} m/px)",
+                                  s.frames_rendered, g.metres_per_pixel)};
     report.AddSection("mosaic", "Mosaic")
         .Paragraph(
-            "Every frame projected on the ground plane at its refined pose and blended; the map "
-            "above shows it under the tracks. Files: mosaic.png (transparent where no frame "
-            "reaches), mosaic.json (georeference), mosaic.geojson (outline, footprints, track), "
-            "mosaic.kml (ground overlay).")
+            "Every frame projected on the ground plane at its refined pose and blended. Files: "
+            "mosaic.png (transparent where no frame reaches), mosaic.json (georeference), "
+            "mosaic.geojson (outline, footprints, track), mosaic.kml (ground overlay).")
+        .Map(mosaic_map)
         .Summary({
             {"frames", fmt::format("{} rendered of {}", s.frames_rendered, s.frames)},
             {"registered pairs", fmt::format("{} consecutive, {} overlapping ({} rejected)",

@@ -88,6 +88,23 @@ Status FramePose::Validate() const {
   return Ok();
 }
 
+Status CheckFrame(const Image& image, const FramePose& pose) {
+  if (auto s = pose.Validate(); !s) return s;
+  if (image.empty() || (image.channels != 1 && image.channels != 3) ||
+      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height *
+                                 static_cast<std::size_t>(image.channels)) {
+    return Fail(fmt::format("{}: image: expected 8-bit grey or BGR pixels, got {}x{}x{}",
+                            pose.frame_name, image.width, image.height, image.channels));
+  }
+  if (image.width != pose.view.intrinsics.width_px ||
+      image.height != pose.view.intrinsics.height_px) {
+    return Fail(fmt::format("{}: image is {}x{} but the intrinsics are for {}x{}", pose.frame_name,
+                            image.width, image.height, pose.view.intrinsics.width_px,
+                            pose.view.intrinsics.height_px));
+  }
+  return Ok();
+}
+
 namespace {
 
 // The pose without the height check; FramePoseFromReport validates.

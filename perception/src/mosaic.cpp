@@ -348,9 +348,12 @@ struct MosaicBuilder::Impl {
       *georeference = g;
       return cv::Mat();
     }
-    cv::Mat sums(g.height_px, g.width_px, CV_32FC4, cv::Scalar::all(0));
+    // Tiles do not overlap: each is reduced and normalised straight into its place.
+    cv::Mat bgra(g.height_px, g.width_px, CV_8UC4, cv::Scalar::all(0));
     const int t = options.tile_size_px;
     const int small = t / factor;
+    int x0 = g.width_px, y0 = g.height_px, x1 = -1, y1 = -1;
+    constexpr float kMinWeight = 1e-6F;
     cv::Mat reduced;
     tiles.ForEach([&](const mosaic_internal::TileKey& k, const cv::Mat& data) {
       if (factor == 1) {
@@ -361,26 +364,21 @@ struct MosaicBuilder::Impl {
       const int x = (k.col * t - bounds.x) / factor;
       const int y = (k.row * t - bounds.y) / factor;
       const cv::Rect dst = cv::Rect(x, y, small, small) & cv::Rect(0, 0, g.width_px, g.height_px);
-      if (dst.empty()) return;
-      sums(dst) += reduced(cv::Rect(dst.x - x, dst.y - y, dst.width, dst.height));
-    });
-    cv::Mat bgra(g.height_px, g.width_px, CV_8UC4, cv::Scalar::all(0));
-    int x0 = g.width_px, y0 = g.height_px, x1 = -1, y1 = -1;
-    constexpr float kMinWeight = 1e-6F;
-    for (int y = 0; y < g.height_px; ++y) {
-      const cv::Vec4f* s = sums.ptr<cv::Vec4f>(y);
-      cv::Vec4b* o = bgra.ptr<cv::Vec4b>(y);
-      for (int x = 0; x < g.width_px; ++x) {
-        const float w = s[x][3];
-        if (w <= kMinWeight) continue;
-        for (int c = 0; c < 3; ++c) o[x][c] = cv::saturate_cast<std::uint8_t>(s[x][c] / w);
-        o[x][3] = 255;
-        x0 = std::min(x0, x);
-        x1 = std::max(x1, x);
-        y0 = std::min(y0, y);
-        y1 = std::max(y1, y);
+      for (int row = dst.y; row < dst.y + dst.height; ++row) {
+        const cv::Vec4f* in = reduced.ptr<cv::Vec4f>(row - y) + (dst.x - x);
+        cv::Vec4b* out = bgra.ptr<cv::Vec4b>(row) + dst.x;
+        for (int col = 0; col < dst.width; ++col) {
+          const float w = in[col][3];
+          if (w <= kMinWeight) continue;
+          for (int c = 0; c < 3; ++c) out[col][c] = cv::saturate_cast<std::uint8_t>(in[col][c] / w);
+          out[col][3] = 255;
+          x0 = std::min(x0, dst.x + col);
+          x1 = std::max(x1, dst.x + col);
+          y0 = std::min(y0, row);
+          y1 = std::max(y1, row);
+        }
       }
-    }
+    });
     if (x1 < 0) {
       *georeference = g;
       return cv::Mat();
@@ -521,19 +519,7 @@ Result<MosaicFrameReport> MosaicBuilder::AddFrame(const Image& image, const Fram
   Impl& m = *impl_;
   const double start = ThreadCpuMs();
   if (m.finished) return Fail(fmt::format("{}: the mosaic is finished already", pose.frame_name));
-  if (auto s = pose.Validate(); !s) return tl::unexpected(s.error());
-  if (image.empty() || (image.channels != 1 && image.channels != 3) ||
-      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height *
-                                 static_cast<std::size_t>(image.channels)) {
-    return Fail(fmt::format("{}: image: expected 8-bit grey or BGR pixels, got {}x{}x{}",
-                            pose.frame_name, image.width, image.height, image.channels));
-  }
-  if (image.width != pose.view.intrinsics.width_px ||
-      image.height != pose.view.intrinsics.height_px) {
-    return Fail(fmt::format("{}: image is {}x{} but the intrinsics are for {}x{}", pose.frame_name,
-                            image.width, image.height, pose.view.intrinsics.width_px,
-                            pose.view.intrinsics.height_px));
-  }
+  if (auto s = CheckFrame(image, pose); !s) return tl::unexpected(s.error());
   const std::size_t index = m.frames.size();
   MosaicFrameReport report;
   report.index = index;

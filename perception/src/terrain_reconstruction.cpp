@@ -93,6 +93,19 @@ struct ReprojectionCost {
   }
 };
 
+// The altimeter: a point the camera sees near straight below it lies the measured height below
+// the camera (in sigmas; a robust loss lets trees and roofs there be what they are).
+struct AltimeterCost {
+  double height_m;
+  double inv_sigma_m;
+
+  template <typename T>
+  bool operator()(const T* position, const T* point, T* r) const {
+    r[0] = (position[2] - point[2] - T(height_m)) * inv_sigma_m;
+    return true;
+  }
+};
+
 struct PositionPrior {
   Eigen::Vector3d prior;
   double inv_sigma_en;
@@ -190,12 +203,13 @@ std::string TerrainOptions::Describe() const {
       "max_side_px={} max_corners={} min_corner_distance_px={} corner_quality={} "
       "clahe_clip_limit={} klt_window_px={} klt_levels={} max_forward_backward_px={} "
       "epipolar_threshold_px={} min_pair_inliers={} min_parallax_deg={} max_reprojection_px={} "
-      "bundle_adjust={} pixel_sigma_px={} huber_px={} max_bundle_points={} max_iterations={} "
+      "bundle_adjust={} use_altimeter={} pixel_sigma_px={} huber_px={} max_bundle_points={} "
+      "max_iterations={} "
       "max_solver_time_s={} outlier_neighbours={} outlier_stddev={} max_pending_observations={} "
       "max_points={} grid_resolution_m={} min_points_per_cell={}",
       max_side_px, max_corners, min_corner_distance_px, corner_quality, clahe_clip_limit,
       klt_window_px, klt_levels, max_forward_backward_px, epipolar_threshold_px, min_pair_inliers,
-      min_parallax_deg, max_reprojection_px, bundle_adjust, pixel_sigma_px, huber_px,
+      min_parallax_deg, max_reprojection_px, bundle_adjust, use_altimeter, pixel_sigma_px, huber_px,
       max_bundle_points, max_iterations, max_solver_time_s, outlier_neighbours, outlier_stddev,
       max_pending_observations, max_points, grid_resolution_m, min_points_per_cell);
 }
@@ -213,6 +227,7 @@ struct TerrainReconstructor::Impl {
   cv::Ptr<cv::CLAHE> clahe;
   std::vector<FramePose> poses;
   std::vector<CameraState> cameras;
+  std::vector<double> ground_ref;  // per frame: the ground level its camera starts above
   // The previous frame: shrunk grey copy, its scale (shrunk / full-resolution pixels), the
   // corners to track from it (shrunk pixels) and the open track of each (-1: a new corner).
   cv::Mat previous_grey;
@@ -230,8 +245,24 @@ struct TerrainReconstructor::Impl {
   double rms_before_sum = 0, rms_after_sum = 0;
   int bundle_runs = 0;
 
+  // A frame's altitude is trusted when it is known about as well as the altimeter measures the
+  // height (GPS, a barometer): the ground under it is then its altitude minus its height. An
+  // altitude nothing observes (GPS-denied without a barometer) drifts, and says so by its sigma:
+  // the camera then starts at the last trusted ground plus its own height (and the adjustment's
+  // altimeter term keeps it there).
+  bool AltitudeTrusted(const FramePose& p) const {
+    return p.altitude_sigma_m <= std::max(3.0 * p.height_sigma_m, 5.0);
+  }
+  CameraState InitialState(std::size_t i) const {
+    CameraState s = StateOf(poses[i]);
+    if (!AltitudeTrusted(poses[i]) && i < ground_ref.size()) {
+      s.position[2] = ground_ref[i] + poses[i].height_agl_m;
+    }
+    return s;
+  }
+
   CameraState& Camera(std::size_t i) {
-    if (!cameras[i].initialised) cameras[i] = StateOf(poses[i]);
+    if (!cameras[i].initialised) cameras[i] = InitialState(i);
     return cameras[i];
   }
 
@@ -310,9 +341,17 @@ struct TerrainReconstructor::Impl {
           problem.AddParameterBlock(c.position.data(), 3);
           problem.AddParameterBlock(c.rotation.data(), 4, &manifold);
           const FramePose& pose = poses[o.frame];
+          // An untrusted altitude is replaced by the altimeter over the last trusted ground
+          // (the ground taken as level in between: loosely, three altimeter sigmas).
+          Eigen::Vector3d prior = pose.position_enu_m;
+          double up_sigma = pose.altitude_sigma_m;
+          if (!AltitudeTrusted(pose)) {
+            prior.z() = ground_ref[o.frame] + pose.height_agl_m;
+            up_sigma = std::max(3.0 * pose.height_sigma_m, 3.0);
+          }
           problem.AddResidualBlock(
-              new ceres::AutoDiffCostFunction<PositionPrior, 3, 3>(new PositionPrior{
-                  pose.position_enu_m, 1.0 / pose.position_sigma_m, 1.0 / pose.altitude_sigma_m}),
+              new ceres::AutoDiffCostFunction<PositionPrior, 3, 3>(
+                  new PositionPrior{prior, 1.0 / pose.position_sigma_m, 1.0 / up_sigma}),
               nullptr, c.position.data());
           const Eigen::Quaterniond q0(pose.RotationEnuFromCamera());
           problem.AddResidualBlock(
@@ -332,6 +371,44 @@ struct TerrainReconstructor::Impl {
         }
         problem.AddResidualBlock(cost, loss, c.position.data(), c.rotation.data(), xyz[i].data());
       }
+    }
+    // The altimeter of each camera, on the points it sees within a tenth of the image near the
+    // ground point straight below it. It ties the cameras' altitudes to the ground they see (a
+    // navigation altitude may drift where nothing observes it: no GPS, no barometer).
+    if (options.use_altimeter) {
+      std::vector<std::vector<std::size_t>> nadir_points(cameras.size());
+      for (std::size_t i = 0; i < used.size(); ++i) {
+        for (const Observation& o : used[i]->observations) {
+          const FramePose& pose = poses[o.frame];
+          const CameraState& c = cameras[o.frame];
+          const Eigen::Vector3d below =
+              c.RotationEnuFromCamera().transpose() * Eigen::Vector3d(0, 0, -pose.height_agl_m);
+          if (below.z() <= 0) continue;
+          const CameraIntrinsics& k = pose.view.intrinsics;
+          const Eigen::Vector2d nadir(k.fx_px * below.x() / below.z() + k.cx_px,
+                                      k.fy_px * below.y() / below.z() + k.cy_px);
+          if ((nadir - Eigen::Vector2d(o.x, o.y)).norm() <
+              0.1 * std::max(k.width_px, k.height_px)) {
+            nadir_points[o.frame].push_back(i);
+          }
+        }
+      }
+      ceres::LossFunction* altimeter_loss = new ceres::HuberLoss(2.0);
+      bool loss_used = false;
+      for (std::size_t f = 0; f < nadir_points.size(); ++f) {
+        const auto& below_points = nadir_points[f];
+        if (below_points.empty()) continue;
+        // The points together weigh as one reading.
+        const double sigma = std::hypot(poses[f].height_sigma_m, 0.3) *
+                             std::sqrt(static_cast<double>(below_points.size()));
+        for (std::size_t i : below_points) {
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<AltimeterCost, 1, 3, 3>(
+                                       new AltimeterCost{poses[f].height_agl_m, 1.0 / sigma}),
+                                   altimeter_loss, cameras[f].position.data(), xyz[i].data());
+          loss_used = true;
+        }
+      }
+      if (!loss_used) delete altimeter_loss;
     }
     ceres::Solver::Options solver_options;
     const int camera_count =
@@ -460,7 +537,7 @@ bool TerrainReconstructor::UpdatePose(std::size_t index, const FramePose& pose) 
   Impl& m = *impl_;
   if (index >= m.poses.size() || m.finished) return false;
   m.poses[index] = pose;
-  if (!m.cameras[index].adjusted) m.cameras[index] = StateOf(pose);
+  if (!m.cameras[index].adjusted) m.cameras[index] = m.InitialState(index);
   return true;
 }
 
@@ -469,22 +546,15 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
   Impl& m = *impl_;
   const double start = ThreadCpuMs();
   if (m.finished) return Fail(fmt::format("{}: the terrain is finished already", pose.frame_name));
-  if (auto s = pose.Validate(); !s) return tl::unexpected(s.error());
-  if (image.empty() || (image.channels != 1 && image.channels != 3) ||
-      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height *
-                                 static_cast<std::size_t>(image.channels)) {
-    return Fail(fmt::format("{}: image: expected 8-bit grey or BGR pixels, got {}x{}x{}",
-                            pose.frame_name, image.width, image.height, image.channels));
-  }
-  if (image.width != pose.view.intrinsics.width_px ||
-      image.height != pose.view.intrinsics.height_px) {
-    return Fail(fmt::format("{}: image is {}x{} but the intrinsics are for {}x{}", pose.frame_name,
-                            image.width, image.height, pose.view.intrinsics.width_px,
-                            pose.view.intrinsics.height_px));
-  }
+  if (auto s = CheckFrame(image, pose); !s) return tl::unexpected(s.error());
   const std::size_t index = m.poses.size();
   m.poses.push_back(pose);
-  m.cameras.push_back(StateOf(pose));
+  // The ground under the last frame whose altitude is trusted (the first frame's when none is).
+  const double ground = m.AltitudeTrusted(pose) || index == 0
+                            ? pose.position_enu_m.z() - pose.height_agl_m
+                            : m.ground_ref.back();
+  m.ground_ref.push_back(ground);
+  m.cameras.push_back(m.InitialState(index));
   TerrainFrameReport report;
   report.index = index;
 
@@ -719,7 +789,11 @@ Result<TerrainSummary> TerrainReconstructor::Finish() {
   s.roughness_median_m = Percentile(rough, 0.5);
   if (!m.poses.empty() && !m.points.empty()) {
     std::vector<double> ground;
-    for (const FramePose& p : m.poses) ground.push_back(p.position_enu_m.z() - p.height_agl_m);
+    for (std::size_t i = 0; i < m.poses.size(); ++i) {
+      const double up =
+          m.cameras[i].initialised ? m.cameras[i].position[2] : m.poses[i].position_enu_m.z();
+      ground.push_back(up - m.poses[i].height_agl_m);
+    }
     const double ground_m = Percentile(ground, 0.5);
     std::vector<double> heights;
     heights.reserve(m.points.size());

@@ -58,6 +58,10 @@ struct FramePose {
   Status Validate() const;
 };
 
+// A frame and its pose fit together: a valid pose, 8-bit grey or BGR pixels of the size its
+// intrinsics are for. The error names the frame.
+Status CheckFrame(const Image& image, const FramePose& pose);
+
 // The pose of a frame as the navigator knew it right after processing it: position, heading and
 // their sigmas from the solution, the height the navigator scaled IBME with, and the camera tilt
 // from IBME's fit where the frame registered (else the attitude the navigator assumed: zero on a

@@ -11,7 +11,8 @@
 // are what structure is made of). When tracks end they are triangulated with the frames' camera
 // poses (frame_pose.hpp: the estimated motion) and refined by a bundle adjustment (Ceres: points,
 // camera positions and rotations -- quaternions on EigenQuaternionManifold -- with the pose
-// estimates as priors and a robust loss on the reprojection errors). Points must be seen with
+// estimates as priors, the altimeter's height over the points below each camera, and a robust
+// loss on the reprojection errors). Points must be seen with
 // enough parallax, reproject within a few pixels, and lie in front of and below their cameras;
 // a PCL statistical outlier filter then removes isolated points. The elevation grid takes the
 // median height of the points per cell; slope comes from the grid's gradient, roughness is the
@@ -60,6 +61,9 @@ struct TerrainOptions {
   double max_reprojection_px = 2.0;  // RMS over its observations, full-resolution pixels
   // --- Bundle adjustment ------------------------------------------------------------------------
   bool bundle_adjust = true;
+  // The altimeter in the adjustment: each camera's height above the ground is the height of the
+  // camera over the points it sees straight below it (robust, so that trees may stand there).
+  bool use_altimeter = true;
   double pixel_sigma_px = 1.0;
   double huber_px = 1.5;
   int max_bundle_points = 4000;  // points in the adjustment (the rest follow the refined poses)
