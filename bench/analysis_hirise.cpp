@@ -3,7 +3,8 @@
 // source_observation), novelty of the streak class when it is left out of the signatures, and the
 // per-tile cost of features + matching + novelty on one core.
 //
-//   build/bench/analysis_hirise [--data DIR] [--folds K] [--seeds N]
+//   build/bench/analysis_hirise [--data DIR] [--folds K] [--seeds N] [--l1 X] [--l2 X]
+// (--l1/--l2: SignatureLearningOptions penalties; defaults are the library's)
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -45,8 +46,11 @@ constexpr const char* kNovelClass = "streak";
 int main(int argc, char** argv) {
   std::string dir = std::string(AEROASIS_SHARED_DATA_DIR) + "/hirise";
   int folds = 5, seeds = 3;
+  SignatureLearningOptions learning;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
+    if (a == "--l1") learning.l1_penalty = std::atof(argv[i + 1]);
+    if (a == "--l2") learning.l2_penalty = std::atof(argv[i + 1]);
     if (a == "--data") dir = argv[i + 1];
     if (a == "--folds") folds = std::atoi(argv[i + 1]);
     if (a == "--seeds") seeds = std::atoi(argv[i + 1]);
@@ -103,7 +107,7 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < all.size(); ++i) {
         if (fold[i] != f && all[i].label != kNovelClass) train.push_back(all[i]);
       }
-      auto set = LearnSignatures(train, 1);
+      auto set = LearnSignatures(train, 1, learning);
       if (!set) {
         fmt::print(stderr, "fold {}: {}\n", f, set.error().message);
         return 1;
@@ -197,7 +201,7 @@ int main(int argc, char** argv) {
   for (const LabelledExample& e : all) {
     if (e.label != kNovelClass) train.push_back(e);
   }
-  const SignatureSet set = LearnSignatures(train, 1).value();
+  const SignatureSet set = LearnSignatures(train, 1, learning).value();
   AnalyzerOptions options;
   options.observe_after_scoring = false;
   auto analyzer = ImageAnalyzer::Create(set, options).value();

@@ -317,6 +317,31 @@ std::vector<FeatureInfo> BuildCatalog(int channels) {
     add(FeatureGroup::kTexture, prefix + "_entropy", "bits", "entropy" + of);
   }
 
+  for (int h = 0; h < kHogLevels; ++h) {
+    const std::string step = std::to_string(2 << h);
+    const std::string at = " of the gradients at a step of " + step + " px (pyramid level " +
+                           std::to_string(h + 1) + ")";
+    for (int k = 0; k <= kHogBins / 2; ++k) {
+      const std::string deg = std::to_string(k * 180 / kHogBins);
+      add(FeatureGroup::kGradient, "hog_s" + step + "_d" + deg, "fraction",
+          "share of the gradient magnitude" + at + " oriented " + deg +
+              " deg from the region's dominant orientation (" + std::to_string(180 / kHogBins) +
+              " deg bins, both sides averaged): rotation-invariant orientation structure");
+    }
+    add(FeatureGroup::kGradient, "hog_s" + step + "_entropy", "nats",
+        "entropy of the " + std::to_string(kHogBins) + "-bin orientation histogram" + at + " (ln " +
+            std::to_string(kHogBins) + " when isotropic)");
+    add(FeatureGroup::kGradient, "gradient_s" + step + "_rel_mean", "ratio",
+        "mean gradient magnitude" + at + ", over the region's grey p95 - p05 spread");
+    add(FeatureGroup::kGradient, "gradient_s" + step + "_kurtosis", "ratio",
+        "E[m^4] / E[m^2]^2 of the gradient magnitude m" + at +
+            ": high for sharp outlines on smooth ground");
+    add(FeatureGroup::kGradient, "gradient_s" + step + "_sparsity", "ratio",
+        "ln(mean / RMS) of the gradient magnitude" + at + ": more negative for sparser edges");
+    add(FeatureGroup::kGradient, "gradient_s" + step + "_coherence", "fraction",
+        "coherence of the region's summed structure tensor" + at + ": 1 for one orientation");
+  }
+
   const std::string at_level = " (at the pyramid level where the region spans at most " +
                                std::to_string(kStructureMaxSidePx) + " px)";
   add(FeatureGroup::kStructure, "radial_plane_r2", "fraction",
@@ -391,6 +416,37 @@ void FeatureComputer::Prepare(const cv::Mat& image, const FeatureExtractionOptio
     cv::bitwise_not(LevelNodata(2, (options_.nodata_margin_px + 3) / 4 + 1), lbp4_valid_);
   }
   ComputeGabor();
+  ComputeHog();
+}
+
+void FeatureComputer::ComputeHog() {
+  for (int h = 0; h < kHogLevels; ++h) {
+    const int level = h + 1;
+    assert(static_cast<std::size_t>(level) < pyramid_.size());
+    const cv::Mat& img = pyramid_[static_cast<std::size_t>(level)];
+    hog_mag_[h].create(img.size(), CV_32F);
+    hog_bin_[h].create(img.size(), CV_32F);
+    const int w = img.cols, hh = img.rows;
+    for (int y = 0; y < hh; ++y) {
+      const float* up = img.ptr<float>(std::max(0, y - 1));
+      const float* row = img.ptr<float>(y);
+      const float* down = img.ptr<float>(std::min(hh - 1, y + 1));
+      float* mag = hog_mag_[h].ptr<float>(y);
+      float* bin = hog_bin_[h].ptr<float>(y);
+      for (int x = 0; x < w; ++x) {
+        const float gx = 0.5F * (row[std::min(w - 1, x + 1)] - row[std::max(0, x - 1)]);
+        const float gy = 0.5F * (down[x] - up[x]);
+        mag[x] = std::sqrt(gx * gx + gy * gy);
+        // Orientation modulo 180 degrees, in bins.
+        float a = std::atan2(gy, gx);
+        if (a < 0) a += static_cast<float>(M_PI);
+        float b = a * static_cast<float>(kHogBins / M_PI);
+        if (b >= kHogBins) b -= kHogBins;
+        bin[x] = b;
+      }
+    }
+    if (has_nodata_) cv::bitwise_not(LevelNodata(level, kFilledMarginPx), hog_valid_[h]);
+  }
 }
 
 void FeatureComputer::PrepareBands(const cv::Mat& image, const FeatureExtractionOptions& options) {
@@ -893,6 +949,44 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
     }
   }
 
+  // Gradient orientation histograms and magnitude moments on the HOG levels.
+  for (int h = 0; h < kHogLevels; ++h) {
+    const int level = h + 1;
+    const cv::Mat* lab_l = kSingle ? nullptr : &LevelLabels(*labels, level, &level_labels_);
+    const cv::Mat* depth_l = kSingle ? nullptr : &LevelLabels(depth_, level, &level_depth_);
+    // The central difference reaches one level pixel; pyrDown's 5-tap kernel two more.
+    const std::vector<float> need = depth_needed(static_cast<float>(3 << level));
+    for (int y = 0; y < hog_mag_[h].rows; ++y) {
+      const std::int32_t* lab = kSingle ? nullptr : lab_l->ptr<std::int32_t>(y);
+      const float* depth = kSingle ? nullptr : depth_l->ptr<float>(y);
+      const std::uint8_t* ok = has_nodata_ ? hog_valid_[h].ptr<std::uint8_t>(y) : nullptr;
+      const float* mag = hog_mag_[h].ptr<float>(y);
+      const float* bin = hog_bin_[h].ptr<float>(y);
+      for (int x = 0; x < hog_mag_[h].cols; ++x) {
+        if (ok != nullptr && !ok[x]) continue;
+        const int l = label_at(lab, x);
+        if (!kSingle && depth[x] < need[l]) continue;
+        Sums& s = sums_[l];
+        const double m = mag[x];
+        const int b0 = static_cast<int>(bin[x]);
+        const double frac = bin[x] - b0;
+        s.hog[h][b0] += m * (1.0 - frac);
+        s.hog[h][(b0 + 1) % kHogBins] += m * frac;
+        const double m2 = m * m;
+        s.hog_m1[h] += m;
+        s.hog_m2[h] += m2;
+        s.hog_m4[h] += m2 * m2;
+        // Doubled-angle tensor components from the orientation: (m cos t, m sin t).
+        const double t = bin[x] * (M_PI / kHogBins);
+        const double c = std::cos(t), sn = std::sin(t);
+        s.hog_jxx[h] += m2 * c * c;
+        s.hog_jxy[h] += m2 * c * sn;
+        s.hog_jyy[h] += m2 * sn * sn;
+        ++s.hog_count[h];
+      }
+    }
+  }
+
   // Per-region GLCM quantisation over the region's own 2nd-98th percentile grey range.
   for (int l = 0; l < n; ++l) {
     const int kind = sums_[l].count_valid > 0 ? 0 : 1;
@@ -1116,6 +1210,39 @@ void FeatureComputer::Finalise(int region, double* out) const {
     *out++ = g.energy;
     *out++ = g.correlation;
     *out++ = g.entropy;
+  }
+
+  // Gradient orientation histograms.
+  {
+    const double spread = std::max((grey.p[4] - grey.p[0]) * kInv255, kMinStd);
+    for (int h = 0; h < kHogLevels; ++h) {
+      const double* hist = s.hog[h];
+      const double total = s.hog_m1[h];
+      if (s.hog_count[h] == 0 || !(total > 0)) {
+        for (int i = 0; i < kHogBins / 2 + 6; ++i) *out++ = 0.0;
+        continue;
+      }
+      const int peak = static_cast<int>(std::max_element(hist, hist + kHogBins) - hist);
+      for (int k = 0; k <= kHogBins / 2; ++k) {
+        const double a = hist[(peak + k) % kHogBins];
+        const double b = hist[(peak + kHogBins - k) % kHogBins];
+        *out++ = (k == 0 || k == kHogBins / 2 ? a : 0.5 * (a + b)) / total;
+      }
+      double entropy = 0;
+      for (int k = 0; k < kHogBins; ++k) {
+        const double p = hist[k] / total;
+        if (p > 0) entropy -= p * std::log(p);
+      }
+      *out++ = entropy;
+      const auto n = static_cast<double>(s.hog_count[h]);
+      const double m1 = total / n, m2 = s.hog_m2[h] / n, m4 = s.hog_m4[h] / n;
+      *out++ = m1 / spread;
+      *out++ = m2 > 0 ? m4 / (m2 * m2) : 0.0;
+      *out++ = m2 > 0 ? std::log(std::max(m1 / std::sqrt(m2), 1e-6)) : 0.0;
+      const double trace = s.hog_jxx[h] + s.hog_jyy[h];
+      const double diff = s.hog_jxx[h] - s.hog_jyy[h];
+      *out++ = trace > 0 ? std::sqrt(diff * diff + 4.0 * s.hog_jxy[h] * s.hog_jxy[h]) / trace : 0.0;
+    }
   }
 
   // Structure.

@@ -28,6 +28,12 @@ constexpr int kGlcmDistances[2] = {1, 4};
 // or far.
 constexpr int kStructureMaxSidePx = 128;
 constexpr int kRadialBins = 6;
+// Gradient orientation histograms (HOG-like) on pyramid levels 1 .. kHogLevels (gradient steps of
+// 2, 4 and 8 full-resolution pixels): kHogBins bins of 180/kHogBins degrees, magnitude-weighted,
+// read relative to the region's dominant orientation (so rotation-invariant) and folded about
+// it, giving kHogBins / 2 + 1 shares from 0 to 90 degrees off the dominant orientation.
+constexpr int kHogLevels = 3;
+constexpr int kHogBins = 12;
 
 // The catalog behind FeatureCatalog(channels), in the order Finalise writes the values.
 std::vector<FeatureInfo> BuildCatalog(int channels);
@@ -68,6 +74,9 @@ class FeatureComputer {
   void ComputeGradients();
   void ComputeLbp(const cv::Mat& grey, cv::Mat* codes) const;
   void ComputeGabor();
+  // Gradient magnitudes and orientation bins on the pyramid levels of the HOG features (needs
+  // the pyramid of ComputeGabor).
+  void ComputeHog();
   cv::Mat LevelNodata(int level, int dilate_px) const;
   // Size of pyramid level `level` (each cv::pyrDown rounds up): ceil(size / 2^level).
   cv::Size LevelSize(int level) const {
@@ -104,6 +113,9 @@ class FeatureComputer {
   cv::Mat gabor_energy_[kGaborScales][kGaborOrientations];  // 4 |response|^2, CV_32F
   cv::Mat gabor_valid_[kGaborScales];                       // CV_8U 255 = usable (when has_nodata_)
   cv::Mat tensor_[3];
+  // Per HOG level: gradient magnitude (reflectance per level pixel) and orientation in bins
+  // [0, kHogBins) (CV_32F), and usable pixels (CV_8U 255, when has_nodata_).
+  cv::Mat hog_mag_[kHogLevels], hog_bin_[kHogLevels], hog_valid_[kHogLevels];
   // Each Gabor scale has its own intermediates: levels differ in size, and a buffer resized
   // every frame costs page faults comparable to the filtering itself.
   cv::Mat gabor_scratch_[kGaborScales][12];
@@ -149,6 +161,11 @@ class FeatureComputer {
     double structure_px = 0;             // valid pixels at the structure level
     double gabor[kGaborScales][kGaborOrientations] = {};
     std::int64_t gabor_count[kGaborScales] = {};
+    // HOG levels: orientation histogram, magnitude moments, structure tensor sums.
+    double hog[kHogLevels][kHogBins] = {};
+    double hog_m1[kHogLevels] = {}, hog_m2[kHogLevels] = {}, hog_m4[kHogLevels] = {};
+    double hog_jxx[kHogLevels] = {}, hog_jxy[kHogLevels] = {}, hog_jyy[kHogLevels] = {};
+    std::int64_t hog_count[kHogLevels] = {};
   };
   std::vector<Sums> sums_;
   // [region][band][kind][256]; kind 0: valid pixels, 1: the others (no-data and its margin).

@@ -116,13 +116,16 @@ struct FeatureInfo {
 //   lbp_{r1,r2,r4}_{u0..u8,nonuniform,entropy}                   (33: rotation-invariant LBP)
 //   gabor_w{4,8,16,32}_{o0,o45,o90,o135,mean,anisotropy,rel}      (28: complex Gabor energies)
 //   glcm_d{1,4}_{contrast,homogeneity,energy,correlation,entropy}              (10: GLCM)
+//   hog_s{2,4,8}_{d0,d15,d30,d45,d60,d75,d90,entropy}, gradient_s{2,4,8}_{rel_mean,kurtosis,
+//     sparsity,coherence}        (36: gradient orientation histograms at steps of 2/4/8 px, read
+//     from the dominant orientation so rotation-invariant; contrast-normalised magnitudes)
 //   radial_{plane,ring,dipole}_r2, {dark,bright}_blob_{density,largest_share,elongation},
 //     phase_laplacian_log_ratio                                   (10: layout; craters, dunes)
 //   saturated_fraction, black_fraction, nodata_fraction, valid_fraction      (4: bad data)
 //   area_px, area_fraction, elongation, orientation_deg, compactness, extent, border_fraction
 //                                                                            (7: shape)
-// for 115 grey features; colour images append {blue,green,red}_{mean,std,p05..p95} (21) and
-// chroma_{blue,green,red,saturation} (4), for 140. Texture and gradient features leave out a
+// for 151 grey features; colour images append {blue,green,red}_{mean,std,p05..p95} (21) and
+// chroma_{blue,green,red,saturation} (4), for 176. Texture and gradient features leave out a
 // region's pixels whose filter window would cross its boundary (or, for a thin region, its
 // outer half), so a lake's shore does not make the lake look rough.
 const std::vector<FeatureInfo>& FeatureCatalog(int channels);
