@@ -445,7 +445,7 @@ int RunReplay(const ReplayArgs& args) {
     events->Write(t, "frame", fields);
     FrameRecord record;
     record.index = i;
-    record.gps_enu_m = vehicle->frame().ToEnu(flight.frames[i].position);
+    record.gps_enu_m = vehicle->frame().ToEnu(vehicle->FramePosition(i));
     record.report = std::move(*report);
     progress.Update(i + 1, fmt::format("{} {} {} inliers", name,
                                        NavigationStatusName(record.report.solution.status),

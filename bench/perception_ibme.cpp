@@ -115,7 +115,9 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
 
   std::vector<FrameReport> reports;
   std::vector<Eigen::Vector2d> gps_en;
+  std::vector<Eigen::Vector2d> raw_fix_en;  // the recorded fixes as they are
   for (std::size_t i = 0; i < vehicle->frame_count(); ++i) {
+    // Frames sharing a time stamp (Caliterra's GPS repeats one) come one per capture.
     vehicle->AdvanceTo(vehicle->FrameTime(i));
     auto image = vehicle->Capture(CameraId::kNavigation);
     if (!image) {
@@ -128,7 +130,9 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
       continue;
     }
     reports.push_back(std::move(*report));
-    gps_en.push_back(vehicle->frame().ToEnu(flight.frames[i].position).head<2>());
+    // The reference: the GPS at the exposure (the replay interpolates fixes that lag it).
+    gps_en.push_back(vehicle->frame().ToEnu(vehicle->FramePosition(i)).head<2>());
+    raw_fix_en.push_back(vehicle->frame().ToEnu(flight.frames[i].position).head<2>());
   }
   const auto trajectory = navigator->Trajectory();
 
@@ -165,6 +169,18 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
         if (rep.registered) ++r.overlapping_used;
       }
       overlap_text = fmt::format("{:5.2f}", overlap);
+      if (args.verbose && rep.motion && rep.motion->displacement_level_m.norm() > 0) {
+        // The scale check: the displacement at unit height, the image's height ratio, and the
+        // height above ground the recorded GPS step would imply (noisy where fixes are stale).
+        const double unit = rep.motion->displacement_level_m.norm() / rep.motion->height_a_m;
+        fmt::print(
+            "      pair {}->{}: {:.4f} of height, height ratio {:.4f}, tilts a {:.1f},{:.1f} b "
+            "{:.1f},{:.1f} deg, rms {:.2f} px; GPS step {:.2f} m implies height {:.1f} m "
+            "(used {:.1f} m)\n",
+            i - 1, i, unit, rep.motion->height_ratio, rep.motion->pitch_a_deg,
+            rep.motion->roll_a_deg, rep.motion->pitch_b_deg, rep.motion->roll_b_deg,
+            rep.motion->residual_rms_px, d, d / unit, rep.motion->height_a_m);
+      }
     }
     if (args.verbose) {
       fmt::print(
@@ -175,6 +191,38 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
           rep.ibme_ms, rep.loop_closures, rep.solution.ibme_scale, rep.solution.wind_en_mps.x(),
           rep.solution.wind_en_mps.y(), rep.registered || i == 0 ? "" : rep.registration.reason,
           rep.notes.empty() ? "" : " | " + rep.notes.front());
+    }
+  }
+  if (args.verbose) {
+    // Whether the recorded GPS lags the images (a camera that writes the receiver's last fix):
+    // the mean error against the GPS track shifted by a fraction of a frame. A minimum away from
+    // 0 says the reference itself is late, and by how much.
+    std::string line;
+    for (double lag : {-0.5, 0.0, 0.5, 1.0, 1.5}) {
+      double sum = 0;
+      int n = 0;
+      for (std::size_t i = 0; i < reports.size(); ++i) {
+        const double j = static_cast<double>(i) + lag;
+        if (j < 0 || j > static_cast<double>(reports.size() - 1)) continue;
+        const auto j0 = static_cast<std::size_t>(j);
+        const std::size_t j1 = std::min(j0 + 1, reports.size() - 1);
+        const double f = j - static_cast<double>(j0);
+        const Eigen::Vector2d g = (1 - f) * gps_en[j0] + f * gps_en[j1];
+        sum += (trajectory[i].position_enu_m.head<2>() - g).norm();
+        ++n;
+      }
+      line += fmt::format(" {:+.1f}: {:.1f} m", lag, n > 0 ? sum / n : 0.0);
+    }
+    fmt::print("  mean error against the GPS shifted by frames:{}\n", line);
+    if (flight.timed_by_exposure) {
+      double sum = 0;
+      for (std::size_t i = 0; i < reports.size(); ++i) {
+        sum += (trajectory[i].position_enu_m.head<2>() - raw_fix_en[i]).norm();
+      }
+      fmt::print(
+          "  timed by the exposures (the fixes lag them, offset {:.0f} s): mean error {:.2f} m "
+          "against the fixes as recorded\n",
+          flight.exposure_offset_s, reports.empty() ? 0.0 : sum / reports.size());
     }
   }
   if (r.frames > 0) {

@@ -76,7 +76,7 @@ ReplayRun Replay(ReplayVehicle& vehicle, const VisualNavigatorOptions& options,
     }
     if (report->registered) ++run.registered;
     run.reports.push_back(std::move(*report));
-    run.gps_en.push_back(vehicle.frame().ToEnu(vehicle.flight().frames[i].position).head<2>());
+    run.gps_en.push_back(vehicle.frame().ToEnu(vehicle.FramePosition(i)).head<2>());
   }
 
   run.trajectory = nav->Trajectory();
@@ -101,8 +101,9 @@ void ExpectWellFormed(const ReplayRun& run, std::size_t frames) {
       EXPECT_GE(p.t, run.trajectory[i - 1].t);
     }
   }
-  // The first two frames have GPS: the start is where GPS put it.
-  EXPECT_LT((run.trajectory.front().position_enu_m.head<2>() - run.gps_en.front()).norm(), 5.0);
+  // The first two frames have GPS: the smoothed start stays within a few of the fixes' 3 m sigmas
+  // of where GPS put it.
+  EXPECT_LT((run.trajectory.front().position_enu_m.head<2>() - run.gps_en.front()).norm(), 9.0);
   EXPECT_TRUE(run.reports[0].gps_used && run.reports[1].gps_used);
   for (std::size_t i = 2; i < frames; ++i) EXPECT_FALSE(run.reports[i].gps_used) << i;
 }

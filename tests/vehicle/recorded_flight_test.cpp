@@ -83,11 +83,14 @@ TEST(RecordedFlight, ReadsBrightonBeachInTimeOrderWithItsGps) {
   EXPECT_EQ(first.width_px, 1000);
   EXPECT_EQ(first.height_px, 562);
   EXPECT_NEAR(flight->frames[1].timestamp_s - first.timestamp_s, 7.0, 1e-9);
-  // No camera.yaml: EXIF FocalLengthIn35mmFilm = 20 mm over the 36 mm frame width.
+  // No camera.yaml: EXIF FocalLengthIn35mmFilm = 20 mm on the diagonal of the FC300S's 4:3 frame
+  // (the stored 16:9 image is its full width): 578 px at 1000 px, against the README's nominal
+  // 3.61 mm / 6.17 mm * 1000 = 585 px (the 20 mm is rounded from 20.3).
   ASSERT_TRUE(flight->intrinsics);
   EXPECT_EQ(flight->intrinsics->width_px, 1000);
   EXPECT_EQ(flight->intrinsics->height_px, 562);
-  EXPECT_NEAR(flight->intrinsics->fx_px, 20.0 / 36.0 * 1000.0, 1e-9);
+  EXPECT_NEAR(flight->intrinsics->fx_px, 577.8, 0.1);
+  EXPECT_NEAR(flight->intrinsics->fx_px, 585.0, 0.02 * 585.0);
   EXPECT_DOUBLE_EQ(flight->intrinsics->fy_px, flight->intrinsics->fx_px);
   EXPECT_DOUBLE_EQ(flight->intrinsics->cx_px, 499.5);
   EXPECT_DOUBLE_EQ(flight->intrinsics->cy_px, 280.5);
@@ -128,6 +131,64 @@ TEST(RecordedFlight, ReadsCaliterraWithEmptyYawAndNoAltimeter) {
     }
   }
   EXPECT_EQ(flight->frames.front().filename, "IMG_9354.jpg");
+  // Its time stamps are the GPS fixes' (IMG_9370 and IMG_9371 share one), 0-3 s behind the
+  // camera clock that is 5 h behind UTC: the exposures time the frames, 2 s apart as shot.
+  EXPECT_TRUE(flight->timed_by_exposure);
+  EXPECT_DOUBLE_EQ(flight->exposure_offset_s, 5 * 3600 + 1.0);
+  EXPECT_EQ(flight->frames[16].filename, "IMG_9370.jpg");
+  EXPECT_EQ(flight->frames[17].filename, "IMG_9371.jpg");
+  ASSERT_TRUE(flight->frames[16].exposure_time_s && flight->frames[17].exposure_time_s);
+  EXPECT_DOUBLE_EQ(*flight->frames[17].exposure_time_s - *flight->frames[16].exposure_time_s, 2.0);
+  EXPECT_DOUBLE_EQ(flight->frames[17].timestamp_s, flight->frames[16].timestamp_s);
+}
+
+// Seneca's time stamps are the autopilot's at the trigger: its camera clock (4 h and 34 s off)
+// records the same instants, and the flight stays timed by them.
+TEST(RecordedFlight, SenecaAndBrightonKeepTheirTimeStamps) {
+  for (const char* name : {"seneca_a", "brighton_beach"}) {
+    AEROASIS_REQUIRE_SHARED_DATA(std::string("aerial/") + name);
+    const auto flight = ReadRecordedFlight(kAerialDir + "/" + name);
+    ASSERT_TRUE(flight) << flight.error().message;
+    EXPECT_FALSE(flight->timed_by_exposure) << name;
+  }
+}
+
+TEST(RecordedFlight, GpsFixTimesApartFromTheExposuresTimeTheFramesByTheCamera) {
+  TempDir dir;
+  for (const char* name : {"a.jpg", "b.jpg", "c.jpg"}) WriteTinyJpeg(dir.File(name));
+  // Fixes at 0, 3, 3 s (one repeated); exposures every 2 s on a local clock 2 h behind.
+  WriteText(dir.File("poses.csv"),
+            "filename,lat,lon,alt,timestamp,yaw,camera_time_local\n"
+            "a.jpg,46.0,7.0,100,2020-01-01T10:00:00Z,,2020:01:01 08:00:00\n"
+            "b.jpg,46.1,7.0,100,2020-01-01T10:00:03Z,,2020:01:01 08:00:02\n"
+            "c.jpg,46.1,7.0,100,2020-01-01T10:00:03Z,,2020:01:01 08:00:04\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_TRUE(flight) << flight.error().message;
+  EXPECT_TRUE(flight->timed_by_exposure);
+  EXPECT_DOUBLE_EQ(flight->exposure_offset_s, 2 * 3600 + 0.0);  // median of 0, 1, -1 s
+  ASSERT_TRUE(flight->frames[2].exposure_time_s);
+  EXPECT_DOUBLE_EQ(*flight->frames[2].exposure_time_s - *flight->frames[0].exposure_time_s, 4.0);
+
+  // The same times on one clock: the time stamps stay.
+  WriteText(dir.File("poses.csv"),
+            "filename,lat,lon,alt,timestamp,yaw,camera_time_local\n"
+            "a.jpg,46.0,7.0,100,2020-01-01T10:00:00Z,,2020:01:01 08:00:00\n"
+            "b.jpg,46.1,7.0,100,2020-01-01T10:00:03Z,,2020:01:01 08:00:02\n");
+  const auto same = ReadRecordedFlight(dir.str());
+  ASSERT_TRUE(same) << same.error().message;
+  EXPECT_FALSE(same->timed_by_exposure);
+}
+
+TEST(RecordedFlight, UnparsableCameraTimeNamesTheLineAndColumn) {
+  TempDir dir;
+  WriteTinyJpeg(dir.File("a.jpg"));
+  WriteText(dir.File("poses.csv"),
+            "filename,lat,lon,alt,timestamp,yaw,camera_time_local\n"
+            "a.jpg,46.0,7.0,100,2020-01-01T10:00:00Z,,yesterday\n");
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_FALSE(flight);
+  EXPECT_NE(flight.error().message.find("line 2, column 'camera_time_local'"), std::string::npos)
+      << flight.error().message;
 }
 
 TEST(RecordedFlight, MissingColumnNamesTheFileAndTheColumn) {
@@ -417,7 +478,26 @@ TEST(RecordedFlight, ReadsGpsFromExifWithoutPosesCsv) {
     EXPECT_EQ(exif.height_px, 562);
   }
   ASSERT_TRUE(flight->intrinsics);
-  EXPECT_NEAR(flight->intrinsics->fx_px, 20.0 / 36.0 * 1000.0, 1e-9);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fx_px, reference->intrinsics->fx_px);
+}
+
+// The 35 mm equivalent is defined on the 43.27 mm diagonal of the 36 x 24 mm frame.
+TEST(RecordedFlight, FocalLengthFrom35mmEquivalentUsesTheDiagonal) {
+  // 3:2 (the 35 mm frame's own shape): the width scales as 36 mm.
+  EXPECT_NEAR(FocalLengthPxFrom35mmEquivalent(36.0, 3000, 2000), 3000.0, 1e-9);
+  // 4:3: the same diagonal spans a 34.6 mm wide frame.
+  EXPECT_NEAR(FocalLengthPxFrom35mmEquivalent(24.0, 4000, 3000),
+              24.0 * 4000.0 / (0.8 * std::hypot(36.0, 24.0)), 1e-9);
+  EXPECT_NEAR(FocalLengthPxFrom35mmEquivalent(24.0, 4000, 3000), 24.0 * 4000.0 / 34.61, 0.5);
+  // Portrait is the same camera turned.
+  EXPECT_DOUBLE_EQ(FocalLengthPxFrom35mmEquivalent(24.0, 3000, 4000),
+                   FocalLengthPxFrom35mmEquivalent(24.0, 4000, 3000));
+  // 16:9 cut from a 4:3 frame's full width: the 4:3 frame's diagonal, not the crop's.
+  EXPECT_DOUBLE_EQ(FocalLengthPxFrom35mmEquivalent(20.0, 1000, 562),
+                   FocalLengthPxFrom35mmEquivalent(20.0, 1000, 750));
+  // Square: its own diagonal.
+  EXPECT_NEAR(FocalLengthPxFrom35mmEquivalent(43.0, 1000, 1000),
+              43.0 * std::hypot(1000.0, 1000.0) / std::hypot(36.0, 24.0), 1e-9);
 }
 
 TEST(RecordedFlight, JpegWithoutGpsAndWithoutCsvRowNamesTheFile) {

@@ -80,6 +80,17 @@ void WriteNorthboundFlight(const TempDir& dir, int frames) {
   WriteText(dir.File("poses.csv"), csv);
 }
 
+// A flight folder from its poses.csv text: one textured JPEG for each row's file name.
+void WriteFlight(const TempDir& dir, const std::string& csv) {
+  std::size_t line = csv.find('\n');  // past the header
+  while (line != std::string::npos && line + 1 < csv.size()) {
+    const std::size_t comma = csv.find(',', line + 1);
+    WriteJpeg(dir.File(csv.substr(line + 1, comma - line - 1)));
+    line = csv.find('\n', line + 1);
+  }
+  WriteText(dir.File("poses.csv"), csv);
+}
+
 TEST(ReplayVehicle, ReplaysBrightonBeachFramesInTimeOrderWithTheirGps) {
   AEROASIS_REQUIRE_SHARED_DATA("aerial/brighton_beach");
   const std::string dir = kAerialDir + "/brighton_beach";
@@ -192,6 +203,99 @@ TEST(ReplayVehicle, TelemetryComesFromTheLatestFrame) {
   EXPECT_TRUE(r.col(2).isApprox(Eigen::Vector3d(0, 0, -1)));  // optical axis points down
   EXPECT_TRUE(r.col(0).isApprox(Eigen::Vector3d(0, -1, 0)));
   EXPECT_TRUE(r.col(1).isApprox(Eigen::Vector3d(-1, 0, 0)));
+}
+
+// Caliterra's IMG_9370 and IMG_9371 share one GPS time stamp (the receiver updates more slowly
+// than the camera fires). Each must reach the navigator once, in file order, with its own
+// position, and neither may stand in for the other.
+TEST(ReplayVehicle, FramesSharingATimeStampAreEachDeliveredOnceInFileOrder) {
+  TempDir dir;
+  const std::vector<std::string> names = {"a.jpg", "b.jpg", "c.jpg", "d.jpg"};
+  WriteFlight(dir,
+              "filename,lat,lon,alt,timestamp,yaw,height_agl_m\n"
+              "a.jpg,46.0000,7.0,100,2020-01-01T00:00:00Z,0,50\n"
+              "b.jpg,46.0001,7.0,100,2020-01-01T00:00:02Z,0,51\n"
+              "c.jpg,46.0002,7.0,100,2020-01-01T00:00:02Z,0,52\n"
+              "d.jpg,46.0003,7.0,100,2020-01-01T00:00:04Z,0,53\n");
+  auto vehicle = ReplayVehicle::Open(dir.str());
+  ASSERT_TRUE(vehicle) << vehicle.error().message;
+  ASSERT_EQ(vehicle->frame_count(), 4u);
+  ASSERT_DOUBLE_EQ(vehicle->FrameTime(1), vehicle->FrameTime(2));
+
+  // The replay loop of `aeroasis replay`: advance to each frame's time, capture once.
+  std::vector<std::string> delivered;
+  for (std::size_t i = 0; i < vehicle->frame_count(); ++i) {
+    vehicle->AdvanceTo(vehicle->FrameTime(i));
+    const auto capture = vehicle->Capture(CameraId::kNavigation);
+    ASSERT_TRUE(capture) << capture.error().message;
+    delivered.push_back(capture->metadata.frame_name);
+    EXPECT_DOUBLE_EQ(capture->metadata.t, vehicle->FrameTime(i));
+    // Telemetry follows the frame delivered, not the last one released at that time.
+    EXPECT_EQ(vehicle->current_frame(), std::optional<std::size_t>(i));
+    const Telemetry telemetry = vehicle->GetTelemetry();
+    ASSERT_TRUE(telemetry.sensors.gps);
+    ASSERT_TRUE(capture->metadata.gps_position);
+    EXPECT_DOUBLE_EQ(telemetry.sensors.gps->position.lat_deg,
+                     capture->metadata.gps_position->lat_deg);
+    ASSERT_TRUE(telemetry.sensors.laser_height_agl_m);
+    EXPECT_DOUBLE_EQ(*telemetry.sensors.laser_height_agl_m, 50.0 + static_cast<double>(i));
+  }
+  EXPECT_EQ(delivered, names);
+}
+
+TEST(ReplayVehicle, ACaptureAtASharedTimeStampStartsWithTheFirstFrameAndEndsOnTheLast) {
+  TempDir dir;
+  WriteFlight(dir,
+              "filename,lat,lon,alt,timestamp,yaw\n"
+              "a.jpg,46.0000,7.0,100,2020-01-01T00:00:00Z,0\n"
+              "b.jpg,46.0001,7.0,100,2020-01-01T00:00:03Z,0\n"
+              "c.jpg,46.0002,7.0,100,2020-01-01T00:00:03Z,0\n");
+  auto vehicle = ReplayVehicle::Open(dir.str());
+  ASSERT_TRUE(vehicle) << vehicle.error().message;
+  // Jumping past the first frame: it was never captured, and the capture sees the newest time
+  // stamp, starting with its first frame.
+  vehicle->AdvanceTo(5.0);
+  EXPECT_EQ(vehicle->current_frame(), std::optional<std::size_t>(1));
+  std::vector<std::string> delivered;
+  for (int k = 0; k < 3; ++k) {
+    const auto capture = vehicle->Capture(CameraId::kNavigation);
+    ASSERT_TRUE(capture) << capture.error().message;
+    delivered.push_back(capture->metadata.frame_name);
+  }
+  // Once both are delivered, a capture with no time passed returns the last one again.
+  EXPECT_EQ(delivered, (std::vector<std::string>{"b.jpg", "c.jpg", "c.jpg"}));
+  EXPECT_EQ(vehicle->current_frame(), std::optional<std::size_t>(2));
+  EXPECT_FALSE(vehicle->NextFrameTime());
+}
+
+// Caliterra's GPS fixes lag its exposures: the replay times frames by the camera and reports the
+// fixes interpolated at each exposure.
+TEST(ReplayVehicle, FixesTimedApartFromTheExposuresAreInterpolatedAtEachExposure) {
+  TempDir dir;
+  // Exposures at 0, 2, 4 s; offset (median of 0, 1, -1 s) 0: fixes at 0, 3, 3 s.
+  WriteFlight(dir,
+              "filename,lat,lon,alt,timestamp,yaw,camera_time_local\n"
+              "a.jpg,46.0,7.0,100,2020-01-01T10:00:00Z,,2020:01:01 10:00:00\n"
+              "b.jpg,46.3,7.0,130,2020-01-01T10:00:03Z,,2020:01:01 10:00:02\n"
+              "c.jpg,46.3,7.0,130,2020-01-01T10:00:03Z,,2020:01:01 10:00:04\n");
+  auto vehicle = ReplayVehicle::Open(dir.str());
+  ASSERT_TRUE(vehicle) << vehicle.error().message;
+  ASSERT_TRUE(vehicle->flight().timed_by_exposure);
+  EXPECT_DOUBLE_EQ(vehicle->FrameTime(1), 2.0);
+  EXPECT_DOUBLE_EQ(vehicle->FrameTime(2), 4.0);
+  EXPECT_DOUBLE_EQ(vehicle->FramePosition(0).lat_deg, 46.0);
+  EXPECT_NEAR(vehicle->FramePosition(1).lat_deg, 46.2, 1e-12);  // 2 s of the 3 s between fixes
+  EXPECT_NEAR(vehicle->FramePosition(1).alt_m, 120.0, 1e-9);
+  EXPECT_DOUBLE_EQ(vehicle->FramePosition(2).lat_deg, 46.3);  // after the last fix: held
+  vehicle->AdvanceTo(2.0);
+  const auto capture = vehicle->Capture(CameraId::kNavigation);
+  ASSERT_TRUE(capture) << capture.error().message;
+  EXPECT_EQ(capture->metadata.frame_name, "b.jpg");
+  ASSERT_TRUE(capture->metadata.gps_position);
+  EXPECT_NEAR(capture->metadata.gps_position->lat_deg, 46.2, 1e-12);
+  const Telemetry telemetry = vehicle->GetTelemetry();
+  ASSERT_TRUE(telemetry.sensors.gps);
+  EXPECT_NEAR(telemetry.sensors.gps->position.lat_deg, 46.2, 1e-12);
 }
 
 TEST(ReplayVehicle, RejectsCommandsAndTheScienceCamera) {

@@ -66,6 +66,10 @@ VehicleProfile VehicleProfile::TitanAerobot() {
   p.battery_capacity_wh = 1500.0;
   p.rtg_power_w = 100.0;                    // an MMRTG-class source, electrical
   p.laser_altimeter_max_range_m = 12000.0;  // a radar altimeter at Titan
+  // Small dropsondes for the sites onboard analysis finds; a few m/s under a parachute in the
+  // dense air (Huygens came down at about 5 m/s near the surface).
+  p.sonde_count = 3;
+  p.sonde_descent_rate_mps = 4.0;
   return p;
 }
 

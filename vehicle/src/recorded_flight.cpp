@@ -80,6 +80,16 @@ std::optional<int> ParseInt(std::string_view text) {
   return value;
 }
 
+// "YYYY:MM:DD" (EXIF's date separator) as ISO "YYYY-MM-DD", or nullopt when malformed.
+std::optional<std::string> ExifDateToIso(std::string_view text) {
+  text = Trim(text);
+  if (text.size() < 10 || text[4] != ':' || text[7] != ':') return std::nullopt;
+  std::string iso(text);
+  iso[4] = '-';
+  iso[7] = '-';
+  return iso;
+}
+
 Result<std::string> ReadWholeFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Fail(fmt::format("{}: cannot open for reading", path.string()));
@@ -212,6 +222,7 @@ class CsvRow {
 struct PoseColumns {
   std::size_t filename = 0, lat = 0, lon = 0, alt = 0, timestamp = 0, yaw = 0;
   std::optional<std::size_t> height_agl, pitch, roll, groundspeed, airspeed, width, height;
+  std::optional<std::size_t> camera_time;
 };
 
 Result<PoseColumns> FindPoseColumns(const std::string& path,
@@ -262,6 +273,7 @@ Result<PoseColumns> FindPoseColumns(const std::string& path,
   columns.roll = find_first("roll_deg", "flight_roll_deg");
   columns.groundspeed = find("groundspeed_mps");
   columns.airspeed = find("airspeed_mps");
+  columns.camera_time = find("camera_time_local");
   columns.width = find("w");
   columns.height = find("h");
   return columns;
@@ -351,6 +363,17 @@ Result<PosesTable> ReadPosesCsv(const fs::path& directory) {
                               first_clock->second ? "UTC" : "local time"));
     }
     frame.timestamp_s = timestamp->seconds;
+    if (col.camera_time && !row.Cell(*col.camera_time).empty()) {
+      const std::string& cell = row.Cell(*col.camera_time);
+      const auto iso = ExifDateToIso(cell);
+      const auto exposure =
+          iso ? ParseIso8601(*iso) : Result<Timestamp>(Fail("expected YYYY:MM:DD HH:MM:SS"));
+      if (!exposure) {
+        return Fail(fmt::format("{}: '{}': {}", row.WhereColumn(*col.camera_time), cell,
+                                exposure.error().message));
+      }
+      frame.exposure_time_s = exposure->seconds;
+    }
 
     const std::array<
         std::tuple<std::optional<std::size_t>, const NumberRule*, std::optional<double>*>, 6>
@@ -388,6 +411,7 @@ Result<PosesTable> ReadPosesCsv(const fs::path& directory) {
 struct ExifInfo {
   std::optional<GeoPoint> position;
   std::optional<Timestamp> time;
+  std::optional<double> exposure_s;  // DateTimeOriginal + SubSecTimeOriginal
   std::optional<double> focal_length_35mm;
   int width_px = 0;  // from the JPEG frame header, not the (often stale) EXIF PixelXDimension
   int height_px = 0;
@@ -478,18 +502,31 @@ Result<std::optional<GeoPoint>> ExifPosition(const Exiv2::ExifData& exif, const 
   return std::optional<GeoPoint>(GeoPoint{*lat, *lon, below ? -*alt : *alt});
 }
 
-// "YYYY:MM:DD" (EXIF's date separator) as ISO "YYYY-MM-DD", or nullopt when malformed.
-std::optional<std::string> ExifDateToIso(std::string_view text) {
-  text = Trim(text);
-  if (text.size() < 10 || text[4] != ':' || text[7] != ':') return std::nullopt;
-  std::string iso(text);
-  iso[4] = '-';
-  iso[7] = '-';
-  return iso;
+// The camera clock at the exposure: DateTimeOriginal (+ SubSecTimeOriginal), a zone-less local
+// time; nullopt when the image has none.
+Result<std::optional<Timestamp>> ExifExposureTime(const Exiv2::ExifData& exif,
+                                                  const std::string& file) {
+  const auto* original = FindTag(exif, "Exif.Photo.DateTimeOriginal");
+  if (original == nullptr) return std::optional<Timestamp>();
+  const auto iso = ExifDateToIso(original->toString());
+  auto time = iso ? ParseIso8601(*iso) : Result<Timestamp>(Fail("expected YYYY:MM:DD HH:MM:SS"));
+  if (!time) {
+    return Fail(fmt::format("{}: EXIF Exif.Photo.DateTimeOriginal '{}': {}", file,
+                            original->toString(), time.error().message));
+  }
+  if (const auto* subsec = FindTag(exif, "Exif.Photo.SubSecTimeOriginal")) {
+    const std::string digits(Trim(subsec->toString()));
+    if (!digits.empty() && digits.size() <= 9 &&
+        std::all_of(digits.begin(), digits.end(),
+                    [](unsigned char c) { return std::isdigit(c) != 0; })) {
+      time->seconds += std::stod(digits) / std::pow(10.0, static_cast<double>(digits.size()));
+    }
+  }
+  return std::optional<Timestamp>(*time);
 }
 
 // GPS time (UTC) when the image has it, since it does not depend on a camera clock set by hand;
-// else DateTimeOriginal (+ SubSecTimeOriginal), a zone-less local time.
+// else the exposure time (ExifExposureTime).
 Result<std::optional<Timestamp>> ExifTime(const Exiv2::ExifData& exif, const std::string& file) {
   const auto* gps_date = FindTag(exif, "Exif.GPSInfo.GPSDateStamp");
   const auto* gps_time = FindTag(exif, "Exif.GPSInfo.GPSTimeStamp");
@@ -515,23 +552,7 @@ Result<std::optional<Timestamp>> ExifTime(const Exiv2::ExifData& exif, const std
     }
     return std::optional<Timestamp>(Timestamp{midnight->seconds + seconds_of_day, true});
   }
-  const auto* original = FindTag(exif, "Exif.Photo.DateTimeOriginal");
-  if (original == nullptr) return std::optional<Timestamp>();
-  const auto iso = ExifDateToIso(original->toString());
-  auto time = iso ? ParseIso8601(*iso) : Result<Timestamp>(Fail("expected YYYY:MM:DD HH:MM:SS"));
-  if (!time) {
-    return Fail(fmt::format("{}: EXIF Exif.Photo.DateTimeOriginal '{}': {}", file,
-                            original->toString(), time.error().message));
-  }
-  if (const auto* subsec = FindTag(exif, "Exif.Photo.SubSecTimeOriginal")) {
-    const std::string digits(Trim(subsec->toString()));
-    if (!digits.empty() && digits.size() <= 9 &&
-        std::all_of(digits.begin(), digits.end(),
-                    [](unsigned char c) { return std::isdigit(c) != 0; })) {
-      time->seconds += std::stod(digits) / std::pow(10.0, static_cast<double>(digits.size()));
-    }
-  }
-  return std::optional<Timestamp>(*time);
+  return ExifExposureTime(exif, file);
 }
 
 Result<ExifInfo> ReadExif(const fs::path& path) {
@@ -550,6 +571,9 @@ Result<ExifInfo> ReadExif(const fs::path& path) {
     auto time = ExifTime(exif, file);
     if (!time) return tl::unexpected(time.error());
     info.time = *time;
+    auto exposure = ExifExposureTime(exif, file);
+    if (!exposure) return tl::unexpected(exposure.error());
+    if (*exposure) info.exposure_s = (*exposure)->seconds;
     if (const auto* f35 = FindTag(exif, "Exif.Photo.FocalLengthIn35mmFilm")) {
       const long value = f35->toLong(0);
       // 0 is EXIF's "unknown".
@@ -612,6 +636,7 @@ Result<PosesTable> ReadExifFlight(const fs::path& directory) {
     frame.filename = image.filename().string();
     frame.position = *info->position;
     frame.timestamp_s = info->time->seconds;
+    frame.exposure_time_s = info->exposure_s;
     frame.width_px = info->width_px;
     frame.height_px = info->height_px;
     table.frames.push_back(std::move(frame));
@@ -711,8 +736,8 @@ std::string FormatCameraYaml(const CameraIntrinsics& k) {
       k.width_px, k.height_px, k.fx_px, k.fy_px, k.cx_px, k.cy_px);
 }
 
-// The first frame's EXIF 35 mm-equivalent focal length, scaled to the stored width (36 mm is the
-// width of the 35 mm frame). nullopt when the image does not say.
+// The first frame's EXIF 35 mm-equivalent focal length at the stored size. nullopt when the image
+// does not say.
 Result<std::optional<CameraIntrinsics>> IntrinsicsFromExif(const fs::path& directory,
                                                            const RecordedFrame& first) {
   const auto info = ReadExif(directory / first.filename);
@@ -725,7 +750,7 @@ Result<std::optional<CameraIntrinsics>> IntrinsicsFromExif(const fs::path& direc
   CameraIntrinsics k;
   k.width_px = width;
   k.height_px = height;
-  k.fx_px = *info->focal_length_35mm / 36.0 * width;
+  k.fx_px = FocalLengthPxFrom35mmEquivalent(*info->focal_length_35mm, width, height);
   k.fy_px = k.fx_px;
   // Pixel centres are at integer coordinates, so the image centre is at (w-1)/2.
   k.cx_px = (width - 1) / 2.0;
@@ -787,7 +812,36 @@ Status ValidateFrameForWriting(const RecordedFrame& frame, const Image& image) {
   return Ok();
 }
 
+// Whether the exposure clock should time the frames (see RecordedFlight::timed_by_exposure), and
+// if so the median offset timestamp_s - exposure_time_s. Both clocks are read to whole seconds,
+// so two records of the same instants differ by one offset give or take 1 s; a wider spread says
+// the time stamps belong to something else (the GPS fixes).
+std::optional<double> ExposureClockOffset(const std::vector<RecordedFrame>& frames) {
+  std::vector<double> offsets;
+  for (const RecordedFrame& f : frames) {
+    if (!f.exposure_time_s) return std::nullopt;
+    offsets.push_back(f.timestamp_s - *f.exposure_time_s);
+  }
+  if (offsets.size() < 2) return std::nullopt;
+  std::sort(offsets.begin(), offsets.end());
+  constexpr double kClockResolutionS = 1.0;
+  if (offsets.back() - offsets.front() <= kClockResolutionS + 1e-6) return std::nullopt;
+  const std::size_t n = offsets.size();
+  return n % 2 == 1 ? offsets[n / 2] : 0.5 * (offsets[n / 2 - 1] + offsets[n / 2]);
+}
+
 }  // namespace
+
+double FocalLengthPxFrom35mmEquivalent(double focal_length_35mm, int width_px, int height_px) {
+  assert(focal_length_35mm > 0 && width_px > 0 && height_px > 0);
+  // The diagonal of the 36 x 24 mm frame.
+  const double kFullFrameDiagonalMm = std::hypot(36.0, 24.0);
+  const double longer = std::max(width_px, height_px);
+  const double shorter = std::min(width_px, height_px);
+  // Wider than 3:2 (with room for rounding of the stored size): a crop of a 4:3 frame.
+  const double quoted_shorter = longer / shorter > 1.55 ? 0.75 * longer : shorter;
+  return focal_length_35mm * std::hypot(longer, quoted_shorter) / kFullFrameDiagonalMm;
+}
 
 Result<RecordedFlight> ReadRecordedFlight(const std::string& directory) {
   const fs::path dir(directory);
@@ -807,9 +861,15 @@ Result<RecordedFlight> ReadRecordedFlight(const std::string& directory) {
   flight.pose_source = has_csv ? kPosesFile : "exif";
   flight.timestamps_utc = table->timestamps_utc;
   flight.frames = std::move(table->frames);
-  std::stable_sort(
-      flight.frames.begin(), flight.frames.end(),
-      [](const RecordedFrame& a, const RecordedFrame& b) { return a.timestamp_s < b.timestamp_s; });
+  if (const auto offset = ExposureClockOffset(flight.frames)) {
+    flight.timed_by_exposure = true;
+    flight.exposure_offset_s = *offset;
+  }
+  std::stable_sort(flight.frames.begin(), flight.frames.end(),
+                   [&](const RecordedFrame& a, const RecordedFrame& b) {
+                     return flight.timed_by_exposure ? *a.exposure_time_s < *b.exposure_time_s
+                                                     : a.timestamp_s < b.timestamp_s;
+                   });
 
   const fs::path camera_path = dir / kCameraFile;
   if (fs::exists(camera_path, ec)) {

@@ -59,6 +59,7 @@ SimulatedAerobot::SimulatedAerobot(VehicleProfile profile, const Scenario& scena
   const Eigen::Vector2d air = UnitVectorOfHeading(truth_.attitude.yaw_deg) * truth_.airspeed_mps;
   truth_.velocity_enu_mps << air + truth_.wind_enu_mps.head<2>(), 0.0;
   last_velocity_enu_mps_ = truth_.velocity_enu_mps;
+  sondes_remaining_ = profile_.sonde_count;
   truth_.height_agl_m = truth_.position_enu_m.z() - TerrainElevationBelow();
   truth_.power_w =
       profile_.FlightPowerW(truth_.airspeed_mps, frame_.ToGeo(truth_.position_enu_m).alt_m, 0);
@@ -255,6 +256,10 @@ void SimulatedAerobot::InjectGpsOutage(double duration_s) {
   gps_outage_until_s_ = std::max(gps_outage_until_s_, truth_.t + duration_s);
 }
 
+void SimulatedAerobot::InjectBatteryLoss(double fraction_of_capacity) {
+  truth_.battery_soc = Clamp(truth_.battery_soc - fraction_of_capacity, 0.0, 1.0);
+}
+
 void SimulatedAerobot::SampleSensors() {
   const SensorSpec& s = sensor_spec_;
   Rng& rng = sensor_rng_;
@@ -267,6 +272,7 @@ void SimulatedAerobot::SampleSensors() {
   tm.battery_soc = truth_.battery_soc;
   tm.energy_used_wh = truth_.energy_used_wh;
   tm.power_w = truth_.power_w;
+  tm.sondes_remaining = sondes_remaining_;
 
   const Eigen::Matrix3d r_enu_body = RotationEnuFromBody(truth_.attitude);
   ImuReading imu;
@@ -335,6 +341,42 @@ void SimulatedAerobot::SampleSensors() {
 }
 
 Telemetry SimulatedAerobot::GetTelemetry() const { return telemetry_; }
+
+Result<SondeDescent> SimulatedAerobot::ReleaseSonde() {
+  if (sondes_remaining_ <= 0) {
+    return Fail(fmt::format("sonde release: none left ({} carried by {})", profile_.sonde_count,
+                            profile_.name));
+  }
+  assert(profile_.sonde_descent_rate_mps > 0);  // a profile that carries sondes says how they fall
+  --sondes_remaining_;
+  telemetry_.sondes_remaining = sondes_remaining_;
+  SondeDescent d;
+  d.released_at_s = truth_.t;
+  d.release_position = frame_.ToGeo(truth_.position_enu_m);
+  // It drifts with the wind at each height it passes, so it lands downwind of the release point.
+  constexpr double kStepS = 5.0;
+  constexpr int kSampleEverySteps = 6;
+  Eigen::Vector3d p = truth_.position_enu_m;
+  double since_s = 0;
+  for (int step = 0;; ++step) {
+    const Eigen::Vector2d wind = wind_.Wind(p, truth_.t + since_s).head<2>();
+    if (step % kSampleEverySteps == 0) {
+      const double alt_m = frame_.ToGeo(p).alt_m;
+      d.profile.push_back({since_s, alt_m, wind, profile_.AirDensityKgpm3(alt_m)});
+    }
+    const double ground_z = terrain_->ElevationAt(p.x(), p.y());
+    const double fall_m = std::min(profile_.sonde_descent_rate_mps * kStepS, p.z() - ground_z);
+    if (fall_m <= 0) break;
+    const double dt = fall_m / profile_.sonde_descent_rate_mps;
+    p.head<2>() += wind * dt;
+    p.z() -= fall_m;
+    since_s += dt;
+  }
+  d.descent_s = since_s;
+  d.landing_position = frame_.ToGeo(p);
+  d.surface_elevation_m = d.landing_position.alt_m;
+  return d;
+}
 
 Result<CapturedImage> SimulatedAerobot::Capture(CameraId camera_id) {
   const CameraModel& cam = camera(camera_id);

@@ -36,6 +36,8 @@ struct VehicleProfile {
   double battery_capacity_wh = 0;
   double rtg_power_w = 0;  // radioisotope power (0 for the field aerobot); surplus charges
   double laser_altimeter_max_range_m = 0;
+  int sonde_count = 0;                // carried at launch
+  double sonde_descent_rate_mps = 0;  // under its parachute
 
   static VehicleProfile JplFieldAerobot();
   static VehicleProfile TitanAerobot();

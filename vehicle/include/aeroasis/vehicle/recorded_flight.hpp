@@ -3,8 +3,8 @@
 // ones (`aeroasis sim`): images plus poses.csv whose first columns are
 //   filename,lat,lon,alt,timestamp,yaw
 // followed by optional columns (height_agl_m or rel_alt_m, pitch_deg/roll_deg or
-// flight_pitch_deg/flight_roll_deg, groundspeed_mps, airspeed_mps, ...). A simulated flight adds
-// camera.yaml (intrinsics) and truth.csv (true state and wind per frame).
+// flight_pitch_deg/flight_roll_deg, groundspeed_mps, airspeed_mps, camera_time_local, ...). A
+// simulated flight adds camera.yaml (intrinsics) and truth.csv (true state and wind per frame).
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -21,6 +21,10 @@ struct RecordedFrame {
   std::string filename;
   GeoPoint position;       // GPS lat/lon/alt as recorded
   double timestamp_s = 0;  // seconds since the epoch of the recording's clock
+  // The camera's own clock at the exposure (EXIF DateTimeOriginal + SubSecTimeOriginal, or the
+  // poses.csv column camera_time_local in EXIF's "YYYY:MM:DD HH:MM:SS"): a zone-less clock with an
+  // unknown offset from timestamp_s. nullopt when not recorded.
+  std::optional<double> exposure_time_s;
   std::optional<double> yaw_deg;
   std::optional<double> height_agl_m;  // altimeter: height above ground (or above take-off)
   std::optional<double> pitch_deg;
@@ -33,12 +37,27 @@ struct RecordedFrame {
 
 struct RecordedFlight {
   std::string directory;
-  std::vector<RecordedFrame> frames;  // sorted by timestamp
+  std::vector<RecordedFrame> frames;  // in time order (see timed_by_exposure); ties in file order
   bool timestamps_utc = false;
+  // Whether the frames are timed by their exposure clock instead of timestamp_s. That is so when
+  // every frame has an exposure time and timestamp_s is not the exposures' time: the two clocks'
+  // differences spread over more than their whole-second resolution (Caliterra's time stamps are
+  // the GPS fixes', which lag the exposures by 0-3 s and repeat one). Then exposure_offset_s, the
+  // median of timestamp_s - exposure_time_s, maps an exposure onto the clock of the positions.
+  bool timed_by_exposure = false;
+  double exposure_offset_s = 0;
   std::optional<CameraIntrinsics>
-      intrinsics;           // camera.yaml, else EXIF 35 mm-equivalent focal length
+      intrinsics;           // camera.yaml, else EXIF 35 mm-equivalent focal length (see below)
   std::string pose_source;  // "poses.csv" or "exif"
 };
+
+// The focal length in pixels of a W x H image from the EXIF 35 mm-equivalent focal length. CIPA
+// defines the equivalent on the diagonal (a 36 x 24 mm frame's, 43.27 mm), so fx = f35 * D / 43.27
+// with D the diagonal in pixels of the frame the camera quoted it for: the image itself for
+// aspect ratios up to 3:2 (4:3: fx = f35 * W / 34.6; 3:2: f35 * W / 36); for wider ones (16:9)
+// the full-width 4:3 frame the image is cut from, as compact and drone cameras do (DJI's FC300S
+// quotes 20 mm in both modes).
+double FocalLengthPxFrom35mmEquivalent(double focal_length_35mm, int width_px, int height_px);
 
 // Reads a flight folder: poses.csv when present, else the EXIF GPS block of each JPEG. Errors name
 // the file, the row/field and what was expected (missing column, NaN, unparsable time, no images).

@@ -60,6 +60,9 @@ class SimulatedAerobot final : public Vehicle {
   CommandAck ChangeAltitude(const AltitudeCommand& command) override;
   CommandAck Hold() override;
   Result<CapturedImage> Capture(CameraId camera) override;
+  // The sonde falls through the simulated wind at the profile's descent rate until it meets the
+  // terrain; its whole descent is computed at release.
+  Result<SondeDescent> ReleaseSonde() override;
   Telemetry GetTelemetry() const override;
   void AdvanceTo(MissionTime t) override;
   const LocalFrame& frame() const override { return frame_; }
@@ -72,6 +75,9 @@ class SimulatedAerobot final : public Vehicle {
   const CameraModel& camera(CameraId id) const;
   // Forces a GPS outage of this length starting now (fault injection for tests and scenarios).
   void InjectGpsOutage(double duration_s);
+  // Loses this fraction of the battery's capacity now (a failed cell): the next telemetry reads
+  // lower than any plan predicted.
+  void InjectBatteryLoss(double fraction_of_capacity);
 
  private:
   void Step(double dt_s);
@@ -108,6 +114,7 @@ class SimulatedAerobot final : public Vehicle {
   Eigen::Vector3d last_velocity_enu_mps_ = Eigen::Vector3d::Zero();
   double last_sensor_t_ = 0;
   Telemetry telemetry_;
+  int sondes_remaining_ = 0;
 };
 
 }  // namespace aeroasis

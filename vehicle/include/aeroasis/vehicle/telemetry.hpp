@@ -54,6 +54,7 @@ struct Telemetry {
   double battery_soc = 1.0;   // state of charge, 0..1
   double energy_used_wh = 0;  // drawn from all sources since mission start
   double power_w = 0;         // current electrical load
+  int sondes_remaining = 0;
 };
 
 }  // namespace aeroasis

@@ -2,7 +2,9 @@
 // The supervisory control interface of the aerobot: what the executive can ask of the vehicle and
 // what it gets back. Implemented by SimulatedAerobot (flight dynamics, wind, sensors, cameras) and
 // by ReplayVehicle (a recorded flight), so the same onboard stack runs on both.
+#include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/geodesy.hpp"
@@ -27,6 +29,25 @@ struct AltitudeCommand {
   double climb_rate_mps = 0;  // 0: the vehicle's default climb rate
 };
 
+// One reading of a sonde on its way down.
+struct SondeSample {
+  double since_release_s = 0;
+  double alt_m = 0;
+  Eigen::Vector2d wind_en_mps = Eigen::Vector2d::Zero();  // from its drift
+  double air_density_kgpm3 = 0;
+};
+
+// A sonde's descent from the gondola to the surface, as it radios it up: where it landed, and a
+// profile of the atmosphere below the aerobot -- the in-situ data no camera gives.
+struct SondeDescent {
+  MissionTime released_at_s = 0;
+  GeoPoint release_position;
+  GeoPoint landing_position;
+  double descent_s = 0;
+  double surface_elevation_m = 0;  // of the landing site, as the sonde's last altitude
+  std::vector<SondeSample> profile;
+};
+
 struct CommandAck {
   bool accepted = false;
   std::string reason;  // why a command was rejected; empty when accepted
@@ -42,6 +63,8 @@ class Vehicle {
   // Keeps the current heading, airspeed and altitude, dropping any navigation target.
   virtual CommandAck Hold() = 0;
   virtual Result<CapturedImage> Capture(CameraId camera) = 0;
+  // Drops one sonde where the vehicle is now. Errors: none left, or a vehicle that carries none.
+  virtual Result<SondeDescent> ReleaseSonde() = 0;
   virtual Telemetry GetTelemetry() const = 0;
 
   // Brings the vehicle up to mission time t: a simulation integrates its dynamics, a replay
