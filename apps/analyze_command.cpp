@@ -82,7 +82,8 @@ int RunAnalyze(const AnalyzeArgs& args) {
   }
   spdlog::info("{}: {} signatures; {} images in {}", args.signatures_path, set->signatures.size(),
                files.size(), args.images_dir);
-  Prioritizer prioritizer(analyzer->signatures());
+  // Loose images carry no location, so redundancy is by signature alone; the body is moot.
+  Prioritizer prioritizer(analyzer->signatures(), Ellipsoid::Wgs84());
 
   std::string csv = "filename,best_signature,match_score,novelty_score,bad_data,priority\n";
   std::vector<std::string> truth, predicted;

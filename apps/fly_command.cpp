@@ -20,6 +20,8 @@ struct FlyArgs {
   double duration_s = 0;  // 0: the scenario's
   double gps_outage_at_s = 0;
   double gps_outage_s = 0;
+  double battery_loss_at_s = 0;
+  double battery_loss_fraction = 0;
 };
 
 nlohmann::json SummaryJson(const MissionResult& r) {
@@ -46,6 +48,8 @@ nlohmann::json SummaryJson(const MissionResult& r) {
           {"goals_achieved", r.goals_achieved},
           {"science_value", r.science_value},
           {"energy_used_wh", r.energy_used_wh},
+          {"min_battery_soc", r.min_battery_soc},
+          {"energy_reserve_fraction", r.energy_reserve_fraction},
           {"distance_m", r.distance_m},
           {"downlinked_bytes", r.downlinked_bytes}};
 }
@@ -63,6 +67,8 @@ int RunFly(const FlyArgs& args) {
   options.realtime = args.realtime;
   options.gps_outage_at_s = args.gps_outage_at_s;
   options.gps_outage_s = args.gps_outage_s;
+  options.battery_loss_at_s = args.battery_loss_at_s;
+  options.battery_loss_fraction = args.battery_loss_fraction;
   spdlog::info("fly {} ({}), seed {}, {:.0f} s of mission, output {}", scenario->name,
                scenario->source, scenario->seed, scenario->duration_s, options.out_dir);
   auto result = RunMission(*scenario, options);
@@ -108,6 +114,12 @@ void RegisterFlyCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--gps-outage", args->gps_outage_s, "fault injection: outage length (s)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--battery-loss-at", args->battery_loss_at_s,
+                  "fault injection: lose battery capacity at this mission time (s)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--battery-loss", args->battery_loss_fraction,
+                  "fault injection: the fraction of the battery's capacity lost (0..1)")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->callback([args] { SetExitCode(RunFly(*args)); });
 }
 

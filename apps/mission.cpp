@@ -47,7 +47,8 @@ constexpr double kOnboardGoalStorageBytes = 3e6;
 // A low-altitude survey holds over the site this long.
 constexpr double kSurveyDurationS = 60;
 
-ObservationGoal GoalForSite(const ObservationRequest& r, int serial) {
+// `carries_sondes` false: a sonde-drop site is imaged from close up instead.
+ObservationGoal GoalForSite(const ObservationRequest& r, int serial, bool carries_sondes) {
   ObservationGoal g;
   g.id = fmt::format("onboard-{}-{}", r.signature, serial);
   g.origin = GoalOrigin::kOnboard;
@@ -60,7 +61,7 @@ ObservationGoal GoalForSite(const ObservationRequest& r, int serial) {
       g.duration_s = kSurveyDurationS;
       break;
     case SiteRequestKind::kSondeDrop:
-      g.kind = ObservationKind::kSondeDrop;
+      g.kind = carries_sondes ? ObservationKind::kSondeDrop : ObservationKind::kImage;
       break;
   }
   g.priority = std::max(1e-3, kOnboardPriorityPerValue * r.value);
@@ -202,6 +203,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   planner_options.energy_reserve_fraction = spec.energy_reserve_fraction;
   planner_options.airspeed_mps = spec.airspeed_mps;
   planner_options.storage_capacity_bytes = spec.storage_capacity_bytes;
+  planner_options.survey_descent_m = spec.survey_descent_m;
   for (const DownlinkOpportunity& pass : spec.downlink) {
     planner_options.downlink_windows.push_back({pass.start_s, pass.end_s, pass.rate_bytes_per_s});
   }
@@ -236,23 +238,60 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   // --- The executive ---------------------------------------------------------------------------
   std::map<std::string, GoalOutcome> outcomes;
   std::map<std::string, double> first_eta;  // the first predicted arrival of each observation
-  Executive executive({}, [&](const CommittedActivity& a, const CapturedImage& image) {
-    const double miss = (vehicle.truth().position_enu_m - frame.ToEnu(a.target)).head<2>().norm();
+  const auto true_miss_m = [&](const CommittedActivity& a) {
+    return (vehicle.truth().position_enu_m - frame.ToEnu(a.target)).head<2>().norm();
+  };
+  const auto on_sonde = [&](const CommittedActivity& a, const SondeDescent& sonde) {
     GoalOutcome& o = outcomes[a.observation_id];
-    o.captured_at_s = image.metadata.t;
-    o.miss_distance_m = miss;
-    nlohmann::json fields = {
-        {"id", a.observation_id}, {"miss_distance_m", miss}, {"tolerance_m", a.tolerance_m}};
-    // Against the first prediction the plan made for it: the wind's surprise.
-    if (auto eta = first_eta.find(a.observation_id); eta != first_eta.end()) {
-      fields["first_eta"] = eta->second;
-      fields["arrival"] = image.metadata.t < eta->second - kArrivalSurpriseS   ? "early"
-                          : image.metadata.t > eta->second + kArrivalSurpriseS ? "late"
-                                                                               : "on_time";
+    o.captured_at_s = sonde.released_at_s;
+    o.miss_distance_m = true_miss_m(a);
+    nlohmann::json fields = {{"id", a.observation_id},
+                             {"miss_distance_m", *o.miss_distance_m},
+                             {"tolerance_m", a.tolerance_m},
+                             {"landing_lat_deg", sonde.landing_position.lat_deg},
+                             {"landing_lon_deg", sonde.landing_position.lon_deg},
+                             {"descent_s", sonde.descent_s},
+                             {"surface_elevation_m", sonde.surface_elevation_m}};
+    if (science) {
+      auto stored = science->StoreSonde(a.observation_id, sonde,
+                                        std::min(1.0, o.priority / kOnboardPriorityPerValue));
+      if (stored) {
+        fields["product"] = *stored;
+      } else {
+        events.Write(sonde.released_at_s, "fault",
+                     {{"what", "sonde product"}, {"reason", stored.error().message}});
+      }
     }
-    events.Write(image.metadata.t, "capture", fields);
-    if (science) goal_images.push_back(image);
-  });
+    events.Write(sonde.released_at_s, "sonde", fields);
+  };
+  Executive executive(
+      {},
+      [&](const CommittedActivity& a, const CapturedImage& image) {
+        const double miss = true_miss_m(a);
+        GoalOutcome& o = outcomes[a.observation_id];
+        if (o.captured_at_s) {  // a survey's later images
+          events.Write(image.metadata.t, "survey_image",
+                       {{"id", a.observation_id},
+                        {"miss_distance_m", miss},
+                        {"alt_m", frame.ToGeo(vehicle.truth().position_enu_m).alt_m}});
+          if (science) goal_images.push_back(image);
+          return;
+        }
+        o.captured_at_s = image.metadata.t;
+        o.miss_distance_m = miss;
+        nlohmann::json fields = {
+            {"id", a.observation_id}, {"miss_distance_m", miss}, {"tolerance_m", a.tolerance_m}};
+        // Against the first prediction the plan made for it: the wind's surprise.
+        if (auto eta = first_eta.find(a.observation_id); eta != first_eta.end()) {
+          fields["first_eta"] = eta->second;
+          fields["arrival"] = image.metadata.t < eta->second - kArrivalSurpriseS   ? "early"
+                              : image.metadata.t > eta->second + kArrivalSurpriseS ? "late"
+                                                                                   : "on_time";
+        }
+        events.Write(image.metadata.t, "capture", fields);
+        if (science) goal_images.push_back(image);
+      },
+      on_sonde);
 
   auto add_goal = [&](ObservationGoal g, MissionTime t) {
     g.received_at_s = t;
@@ -304,6 +343,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   bool replan_now = true;
   bool depleted_reported = false;
   bool outage_injected = false;
+  bool battery_loss_injected = false;
+  double min_battery_soc = 1;
   long next_progress = 0;
   MissionReportData report;
   report.scenario = scenario.name;
@@ -330,7 +371,17 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       outage_injected = true;
       events.Write(t, "fault", {{"what", "gps outage"}, {"duration_s", options.gps_outage_s}});
     }
+    if (options.battery_loss_fraction > 0 && !battery_loss_injected &&
+        t >= options.battery_loss_at_s) {
+      vehicle.InjectBatteryLoss(options.battery_loss_fraction);
+      battery_loss_injected = true;
+      events.Write(t, "fault",
+                   {{"what", "battery loss"},
+                    {"fraction_of_capacity", options.battery_loss_fraction},
+                    {"battery_soc", vehicle.truth().battery_soc}});
+    }
     const Telemetry tm = vehicle.GetTelemetry();
+    min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
 
     // Navigation: a camera frame when one is due (it carries the sensor updates of its tick),
     // the sensors alone otherwise.
@@ -383,7 +434,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                                {"bad_data", analysed->bad_data},
                                {"novelty", analysed->novelty},
                                {"value", analysed->value},
-                               {"products", analysed->products_stored}};
+                               {"products", analysed->products_stored},
+                               {"located_regions", analysed->located_regions}};
       if (!analysed->best_signature.empty()) {
         fields["signature"] = analysed->best_signature;
         fields["match_score"] = analysed->match_score;
@@ -391,7 +443,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       events.Write(t, "science_frame", fields);
       for (const ObservationRequest& r : analysed->new_requests) {
         if (onboard_serial >= spec.max_onboard_requests) break;
-        ObservationGoal g = GoalForSite(r, ++onboard_serial);
+        ObservationGoal g = GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0);
         events.Write(t, "opportunistic_request",
                      {{"id", g.id},
                       {"signature", r.signature},
@@ -546,6 +598,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   result.policy = PlanningPolicyName(options.policy);
   result.mission_s = scenario.duration_s;
   result.energy_used_wh = vehicle.truth().energy_used_wh;
+  result.min_battery_soc = min_battery_soc;
+  result.energy_reserve_fraction = spec.energy_reserve_fraction;
   result.distance_m = vehicle.truth().distance_flown_m;
   result.downlinked_bytes = downlinked_bytes;
   for (auto& [id, o] : outcomes) {

@@ -33,6 +33,9 @@ struct MissionOptions {
   // Fault injection: a GPS outage of gps_outage_s starting at gps_outage_at_s (0: none).
   double gps_outage_at_s = 0;
   double gps_outage_s = 0;
+  // Fault injection: the battery loses battery_loss_fraction of its capacity at battery_loss_at_s.
+  double battery_loss_at_s = 0;
+  double battery_loss_fraction = 0;
 };
 
 struct GoalOutcome {
@@ -55,6 +58,8 @@ struct MissionResult {
   double science_value = 0;  // sum of the priorities of the goals achieved
   int goals_achieved = 0;
   double energy_used_wh = 0;
+  double min_battery_soc = 1;  // the lowest true state of charge of the flight
+  double energy_reserve_fraction = 0;
   double distance_m = 0;
   double downlinked_bytes = 0;
   std::vector<GoalOutcome> goals;

@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
 #include "aeroasis/analysis/signature_library.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
@@ -10,6 +14,9 @@ namespace {
 
 // Two requests for one signature closer than this are one site.
 constexpr double kSameSiteM = 600;
+// A site of a unit already requested is worth this much less per earlier request: the plan's
+// time goes to kinds of ground not yet visited (the third crater teaches less than the first lake).
+constexpr double kRepeatedUnitFactor = 0.6;
 constexpr int kJpegQuality = 90;
 
 }  // namespace
@@ -24,7 +31,7 @@ Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(const std::string
   auto analyzer = ImageAnalyzer::Create(*s->signatures_);
   if (!analyzer) return tl::unexpected(analyzer.error());
   s->analyzer_.emplace(std::move(*analyzer));
-  s->prioritizer_.emplace(*s->signatures_);
+  s->prioritizer_.emplace(*s->signatures_, frame.body());
   s->summary_.emplace(*s->signatures_);
   s->frame_ = frame;
   if (!store_dir.empty()) {
@@ -64,9 +71,17 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
 
   // Site selection over everything located so far: a unit seen in several frames is one site,
   // and its evidence grows with each view.
-  for (const GroundMatch& m : GroundMatches(*scene)) matches_.push_back(m);
-  for (ObservationRequest& r : SelectSites(matches_, *signatures_, OnboardSiteSelectionOptions())) {
+  for (const GroundMatch& m : GroundMatches(*scene)) {
+    ++out.located_regions[signatures_->signatures[static_cast<std::size_t>(m.signature)].name];
+    matches_.push_back(m);
+  }
+  const SiteSelectionOptions options = OnboardSiteSelectionOptions();
+  for (ObservationRequest& r : SelectSites(matches_, *signatures_, frame_.body(), options)) {
     if (AlreadyRequested(r)) continue;
+    const auto earlier = std::count_if(requested_.begin(), requested_.end(),
+                                       [&](const auto& q) { return q.signature == r.signature; });
+    r.value *= std::pow(kRepeatedUnitFactor, static_cast<double>(earlier));
+    if (r.value < options.min_value) continue;
     requested_.push_back(r);
     out.new_requests.push_back(std::move(r));
   }
@@ -102,6 +117,42 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
     ++out.products_stored;
   }
   return out;
+}
+
+Result<std::string> OnboardScience::StoreSonde(const std::string& observation_id,
+                                               const SondeDescent& sonde, double site_value) {
+  DataProduct p;
+  p.id = fmt::format("sonde-{:02d}", ++sondes_);
+  p.kind = ProductKind::kSondeProfile;
+  p.value = kSummaryValueBase + std::clamp(site_value, 0.0, 1.0);
+  p.created_s = sonde.released_at_s;
+  p.location = sonde.landing_position;
+  p.provenance =
+      fmt::format("sonde released for {} at t={:.1f} s", observation_id, sonde.released_at_s);
+  nlohmann::json profile = nlohmann::json::array();
+  for (const SondeSample& s : sonde.profile) {
+    profile.push_back({{"since_release_s", s.since_release_s},
+                       {"alt_m", s.alt_m},
+                       {"wind_en_mps", {s.wind_en_mps.x(), s.wind_en_mps.y()}},
+                       {"air_density_kgpm3", s.air_density_kgpm3}});
+  }
+  const nlohmann::json j = {{"observation", observation_id},
+                            {"released_at_s", sonde.released_at_s},
+                            {"release",
+                             {{"lat_deg", sonde.release_position.lat_deg},
+                              {"lon_deg", sonde.release_position.lon_deg},
+                              {"alt_m", sonde.release_position.alt_m}}},
+                            {"landing",
+                             {{"lat_deg", sonde.landing_position.lat_deg},
+                              {"lon_deg", sonde.landing_position.lon_deg},
+                              {"alt_m", sonde.landing_position.alt_m}}},
+                            {"descent_s", sonde.descent_s},
+                            {"profile", profile}};
+  if (!store_) return p.id;
+  if (auto s = store_->Put(p, j.dump()); !s) {
+    return tl::unexpected(s.error());
+  }
+  return p.id;
 }
 
 Result<std::optional<DownlinkPass>> OnboardScience::Downlink(MissionTime t,

@@ -4,6 +4,7 @@
 // data products (full image, reduced image, thumbnail) in the persistent store; the located
 // matches accumulate, and site selection turns their clusters into opportunistic observation
 // requests. Downlink passes drain the store's queue by value, summaries first.
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -17,6 +18,7 @@
 #include "aeroasis/data/downlink.hpp"
 #include "aeroasis/data/product_store.hpp"
 #include "aeroasis/vehicle/image.hpp"
+#include "aeroasis/vehicle/vehicle.hpp"
 
 namespace aeroasis::apps {
 
@@ -28,6 +30,8 @@ struct ScienceFrameResult {
   double novelty = 0;
   double value = 0;
   int products_stored = 0;
+  // Located regions per best signature (science signatures, not bad data): what the frame saw.
+  std::map<std::string, int> located_regions;
   std::vector<ObservationRequest> new_requests;  // sites not requested before
 };
 
@@ -42,6 +46,11 @@ class OnboardScience {
   // Analyses one science frame taken at mission time t. Errors: the store refused a product (the
   // frame's analysis still counts for site selection).
   Result<ScienceFrameResult> ProcessFrame(const CapturedImage& image, MissionTime t);
+
+  // Stores a sonde's descent as a product in the summary band: a few kilobytes of in-situ data
+  // that no image gives, worth sending early. Returns its product id.
+  Result<std::string> StoreSonde(const std::string& observation_id, const SondeDescent& sonde,
+                                 double site_value);
 
   // A downlink pass with `budget_bytes`: stores the current summary, plans the pass, and -- the
   // simulated ground receiving everything -- acknowledges it. Nullopt without a store.
@@ -64,6 +73,7 @@ class OnboardScience {
   std::vector<ObservationRequest> requested_;
   int frames_ = 0;
   int summaries_ = 0;
+  int sondes_ = 0;
 };
 
 }  // namespace aeroasis::apps

@@ -574,7 +574,8 @@ void Transect(const Scenario& s, const Terrain& terrain, const ViewGeometry& g,
         views);
     for (const auto& [name, f] : found) fmt::print(" {} {} ({})", name, f.first, f.second);
     fmt::print("\n  SelectSites requests (the onboard options), highest value first:\n");
-    for (const ObservationRequest& r : SelectSites(matches, set, opt.sites)) {
+    for (const ObservationRequest& r :
+         SelectSites(matches, set, terrain.frame().body(), opt.sites)) {
       const Eigen::Vector3d p = terrain.frame().ToEnu(r.location);
       double along_m = 0;
       const double off_m = DistanceToSegment(p.head<2>(), a, b, &along_m);

@@ -51,8 +51,9 @@ Image Downscale(const Image& image, int max_side_px) {
   return out;
 }
 
-Prioritizer::Prioritizer(const SignatureSet& signatures, const PrioritizationOptions& options)
-    : signatures_(signatures), options_(options) {}
+Prioritizer::Prioritizer(const SignatureSet& signatures, const Ellipsoid& body,
+                         const PrioritizationOptions& options)
+    : signatures_(signatures), body_(body), options_(options) {}
 
 bool Prioritizer::Counts(const ImageAnalysis& a) const {
   return !a.bad_data && a.best_science >= 0 && a.best_science_score >= options_.min_match_score;
@@ -65,7 +66,7 @@ int Prioritizer::RedundantCount(const ImageAnalysis& analysis,
   for (const auto& [id, q] : queued_) {
     if (q.signature != analysis.best_science) continue;
     if (location && q.location &&
-        SurfaceDistanceM(*location, *q.location) > options_.redundancy_radius_m) {
+        SurfaceDistanceM(*location, *q.location, body_) > options_.redundancy_radius_m) {
       continue;
     }
     ++n;

@@ -58,8 +58,17 @@ std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene) {
   return out;
 }
 
+namespace {
+
+// The radius of a disc of the region's ground area (0 when unknown).
+double EquivalentRadiusM(double area_m2) {
+  return area_m2 > 0 ? std::sqrt(area_m2 / 3.14159265358979323846) : 0.0;
+}
+
+}  // namespace
+
 std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
-                                            const SignatureSet& signatures,
+                                            const SignatureSet& signatures, const Ellipsoid& body,
                                             const SiteSelectionOptions& options) {
   std::vector<ObservationRequest> requests;
   // Candidates: strong enough matches of science (not artefact) signatures.
@@ -88,7 +97,11 @@ std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matc
       const GroundMatch& ma = matches[cand[a]];
       const GroundMatch& mb = matches[cand[b]];
       if (ma.signature != mb.signature) continue;
-      if (SurfaceDistanceM(ma.location, mb.location) <= options.cluster_radius_m) {
+      // Regions are linked when their gap is within the radius: from high up one region spans
+      // more ground than the radius, and the regions of one lake must still make one site.
+      const double gap_m = SurfaceDistanceM(ma.location, mb.location, body) -
+                           EquivalentRadiusM(ma.area_m2) - EquivalentRadiusM(mb.area_m2);
+      if (gap_m <= options.cluster_radius_m) {
         parent[find(a)] = find(b);
       }
     }
@@ -100,7 +113,7 @@ std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matc
     const GroundMatch& first = matches[members.front()];
     const Signature& s = signatures.signatures[static_cast<std::size_t>(first.signature)];
     // Centroid in a local frame at the first member (weights: area, or 1 when unknown).
-    const LocalFrame frame(first.location);
+    const LocalFrame frame(first.location, body);
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double wsum = 0, miss = 1, area = 0;
     for (const std::size_t i : members) {
@@ -118,7 +131,7 @@ std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matc
     r.support = static_cast<int>(members.size());
     r.area_m2 = area;
     for (const std::size_t i : members) {
-      r.extent_m = std::max(r.extent_m, SurfaceDistanceM(r.location, matches[i].location));
+      r.extent_m = std::max(r.extent_m, SurfaceDistanceM(r.location, matches[i].location, body));
     }
     if (r.extent_m > options.survey_min_extent_m) {
       r.kind = SiteRequestKind::kLowAltitudeSurvey;

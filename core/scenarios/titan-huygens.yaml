@@ -54,6 +54,8 @@ mission:
   return_home: false
   energy_reserve_fraction: 0.2
   planner_interval_s: 60
+  max_onboard_requests: 8
+  survey_descent_m: 1000   # surveys fly at 5 km: 17 minutes down and 17 up at 1 m/s
   science_interval_s: 300
   signatures: titan-units
   downlink:

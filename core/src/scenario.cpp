@@ -127,6 +127,7 @@ MissionSpec ReadMission(const ConfigNode& root, const Scenario& s) {
   m.science_start_s = n->Number("science_start_s", 0, 1e7, 0.0);
   m.max_onboard_requests =
       static_cast<int>(n->Integer("max_onboard_requests", 0, 1000, m.max_onboard_requests));
+  m.survey_descent_m = n->Number("survey_descent_m", 0, 1e5, m.survey_descent_m);
   m.signatures = n->String("signatures", "");
   for (const ConfigNode& u : n->List("uplinks", false)) {
     m.uplink_at_s.emplace_back(u.String("goal"), u.Number("at_s", 0, s.duration_s));

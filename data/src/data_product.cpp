@@ -7,7 +7,7 @@
 namespace aeroasis {
 namespace {
 
-constexpr std::array<std::pair<ProductKind, const char*>, 7> kKindNames = {{
+constexpr std::array<std::pair<ProductKind, const char*>, 8> kKindNames = {{
     {ProductKind::kImage, "image"},
     {ProductKind::kReducedImage, "reduced_image"},
     {ProductKind::kThumbnail, "thumbnail"},
@@ -15,6 +15,7 @@ constexpr std::array<std::pair<ProductKind, const char*>, 7> kKindNames = {{
     {ProductKind::kMosaic, "mosaic"},
     {ProductKind::kTerrain, "terrain"},
     {ProductKind::kTelemetry, "telemetry"},
+    {ProductKind::kSondeProfile, "sonde_profile"},
 }};
 
 }  // namespace

@@ -31,8 +31,8 @@ Status ExecutiveOptions::Validate() const {
   return Ok();
 }
 
-Executive::Executive(ExecutiveOptions options, CaptureSink on_capture)
-    : options_(options), on_capture_(std::move(on_capture)) {
+Executive::Executive(ExecutiveOptions options, CaptureSink on_capture, SondeSink on_sonde)
+    : options_(options), on_capture_(std::move(on_capture)), on_sonde_(std::move(on_sonde)) {
   assert(options_.Validate());
 }
 
@@ -90,6 +90,8 @@ void Executive::Start(MissionTime now, Vehicle& vehicle) {
   switch (a.kind) {
     case ActivityKind::kTraverse:
     case ActivityKind::kImage:
+    case ActivityKind::kSurvey:
+    case ActivityKind::kSondeRelease:
       ack = vehicle.GoTo({a.target, a.airspeed_mps});
       break;
     case ActivityKind::kStationKeep:
@@ -123,48 +125,52 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
         return;
       }
       break;
-    case ActivityKind::kImage: {
-      // The closest approach is predicted from the estimated ground velocity rather than by
-      // watching the distance shrink: position noise at 10 Hz is larger than the progress made
-      // in one tick when flying slowly into the wind.
-      const Eigen::Vector2d r =
-          (vehicle.frame().ToEnu(nav.position) - vehicle.frame().ToEnu(a.target)).head<2>();
-      const Eigen::Vector2d v = nav.velocity_enu_mps.head<2>();
-      const double tick_s = 1.0 / options_.tick_rate_hz;
-      const double time_to_closest_s = v.squaredNorm() > 1e-6 ? -r.dot(v) / v.squaredNorm() : 0.0;
-      const bool inside = d <= a.tolerance_m;
-      const bool at_closest = time_to_closest_s <= 0.5 * tick_s;
-      // A grazing pass leaves the circle before its closest approach is reached: take the image
-      // on the last tick inside.
-      const bool leaving = (r + v * tick_s).norm() > a.tolerance_m;
+    case ActivityKind::kImage:
+    case ActivityKind::kSondeRelease: {
       if (now < a.window_open_s) {
         // Early for the window: hold station over the target instead of overflying it.
-        if (inside && !run.holding_for_window) {
+        if (d <= a.tolerance_m && !run.holding_for_window) {
           vehicle.StationKeep({a.target, options_.fire_fraction * a.tolerance_m});
           run.holding_for_window = true;
         }
         break;
       }
-      const bool fire =
-          inside && (d <= options_.fire_fraction * a.tolerance_m || at_closest || leaving);
-      if (fire) {
-        auto image = vehicle.Capture(a.camera);
-        if (!image) {
+      if (!AtFiringPoint(a, vehicle.frame(), nav, d)) break;
+      if (a.kind == ActivityKind::kSondeRelease) {
+        auto sonde = vehicle.ReleaseSonde();
+        if (!sonde) {
           Finish(now, ActivityState::kFailed,
-                 fmt::format("capture failed: {}", image.error().message), d);
+                 fmt::format("sonde release failed: {}", sonde.error().message), d);
           return;
         }
-        if (on_capture_) on_capture_(a, *image);
-        Finish(now, ActivityState::kCompleted, "captured within tolerance", d);
+        if (on_sonde_) on_sonde_(a, *sonde);
+        Finish(now, ActivityState::kCompleted, "sonde released within tolerance", d);
         return;
       }
-      break;
+      auto image = vehicle.Capture(a.camera);
+      if (!image) {
+        Finish(now, ActivityState::kFailed,
+               fmt::format("capture failed: {}", image.error().message), d);
+        return;
+      }
+      if (on_capture_) on_capture_(a, *image);
+      Finish(now, ActivityState::kCompleted, "captured within tolerance", d);
+      return;
     }
     case ActivityKind::kStationKeep:
-      if (now - std::max(run.started_at, a.window_open_s) >= a.duration_s) {
+      // The hold counts from when the vehicle is on station (and the window is open), not from
+      // the command: a station far away is flown to first.
+      if (!run.on_station_since && d <= a.radius_m && now >= a.window_open_s) {
+        run.on_station_since = now;
+      }
+      if (run.on_station_since && now - *run.on_station_since >= a.duration_s) {
         Finish(now, ActivityState::kCompleted, "held station", d);
         return;
       }
+      break;
+    case ActivityKind::kSurvey:
+      ProgressSurvey(now, vehicle, nav, d);
+      if (!running_ || running_->activity.id != a.id) return;
       break;
     case ActivityKind::kAltitudeChange:
       if (std::abs(nav.position.alt_m - a.target.alt_m) <= kAltitudeToleranceM) {
@@ -176,6 +182,90 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
   if (now > a.deadline_s) {
     Finish(now, ActivityState::kFailed,
            fmt::format("deadline t={:.1f} s passed, {:.0f} m from the target", a.deadline_s, d), d);
+  }
+}
+
+bool Executive::AtFiringPoint(const CommittedActivity& a, const LocalFrame& frame,
+                              const NavigationEstimate& nav, double distance_m) const {
+  // The closest approach is predicted from the estimated ground velocity rather than by watching
+  // the distance shrink: position noise at 10 Hz is larger than the progress made in one tick
+  // when flying slowly into the wind.
+  const Eigen::Vector2d r = (frame.ToEnu(nav.position) - frame.ToEnu(a.target)).head<2>();
+  const Eigen::Vector2d v = nav.velocity_enu_mps.head<2>();
+  const double tick_s = 1.0 / options_.tick_rate_hz;
+  const double time_to_closest_s = v.squaredNorm() > 1e-6 ? -r.dot(v) / v.squaredNorm() : 0.0;
+  const bool at_closest = time_to_closest_s <= 0.5 * tick_s;
+  // A grazing pass leaves the circle before its closest approach is reached: fire on the last
+  // tick inside.
+  const bool leaving = (r + v * tick_s).norm() > a.tolerance_m;
+  return distance_m <= a.tolerance_m &&
+         (distance_m <= options_.fire_fraction * a.tolerance_m || at_closest || leaving);
+}
+
+bool Executive::SurveyCapture(MissionTime now, Vehicle& vehicle, double distance_m) {
+  Running& run = *running_;
+  auto image = vehicle.Capture(run.activity.camera);
+  if (!image) {
+    Finish(now, ActivityState::kFailed,
+           fmt::format("survey capture failed: {}", image.error().message), distance_m);
+    return false;
+  }
+  ++run.captures;
+  if (!run.first_miss_m) run.first_miss_m = distance_m;
+  if (on_capture_) on_capture_(run.activity, *image);
+  return true;
+}
+
+void Executive::ProgressSurvey(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav,
+                               double distance_m) {
+  Running& run = *running_;
+  const CommittedActivity& a = run.activity;
+  using Phase = Running::SurveyPhase;
+  const auto change_altitude = [&](double altitude_m) {
+    const CommandAck ack = vehicle.ChangeAltitude({altitude_m, 0.0});
+    if (!ack.accepted) {
+      Finish(now, ActivityState::kFailed,
+             fmt::format("vehicle rejected the altitude change: {}", ack.reason), distance_m);
+    }
+    return ack.accepted;
+  };
+  switch (run.survey_phase) {
+    case Phase::kApproach:
+      if (distance_m > a.tolerance_m || now < a.window_open_s) return;
+      if (!vehicle.StationKeep({a.target, std::max(1.0, a.radius_m)}).accepted) {
+        Finish(now, ActivityState::kFailed, "vehicle rejected station-keeping over the site",
+               distance_m);
+        return;
+      }
+      if (!change_altitude(a.survey_altitude_m)) return;
+      run.survey_phase = Phase::kDescending;
+      return;
+    case Phase::kDescending:
+      if (std::abs(nav.position.alt_m - a.survey_altitude_m) > kAltitudeToleranceM) return;
+      if (!SurveyCapture(now, vehicle, distance_m)) return;
+      run.survey_phase = Phase::kSurveying;
+      run.on_station_since = now;
+      run.next_capture_s =
+          a.capture_interval_s > 0 ? now + a.capture_interval_s : now + a.duration_s;
+      return;
+    case Phase::kSurveying: {
+      const bool done = now - *run.on_station_since >= a.duration_s;
+      if (now >= run.next_capture_s || done) {
+        if (!SurveyCapture(now, vehicle, distance_m)) return;
+        run.next_capture_s =
+            a.capture_interval_s > 0 ? now + a.capture_interval_s : now + a.duration_s;
+      }
+      if (!done) return;
+      if (!change_altitude(a.cruise_altitude_m)) return;
+      run.survey_phase = Phase::kClimbing;
+      return;
+    }
+    case Phase::kClimbing:
+      if (std::abs(nav.position.alt_m - a.cruise_altitude_m) > kAltitudeToleranceM) return;
+      Finish(now, ActivityState::kCompleted,
+             fmt::format("surveyed: {} images from {:.0f} m", run.captures, a.survey_altitude_m),
+             run.first_miss_m);
+      return;
   }
 }
 
@@ -212,6 +302,7 @@ void Executive::Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate
     u.battery_soc = tm.battery_soc;
     u.energy_used_wh = tm.energy_used_wh;
     u.mode = tm.mode;
+    u.sondes_remaining = tm.sondes_remaining;
     u.current_activity = current_activity();
     u.position_from_dead_reckoning = nav.dead_reckoning;
     outbox_.emplace_back(u);

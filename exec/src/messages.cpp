@@ -12,6 +12,10 @@ const char* ActivityKindName(ActivityKind kind) {
       return "station_keep";
     case ActivityKind::kAltitudeChange:
       return "altitude_change";
+    case ActivityKind::kSurvey:
+      return "survey";
+    case ActivityKind::kSondeRelease:
+      return "sonde_release";
   }
   return "unknown";
 }

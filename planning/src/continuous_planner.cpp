@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <set>
+#include <tuple>
 
 #include "aeroasis/planning/route_optimizer.hpp"
 #include "aeroasis/planning/traverse_model.hpp"
@@ -41,6 +42,10 @@ Status PlannerOptions::Validate() const {
   if (!(storage_capacity_bytes > 0))
     return bad("storage_capacity_bytes", "> 0", storage_capacity_bytes);
   if (!(commit_lead_s >= 0)) return bad("commit_lead_s", ">= 0", commit_lead_s);
+  if (!(survey_descent_m >= 0)) return bad("survey_descent_m", ">= 0", survey_descent_m);
+  if (!(survey_capture_interval_s >= 0)) {
+    return bad("survey_capture_interval_s", ">= 0", survey_capture_interval_s);
+  }
   if (iterations_per_step < 1) return bad("iterations_per_step", ">= 1", iterations_per_step);
   if (!(time_budget_s > 0)) return bad("time_budget_s", "> 0", time_budget_s);
   for (std::size_t i = 0; i < downlink_windows.size(); ++i) {
@@ -195,6 +200,24 @@ double ContinuousPlanner::ProjectStorage(MissionTime now,
   return peak;
 }
 
+ContinuousPlanner::ServiceCost ContinuousPlanner::CostOf(const ObservationGoal& goal) const {
+  ServiceCost c;
+  c.duration_s = goal.duration_s;
+  c.energy_wh = goal.energy_wh + profile_.capture_energy_j / 3600.0;
+  if (goal.kind == ObservationKind::kLowAltitudeSurvey) {
+    const double rate = profile_.max_climb_rate_mps;
+    const double each_way_s = rate > 0 ? options_.survey_descent_m / rate : 0.0;
+    const int images =
+        2 + (options_.survey_capture_interval_s > 0
+                 ? static_cast<int>(goal.duration_s / options_.survey_capture_interval_s)
+                 : 0);
+    c.duration_s += 2 * each_way_s;
+    c.energy_wh += profile_.climb_power_w_per_mps * rate * 2 * each_way_s / 3600.0 +
+                   (images - 1) * profile_.capture_energy_j / 3600.0;
+  }
+  return c;
+}
+
 CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
   CommittedActivity a;
   a.id = g.goal.id;
@@ -203,13 +226,26 @@ CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
   a.tolerance_m = g.goal.tolerance_m;
   a.airspeed_mps = options_.airspeed_mps;
   a.camera = CameraId::kScience;
-  a.kind = g.goal.duration_s > 0 ? ActivityKind::kStationKeep : ActivityKind::kImage;
+  switch (g.goal.kind) {
+    case ObservationKind::kImage:
+      a.kind = g.goal.duration_s > 0 ? ActivityKind::kStationKeep : ActivityKind::kImage;
+      break;
+    case ObservationKind::kLowAltitudeSurvey:
+      a.kind = ActivityKind::kSurvey;
+      a.survey_altitude_m = options_.altitude_m - options_.survey_descent_m;
+      a.cruise_altitude_m = options_.altitude_m;
+      a.capture_interval_s = options_.survey_capture_interval_s;
+      break;
+    case ObservationKind::kSondeDrop:
+      a.kind = ActivityKind::kSondeRelease;
+      break;
+  }
   a.radius_m = g.goal.tolerance_m;
   a.duration_s = g.goal.duration_s;
   if (g.goal.window_open_s) a.window_open_s = *g.goal.window_open_s;
   a.deadline_s =
       std::min(options_.mission_end_s,
-               g.goal.window_close_s.value_or(options_.mission_end_s) + g.goal.duration_s);
+               g.goal.window_close_s.value_or(options_.mission_end_s) + CostOf(g.goal).duration_s);
   return a;
 }
 
@@ -235,6 +271,29 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     if (g.state == ObservationState::kExecuted || g.state == ObservationState::kFailed) continue;
     if (g.state == ObservationState::kCommitted && g.started) executing = &g;
     candidates.push_back(&g);
+  }
+  // Sondes are counted, not metered: only as many sonde drops as the vehicle still carries take
+  // part, the one under way and committed ones first, then by priority.
+  std::vector<Tracked*> sonde_goals;
+  for (Tracked* g : candidates) {
+    if (g->goal.kind == ObservationKind::kSondeDrop) sonde_goals.push_back(g);
+  }
+  const auto sonde_rank = [](const Tracked* g) {
+    return std::tuple(g->state == ObservationState::kCommitted ? 0 : 1, -g->goal.priority,
+                      g->goal.id);
+  };
+  std::sort(sonde_goals.begin(), sonde_goals.end(),
+            [&](const Tracked* a, const Tracked* b) { return sonde_rank(a) < sonde_rank(b); });
+  const auto sondes = static_cast<std::size_t>(std::max(0, state_->sondes_remaining));
+  for (std::size_t i = sondes; i < sonde_goals.size(); ++i) {
+    Tracked* g = sonde_goals[i];
+    candidates.erase(std::find(candidates.begin(), candidates.end(), g));
+    if (g->state == ObservationState::kPending) {
+      Transition(
+          *g, ObservationState::kRequested,
+          fmt::format("no sonde left for it: {} remaining, kept for higher-priority sites", sondes),
+          now, &out);
+    }
   }
   RouteProblem p;
   p.start_time_s = now;
@@ -269,10 +328,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     RouteNode n;
     n.id = g->goal.id;
     n.value = g->goal.priority;
-    n.service_s = g->goal.duration_s;
+    const ServiceCost cost = CostOf(g->goal);
+    n.service_s = cost.duration_s;
     n.window_open_s = g->goal.window_open_s.value_or(0.0);
     n.window_close_s = g->goal.window_close_s.value_or(options_.mission_end_s);
-    n.service_energy_wh = g->goal.energy_wh + profile_.capture_energy_j / 3600.0;
+    n.service_energy_wh = cost.energy_wh;
     n.storage_bytes = g->goal.storage_bytes;
     node_of[n.id] = p.size();
     p.nodes.push_back(n);
@@ -349,7 +409,9 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       const bool was_shed = shed.count(node_of.at(g->goal.id)) > 0;
       Transition(*g, ObservationState::kRequested,
                  was_shed ? "deleted to repair the plan: no longer fits (lowest value per cost)"
-                          : "swapped out for goals of higher value",
+                          : fmt::format("swapped out: the plan without it scores {:.2f} (the "
+                                        "previous plan {:.2f})",
+                                        best.value, plan_.score),
                  now, &out);
     }
   }

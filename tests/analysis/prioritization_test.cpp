@@ -61,7 +61,7 @@ ImageRecord Record(const std::string& id, std::optional<GeoPoint> where) {
 
 TEST(Prioritizer, TenthImageOfTheSameDuneFieldIsWorthLessThanTheFirst) {
   const SignatureSet set = TwoSignatures();
-  Prioritizer p(set);
+  Prioritizer p(set, Ellipsoid::Wgs84());
   std::vector<double> values;
   for (int i = 0; i < 10; ++i) {
     const auto products =
@@ -73,7 +73,7 @@ TEST(Prioritizer, TenthImageOfTheSameDuneFieldIsWorthLessThanTheFirst) {
   EXPECT_NEAR(values[9] / values[0], std::pow(PrioritizationOptions{}.redundancy_factor, 9), 1e-9);
   // A crater there, or a dune field far away, is not redundant with them.
   EXPECT_NEAR(p.ScienceValue(Matched(1, 0.9), At(0, 0)),
-              Prioritizer(set).ScienceValue(Matched(1, 0.9), At(0, 0)), 1e-12);
+              Prioritizer(set, Ellipsoid::Wgs84()).ScienceValue(Matched(1, 0.9), At(0, 0)), 1e-12);
   EXPECT_NEAR(p.ScienceValue(Matched(0, 0.9), At(50000, 0)), values[0], 1e-12);
   // Once the queued ones are sent and forgotten, the next dune image is worth the full value.
   for (int i = 0; i < 10; ++i) p.Forget("dune" + std::to_string(i));
@@ -83,7 +83,7 @@ TEST(Prioritizer, TenthImageOfTheSameDuneFieldIsWorthLessThanTheFirst) {
 
 TEST(Prioritizer, WithoutLocationsEverySameSignatureImageIsRedundant) {
   const SignatureSet set = TwoSignatures();
-  Prioritizer p(set);
+  Prioritizer p(set, Ellipsoid::Wgs84());
   const double first =
       p.Queue(Record("a", std::nullopt), Matched(0, 0.9), nullptr)[0].product.value;
   const double second =
@@ -95,7 +95,7 @@ TEST(Prioritizer, WithoutLocationsEverySameSignatureImageIsRedundant) {
 
 TEST(Prioritizer, ValueFollowsMatchScienceValueAndNovelty) {
   const SignatureSet set = TwoSignatures();
-  const Prioritizer p(set);
+  const Prioritizer p(set, Ellipsoid::Wgs84());
   // Crater (science 1.0) beats dune (0.8) at equal score; novelty adds.
   EXPECT_GT(p.ScienceValue(Matched(1, 0.9), std::nullopt),
             p.ScienceValue(Matched(0, 0.9), std::nullopt));
@@ -108,7 +108,7 @@ TEST(Prioritizer, ValueFollowsMatchScienceValueAndNovelty) {
 
 TEST(Prioritizer, BadDataIsWorthNothingAndGetsNoPreviews) {
   const SignatureSet set = TwoSignatures();
-  Prioritizer p(set);
+  Prioritizer p(set, Ellipsoid::Wgs84());
   ImageAnalysis a = Matched(1, 0.95, 0.9);
   a.bad_data = true;
   const auto products = p.Queue(Record("bad", std::nullopt), a, nullptr);
@@ -119,7 +119,7 @@ TEST(Prioritizer, BadDataIsWorthNothingAndGetsNoPreviews) {
 
 TEST(Prioritizer, PreviewsAreSmallAndGoFirst) {
   const SignatureSet set = TwoSignatures();
-  Prioritizer p(set);
+  Prioritizer p(set, Ellipsoid::Wgs84());
   Image img;
   img.width = 640;
   img.height = 480;
@@ -185,7 +185,7 @@ TEST(SiteSelection, ClustersOfHighValueMatchesBecomeRequests) {
   for (int i = 0; i < 8; ++i) matches.push_back({At(-2000, 100.0 * i), 500, 0, 0.8});
   matches.push_back({At(5000, 5000), 100, 1, 0.3});
   matches.push_back({At(-5000, 0), 100, 2, 0.99});
-  const std::vector<ObservationRequest> requests = SelectSites(matches, set);
+  const std::vector<ObservationRequest> requests = SelectSites(matches, set, Ellipsoid::Wgs84());
   ASSERT_EQ(requests.size(), 2u);
   const ObservationRequest& crater = requests[0].signature == "crater" ? requests[0] : requests[1];
   const ObservationRequest& dune = requests[0].signature == "dune" ? requests[0] : requests[1];
@@ -200,7 +200,7 @@ TEST(SiteSelection, ClustersOfHighValueMatchesBecomeRequests) {
   EXPECT_GE(requests[0].value, requests[1].value);
 
   // One moderate match alone: a close-up image.
-  const auto single = SelectSites({{At(0, 0), 100, 0, 0.8}}, set);
+  const auto single = SelectSites({{At(0, 0), 100, 0, 0.8}}, set, Ellipsoid::Wgs84());
   ASSERT_EQ(single.size(), 1u);
   EXPECT_EQ(single[0].kind, SiteRequestKind::kCloseUpImage);
   EXPECT_STREQ(SiteRequestKindName(single[0].kind), "close_up_image");

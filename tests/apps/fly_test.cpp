@@ -4,8 +4,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -51,8 +53,6 @@ void CheckRunsAndSaysWhereTheReportIs(const fs::path& dir, const testing::CliRun
 
 void CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(
     const fs::path& dir, const std::vector<nlohmann::json>& events) {
-  (void)dir;
-  (void)events;
   const auto capture = FirstEvent(events, "capture", "ground-goal-1");
   ASSERT_TRUE(capture) << "no capture of ground-goal-1";
   EXPECT_EQ((*capture)["arrival"], "early") << capture->dump();
@@ -71,8 +71,6 @@ void CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(
 
 void CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(
     const fs::path& dir, const std::vector<nlohmann::json>& events) {
-  (void)dir;
-  (void)events;
   const auto first = FirstEvent(events, "capture", "ground-goal-1");
   const auto second = FirstEvent(events, "capture", "ground-goal-2");
   ASSERT_TRUE(first && second);
@@ -83,8 +81,6 @@ void CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(
 
 void CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(
     const fs::path& dir, const std::vector<nlohmann::json>& events) {
-  (void)dir;
-  (void)events;
   const auto second = FirstEvent(events, "capture", "ground-goal-2");
   ASSERT_TRUE(second);
   std::vector<nlohmann::json> requests;
@@ -114,8 +110,6 @@ void CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(
 
 void CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(
     const fs::path& dir, const std::vector<nlohmann::json>& events) {
-  (void)dir;
-  (void)events;
   int transitions = 0;
   for (const auto& e : events) {
     ASSERT_TRUE(e.contains("t") && e.contains("type")) << e.dump();
@@ -133,8 +127,6 @@ void CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(
 
 void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir,
                                                const std::vector<nlohmann::json>& events) {
-  (void)dir;
-  (void)events;
   const auto summary = nlohmann::json::parse(ReadText(dir / "summary.json"));
   for (const char* key : {"scenario", "seed", "mission_s", "wall_s", "goals", "science_value",
                           "energy_used_wh", "distance_m", "downlinked_bytes"}) {
@@ -212,6 +204,91 @@ TEST(FlyCommand, SurvivesAGpsDropoutOnImageBasedNavigation) {
   const auto capture = FirstEvent(events, "capture", "ground-goal-1");
   ASSERT_TRUE(capture) << "ground-goal-1 not captured during the outage";
   EXPECT_LE((*capture)["miss_distance_m"].get<double>(), (*capture)["tolerance_m"].get<double>());
+  fs::remove_all(d);
+}
+
+// Six ground goals around the field, which fit the battery; a cell fails early on. The plan must
+// shed the goals worth least for their cost and keep the reserve. No science: the nav camera and
+// the planner are what this is about.
+constexpr const char* kBatteryLossScenario = R"(name: battery-loss
+description: field aerobot, six goals, a battery cell fails
+vehicle: jpl-field-aerobot
+seed: 7
+duration_s: 2400
+nav_frame_interval_s: 3.0
+origin: {lat_deg: 34.5975, lon_deg: -117.3830, alt_m: 850}
+start: {alt_m: 1250, heading_deg: 90, airspeed_mps: 7}
+terrain: {source: generated, style: mojave, seed: 11, extent_m: 5000, resolution_m: 4.0,
+          base_elevation_m: 850, relief_m: 25}
+wind: {mean_speed_mps: 3.0, from_direction_deg: 265, gust_stddev_mps: 0.5, gust_timescale_s: 25}
+sensors: {gps_noise_m: 1.5, gps_dropout_rate_per_s: 0}
+cameras:
+  navigation: {width_px: 320, height_px: 240, hfov_deg: 50, channels: 1, noise_stddev: 2}
+  science: {width_px: 320, height_px: 240, hfov_deg: 75, channels: 3, noise_stddev: 2}
+goals:
+  - {id: east, lat_deg: 34.5975, lon_deg: -117.3612, priority: 9, tolerance_m: 40}
+  - {id: north-east, lat_deg: 34.6131, lon_deg: -117.3721, priority: 3, tolerance_m: 40}
+  - {id: north-west, lat_deg: 34.6131, lon_deg: -117.3939, priority: 8, tolerance_m: 40}
+  - {id: west, lat_deg: 34.5975, lon_deg: -117.4048, priority: 2, tolerance_m: 40}
+  - {id: south-west, lat_deg: 34.5819, lon_deg: -117.3939, priority: 7, tolerance_m: 40}
+  - {id: south-east, lat_deg: 34.5819, lon_deg: -117.3721, priority: 4, tolerance_m: 40}
+mission:
+  energy_reserve_fraction: 0.15
+  airspeed_mps: 10
+  planner_interval_s: 10
+)";
+
+TEST(FlyCommand, ABatteryLossShedsTheGoalsWorthLeastAndKeepsTheReserve) {
+  const fs::path d = fs::temp_directory_path() / "aeroasis_fly_battery_loss";
+  fs::remove_all(d);
+  fs::create_directories(d);
+  const fs::path scenario = d / "battery-loss.yaml";
+  std::ofstream(scenario) << kBatteryLossScenario;
+  const auto r = RunCli("fly --scenario " + scenario.string() +
+                        " --battery-loss-at 300 --battery-loss 0.45 --out " + (d / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto events = ReadEvents(d / "out" / "events.jsonl");
+  const auto fault = FirstEvent(events, "fault");
+  ASSERT_TRUE(fault);
+  ASSERT_EQ((*fault)["what"], "battery loss");
+  const double fault_t = (*fault)["t"].get<double>();
+
+  const auto summary = nlohmann::json::parse(ReadText(d / "out" / "summary.json"));
+  std::map<std::string, double> priority;
+  std::map<std::string, std::string> state;
+  for (const auto& g : summary["goals"]) {
+    priority[g["id"]] = g["priority"].get<double>();
+    state[g["id"]] = g["state"];
+  }
+  // Before the fault all six were in the plan; after it some were deleted to repair it.
+  std::set<std::string> pending_before, shed_after;
+  for (const auto& e : events) {
+    if (e["type"] != "observation_state") continue;
+    if (e["t"].get<double>() < fault_t && e["to"] == "pending") pending_before.insert(e["id"]);
+    if (e["t"].get<double>() >= fault_t && e["from"] == "pending" && e["to"] == "requested") {
+      shed_after.insert(e["id"]);
+    }
+  }
+  EXPECT_EQ(pending_before.size(), 6u);
+  ASSERT_FALSE(shed_after.empty()) << "nothing shed after the battery loss";
+  double shed_sum = 0, kept_sum = 0;
+  int shed_n = 0, kept_n = 0;
+  for (const auto& [id, p] : priority) {
+    if (state[id] == "executed") {
+      kept_sum += p;
+      ++kept_n;
+    } else {
+      shed_sum += p;
+      ++shed_n;
+    }
+  }
+  ASSERT_GT(kept_n, 0);
+  ASSERT_GT(shed_n, 0);
+  EXPECT_LT(shed_sum / shed_n, kept_sum / kept_n) << summary["goals"].dump();
+  EXPECT_EQ(state["east"], "executed");  // the most valuable goal survives the cut
+  // The reserve held in flight, not only in the plans.
+  EXPECT_GE(summary["min_battery_soc"].get<double>(),
+            summary["energy_reserve_fraction"].get<double>() - 0.01);
   fs::remove_all(d);
 }
 

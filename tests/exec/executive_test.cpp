@@ -15,14 +15,21 @@ using testing::MakeAerobot;
 // Runs the executive against a simulated aerobot at its tick rate, recording what it says and the
 // truth at every capture.
 struct Harness {
-  explicit Harness(const Scenario& s)
-      : vehicle(MakeAerobot(s, 8000)),
+  explicit Harness(const Scenario& s, std::unique_ptr<SimulatedAerobot> aerobot = nullptr)
+      : vehicle(aerobot ? std::move(aerobot) : MakeAerobot(s, 8000)),
         nav(vehicle->frame()),
-        exec({}, [this](const CommittedActivity& a, const CapturedImage& img) {
-          true_miss_m[a.id] =
-              (vehicle->truth().position_enu_m - vehicle->frame().ToEnu(a.target)).head<2>().norm();
-          capture_camera[a.id] = img.metadata.camera;
-        }) {}
+        exec(
+            {},
+            [this](const CommittedActivity& a, const CapturedImage& img) {
+              true_miss_m[a.id] =
+                  (vehicle->truth().position_enu_m - vehicle->frame().ToEnu(a.target))
+                      .head<2>()
+                      .norm();
+              capture_camera[a.id] = img.metadata.camera;
+              capture_alt_m[a.id].push_back(
+                  vehicle->frame().ToGeo(vehicle->truth().position_enu_m).alt_m);
+            },
+            [this](const CommittedActivity& a, const SondeDescent& d) { sondes[a.id] = d; }) {}
 
   void RunUntil(MissionTime end) {
     const double dt = 1.0 / exec.options().tick_rate_hz;
@@ -54,6 +61,8 @@ struct Harness {
   std::vector<VehicleStateUpdate> updates;
   std::map<ActivityId, double> true_miss_m;
   std::map<ActivityId, CameraId> capture_camera;
+  std::map<ActivityId, std::vector<double>> capture_alt_m;
+  std::map<ActivityId, SondeDescent> sondes;
 };
 
 CommittedActivity Image(const ActivityId& id, const GeoPoint& target, double tolerance_m) {
@@ -185,11 +194,103 @@ TEST(Executive, WaitsForEarliestStartAndHoldsStationForItsDuration) {
   hold.duration_s = 100.0;
   hold.earliest_start_s = 50.0;
   h.exec.Commit(hold);
-  h.RunUntil(200);
+  h.RunUntil(60);
   ASSERT_FALSE(h.statuses.empty());
   EXPECT_NEAR(h.statuses.front().t, 50.0, 0.11);
-  ASSERT_NE(h.Final("hold"), nullptr);
-  EXPECT_NEAR(h.Final("hold")->t, 150.0, 0.11);
+  // By t=50 the vehicle has flown 400 m on: the 100 s hold counts once it is back on station.
+  h.RunUntil(400);
+  const ActivityStatus* done = h.Final("hold");
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->state, ActivityState::kCompleted);
+  EXPECT_GT(done->t, 150.0 + 400.0 / 12.0);
+  EXPECT_LT(done->t, 150.0 + 150.0);
+  ASSERT_TRUE(done->miss_distance_m);
+  EXPECT_LE(*done->miss_distance_m, 60.0);
+}
+
+TEST(Executive, CountsAStationKeepHoldFromArrivalNotFromTheCommand) {
+  Harness h(FlatWorldScenario(2.0, 0.0));
+  CommittedActivity hold;
+  hold.id = "far-hold";
+  hold.kind = ActivityKind::kStationKeep;
+  hold.target = h.At(800, 0);  // about 100 s of flight away
+  hold.radius_m = 60.0;
+  hold.duration_s = 60.0;
+  h.exec.Commit(hold);
+  h.RunUntil(400);
+  const ActivityStatus* done = h.Final("far-hold");
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->state, ActivityState::kCompleted) << done->reason;
+  ASSERT_TRUE(done->miss_distance_m);
+  EXPECT_LE(*done->miss_distance_m, 60.0);
+  EXPECT_GT(done->t, 60.0 + 800.0 / 12.0);  // not before it could have got there and held
+}
+
+TEST(Executive, SurveysASiteFromLowAltitudeAndClimbsBack) {
+  Harness h(FlatWorldScenario(3.0, 270.0));
+  CommittedActivity survey;
+  survey.id = "survey";
+  survey.observation_id = "obs-survey";
+  survey.kind = ActivityKind::kSurvey;
+  survey.target = h.At(500, 200);
+  survey.tolerance_m = 40.0;
+  survey.radius_m = 40.0;
+  survey.airspeed_mps = 8.0;
+  survey.survey_altitude_m = 950.0;  // 100 m above the flat ground, 100 m below the cruise
+  survey.cruise_altitude_m = 1050.0;
+  survey.duration_s = 60.0;
+  survey.capture_interval_s = 20.0;
+  h.exec.Commit(survey);
+  h.RunUntil(600);
+  const ActivityStatus* done = h.Final("survey");
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->state, ActivityState::kCompleted) << done->reason;
+  EXPECT_NE(done->reason.find("surveyed"), std::string::npos) << done->reason;
+  // Images at the survey altitude: one on arrival, every 20 s, one at the end of the hold.
+  const auto& alts = h.capture_alt_m["survey"];
+  ASSERT_GE(alts.size(), 4u);
+  for (double alt : alts) EXPECT_NEAR(alt, 950.0, 12.0);  // reached on the navigation estimate
+  EXPECT_LE(h.true_miss_m["survey"], 40.0);
+  // Back at the cruise altitude when it reports completion.
+  EXPECT_NEAR(h.vehicle->frame().ToGeo(h.vehicle->truth().position_enu_m).alt_m, 1050.0, 10.0);
+}
+
+TEST(Executive, ReleasesASondeOverItsTargetAndFailsTheNextWhenNoneAreLeft) {
+  Scenario s = FlatWorldScenario(4.0, 270.0);
+  VehicleProfile profile = VehicleProfile::JplFieldAerobot();
+  profile.sonde_count = 1;
+  profile.sonde_descent_rate_mps = 5.0;
+  const LocalFrame frame(s.origin, s.body);
+  Harness h(s, std::make_unique<SimulatedAerobot>(profile, s, testing::FlatTerrain(frame, 8000, 40),
+                                                  SimulatedAerobotOptions{}));
+  CommittedActivity drop;
+  drop.kind = ActivityKind::kSondeRelease;
+  drop.tolerance_m = 30.0;
+  drop.airspeed_mps = 8.0;
+  drop.id = "drop-1";
+  drop.target = h.At(600, 0);
+  h.exec.Commit(drop);
+  drop.id = "drop-2";
+  drop.target = h.At(600, 400);
+  h.exec.Commit(drop);
+  h.RunUntil(400);
+  const ActivityStatus* first = h.Final("drop-1");
+  ASSERT_NE(first, nullptr);
+  EXPECT_EQ(first->state, ActivityState::kCompleted) << first->reason;
+  ASSERT_EQ(h.sondes.count("drop-1"), 1u);
+  const SondeDescent& d = h.sondes["drop-1"];
+  // 200 m down at 5 m/s in a 4 m/s westerly: about 40 s, landing about 160 m east of the release.
+  EXPECT_NEAR(d.descent_s, 40.0, 2.0);
+  const Eigen::Vector3d drift = frame.ToEnu(d.landing_position) - frame.ToEnu(d.release_position);
+  EXPECT_NEAR(drift.x(), 160.0, 30.0);
+  EXPECT_NEAR(d.surface_elevation_m, 850.0, 1.0);
+  ASSERT_GE(d.profile.size(), 2u);
+  EXPECT_GT(d.profile.front().alt_m, d.profile.back().alt_m);
+  const ActivityStatus* second = h.Final("drop-2");
+  ASSERT_NE(second, nullptr);
+  EXPECT_EQ(second->state, ActivityState::kFailed);
+  EXPECT_NE(second->reason.find("none left"), std::string::npos) << second->reason;
+  EXPECT_EQ(h.vehicle->GetTelemetry().sondes_remaining, 0);
 }
 
 TEST(Executive, SendsVehicleStateToThePlannerAtItsReportRate) {

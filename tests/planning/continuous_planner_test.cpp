@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "aeroasis/planning/route_problem.hpp"
 
@@ -313,6 +314,75 @@ TEST_F(PlannerTest, DownlinkWindowsEmptyStorageAndMakeRoomForMoreObservations) {
   for (const TimelineSample& s : planner_->storage().projected()) EXPECT_LE(s.value, 100e6 + 1);
   planner_->RecordDownlink(1.0, 40e6);  // an acknowledged pass frees what it sent
   EXPECT_DOUBLE_EQ(*planner_->storage().current(), 0.0);
+}
+
+TEST_F(PlannerTest, PlansALowAltitudeSurveyWithItsDescentAndClimbAndCommitsItAsASurvey) {
+  PlannerOptions o;
+  o.mission_end_s = 3600;
+  o.altitude_m = 1050;
+  o.survey_descent_m = 200;  // 100 s down and 100 s up at the field aerobot's 2 m/s
+  o.seed = 11;
+  planner_.emplace(VehicleProfile::JplFieldAerobot(), frame_, o);
+  ObservationGoal g;
+  g.id = "survey";
+  g.kind = ObservationKind::kLowAltitudeSurvey;
+  g.target = At(800, 0);
+  g.tolerance_m = 40;
+  g.priority = 5;
+  g.duration_s = 60;
+  ASSERT_TRUE(planner_->AddGoal(g, now_));
+  State(0, 0, {0, 0});
+  const PlannerOutput out = planner_->Step(now_);
+  ASSERT_EQ(planner_->plan().observations.size(), 1u);
+  const PlannedObservation& po = planner_->plan().observations[0];
+  EXPECT_NEAR(po.depart_s - po.arrival_s, 60 + 2 * 100, 1e-6);
+  ASSERT_EQ(out.commits.size(), 1u);
+  const CommittedActivity& a = out.commits[0];
+  EXPECT_EQ(a.kind, ActivityKind::kSurvey);
+  EXPECT_DOUBLE_EQ(a.survey_altitude_m, 850);
+  EXPECT_DOUBLE_EQ(a.cruise_altitude_m, 1050);
+  EXPECT_DOUBLE_EQ(a.duration_s, 60);
+  ExpectPlanFeasible();
+}
+
+TEST_F(PlannerTest, PlansNoMoreSondeDropsThanTheVehicleCarriesBestFirst) {
+  MakePlanner(3600, false);
+  for (const auto& [id, east, priority] :
+       {std::tuple{"sonde-low", 300.0, 2.0}, std::tuple{"sonde-high", 600.0, 8.0},
+        std::tuple{"sonde-mid", 900.0, 5.0}}) {
+    ObservationGoal g;
+    g.id = id;
+    g.kind = ObservationKind::kSondeDrop;
+    g.target = At(east, 0);
+    g.tolerance_m = 30;
+    g.priority = priority;
+    ASSERT_TRUE(planner_->AddGoal(g, now_));
+  }
+  VehicleStateUpdate u;
+  u.position = frame_.ToGeo({0, 0, 200});
+  u.wind_en_mps = Eigen::Vector2d::Zero();
+  u.sondes_remaining = 2;
+  planner_->ProcessMessage(u);
+  const PlannerOutput out = planner_->Step(now_);
+  std::vector<std::string> planned = Planned();
+  std::sort(planned.begin(), planned.end());
+  EXPECT_EQ(planned, (std::vector<std::string>{"sonde-high", "sonde-mid"}));
+  EXPECT_EQ(StateOf("sonde-low"), ObservationState::kRequested);
+  for (const CommittedActivity& a : out.commits) EXPECT_EQ(a.kind, ActivityKind::kSondeRelease);
+  // One sonde used: the lower of the two planned ones goes back to requested, saying why.
+  Status(planner_->plan().observations[0].goal_id, ActivityState::kStarted);
+  Status(planner_->plan().observations[0].goal_id, ActivityState::kCompleted);
+  u.t = now_ = 100;
+  u.sondes_remaining = 0;
+  planner_->ProcessMessage(u);
+  const PlannerOutput later = planner_->Step(now_);
+  EXPECT_TRUE(Planned().empty());
+  bool said_why = false;
+  for (const ObservationTransition& tr : later.transitions) {
+    said_why |= tr.to == ObservationState::kRequested &&
+                tr.reason.find("no sonde left") != std::string::npos;
+  }
+  EXPECT_TRUE(said_why);
 }
 
 }  // namespace

@@ -62,7 +62,9 @@ struct PlannedProduct {
 
 class Prioritizer {
  public:
-  Prioritizer(const SignatureSet& signatures, const PrioritizationOptions& options = {});
+  // `body`: the surface that the products' locations are on (distances in metres differ per body).
+  Prioritizer(const SignatureSet& signatures, const Ellipsoid& body,
+              const PrioritizationOptions& options = {});
 
   // The image's value now, given what is queued (does not queue it).
   double ScienceValue(const ImageAnalysis& analysis, const std::optional<GeoPoint>& location) const;
@@ -85,6 +87,7 @@ class Prioritizer {
   };
   bool Counts(const ImageAnalysis& a) const;
   const SignatureSet& signatures_;
+  Ellipsoid body_;
   PrioritizationOptions options_;
   std::map<std::string, Queued> queued_;
 };

@@ -38,10 +38,12 @@ struct ObservationRequest {
 };
 
 struct SiteSelectionOptions {
-  double min_match_score = 0.6;   // weaker matches are ignored
-  double min_value = 0.3;         // match value = score * science_value; weaker ones ignored
-  double cluster_radius_m = 150;  // matches this close (single linkage) form one cluster
-  int min_support = 1;            // clusters with fewer matches are dropped
+  double min_match_score = 0.6;  // weaker matches are ignored
+  double min_value = 0.3;        // match value = score * science_value; weaker ones ignored
+  // Matches whose regions come this close (single linkage; centroid distance less both regions'
+  // equivalent radii) form one cluster.
+  double cluster_radius_m = 150;
+  int min_support = 1;  // clusters with fewer matches are dropped
   // A cluster spreading wider than this asks for a low-altitude survey instead of a close-up.
   double survey_min_extent_m = 250;
   // A compact cluster at least this valuable asks for a sonde drop.
@@ -59,11 +61,12 @@ SiteSelectionOptions OnboardSiteSelectionOptions();
 // signature is not an artefact.
 std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene);
 
-// Clusters matches per signature and returns requests, highest value first. A cluster's value
+// Clusters matches per signature and returns requests, highest value first. `body` is the surface
+// the matches lie on: cluster radii and extents are metres on it. A cluster's value
 // combines its members as independent evidence, 1 - prod(1 - score_i * science_value), so more
 // matching ground raises it, never above 1.
 std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
-                                            const SignatureSet& signatures,
+                                            const SignatureSet& signatures, const Ellipsoid& body,
                                             const SiteSelectionOptions& options = {});
 
 }  // namespace aeroasis

@@ -96,6 +96,8 @@ struct MissionSpec {
   double science_interval_s = 30;  // between science-camera survey frames on traverses
   double science_start_s = 0;      // survey imaging begins (goal images are analysed from t=0)
   int max_onboard_requests = 5;    // opportunistic requests onboard analysis may raise
+  // A low-altitude survey descends this far below the start altitude over its site.
+  double survey_descent_m = 0;
   std::vector<DownlinkOpportunity> downlink;
   // The signatures onboard analysis matches against: an embedded name or a file path.
   std::string signatures = "";

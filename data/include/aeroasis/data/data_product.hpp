@@ -22,9 +22,10 @@ enum class ProductKind {
   kMosaic,        // a georeferenced mosaic or tile of one
   kTerrain,       // a terrain model (point cloud, elevation grid)
   kTelemetry,     // engineering data: trajectory, events
+  kSondeProfile,  // a dropped sonde's descent: the atmosphere below the aerobot, its landing site
 };
 // Stable lower-case names ("image", "reduced_image", "thumbnail", "summary", "mosaic",
-// "terrain", "telemetry"), used in the store, manifests and reports.
+// "terrain", "telemetry", "sonde_profile"), used in the store, manifests and reports.
 const char* ProductKindName(ProductKind kind);
 // The inverse of ProductKindName; the error names `source` and lists the valid names.
 Result<ProductKind> ParseProductKind(std::string_view name, const std::string& source);

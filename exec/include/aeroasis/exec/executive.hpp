@@ -26,8 +26,9 @@ struct ExecutiveOptions {
 class Executive {
  public:
   using CaptureSink = std::function<void(const CommittedActivity&, const CapturedImage&)>;
+  using SondeSink = std::function<void(const CommittedActivity&, const SondeDescent&)>;
 
-  Executive(ExecutiveOptions options, CaptureSink on_capture);
+  Executive(ExecutiveOptions options, CaptureSink on_capture, SondeSink on_sonde = {});
 
   void Commit(const CommittedActivity& activity);
   RescindReply Rescind(const RescindRequest& request, MissionTime now);
@@ -45,7 +46,21 @@ class Executive {
     CommittedActivity activity;
     MissionTime started_at = 0;
     bool holding_for_window = false;  // an image reached its target before its window opened
+    std::optional<MissionTime> on_station_since;  // station-keep and survey: inside the radius
+    enum class SurveyPhase { kApproach, kDescending, kSurveying, kClimbing };
+    SurveyPhase survey_phase = SurveyPhase::kApproach;
+    MissionTime next_capture_s = 0;
+    int captures = 0;
+    std::optional<double> first_miss_m;
   };
+  // Whether an image or a sonde release should happen now: inside the tolerance, and close enough
+  // or at the closest approach of the pass.
+  bool AtFiringPoint(const CommittedActivity& a, const LocalFrame& frame,
+                     const NavigationEstimate& nav, double distance_m) const;
+  // One survey image; false (and the activity failed) when the camera fails.
+  bool SurveyCapture(MissionTime now, Vehicle& vehicle, double distance_m);
+  void ProgressSurvey(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav,
+                      double distance_m);
   void Start(MissionTime now, Vehicle& vehicle);
   void Finish(MissionTime now, ActivityState state, std::string reason,
               std::optional<double> miss_distance_m);
@@ -53,6 +68,7 @@ class Executive {
 
   ExecutiveOptions options_;
   CaptureSink on_capture_;
+  SondeSink on_sonde_;
   std::deque<CommittedActivity> queue_;
   std::optional<Running> running_;
   std::vector<ExecutiveMessage> outbox_;

@@ -22,6 +22,11 @@ enum class ActivityKind {
   kImage,           // fly to target; capture when within tolerance_m, at the closest approach
   kStationKeep,     // hold within radius_m of target for duration_s
   kAltitudeChange,  // climb or descend to target.alt_m
+  // Fly to target; within tolerance_m, hold station there and descend to survey_altitude_m,
+  // image every capture_interval_s for duration_s, then climb back to cruise_altitude_m.
+  kSurvey,
+  // Fly to target; release a sonde when within tolerance_m, at the closest approach.
+  kSondeRelease,
 };
 const char* ActivityKindName(ActivityKind kind);
 
@@ -37,6 +42,9 @@ struct CommittedActivity {
   CameraId camera = CameraId::kScience;
   double duration_s = 0;
   double radius_m = 0;
+  double survey_altitude_m = 0;   // kSurvey: geodetic altitude flown while surveying
+  double cruise_altitude_m = 0;   // kSurvey: geodetic altitude to climb back to
+  double capture_interval_s = 0;  // kSurvey: between images of the hold (0: one at each end)
   MissionTime earliest_start_s = 0;
   // Image and station-keep: the observation itself (the capture, the timed hold) waits for this,
   // while the vehicle flies to the target at once and holds station there until then -- waiting
@@ -63,7 +71,9 @@ struct ActivityStatus {
   std::string observation_id;
   ActivityState state = ActivityState::kStarted;
   std::string reason;
-  std::optional<double> miss_distance_m;  // image: horizontal distance from target at capture
+  // Image, survey, sonde: horizontal distance from the target at the capture (the survey's
+  // first) or the release.
+  std::optional<double> miss_distance_m;
 };
 
 struct RescindReply {
@@ -81,6 +91,7 @@ struct VehicleStateUpdate {
   std::optional<Eigen::Vector2d> wind_en_mps;  // estimated wind, when known
   double battery_soc = 1;
   double energy_used_wh = 0;
+  int sondes_remaining = 0;
   GuidanceMode mode = GuidanceMode::kIdle;
   std::optional<ActivityId> current_activity;
   bool position_from_dead_reckoning = false;

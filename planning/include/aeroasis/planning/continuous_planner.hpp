@@ -35,6 +35,11 @@ struct PlannerOptions {
   double altitude_m = 0;                  // for air density and the power model
   double energy_reserve_fraction = 0.15;  // of battery capacity; never crossed by a plan
   double storage_capacity_bytes = 2e9;
+  // A low-altitude survey descends this far below `altitude_m` over its site, holds there for
+  // the goal's duration imaging every survey_capture_interval_s, and climbs back: the descent and
+  // climb, at the profile's climb rate, are part of its time and energy.
+  double survey_descent_m = 0;
+  double survey_capture_interval_s = 20;
   std::vector<DownlinkWindow> downlink_windows;  // empty the storage timeline as they pass
   // Commit the next observation once the one before it is due within this long (or nothing is
   // executing): late enough to keep the choice open, early enough that the vehicle never idles.
@@ -141,6 +146,12 @@ class ContinuousPlanner {
                   PlannerOutput* out);
   Tracked* Find(const std::string& id);
   CommittedActivity ToActivity(const Tracked& g) const;
+  // The time at the target and the energy of an observation itself (not its traverse).
+  struct ServiceCost {
+    double duration_s = 0;
+    double energy_wh = 0;
+  };
+  ServiceCost CostOf(const ObservationGoal& goal) const;
   // Storage over time for observations adding data at the given times, drained by the downlink
   // windows; the samples are appended to `samples`, the peak level is returned.
   double ProjectStorage(MissionTime now, std::vector<std::pair<MissionTime, double>> additions,
