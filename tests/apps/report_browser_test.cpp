@@ -271,5 +271,42 @@ TEST_F(BrowserTest, ReplayReportOfASimulatedFlightRendersInChromium) {
   EXPECT_GT(error.count, 200) << "the error plot is blank: " << Describe(error);
 }
 
+// The mission report as a person opens it: the map over the terrain with the flown track, the
+// plan's Gantt chart and the energy timeline are drawn, and every section is there.
+TEST_F(BrowserTest, FlyReportRendersInChromium) {
+  AEROASIS_REQUIRE_CHROMIUM();
+  const fs::path out = dir_ / "fly";
+  const Shell fly = RunShell(std::string(AEROASIS_CLI_PATH) + " fly --duration 600 --out '" +
+                             out.string() + "' 2>&1");
+  ASSERT_EQ(fly.exit_code, 0) << fly.output;
+  const fs::path page = out / "report.html";
+  ASSERT_TRUE(fs::exists(page)) << fly.output;
+
+  std::string dom;
+  std::map<std::string, Rect> boxes;
+  ASSERT_TRUE(RenderDom(page, &dom, &boxes));
+  for (const std::string id : {"summary", "map", "plan", "energy", "storage", "downlink"}) {
+    EXPECT_NE(dom.find("<section id=\"" + id + "\""), std::string::npos) << id;
+  }
+  EXPECT_NE(dom.find("ground-goal-1"), std::string::npos);
+  ASSERT_TRUE(boxes.count("map") && boxes.count("plan") && boxes.count("energy"));
+
+  Image shot;
+  ASSERT_TRUE(Screenshot(page, &shot));
+  const Ink map = Measure(shot, boxes["map"]);
+  EXPECT_GT(map.grey_sigma, 5) << "the map is blank: " << Describe(map);
+  // The estimate is drawn over the flown track and follows it within metres: the flown track
+  // shows at its flanks.
+  const Ink flown = Measure(shot, boxes["map"], apps::report_colour::kFlown);
+  EXPECT_GT(flown.count, 20) << "the flown track is not drawn: " << Describe(flown);
+  for (const char* id : {"plan", "energy"}) {
+    ASSERT_LE(boxes[id].y + boxes[id].height, kWindowH) << id << " is below the screenshot";
+  }
+  const Ink plan = Measure(shot, boxes["plan"]);
+  EXPECT_GT(plan.non_white, 0.02) << "the plan chart is blank: " << Describe(plan);
+  const Ink energy = Measure(shot, boxes["energy"], apps::report_colour::kFlown);
+  EXPECT_GT(energy.count, 50) << "the energy timeline is blank: " << Describe(energy);
+}
+
 }  // namespace
 }  // namespace aeroasis
