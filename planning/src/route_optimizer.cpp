@@ -377,11 +377,26 @@ double StartReductionAt(const Model& m, const Route& r, int q, int f) {
   return 0;
 }
 
+// The spatial-coverage contribution of the visit at `p`: the travel time to the nearest other goal
+// of the route (either way). A goal next to another adds little new ground to the plan.
+double CoverageContribution(const Model& m, const Route& r, int p) {
+  const int v = r.seq[static_cast<std::size_t>(p)];
+  double nearest = kInf;
+  for (int q = 1; q + 1 < r.size(); ++q) {
+    if (q == p) continue;
+    const int u = r.seq[static_cast<std::size_t>(q)];
+    nearest = std::min({nearest, m.T(v, u), m.T(u, v)});
+  }
+  return nearest;
+}
+
 // Sheds free goals until the route is feasible. Each step targets the first broken constraint and
 // removes the goal with the lowest value per unit of that constraint's excess it actually removes
 // (a goal that fixes it all counts the excess, not more), so a headwind that makes one window
 // unreachable sheds one cheap goal before it, not a string of goals whose saved time would be lost
-// in waiting. Returns false when only the prefix is left and it is still infeasible.
+// in waiting. Among goals of equal value per excess, the one with the smallest spatial-coverage
+// contribution goes first, then the one that removes more. Returns false when only the prefix is
+// left and it is still infeasible.
 bool MakeFeasible(const Model& m, Route& r, int prefix_len, std::vector<int>* shed) {
   std::vector<int> one(1);
   while (!r.feasible) {
@@ -428,7 +443,14 @@ bool MakeFeasible(const Model& m, Route& r, int prefix_len, std::vector<int>* sh
       if (useful <= 0) continue;
       useful = std::min(useful, excess);
       const double ratio = m.value[uv] / useful;
-      if (ratio < worst_ratio - 1e-12 || (ratio <= worst_ratio + 1e-12 && useful > worst_useful)) {
+      bool take = ratio < worst_ratio - 1e-12;
+      if (!take && worst >= 0 && ratio <= worst_ratio + 1e-12) {
+        const double coverage = CoverageContribution(m, r, q);
+        const double worst_coverage = CoverageContribution(m, r, worst);
+        take = coverage < worst_coverage - 1e-9 ||
+               (coverage <= worst_coverage + 1e-9 && useful > worst_useful);
+      }
+      if (take) {
         worst_ratio = ratio;
         worst_useful = useful;
         worst = q;

@@ -195,6 +195,39 @@ TEST(OptimizeRoute, WarmStartAfterLosingBudgetShedsTheLowestValueGoal) {
   EXPECT_TRUE(EvaluateRoute(p, s.best.visits));
 }
 
+TEST(OptimizeRoute, AmongEqualValueGoalsRepairShedsTheOneThatAddsLeastCoverage) {
+  // Three goals of equal value and data on a line: g0 and g1 a few seconds apart, g2 far off. Only
+  // two fit the storage: the repair sheds one of the pair, never the one that covers new ground.
+  RouteProblem p;
+  RouteNode depot;
+  depot.id = "start";
+  p.nodes.push_back(depot);
+  depot.id = "end";
+  depot.window_close_s = 1e4;
+  p.nodes.push_back(depot);
+  const std::vector<double> east_s = {100, 105, 400};  // travel seconds from the start
+  for (std::size_t g = 0; g < east_s.size(); ++g) {
+    RouteNode n;
+    n.id = "g" + std::to_string(g);
+    n.value = 1;
+    n.storage_bytes = 10;
+    p.nodes.push_back(n);
+  }
+  const std::size_t n = p.nodes.size();
+  const auto where = [&](std::size_t i) { return i < 2 ? 0.0 : east_s[i - 2]; };
+  p.travel_s.assign(n * n, 0.0);
+  for (std::size_t a = 0; a < n; ++a) {
+    for (std::size_t b = 0; b < n; ++b) p.travel_s[a * n + b] = std::abs(where(a) - where(b));
+  }
+  p.storage_budget_bytes = 25;
+  RouteSolution warm;
+  warm.visits = {4, 3, 2};  // the far goal first: the order alone would shed it
+  const RouteOptimizerSummary s = OptimizeRoute(p, Budgeted(50), &warm);
+  ASSERT_EQ(s.shed_by_repair.size(), 1u);
+  EXPECT_NE(s.shed_by_repair[0], 4);
+  EXPECT_TRUE(EvaluateRoute(p, s.best.visits));
+}
+
 TEST(OptimizeRoute, WarmStartAfterGainingBudgetAddsAGoal) {
   RouteProblem p = ClusterProblem({5, 9, 2, 7, 4}, 60);
   const RouteOptimizerSummary before = OptimizeRoute(p, Budgeted(50));
