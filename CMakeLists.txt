@@ -31,6 +31,7 @@ find_package(tl-expected REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(exiv2 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
 
 add_library(aeroasis_warnings INTERFACE)
 target_compile_options(aeroasis_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow

@@ -44,6 +44,7 @@ nlohmann::json SummaryJson(const MissionResult& r) {
           {"policy", r.policy},
           {"mission_s", r.mission_s},
           {"wall_s", r.wall_s},
+          {"wall_breakdown_s", r.wall_breakdown_s},
           {"goals", goals},
           {"goals_achieved", r.goals_achieved},
           {"science_value", r.science_value},

@@ -19,6 +19,7 @@
 #include "html_report.hpp"
 #include "mission_report.hpp"
 #include "onboard_science.hpp"
+#include "science_worker.hpp"
 
 namespace aeroasis::apps {
 
@@ -72,6 +73,21 @@ ObservationGoal GoalForSite(const ObservationRequest& r, int serial, bool carrie
   g.signature = r.signature;
   return g;
 }
+
+// Adds the wall time of its scope to a stage's total: where a mission's wall time goes.
+class StageTimer {
+ public:
+  explicit StageTimer(double& total_s) : total_s_(total_s) {}
+  ~StageTimer() {
+    total_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double& total_s_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
 
 // A capture this much before (after) its first predicted arrival counts as early (late).
 constexpr double kArrivalSurpriseS = 30;
@@ -234,6 +250,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     science = std::move(*made_science);
   }
   std::vector<CapturedImage> goal_images;  // captured by the executive, analysed after its tick
+  // Onboard analysis runs beside the flight loop; its results are used this long (mission time)
+  // after a capture, whatever the speed of the machine -- on a flight computer far slower than one
+  // core here, the analysis of a frame takes seconds.
+  constexpr double kScienceLatencyS = 30;
+  std::optional<ScienceWorker> worker;
+  if (science) worker.emplace(*science, kScienceLatencyS);
 
   // --- The executive ---------------------------------------------------------------------------
   std::map<std::string, GoalOutcome> outcomes;
@@ -253,6 +275,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                              {"descent_s", sonde.descent_s},
                              {"surface_elevation_m", sonde.surface_elevation_m}};
     if (science) {
+      worker->Drain();
       auto stored = science->StoreSonde(a.observation_id, sonde,
                                         std::min(1.0, o.priority / kOnboardPriorityPerValue));
       if (stored) {
@@ -363,8 +386,16 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
   };
 
+  std::map<std::string, double> stage_s;
+  double& vehicle_s = stage_s["vehicle"];
+  double& navigation_s = stage_s["navigation"];
+  double& executive_s = stage_s["executive"];
+  double& science_s = stage_s["science"];
+  double& planner_s = stage_s["planner"];
   for (long k = 0; k <= ticks; ++k) {
     const MissionTime t = k * dt;
+    std::optional<StageTimer> timing;
+    timing.emplace(vehicle_s);
     vehicle.AdvanceTo(t);
     if (options.gps_outage_s > 0 && !outage_injected && t >= options.gps_outage_at_s) {
       vehicle.InjectGpsOutage(options.gps_outage_s);
@@ -382,11 +413,14 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
     const Telemetry tm = vehicle.GetTelemetry();
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
+    timing.emplace(navigation_s);
 
     // Navigation: a camera frame when one is due (it carries the sensor updates of its tick),
     // the sensors alone otherwise.
     if (k % ticks_per_frame == 0) {
+      timing.emplace(stage_s["navigation camera"]);
       auto image = vehicle.Capture(CameraId::kNavigation);
+      timing.emplace(navigation_s);
       if (!image) {
         events.Write(t, "fault",
                      {{"what", "navigation capture"}, {"reason", image.error().message}});
@@ -408,6 +442,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       if (nav) report.estimated_track.push_back({t, frame.ToEnu(nav->position).head<2>()});
       report.true_track.push_back({t, vehicle.truth().position_enu_m.head<2>()});
     }
+    timing.emplace(executive_s);
     if (nav) executive.Tick(t, vehicle, *nav);
 
     for (const ExecutiveMessage& m : executive.TakeMessages()) {
@@ -415,22 +450,32 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       planner.ProcessMessage(m);
     }
     // Science: a survey frame every science interval, and every goal's image.
+    timing.emplace(science_s);
     if (science && spec.science_interval_s > 0 && t >= spec.science_start_s &&
         k % ticks_per_science == 0) {
+      timing.emplace(stage_s["science camera"]);
       auto image = vehicle.Capture(CameraId::kScience);
+      timing.emplace(science_s);
       if (image) {
         goal_images.push_back(std::move(*image));
       } else {
         events.Write(t, "fault", {{"what", "science capture"}, {"reason", image.error().message}});
       }
     }
-    for (const CapturedImage& image : goal_images) {
-      auto analysed = science->ProcessFrame(image, t);
+    for (CapturedImage& image : goal_images) {
+      const MissionTime captured_s = image.metadata.t;
+      worker->Submit(std::move(image), captured_s);
+    }
+    goal_images.clear();
+    for (AnalysedFrame& analysed_frame :
+         science ? worker->TakeDue(t) : std::vector<AnalysedFrame>{}) {
+      auto& analysed = analysed_frame.result;
       if (!analysed) {
         events.Write(t, "fault", {{"what", "analysis"}, {"reason", analysed.error().message}});
         continue;
       }
       nlohmann::json fields = {{"id", analysed->product_id},
+                               {"captured_at", analysed_frame.captured_s},
                                {"bad_data", analysed->bad_data},
                                {"novelty", analysed->novelty},
                                {"value", analysed->value},
@@ -456,7 +501,6 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         replan_now = true;
       }
     }
-    goal_images.clear();
 
     // Downlink passes: the pass's budget drains the queue by value; the ground acknowledges.
     for (std::size_t i = 0; i < spec.downlink.size(); ++i) {
@@ -465,6 +509,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       pass_started[i] = true;
       const auto budget =
           static_cast<std::uint64_t>(pass.rate_bytes_per_s * (pass.end_s - pass.start_s));
+      worker->Drain();  // the pass reads the store: every frame captured so far is in it
       auto sent = science->Downlink(t, budget);
       if (!sent) {
         events.Write(t, "fault", {{"what", "downlink"}, {"reason", sent.error().message}});
@@ -503,6 +548,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
 
     // The planner: every planner interval, and at once after an update that changes the plan.
+    timing.emplace(planner_s);
     const bool planner_due = open_loop ? !planned_once : (replan_now || k % ticks_per_plan == 0);
     if (planner_due && nav) {
       if (open_loop) {
@@ -592,6 +638,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
   }
 
+  if (worker) worker->Drain();  // frames of the last seconds: stored, though never acted on
   MissionResult result;
   result.scenario = scenario.name;
   result.seed = scenario.seed;
@@ -614,6 +661,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   }
   result.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.wall_breakdown_s = stage_s;
   if (options.out_dir.empty()) return result;
 
   // --- report.html ---------------------------------------------------------------------------

@@ -6,6 +6,7 @@
 // and whose site selections become onboard goals; the planner and executive fly the plan.
 // `aeroasis fly` runs one; `aeroasis campaign` runs many, one per seed and policy.
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -62,6 +63,9 @@ struct MissionResult {
   double energy_reserve_fraction = 0;
   double distance_m = 0;
   double downlinked_bytes = 0;
+  // Wall seconds by stage of the onboard loop (vehicle simulation and rendering count under the
+  // stage that asked for them: a camera frame under navigation or science).
+  std::map<std::string, double> wall_breakdown_s;
   std::vector<GoalOutcome> goals;
 };
 

@@ -101,6 +101,9 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
   std::vector<PlannedProduct> products = prioritizer_->Queue(record, a, &image.image);
   out.value = products.front().product.value;
   if (!store_) return out;
+  // One frame's products go in one catalog transaction: a frame is stored whole or not at all.
+  std::vector<std::vector<std::uint8_t>> payloads;
+  payloads.reserve(products.size());
   for (PlannedProduct& p : products) {
     std::vector<std::uint8_t> payload;
     if (p.product.kind == ProductKind::kImage) {
@@ -113,9 +116,14 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
       payload.assign(p.text.begin(), p.text.end());
     }
     p.product.bytes = payload.size();
-    if (auto s = store_->Put(p.product, payload); !s) return tl::unexpected(s.error());
-    ++out.products_stored;
+    payloads.push_back(std::move(payload));
   }
+  std::vector<ProductToPut> batch;
+  for (std::size_t i = 0; i < products.size(); ++i) {
+    batch.push_back({products[i].product, payloads[i]});
+  }
+  if (auto s = store_->PutBatch(batch); !s) return tl::unexpected(s.error());
+  out.products_stored = static_cast<int>(batch.size());
   return out;
 }
 

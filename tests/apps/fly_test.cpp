@@ -52,7 +52,7 @@ void CheckRunsAndSaysWhereTheReportIs(const fs::path& dir, const testing::CliRun
 }
 
 void CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(
-    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+    const std::vector<nlohmann::json>& events) {
   const auto capture = FirstEvent(events, "capture", "ground-goal-1");
   ASSERT_TRUE(capture) << "no capture of ground-goal-1";
   EXPECT_EQ((*capture)["arrival"], "early") << capture->dump();
@@ -70,7 +70,7 @@ void CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(
 }
 
 void CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(
-    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+    const std::vector<nlohmann::json>& events) {
   const auto first = FirstEvent(events, "capture", "ground-goal-1");
   const auto second = FirstEvent(events, "capture", "ground-goal-2");
   ASSERT_TRUE(first && second);
@@ -80,7 +80,7 @@ void CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(
 }
 
 void CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(
-    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+    const std::vector<nlohmann::json>& events) {
   const auto second = FirstEvent(events, "capture", "ground-goal-2");
   ASSERT_TRUE(second);
   std::vector<nlohmann::json> requests;
@@ -109,7 +109,7 @@ void CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(
 }
 
 void CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(
-    const fs::path& dir, const std::vector<nlohmann::json>& events) {
+    const std::vector<nlohmann::json>& events) {
   int transitions = 0;
   for (const auto& e : events) {
     ASSERT_TRUE(e.contains("t") && e.contains("type")) << e.dump();
@@ -125,8 +125,7 @@ void CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(
   EXPECT_GT(transitions, 4);
 }
 
-void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir,
-                                               const std::vector<nlohmann::json>& events) {
+void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir) {
   const auto summary = nlohmann::json::parse(ReadText(dir / "summary.json"));
   for (const char* key : {"scenario", "seed", "mission_s", "wall_s", "goals", "science_value",
                           "energy_used_wh", "distance_m", "downlinked_bytes"}) {
@@ -156,23 +155,23 @@ TEST(FieldDemoMission, FliesThePapersFieldDemonstration) {
   const std::vector<nlohmann::json> events = ReadEvents(dir / "events.jsonl");
   {
     SCOPED_TRACE("DownwindGoalArrivesEarlyAndIsCapturedWithinTolerance");
-    CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(dir, events);
+    CheckDownwindGoalArrivesEarlyAndIsCapturedWithinTolerance(events);
   }
   {
     SCOPED_TRACE("UpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose");
-    CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(dir, events);
+    CheckUpwindGoalTakesLongerAndTheExecutiveWaitsUntilClose(events);
   }
   {
     SCOPED_TRACE("OnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal");
-    CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(dir, events);
+    CheckOnboardRequestFromAnalysisIsAddedAndAchievedAfterTheSecondGoal(events);
   }
   {
     SCOPED_TRACE("EveryTransitionHasAReasonAndEventsHaveTimeAndType");
-    CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(dir, events);
+    CheckEveryTransitionHasAReasonAndEventsHaveTimeAndType(events);
   }
   {
     SCOPED_TRACE("SummaryReportsEveryGoalAndTheFigures");
-    CheckSummaryReportsEveryGoalAndTheFigures(dir, events);
+    CheckSummaryReportsEveryGoalAndTheFigures(dir);
   }
   fs::remove_all(dir);
 }
