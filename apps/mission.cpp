@@ -517,12 +517,18 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       }
       if (!*sent) continue;
       const aeroasis::DownlinkPass& manifest = **sent;
-      events.Write(t, "downlink",
-                   {{"pass", manifest.pass},
-                    {"bytes", manifest.total_bytes},
-                    {"products", manifest.selected.size()},
-                    {"budget_bytes", manifest.budget_bytes},
-                    {"deferred", manifest.deferred_count}});
+      nlohmann::json fields = {{"pass", manifest.pass},
+                               {"bytes", manifest.total_bytes},
+                               {"products", manifest.selected.size()},
+                               {"budget_bytes", manifest.budget_bytes},
+                               {"deferred", manifest.deferred_count},
+                               {"end_s", pass.end_s}};
+      // What the plan's downlink activity for this window expected to send.
+      for (const PlannedDownlink& planned : planner.plan().downlinks) {
+        if (planned.start_s <= t && t < planned.end_s)
+          fields["planned_bytes"] = planned.projected_bytes;
+      }
+      events.Write(t, "downlink", fields);
       planner.RecordDownlink(t, static_cast<double>(manifest.total_bytes));
       downlinked_bytes += static_cast<double>(manifest.total_bytes);
       report.manifests.push_back(nlohmann::json::parse(ManifestToJson(manifest)));

@@ -79,11 +79,11 @@ GanttChart ActivityChart(const std::vector<nlohmann::json>& events, double end_s
     if (type == "downlink") {
       auto [it, added] = row_of.try_emplace("downlink", chart.rows.size());
       if (added) chart.rows.push_back(GanttRow{"downlink", {}, {}});
-      chart.rows[it->second].instants.push_back(
-          {t, "downlink",
-           fmt::format("pass {}: {} products, {} bytes", e.value("pass", 0), e.value("products", 0),
-                       e.value("bytes", 0)),
-           ""});
+      const std::string what = fmt::format(
+          "pass {}: {} products, {} bytes (the plan expected {:.0f})", e.value("pass", 0),
+          e.value("products", 0), e.value("bytes", 0), e.value("planned_bytes", 0.0));
+      chart.rows[it->second].spans.push_back(
+          {t, std::max(t + 1, e.value("end_s", t + 1)), "downlink", what});
     }
     if (type != "activity_status") continue;
     const std::string state = e.value("state", "");

@@ -168,7 +168,8 @@ void ContinuousPlanner::RecordDownlink(MissionTime t, double bytes) {
 
 double ContinuousPlanner::ProjectStorage(MissionTime now,
                                          std::vector<std::pair<MissionTime, double>> additions,
-                                         std::vector<TimelineSample>* samples) const {
+                                         std::vector<TimelineSample>* samples,
+                                         std::vector<PlannedDownlink>* downlinks) const {
   // Event times: each observation's data arriving, and each window opening and closing.
   std::vector<MissionTime> times{now, options_.mission_end_s};
   for (const auto& [t, b] : additions) times.push_back(t);
@@ -178,15 +179,20 @@ double ContinuousPlanner::ProjectStorage(MissionTime now,
   }
   std::sort(times.begin(), times.end());
   std::sort(additions.begin(), additions.end());
+  std::vector<double> drained(options_.downlink_windows.size(), 0.0);
   double level = storage_used_bytes_;
   double peak = level;
   std::size_t next_add = 0;
   MissionTime t_prev = now;
   for (MissionTime t : times) {
     if (t < now || t > options_.mission_end_s) continue;
-    for (const DownlinkWindow& w : options_.downlink_windows) {
+    for (std::size_t i = 0; i < options_.downlink_windows.size(); ++i) {
+      const DownlinkWindow& w = options_.downlink_windows[i];
       const double overlap = std::min(t, w.end_s) - std::max(t_prev, w.start_s);
-      if (overlap > 0) level = std::max(0.0, level - overlap * w.rate_bytes_per_s);
+      if (overlap <= 0) continue;
+      const double sent = std::min(level, overlap * w.rate_bytes_per_s);
+      drained[i] += sent;
+      level -= sent;
     }
     while (next_add < additions.size() && additions[next_add].first <= t) {
       level += additions[next_add++].second;
@@ -196,6 +202,17 @@ double ContinuousPlanner::ProjectStorage(MissionTime now,
       samples->push_back({t, level});
     }
     t_prev = t;
+  }
+  if (downlinks) {
+    for (std::size_t i = 0; i < options_.downlink_windows.size(); ++i) {
+      const DownlinkWindow& w = options_.downlink_windows[i];
+      if (w.end_s <= now || w.start_s >= options_.mission_end_s) continue;
+      downlinks->push_back(
+          {std::max(w.start_s, now), std::min(w.end_s, options_.mission_end_s), drained[i]});
+    }
+    std::sort(
+        downlinks->begin(), downlinks->end(),
+        [](const PlannedDownlink& a, const PlannedDownlink& b) { return a.start_s < b.start_s; });
   }
   return peak;
 }
@@ -466,7 +483,7 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       {options_.mission_end_s,
        energy_now_wh - hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0 - extra_wh});
   if (options_.home) track.push_back({best.end_time_s, *options_.home});
-  ProjectStorage(now, std::move(storage_additions), &storage_projection);
+  ProjectStorage(now, std::move(storage_additions), &storage_projection, &plan.downlinks);
   energy_.SetProjection(std::move(energy_projection));
   storage_.SetProjection(std::move(storage_projection));
   position_.SetProjection(std::move(track));

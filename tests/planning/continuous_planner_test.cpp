@@ -310,6 +310,13 @@ TEST_F(PlannerTest, DownlinkWindowsEmptyStorageAndMakeRoomForMoreObservations) {
   EXPECT_EQ(run({}), 2u);
   const std::size_t with_pass = run({{120.0, 220.0, 1e6}});
   EXPECT_GE(with_pass, 4u);
+  // The pass is a downlink activity of the plan, sending what the storage holds by then.
+  ASSERT_EQ(planner_->plan().downlinks.size(), 1u);
+  const PlannedDownlink& pass = planner_->plan().downlinks[0];
+  EXPECT_DOUBLE_EQ(pass.start_s, 120.0);
+  EXPECT_DOUBLE_EQ(pass.end_s, 220.0);
+  EXPECT_GT(pass.projected_bytes, 40e6 - 1);
+  EXPECT_LE(pass.projected_bytes, 100e6 + 1);
   ASSERT_FALSE(planner_->storage().projected().empty());
   for (const TimelineSample& s : planner_->storage().projected()) EXPECT_LE(s.value, 100e6 + 1);
   planner_->RecordDownlink(1.0, 40e6);  // an acknowledged pass frees what it sent

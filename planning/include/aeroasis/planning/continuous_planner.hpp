@@ -86,9 +86,17 @@ struct PlannedObservation {
   double energy_after_wh = 0;  // battery energy projected after it
 };
 
+// A downlink activity of the plan: a window ahead and what the projected storage sends in it.
+struct PlannedDownlink {
+  MissionTime start_s = 0;
+  MissionTime end_s = 0;
+  double projected_bytes = 0;  // drained from storage by the plan's projection
+};
+
 struct Plan {
   MissionTime made_at_s = 0;
   std::vector<PlannedObservation> observations;  // in execution order
+  std::vector<PlannedDownlink> downlinks;        // the windows still ahead, in time order
   double score = 0;                              // value of the goals in the plan
   MissionTime end_s = 0;                         // arrival home (or at the last target)
   double planning_ms = 0;  // compute time of the Step that made it (for reporting only)
@@ -153,9 +161,11 @@ class ContinuousPlanner {
   };
   ServiceCost CostOf(const ObservationGoal& goal) const;
   // Storage over time for observations adding data at the given times, drained by the downlink
-  // windows; the samples are appended to `samples`, the peak level is returned.
+  // windows; the samples are appended to `samples` and the bytes each window ahead drains to
+  // `downlinks`, when given; the peak level is returned.
   double ProjectStorage(MissionTime now, std::vector<std::pair<MissionTime, double>> additions,
-                        std::vector<TimelineSample>* samples) const;
+                        std::vector<TimelineSample>* samples,
+                        std::vector<PlannedDownlink>* downlinks = nullptr) const;
 
   VehicleProfile profile_;
   LocalFrame frame_;
