@@ -11,6 +11,9 @@
 //
 // Usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps]
 //                        [--min-overlap F] [--data DIR]
+// --verbose adds, per frame and pair, what the navigator did and how each step and loop closure
+// compares with the GPS, the two tracks for plotting, and the GPS's consistency with the images
+// by thirds of the flight (path length ratio, GPS climb against the height used).
 //
 // "Overlapping": 1 - d / S >= min_overlap (default 0.2), with d the GPS distance between the two
 // frames and S the shorter side of the ground footprint at the lower of the two heights above
@@ -30,6 +33,7 @@
 #include <vector>
 
 #include "aeroasis/core/pose.hpp"
+#include "aeroasis/perception/motion_estimation.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 
@@ -58,6 +62,12 @@ double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// The heading (degrees clockwise from north) of a frame whose level-frame displacement to a
+// later frame is `level` (forward, left) while the GPS recorded `gps_en` between the two.
+double GpsImpliedHeadingDeg(const Eigen::Vector2d& gps_en, const Eigen::Vector2d& level) {
+  return HeadingDegOf(gps_en) - RadToDeg(std::atan2(-level.y(), level.x()));
 }
 
 struct FlightResult {
@@ -116,6 +126,7 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
   std::vector<FrameReport> reports;
   std::vector<Eigen::Vector2d> gps_en;
   std::vector<Eigen::Vector2d> raw_fix_en;  // the recorded fixes as they are
+  std::vector<double> gps_up;
   for (std::size_t i = 0; i < vehicle->frame_count(); ++i) {
     // Frames sharing a time stamp (Caliterra's GPS repeats one) come one per capture.
     vehicle->AdvanceTo(vehicle->FrameTime(i));
@@ -131,7 +142,9 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
     }
     reports.push_back(std::move(*report));
     // The reference: the GPS at the exposure (the replay interpolates fixes that lag it).
-    gps_en.push_back(vehicle->frame().ToEnu(vehicle->FramePosition(i)).head<2>());
+    const Eigen::Vector3d gps_enu = vehicle->frame().ToEnu(vehicle->FramePosition(i));
+    gps_en.push_back(gps_enu.head<2>());
+    gps_up.push_back(gps_enu.z());
     raw_fix_en.push_back(vehicle->frame().ToEnu(flight.frames[i].position).head<2>());
   }
   const auto trajectory = navigator->Trajectory();
@@ -194,6 +207,85 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
     }
   }
   if (args.verbose) {
+    // The two tracks, east and north in metres, for plotting.
+    for (std::size_t i = 0; i < reports.size(); ++i) {
+      fmt::print("  track {:2} GPS {:8.2f} {:8.2f} est {:8.2f} {:8.2f}\n", i, gps_en[i].x(),
+                 gps_en[i].y(), trajectory[i].position_enu_m.x(), trajectory[i].position_enu_m.y());
+    }
+    // Per pair against the GPS: the step's length ratio (estimate / GPS) and direction error of
+    // the smoothed track; the registration tier, inliers, image rotation and the IBME heading
+    // change; the heading of frame a the GPS course implies (course minus the IBME direction of
+    // motion in a's level frame) against the estimate; the image's height ratio and the
+    // filter's IBME scale and heading sigma. Then each loop closure's displacement (at the final
+    // smoothed heading of its older keyframe and the final IBME scale) against the GPS.
+    fmt::print("  per pair against the GPS (smoothed track):\n");
+    const double scale = reports.back().solution.ibme_scale;
+    for (std::size_t i = 1; i < reports.size(); ++i) {
+      const FrameReport& rep = reports[i];
+      const Eigen::Vector2d g = gps_en[i] - gps_en[i - 1];
+      const Eigen::Vector2d e =
+          trajectory[i].position_enu_m.head<2>() - trajectory[i - 1].position_enu_m.head<2>();
+      std::string ibme = "not registered";
+      if (rep.motion) {
+        const double implied_heading_a = GpsImpliedHeadingDeg(g, rep.motion->displacement_level_m);
+        ibme = fmt::format(
+            "{} inl {:3} rot {:7.1f} dpsi {:7.1f} (smoothed {:7.1f}) hdg a {:6.1f} GPS-implied "
+            "{:6.1f} (err {:6.1f}) hr {:.4f} k {:.3f}+-{:.3f} hdg sigma {:.1f}",
+            KeypointMethodName(rep.registration.method_used), rep.registration.inliers,
+            rep.registration.rotation_deg, rep.motion->heading_change_deg,
+            WrapDeg180(trajectory[i].heading_deg - trajectory[i - 1].heading_deg),
+            WrapDeg360(trajectory[i - 1].heading_deg), WrapDeg360(implied_heading_a),
+            WrapDeg180(trajectory[i - 1].heading_deg - implied_heading_a), rep.motion->height_ratio,
+            rep.solution.ibme_scale, rep.solution.ibme_scale_sigma, rep.solution.heading_sigma_deg);
+      }
+      fmt::print(
+          "    {:2}->{:2} GPS {:5.1f} m @{:6.1f} est {:5.1f} m @{:6.1f} ratio {:5.2f} dir err "
+          "{:6.1f} | {}\n",
+          i - 1, i, g.norm(), WrapDeg360(HeadingDegOf(g)), e.norm(), WrapDeg360(HeadingDegOf(e)),
+          g.norm() > 0.5 ? e.norm() / g.norm() : 0.0,
+          g.norm() > 0.5 ? WrapDeg180(HeadingDegOf(e) - HeadingDegOf(g)) : 0.0, ibme);
+      for (const LoopClosureReport& c : rep.closures) {
+        const auto j = static_cast<std::size_t>(c.keyframe_id);
+        const Eigen::Vector2d gc = gps_en[i] - gps_en[j];
+        const Eigen::Vector2d ec =
+            scale * EnFromLevel(trajectory[j].heading_deg) * c.motion.displacement_level_m;
+        const double implied_heading_j = GpsImpliedHeadingDeg(gc, c.motion.displacement_level_m);
+        fmt::print(
+            "        closure {:2}->{:2}: inl {:3} GPS {:5.1f} m @{:6.1f} closure {:5.1f} m "
+            "@{:6.1f} "
+            "(miss {:5.1f} m) dpsi {:7.1f} (smoothed {:7.1f}) hr {:.4f}; hdg {} GPS-implied err "
+            "{:6.1f}\n",
+            j, i, c.inliers, gc.norm(), WrapDeg360(HeadingDegOf(gc)), ec.norm(),
+            WrapDeg360(HeadingDegOf(ec)), (ec - gc).norm(), c.motion.heading_change_deg,
+            WrapDeg180(trajectory[i].heading_deg - trajectory[j].heading_deg),
+            c.motion.height_ratio, j,
+            gc.norm() > 3 ? WrapDeg180(trajectory[j].heading_deg - implied_heading_j) : 0.0);
+      }
+    }
+    // The reference's consistency with the images, by thirds of the flight: the GPS path length
+    // over the estimated one (1 where the two agree on scale), and the climb the GPS altitude
+    // records against the change of the height above ground the navigator used (the altimeter's,
+    // or carried by the images' height ratios where there is none).
+    std::string thirds;
+    const std::size_t count = reports.size();
+    for (std::size_t t = 0; t < 3; ++t) {
+      const std::size_t lo = std::max<std::size_t>(1, t * count / 3);
+      const std::size_t hi = (t + 1) * count / 3;
+      std::size_t first_height = lo - 1;  // the first frame has no height yet without an altimeter
+      while (first_height + 1 < hi && !(reports[first_height].height_agl_m > 0)) ++first_height;
+      double g = 0;
+      double e = 0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        g += (gps_en[i] - gps_en[i - 1]).norm();
+        e += (trajectory[i].position_enu_m.head<2>() - trajectory[i - 1].position_enu_m.head<2>())
+                 .norm();
+      }
+      thirds += fmt::format(
+          " frames {}-{}: path GPS/estimate {:.2f}, GPS climb {:+.1f} m, height used {:+.1f} m;",
+          lo - 1, hi - 1, e > 0 ? g / e : 0.0, gps_up[hi - 1] - gps_up[first_height],
+          reports[hi - 1].height_agl_m - reports[first_height].height_agl_m);
+    }
+    fmt::print("  by thirds:{}\n", thirds);
     // Whether the recorded GPS lags the images (a camera that writes the receiver's last fix):
     // the mean error against the GPS track shifted by a fraction of a frame. A minimum away from
     // 0 says the reference itself is late, and by how much.

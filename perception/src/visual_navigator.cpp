@@ -432,6 +432,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                motion->heading_change_deg, motion->covariance,
                                RelativeKind::kLoopClosure)) {
       closures.push_back({c.keyframe, *motion});
+      report.closures.push_back({c.keyframe->id, r.inliers, *motion});
       ++report.loop_closures;
     }
   }

@@ -146,10 +146,25 @@ TEST(Replay, CaliterraRunsEndToEndGpsDeniedWithoutAnAltimeter) {
   auto vehicle = ReplayVehicle::Open(testing::SharedDataPath("aerial/caliterra"));
   ASSERT_TRUE(vehicle) << vehicle.error().message;
   // The climb and the first turns of the spiral.
-  const ReplayRun run = Replay(*vehicle, FastOptions(726, 1000, 750, false), 16);
+  const VisualNavigatorOptions options = FastOptions(726, 1000, 750, false);
+  const ReplayRun run = Replay(*vehicle, options, 16);
   EXPECT_TRUE(run.skipped.empty());
   ExpectWellFormed(run, 16);
   EXPECT_GE(run.registered, 13);
+  // Each loop closure is reported with the older keyframe it links to: never the predecessor
+  // (that link is the consecutive registration) nor a later frame.
+  int closures = 0;
+  for (std::size_t i = 0; i < run.reports.size(); ++i) {
+    const FrameReport& r = run.reports[i];
+    ASSERT_EQ(r.closures.size(), static_cast<std::size_t>(r.loop_closures)) << i;
+    for (const LoopClosureReport& c : r.closures) {
+      EXPECT_LT(c.keyframe_id + 1, static_cast<int>(i)) << i;
+      EXPECT_GE(c.inliers, options.registration.min_inliers) << i;
+    }
+    closures += r.loop_closures;
+  }
+  // The orbit overlaps itself from frame to frame: closures fire on most frames.
+  EXPECT_GE(closures, 8);
   // No altimeter: the height comes from the first GPS baseline and is carried by the image
   // scale from frame to frame, so it is there for every registered frame.
   for (std::size_t i = 1; i < run.reports.size(); ++i) {

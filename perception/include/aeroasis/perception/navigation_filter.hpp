@@ -213,6 +213,13 @@ struct VisualNavigatorOptions {
   std::string Describe() const;
 };
 
+// A loop closure the navigator registered (for diagnostics).
+struct LoopClosureReport {
+  int keyframe_id = 0;  // the older keyframe (its index among processed frames)
+  int inliers = 0;
+  GroundMotion motion;  // from the older keyframe to this frame
+};
+
 // What happened to one frame.
 struct FrameReport {
   std::string frame_name;
@@ -222,7 +229,8 @@ struct FrameReport {
   bool registered = false;      // accepted and turned into an IBME update
   std::optional<GroundMotion> motion;
   UpdateOutcome motion_outcome = UpdateOutcome::kUnavailable;
-  int loop_closures = 0;  // accepted registrations against older keyframes
+  int loop_closures = 0;                    // accepted registrations against older keyframes
+  std::vector<LoopClosureReport> closures;  // the same, with their motions
   bool gps_used = false;
   double height_agl_m = 0;   // used for scaling (altimeter, or carried)
   double processing_ms = 0;  // thread CPU time spent on this frame (IBME, filter, smoother)
