@@ -302,6 +302,37 @@ TEST(Executive, SendsVehicleStateToThePlannerAtItsReportRate) {
   EXPECT_NEAR(h.updates.back().battery_soc, h.vehicle->truth().battery_soc, 1e-3);
 }
 
+// The planner hears of the vehicle only through the executive's state updates: those carry the
+// navigation estimate the executive was given, never the simulator's truth.
+TEST(Executive, ReportsTheEstimatedStateToThePlannerNotTheTruth) {
+  auto vehicle = MakeAerobot(FlatWorldScenario(3.0, 0.0), 8000);
+  Executive exec({}, nullptr);
+  const LocalFrame& frame = vehicle->frame();
+  std::vector<VehicleStateUpdate> updates;
+  for (double t = 0; t <= 5.0; t += 0.1) {
+    vehicle->AdvanceTo(t);
+    NavigationEstimate wrong;  // 300 m east of the truth, and a made-up wind
+    wrong.t = t;
+    wrong.position = frame.ToGeo(vehicle->truth().position_enu_m + Eigen::Vector3d(300, 0, 0));
+    wrong.velocity_enu_mps = Eigen::Vector3d(1, 2, 0);
+    wrong.wind_en_mps = Eigen::Vector2d(-7, 7);
+    wrong.dead_reckoning = true;
+    exec.Tick(t, *vehicle, wrong);
+    for (auto& m : exec.TakeMessages()) {
+      if (auto* u = std::get_if<VehicleStateUpdate>(&m)) updates.push_back(*u);
+    }
+  }
+  ASSERT_GE(updates.size(), 4u);
+  for (const VehicleStateUpdate& u : updates) {
+    const Eigen::Vector3d offset = frame.ToEnu(u.position) - vehicle->truth().position_enu_m;
+    EXPECT_GT(offset.x(), 250.0);  // the estimate's position (the truth has moved on since)
+    EXPECT_EQ(u.velocity_enu_mps, Eigen::Vector3d(1, 2, 0));
+    ASSERT_TRUE(u.wind_en_mps);
+    EXPECT_EQ(*u.wind_en_mps, Eigen::Vector2d(-7, 7));
+    EXPECT_TRUE(u.position_from_dead_reckoning);
+  }
+}
+
 TEST(TelemetryNavigator, DeadReckonsThroughAGpsOutage) {
   Scenario s = FlatWorldScenario(4.0, 300.0);
   s.sensors.gps_noise_m = 1.0;
