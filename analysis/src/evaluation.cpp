@@ -8,39 +8,12 @@
 #include <numeric>
 #include <sstream>
 
+#include "aeroasis/core/csv.hpp"
 #include "aeroasis/core/random.hpp"
 
 namespace aeroasis {
 
 namespace {
-
-std::vector<std::string> SplitCsvLine(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  out.push_back(cell);
-  return out;
-}
 
 int Column(const std::vector<std::string>& header, std::initializer_list<const char*> names) {
   for (const char* n : names) {
@@ -57,7 +30,9 @@ Result<std::vector<LabelRow>> ReadLabelsCsv(const std::string& path) {
   if (!in) return Fail(path + ": cannot open file");
   std::string line;
   if (!std::getline(in, line)) return Fail(path + ": empty file (expected a header line)");
-  const std::vector<std::string> header = SplitCsvLine(line);
+  auto header_cells = SplitCsvLine(line);
+  if (!header_cells) return Fail(fmt::format("{}: line 1: {}", path, header_cells.error().message));
+  const std::vector<std::string> header = std::move(*header_cells);
   const int file_col = Column(header, {"filename"});
   const int label_col = Column(header, {"class_name", "label"});
   const int group_col = Column(header, {"source_observation", "group"});
@@ -72,7 +47,9 @@ Result<std::vector<LabelRow>> ReadLabelsCsv(const std::string& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> cells = SplitCsvLine(line);
+    auto split = SplitCsvLine(line);
+    if (!split) return Fail(fmt::format("{}: line {}: {}", path, line_no, split.error().message));
+    const std::vector<std::string> cells = std::move(*split);
     const int need = std::max({file_col, label_col, group_col}) + 1;
     if (static_cast<int>(cells.size()) < need) {
       return Fail(fmt::format("{}: line {}: expected at least {} columns, got {}", path, line_no,

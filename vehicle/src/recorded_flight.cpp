@@ -18,6 +18,7 @@
 #include <utility>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/csv.hpp"
 #include "aeroasis/core/time_format.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
@@ -44,13 +45,6 @@ constexpr const char* kTruthHeader =
 // ---------------------------------------------------------------------------------------------
 // Text helpers
 
-std::string_view Trim(std::string_view text) {
-  const auto is_space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
-  while (!text.empty() && is_space(text.front())) text.remove_prefix(1);
-  while (!text.empty() && is_space(text.back())) text.remove_suffix(1);
-  return text;
-}
-
 std::string ToLower(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -60,7 +54,7 @@ std::string ToLower(std::string text) {
 // The whole cell must be a finite number: from_chars alone would accept "12abc" as 12 and
 // "nan" as NaN, both of which must be reported instead.
 std::optional<double> ParseFiniteDouble(std::string_view text) {
-  text = Trim(text);
+  text = TrimWhitespace(text);
   if (text.empty()) return std::nullopt;
   if (text.front() == '+') text.remove_prefix(1);
   double value = 0;
@@ -72,7 +66,7 @@ std::optional<double> ParseFiniteDouble(std::string_view text) {
 }
 
 std::optional<int> ParseInt(std::string_view text) {
-  text = Trim(text);
+  text = TrimWhitespace(text);
   if (!text.empty() && text.front() == '+') text.remove_prefix(1);
   int value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
@@ -82,7 +76,7 @@ std::optional<int> ParseInt(std::string_view text) {
 
 // "YYYY:MM:DD" (EXIF's date separator) as ISO "YYYY-MM-DD", or nullopt when malformed.
 std::optional<std::string> ExifDateToIso(std::string_view text) {
-  text = Trim(text);
+  text = TrimWhitespace(text);
   if (text.size() < 10 || text[4] != ':' || text[7] != ':') return std::nullopt;
   std::string iso(text);
   iso[4] = '-';
@@ -112,40 +106,6 @@ std::vector<std::pair<int, std::string>> SplitLines(std::string_view text) {
     lines.emplace_back(++number, std::string(line));
   }
   return lines;
-}
-
-// One CSV record on one line (RFC 4180 quoting, no embedded newlines). Cells are trimmed.
-Result<std::vector<std::string>> SplitCsvLine(std::string_view line) {
-  std::vector<std::string> cells;
-  std::string cell;
-  bool quoted = false;
-  bool was_quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"' && Trim(cell).empty()) {
-      quoted = true;
-      was_quoted = true;
-      cell.clear();
-    } else if (c == ',') {
-      cells.push_back(was_quoted ? cell : std::string(Trim(cell)));
-      cell.clear();
-      was_quoted = false;
-    } else {
-      cell += c;
-    }
-  }
-  if (quoted) return Fail("unterminated quoted cell");
-  cells.push_back(was_quoted ? cell : std::string(Trim(cell)));
-  return cells;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -295,7 +255,7 @@ Result<PosesTable> ReadPosesCsv(const fs::path& directory) {
   const auto text = ReadWholeFile(csv_path);
   if (!text) return tl::unexpected(text.error());
   const auto lines = SplitLines(*text);
-  if (lines.empty() || Trim(lines.front().second).empty()) {
+  if (lines.empty() || TrimWhitespace(lines.front().second).empty()) {
     return Fail(
         fmt::format("{}: line 1: expected a header row (filename,lat,lon,alt,timestamp,yaw"
                     ",...), got an empty line",
@@ -313,7 +273,7 @@ Result<PosesTable> ReadPosesCsv(const fs::path& directory) {
   for (std::size_t l = 1; l < lines.size(); ++l) {
     const auto& [line_number, line] = lines[l];
     // A trailing newline (or a blank separator line) is not a row.
-    if (Trim(line).empty()) continue;
+    if (TrimWhitespace(line).empty()) continue;
     const auto cells = SplitCsvLine(line);
     if (!cells)
       return Fail(fmt::format("{}: line {}: {}", path, line_number, cells.error().message));
@@ -465,7 +425,7 @@ Result<double> GpsAngle(const Exiv2::ExifData& exif, const char* key, const char
     }
     degrees += *part * scale;
   }
-  const std::string ref_text(Trim(ref->toString()));
+  const std::string ref_text(TrimWhitespace(ref->toString()));
   if (ref_text.size() != 1) {
     return Fail(fmt::format("{}: EXIF {}: expected one letter, got '{}'", file, ref_key, ref_text));
   }
@@ -515,7 +475,7 @@ Result<std::optional<Timestamp>> ExifExposureTime(const Exiv2::ExifData& exif,
                             original->toString(), time.error().message));
   }
   if (const auto* subsec = FindTag(exif, "Exif.Photo.SubSecTimeOriginal")) {
-    const std::string digits(Trim(subsec->toString()));
+    const std::string digits(TrimWhitespace(subsec->toString()));
     if (!digits.empty() && digits.size() <= 9 &&
         std::all_of(digits.begin(), digits.end(),
                     [](unsigned char c) { return std::isdigit(c) != 0; })) {
@@ -673,14 +633,14 @@ Result<CameraIntrinsics> ReadCameraYaml(const fs::path& yaml_path) {
   std::map<std::string, std::pair<int, std::string>, std::less<>> entries;  // key -> line, value
   for (const auto& [number, raw] : SplitLines(*text)) {
     std::string_view line = raw;
-    line = Trim(line.substr(0, line.find('#')));
+    line = TrimWhitespace(line.substr(0, line.find('#')));
     if (line.empty() || line == "---") continue;
     const std::size_t colon = line.find(':');
     if (colon == std::string_view::npos) {
       return Fail(fmt::format("{}: line {}: expected 'key: value', got '{}'", path, number, raw));
     }
-    const std::string key(Trim(line.substr(0, colon)));
-    const std::string value(Trim(line.substr(colon + 1)));
+    const std::string key(TrimWhitespace(line.substr(0, colon)));
+    const std::string value(TrimWhitespace(line.substr(colon + 1)));
     if (!entries.emplace(key, std::make_pair(number, value)).second) {
       return Fail(fmt::format("{}: line {}: key '{}' appears twice", path, number, key));
     }
