@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "aeroasis/core/pose.hpp"
+#include "ceres_solver.hpp"
 #include "pose_priors.hpp"
 
 namespace aeroasis::mosaic_internal {
@@ -147,12 +148,8 @@ RefinementResult RefinePoses(const std::vector<FramePose>& priors,
           rotation[p.b].data());
     }
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.max_solver_time_in_seconds = options.max_solver_time_s;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  const ceres::Solver::Options solver_options = perception_internal::QuietSolverOptions(
+      ceres::SPARSE_NORMAL_CHOLESKY, options.max_iterations, options.max_solver_time_s);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   result.message = summary.BriefReport();

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <vector>
 
+#include "ceres_solver.hpp"
+
 namespace aeroasis {
 
 Status MotionEstimationOptions::Validate() const {
@@ -293,11 +295,8 @@ Result<GroundMotion> EstimateGroundMotion(const Registration& registration,
     problem.SetParameterBlockConstant(tilt_a);
     problem.SetParameterBlockConstant(tilt_b);
   }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  const ceres::Solver::Options solver_options =
+      perception_internal::QuietSolverOptions(ceres::DENSE_QR, options.max_iterations);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
 

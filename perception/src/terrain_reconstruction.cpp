@@ -22,6 +22,7 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/pose.hpp"
+#include "ceres_solver.hpp"
 #include "pose_priors.hpp"
 #include "terrain_point_cloud.hpp"
 
@@ -410,15 +411,11 @@ struct TerrainReconstructor::Impl {
       }
       if (!loss_used) delete altimeter_loss;
     }
-    ceres::Solver::Options solver_options;
     const int camera_count =
         static_cast<int>(std::count(in_problem.begin(), in_problem.end(), true));
-    solver_options.linear_solver_type =
-        camera_count <= 100 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
-    solver_options.max_num_iterations = options.max_iterations;
-    solver_options.max_solver_time_in_seconds = options.max_solver_time_s;
-    solver_options.num_threads = 1;
-    solver_options.logging_type = ceres::SILENT;
+    const ceres::Solver::Options solver_options = perception_internal::QuietSolverOptions(
+        camera_count <= 100 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR, options.max_iterations,
+        options.max_solver_time_s);
     std::vector<CameraState> before = cameras;
     ceres::Solver::Summary s;
     ceres::Solve(solver_options, &problem, &s);

@@ -11,6 +11,7 @@
 #include <deque>
 
 #include "aeroasis/core/pose.hpp"
+#include "ceres_solver.hpp"
 
 namespace aeroasis {
 
@@ -341,12 +342,8 @@ SmootherSummary TrajectorySmoother::Solve() {
   std::vector<Impl::Keyframe> before(m.window.begin(), m.window.end());
   const double scale_before = m.log_scale;
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  solver_options.max_num_iterations = options_.max_iterations;
-  solver_options.max_solver_time_in_seconds = options_.max_solver_time_s;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  const ceres::Solver::Options solver_options = perception_internal::QuietSolverOptions(
+      ceres::SPARSE_NORMAL_CHOLESKY, options_.max_iterations, options_.max_solver_time_s);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   out.message = summary.BriefReport();

@@ -1,0 +1,20 @@
+#pragma once
+// The solver settings every Ceres problem in perception uses (internal): one thread, since a
+// frame's budget is one core, and silent.
+#include <ceres/solver.h>
+
+namespace aeroasis::perception_internal {
+
+// max_time_s defaults to Ceres's own default (effectively no limit).
+inline ceres::Solver::Options QuietSolverOptions(ceres::LinearSolverType linear_solver,
+                                                 int max_iterations, double max_time_s = 1e9) {
+  ceres::Solver::Options o;
+  o.linear_solver_type = linear_solver;
+  o.max_num_iterations = max_iterations;
+  o.max_solver_time_in_seconds = max_time_s;
+  o.num_threads = 1;
+  o.logging_type = ceres::SILENT;
+  return o;
+}
+
+}  // namespace aeroasis::perception_internal
