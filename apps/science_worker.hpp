@@ -33,7 +33,6 @@ class ScienceWorker {
   std::vector<AnalysedFrame> TakeDue(MissionTime now);
   // Waits until every submitted frame is analysed; their results stay queued for TakeDue.
   void Drain();
-  double latency_s() const { return latency_s_; }
 
  private:
   struct Job {

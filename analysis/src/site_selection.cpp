@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "aeroasis/core/pose.hpp"
+
 namespace aeroasis {
 
 const char* SiteRequestKindName(SiteRequestKind kind) {
@@ -61,9 +63,7 @@ std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene) {
 namespace {
 
 // The radius of a disc of the region's ground area (0 when unknown).
-double EquivalentRadiusM(double area_m2) {
-  return area_m2 > 0 ? std::sqrt(area_m2 / 3.14159265358979323846) : 0.0;
-}
+double EquivalentRadiusM(double area_m2) { return area_m2 > 0 ? std::sqrt(area_m2 / kPi) : 0.0; }
 
 }  // namespace
 

@@ -170,7 +170,7 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
       break;
     case ActivityKind::kSurvey:
       ProgressSurvey(now, vehicle, nav, d);
-      if (!running_ || running_->activity.id != a.id) return;
+      if (!running_) return;  // finished (or failed): `a` is gone with it
       break;
     case ActivityKind::kAltitudeChange:
       if (std::abs(nav.position.alt_m - a.target.alt_m) <= kAltitudeToleranceM) {
