@@ -237,6 +237,58 @@ TEST_F(DownlinkTest, ACorruptPayloadIsSkippedReportedAndThePassGoesOn) {
       << refused.error().message;
 }
 
+TEST_F(DownlinkTest, PayloadsReadBackOnSeveralThreadsGiveTheSequentialSelection) {
+  // More products than one read-back batch, with bad payloads scattered through the queue: a bad
+  // one gives its bytes back to the products after it, exactly as a one-by-one walk would.
+  ProductStoreOptions fast;
+  fast.sync_payloads = false;
+  fast.verify_threads = 3;
+  store_.reset();
+  store_.emplace(ProductStore::Open(store_dir(), fast).value());
+  Rng rng(23);
+  std::vector<std::string> payloads;
+  std::vector<DataProduct> products;
+  for (int i = 0; i < 5000; ++i) {
+    products.push_back(MakeProduct(Pid(i), rng.UniformInt(0, 20), rng.UniformInt(0, 50)));
+    payloads.push_back(MakePayload(static_cast<std::size_t>(rng.UniformInt(1, 64))));
+  }
+  std::vector<ProductToPut> batch;
+  for (std::size_t i = 0; i < products.size(); ++i) {
+    batch.push_back(
+        {products[i],
+         std::span(reinterpret_cast<const std::uint8_t*>(payloads[i].data()), payloads[i].size())});
+  }
+  ASSERT_TRUE(store_->PutBatch(batch));
+  const auto queue = store_->Queue().value();
+  std::set<std::string> bad;
+  for (std::size_t k = 7; k < queue.size(); k += 397) {
+    FlipByte(queue[k].payload_file, 0);
+    bad.insert(queue[k].product.id);
+  }
+  for (const std::uint64_t budget :
+       {std::uint64_t{20'000}, std::uint64_t{150'000}, std::uint64_t{1'000'000}}) {
+    auto pass = store_->PlanPass(budget);
+    ASSERT_TRUE(pass) << pass.error().message;
+    std::vector<std::string> expected, expected_bad;
+    std::uint64_t left = budget;
+    for (const auto& p : queue) {
+      if (p.product.bytes > left) continue;
+      if (bad.count(p.product.id)) {
+        expected_bad.push_back(p.product.id);
+        continue;
+      }
+      expected.push_back(p.product.id);
+      left -= p.product.bytes;
+    }
+    EXPECT_EQ(Ids(*pass), expected) << "budget " << budget;
+    std::vector<std::string> skipped;
+    for (const auto& problem : pass->skipped_corrupt) skipped.push_back(problem.id);
+    EXPECT_EQ(skipped, expected_bad) << "budget " << budget;
+    EXPECT_EQ(pass->deferred_count,
+              static_cast<std::int64_t>(queue.size() - expected.size() - expected_bad.size()));
+  }
+}
+
 TEST_F(DownlinkTest, AckRefusesAnotherStoresManifestAnUnknownPassAndUnknownIds) {
   Put("a", 2, 0, 100);
   Put("b", 1, 0, 100);
