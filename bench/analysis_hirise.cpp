@@ -4,12 +4,14 @@
 // per-tile cost of features + matching + novelty on one core.
 //
 //   build/bench/analysis_hirise [--data DIR] [--folds K] [--seeds N] [--l1 X] [--l2 X]
+//                        [--dump features.csv]
 // (--l1/--l2: SignatureLearningOptions penalties; defaults are the library's)
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <set>
@@ -46,6 +48,7 @@ constexpr const char* kNovelClass = "streak";
 int main(int argc, char** argv) {
   std::string dir = std::string(AEROASIS_SHARED_DATA_DIR) + "/hirise";
   int folds = 5, seeds = 3;
+  std::string dump_path;
   SignatureLearningOptions learning;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -54,6 +57,7 @@ int main(int argc, char** argv) {
     if (a == "--data") dir = argv[i + 1];
     if (a == "--folds") folds = std::atoi(argv[i + 1]);
     if (a == "--seeds") seeds = std::atoi(argv[i + 1]);
+    if (a == "--dump") dump_path = argv[i + 1];
   }
   auto rows = ReadLabelsCsv(dir + "/labels.csv");
   if (!rows) {
@@ -80,6 +84,23 @@ int main(int argc, char** argv) {
     }
     all.push_back(LabelledExample{r.label, r.group, std::move(*f)});
     if (images.size() < 64) images.push_back(std::move(*image));
+  }
+  if (!dump_path.empty()) {
+    // For studying the features outside: label, group, then the features by name.
+    std::FILE* out = std::fopen(dump_path.c_str(), "w");
+    if (out == nullptr) {
+      fmt::print(stderr, "{}: cannot write\n", dump_path);
+      return 1;
+    }
+    fmt::print(out, "label,group");
+    for (const std::string& name : FeatureNames(1)) fmt::print(out, ",{}", name);
+    fmt::print(out, "\n");
+    for (const LabelledExample& e : all) {
+      fmt::print(out, "{},{}", e.label, e.group);
+      for (const double v : e.features) fmt::print(out, ",{:.9g}", v);
+      fmt::print(out, "\n");
+    }
+    std::fclose(out);
   }
   std::set<std::string> groups;
   for (const LabelledExample& e : all) groups.insert(e.group);
