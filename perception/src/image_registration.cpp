@@ -107,6 +107,18 @@ Status RegistrationOptions::Validate() const {
   if (!(max_scale >= 1)) return bad("max_scale", ">= 1", max_scale);
   if (!(max_anisotropy >= 1)) return bad("max_anisotropy", ">= 1", max_anisotropy);
   if (!(max_scale_variation >= 1)) return bad("max_scale_variation", ">= 1", max_scale_variation);
+  if (!(guided_radius_px > 0 && guided_radius_px <= 1000)) {
+    return bad("guided_radius_px", "(0, 1000]", guided_radius_px);
+  }
+  if (!(guided_ratio_test > 0 && guided_ratio_test <= 1)) {
+    return bad("guided_ratio_test", "(0, 1]", guided_ratio_test);
+  }
+  if (guided_min_inliers < 8) {
+    return bad("guided_min_inliers", ">= 8 (the refinement needs 8)", guided_min_inliers);
+  }
+  if (!(guided_min_inlier_ratio >= 0 && guided_min_inlier_ratio <= 1)) {
+    return bad("guided_min_inlier_ratio", "[0, 1]", guided_min_inlier_ratio);
+  }
   return Ok();
 }
 
@@ -119,13 +131,15 @@ std::string RegistrationOptions::Describe() const {
       "bucket_grid={} max_matches_per_bucket={} "
       "ransac_threshold_px={} max_ransac_iterations={} ransac_confidence={} min_matches={} "
       "min_inliers={} min_inlier_ratio={} max_rms_px={} min_inlier_spread={} min_scale={} "
-      "max_scale={} max_anisotropy={} max_scale_variation={}",
+      "max_scale={} max_anisotropy={} max_scale_variation={} guided_radius_px={} "
+      "guided_ratio_test={} guided_min_inliers={} guided_min_inlier_ratio={}",
       KeypointMethodName(method), max_side_px, clahe_clip_limit, clahe_tiles, orb_scale,
       max_orb_keypoints, max_sift_keypoints, sift_contrast_threshold, coarse_sift_scale,
       full_sift_fallback, affine_tilts, ratio_test, bucket_grid, max_matches_per_bucket,
       ransac_threshold_px, max_ransac_iterations, ransac_confidence, min_matches, min_inliers,
       min_inlier_ratio, max_rms_px, min_inlier_spread, min_scale, max_scale, max_anisotropy,
-      max_scale_variation);
+      max_scale_variation, guided_radius_px, guided_ratio_test, guided_min_inliers,
+      guided_min_inlier_ratio);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -573,9 +587,30 @@ std::vector<double> TransferErrors(const Eigen::Matrix3d& h, const Matches& m) {
   return e;
 }
 
+Registration FitAndGate(const Matches& m, Kind kind, int width, int height,
+                        const RegistrationOptions& options);
+
 // One registration attempt with one keypoint kind.
 Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kind, int width,
                           int height, const RegistrationOptions& options) {
+  const int na = static_cast<int>(ka.points.size());
+  const int nb = static_cast<int>(kb.points.size());
+  if (std::min(na, nb) < options.min_matches) {
+    Registration r;
+    r.method_used = MethodOf(kind);
+    r.status = RegistrationStatus::kTooFewKeypoints;
+    r.reason = fmt::format("{}: too few keypoints ({} and {}, need {})", KindName(kind), na, nb,
+                           options.min_matches);
+    return r;
+  }
+  const Matches m = Bucket(MatchKeypoints(ka, kb, options.ratio_test), width, height,
+                           options.bucket_grid, options.max_matches_per_bucket);
+  return FitAndGate(m, kind, width, height, options);
+}
+
+// Robust homography, refinement and the quality gate over a set of matches.
+Registration FitAndGate(const Matches& m, Kind kind, int width, int height,
+                        const RegistrationOptions& options) {
   Registration r;
   r.method_used = MethodOf(kind);
   const auto reject = [&](RegistrationStatus status, std::string why) {
@@ -583,15 +618,6 @@ Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kin
     r.reason = fmt::format("{}: {}", KindName(kind), why);
     return r;
   };
-  const int na = static_cast<int>(ka.points.size());
-  const int nb = static_cast<int>(kb.points.size());
-  if (std::min(na, nb) < options.min_matches) {
-    return reject(
-        RegistrationStatus::kTooFewKeypoints,
-        fmt::format("too few keypoints ({} and {}, need {})", na, nb, options.min_matches));
-  }
-  const Matches m = Bucket(MatchKeypoints(ka, kb, options.ratio_test), width, height,
-                           options.bucket_grid, options.max_matches_per_bucket);
   r.matches = static_cast<int>(m.a.size());
   if (r.matches < options.min_matches) {
     return reject(RegistrationStatus::kTooFewMatches,
@@ -685,7 +711,136 @@ Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kin
   return r;
 }
 
+// Matches each keypoint of a among the keypoints of b within `radius` of where the prediction
+// maps it (L2 on SIFT descriptors, ratio test among those candidates), each b point used once.
+Matches MatchGuided(const KeypointSet& a, const KeypointSet& b, const Eigen::Matrix3d& predicted,
+                    int width_b, int height_b, double radius, double ratio) {
+  Matches out;
+  if (a.descriptors.rows < 2 || b.descriptors.rows < 2 || a.descriptors.type() != CV_32F) {
+    return out;
+  }
+  // b's points in grid cells of the search radius: a query looks at its 3x3 neighbourhood.
+  const int cols = std::max(1, static_cast<int>(std::ceil(width_b / radius)));
+  const int rows = std::max(1, static_cast<int>(std::ceil(height_b / radius)));
+  std::vector<std::vector<int>> cells(static_cast<std::size_t>(cols * rows));
+  for (std::size_t j = 0; j < b.points.size(); ++j) {
+    const int cx = std::clamp(static_cast<int>(b.points[j].x / radius), 0, cols - 1);
+    const int cy = std::clamp(static_cast<int>(b.points[j].y / radius), 0, rows - 1);
+    cells[static_cast<std::size_t>(cy * cols + cx)].push_back(static_cast<int>(j));
+  }
+  const double r2 = radius * radius;
+  std::vector<int> best_for_b(b.points.size(), -1);
+  std::vector<double> best_distance(b.points.size(), std::numeric_limits<double>::infinity());
+  std::vector<double> quality_of_a(a.points.size(), 1.0);
+  std::vector<int> match_of_a(a.points.size(), -1);
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    const Eigen::Vector2d q =
+        ApplyHomography(predicted, Eigen::Vector2d(a.points[i].x, a.points[i].y));
+    if (!(q.x() >= 0 && q.x() < width_b && q.y() >= 0 && q.y() < height_b)) continue;
+    const int cx = static_cast<int>(q.x() / radius);
+    const int cy = static_cast<int>(q.y() / radius);
+    double d1 = std::numeric_limits<double>::infinity();
+    double d2 = d1;
+    int best = -1;
+    for (int y = std::max(0, cy - 1); y <= std::min(rows - 1, cy + 1); ++y) {
+      for (int x = std::max(0, cx - 1); x <= std::min(cols - 1, cx + 1); ++x) {
+        for (int j : cells[static_cast<std::size_t>(y * cols + x)]) {
+          const cv::Point2f& p = b.points[static_cast<std::size_t>(j)];
+          if ((p.x - q.x()) * (p.x - q.x()) + (p.y - q.y()) * (p.y - q.y()) > r2) continue;
+          const double d = cv::norm(a.descriptors.row(static_cast<int>(i)), b.descriptors.row(j),
+                                    cv::NORM_L2SQR);
+          if (d < d2) {
+            if (d < d1) {
+              d2 = d1;
+              d1 = d;
+              best = j;
+            } else {
+              d2 = d;
+            }
+          }
+        }
+      }
+    }
+    // Squared distances: the ratio test on distances is the square root of theirs.
+    if (best < 0 || !std::isfinite(d2) || !(d1 < ratio * ratio * d2)) continue;
+    const auto jb = static_cast<std::size_t>(best);
+    if (d1 < best_distance[jb]) {
+      best_distance[jb] = d1;
+      best_for_b[jb] = static_cast<int>(i);
+      quality_of_a[i] = d2 > 0 ? std::sqrt(d1 / d2) : 0.0;
+    }
+  }
+  for (std::size_t j = 0; j < best_for_b.size(); ++j) {
+    if (best_for_b[j] < 0) continue;
+    const auto i = static_cast<std::size_t>(best_for_b[j]);
+    out.a.push_back(a.points[i]);
+    out.b.push_back(b.points[j]);
+    out.quality.push_back(quality_of_a[i]);
+  }
+  return out;
+}
+
 }  // namespace
+
+Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints& b,
+                                  const Eigen::Matrix3d& predicted_b_from_a,
+                                  const RegistrationOptions& options) {
+  assert(options.Validate());
+  FrameKeypoints::Impl& fa = RegistrationAccess::Of(a);
+  FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
+  Registration r;
+  r.guided = true;
+  r.method_used = KeypointMethod::kSift;
+  auto& sa = fa.sets[static_cast<int>(Kind::kSift)];
+  auto& sb = fb.sets[static_cast<int>(Kind::kSift)];
+  if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) {
+    r.status = RegistrationStatus::kTooFewKeypoints;
+    r.reason = "guided: full-size SIFT keypoints are not available on both frames";
+    return r;
+  }
+  Extract(fa, Kind::kSift, options);
+  Extract(fb, Kind::kSift, options);
+  if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
+  if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
+  const Matches m =
+      Bucket(MatchGuided(sa, sb, predicted_b_from_a, fb.width, fb.height, options.guided_radius_px,
+                         options.guided_ratio_test),
+             fa.width, fa.height, options.bucket_grid, options.max_matches_per_bucket);
+  RegistrationOptions gate = options;
+  gate.min_inliers = options.guided_min_inliers;
+  gate.min_inlier_ratio = options.guided_min_inlier_ratio;
+  r = FitAndGate(m, Kind::kSift, fa.width, fa.height, gate);
+  r.guided = true;
+  if (!r.accepted()) {
+    r.reason = "guided " + r.reason;
+    return r;
+  }
+  // The fit must stay near the prediction over the predicted overlap, not only at its inliers
+  // (which the search window put there).
+  double worst = 0;
+  int samples = 0;
+  for (int gy = 0; gy <= 6; ++gy) {
+    for (int gx = 0; gx <= 6; ++gx) {
+      const Eigen::Vector2d p(gx * (fa.width - 1) / 6.0, gy * (fa.height - 1) / 6.0);
+      const Eigen::Vector3d qp = predicted_b_from_a * p.homogeneous();
+      if (!(qp.z() > 0)) continue;
+      const Eigen::Vector2d q = qp.hnormalized();
+      if (!(q.x() >= 0 && q.x() < fb.width && q.y() >= 0 && q.y() < fb.height)) continue;
+      const Eigen::Vector3d hp = r.homography_b_from_a * p.homogeneous();
+      const double e =
+          hp.z() > 0 ? (hp.hnormalized() - q).norm() : std::numeric_limits<double>::infinity();
+      worst = std::max(worst, e);
+      ++samples;
+    }
+  }
+  if (samples == 0 || worst > options.guided_radius_px) {
+    r.status = RegistrationStatus::kImplausibleHomography;
+    r.reason = fmt::format(
+        "guided sift: the fit departs from the prediction by {:.0f} px over the overlap (> {} px)",
+        worst, options.guided_radius_px);
+  }
+  return r;
+}
 
 Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
                             const RegistrationOptions& options) {

@@ -79,7 +79,8 @@ std::string VisualNavigatorOptions::Describe() const {
       "gps_denied={} gps_frames_when_denied={} camera_stabilized={} use_compass={} "
       "intrinsics={} max_loop_closures_per_frame={} max_loop_closures_when_coasting={} "
       "loop_closure_overlap={} loop_closure_orb_only={} loop_closure_orb_only_when_tracked={} "
-      "max_keyframe_store_mb={} initial_height_agl_m={}\n  registration: {}\n  motion: {}\n  "
+      "guided_reregistration={} max_keyframe_store_mb={} initial_height_agl_m={}\n  registration: "
+      "{}\n  motion: {}\n  "
       "filter: {}\n  smoother: {}",
       gps_denied, gps_frames_when_denied, camera_stabilized, use_compass,
       intrinsics ? fmt::format("{}x{} fx {:.1f} fy {:.1f} cx {:.1f} cy {:.1f}",
@@ -87,9 +88,9 @@ std::string VisualNavigatorOptions::Describe() const {
                                intrinsics->fy_px, intrinsics->cx_px, intrinsics->cy_px)
                  : std::string("from the frames"),
       max_loop_closures_per_frame, max_loop_closures_when_coasting, loop_closure_overlap,
-      loop_closure_orb_only, loop_closure_orb_only_when_tracked, max_keyframe_store_mb,
-      initial_height_agl_m, registration.Describe(), motion.Describe(), filter.Describe(),
-      smoother.Describe());
+      loop_closure_orb_only, loop_closure_orb_only_when_tracked, guided_reregistration,
+      max_keyframe_store_mb, initial_height_agl_m, registration.Describe(), motion.Describe(),
+      filter.Describe(), smoother.Describe());
 }
 
 struct VisualNavigator::Impl {
@@ -98,6 +99,10 @@ struct VisualNavigator::Impl {
     FrameKeypoints keypoints;
     ViewGeometry view;
     double height_agl_m = 0;
+    // The camera tilt the images estimated (the last motion ending at this frame), else the
+    // view's pitch and roll: what a predicted homography from this frame starts from.
+    double tilt_pitch_deg = 0;
+    double tilt_roll_deg = 0;
     Eigen::Matrix2d position_cov = Eigen::Matrix2d::Identity();
   };
 
@@ -438,6 +443,57 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   }
 
   m.last_summary = m.smoother.Solve();
+  // --- Guided re-registration of a failed pair that loop closures placed
+  // --------------------------
+  double tilt_pitch_deg = report.motion ? report.motion->pitch_b_deg : view.pitch_deg;
+  double tilt_roll_deg = report.motion ? report.motion->roll_b_deg : view.roll_deg;
+  if (!closures.empty()) {
+    tilt_pitch_deg = closures.front().motion.pitch_b_deg;
+    tilt_roll_deg = closures.front().motion.roll_b_deg;
+  }
+  if (m.options.guided_reregistration && previous && !report.registration.accepted() &&
+      !closures.empty() && previous->height_agl_m > 0 && height_m > 0 &&
+      (m.last_summary.termination == SmootherTermination::kConverged ||
+       m.last_summary.termination == SmootherTermination::kBudget)) {
+    const double t0 = ThreadCpuMs();
+    const auto from = m.smoother.Estimate(previous->id);
+    const auto to = m.smoother.Estimate(id);
+    if (from && to) {
+      GroundMotion predicted;
+      predicted.height_a_m = previous->height_agl_m;
+      predicted.displacement_level_m = EnFromLevel(from->heading_deg).transpose() *
+                                       (to->position_en_m - from->position_en_m) /
+                                       m.smoother.scale();
+      predicted.heading_change_deg = WrapDeg180(to->heading_deg - from->heading_deg);
+      predicted.height_ratio = height_m / previous->height_agl_m;
+      predicted.pitch_a_deg = previous->tilt_pitch_deg;
+      predicted.roll_a_deg = previous->tilt_roll_deg;
+      predicted.pitch_b_deg = tilt_pitch_deg;
+      predicted.roll_b_deg = tilt_roll_deg;
+      const Eigen::Matrix3d predicted_h = HomographyFromMotion(previous->view, view, predicted);
+      const Registration guided = RegisterFramesGuided(previous->keypoints, *keypoints, predicted_h,
+                                                       m.options.registration);
+      if (!guided.accepted()) {
+        report.notes.push_back("no guided re-registration: " + guided.reason);
+      } else {
+        auto motion = EstimateGroundMotion(guided, previous->view, view, previous->height_agl_m,
+                                           m.options.motion);
+        if (motion && m.smoother.AddRelative(previous->id, id, motion->displacement_level_m,
+                                             motion->heading_change_deg, motion->covariance,
+                                             RelativeKind::kImageMotion)) {
+          report.notes.push_back(fmt::format(
+              "registered around the prediction of {} loop closure(s): {} inliers (unguided: {})",
+              closures.size(), guided.inliers, report.registration.reason));
+          report.registration = guided;
+          report.motion = *motion;
+          tilt_pitch_deg = motion->pitch_b_deg;
+          tilt_roll_deg = motion->roll_b_deg;
+          m.last_summary = m.smoother.Solve();
+        }
+      }
+    }
+    report.ibme_ms += ThreadCpuMs() - t0;
+  }
   if (m.last_summary.termination == SmootherTermination::kConverged ||
       m.last_summary.termination == SmootherTermination::kBudget) {
     const auto smoothed = m.smoother.Estimate(id);
@@ -472,6 +528,8 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   kf.keypoints = std::move(*keypoints);
   kf.view = view;
   kf.height_agl_m = height_m;
+  kf.tilt_pitch_deg = tilt_pitch_deg;
+  kf.tilt_roll_deg = tilt_roll_deg;
   kf.position_cov = Eigen::Vector2d(solution.position_sigma_m.x() * solution.position_sigma_m.x(),
                                     solution.position_sigma_m.y() * solution.position_sigma_m.y())
                         .asDiagonal();

@@ -142,6 +142,29 @@ TEST(ImageRegistration, RejectsUnrelatedFramesWithAReason) {
   EXPECT_NE(r->reason.find("sift:"), std::string::npos) << r->reason;
 }
 
+TEST(ImageRegistration, GuidedRegistrationFollowsAGoodPredictionAndRefusesUnrelatedFrames) {
+  const Image a = TexturedImage(640, 480, 7);
+  const Eigen::Matrix3d truth = Similarity(1.05, 10.0, 60, 20, 640, 480);
+  const Image b = Warp(a, truth);
+  RegistrationOptions options;
+  auto ka = ExtractKeypoints(a, options);
+  auto kb = ExtractKeypoints(b, options);
+  ASSERT_TRUE(ka && kb);
+  // A prediction 30 px and 2 degrees off the truth, inside the search radius.
+  const Eigen::Matrix3d near = Similarity(1.05, 12.0, 90, 20, 640, 480);
+  const Registration r = RegisterFramesGuided(*ka, *kb, near, options);
+  ASSERT_TRUE(r.accepted()) << r.reason;
+  EXPECT_TRUE(r.guided);
+  EXPECT_LT(MaxCornerErrorPx(r.homography_b_from_a, truth, 640, 480), 2.0);
+  // The same prediction between unrelated frames finds nothing to trust.
+  const Image c = TexturedImage(640, 480, 2);
+  auto kc = ExtractKeypoints(c, options);
+  ASSERT_TRUE(kc);
+  const Registration unrelated = RegisterFramesGuided(*ka, *kc, near, options);
+  EXPECT_FALSE(unrelated.accepted());
+  EXPECT_NE(unrelated.reason.find("guided"), std::string::npos) << unrelated.reason;
+}
+
 TEST(ImageRegistration, RejectsAFeaturelessFrame) {
   const Image a = TexturedImage(640, 480, 3);
   Image flat = a;

@@ -96,6 +96,18 @@ struct RegistrationOptions {
   double max_scale = 2.0;
   double max_anisotropy = 1.35;
   double max_scale_variation = 3.0;
+  // --- Guided re-registration (RegisterFramesGuided) ------------------------------------------
+  // A pair the unguided tiers could not register may be matched again around a PREDICTED
+  // homography (from other, independent registrations: the navigator's loop closures): each
+  // keypoint of a is matched only among b's keypoints within guided_radius_px of where the
+  // prediction puts it, with a ratio test among those. The search window removes most of the
+  // ambiguity of repeated low-texture patterns, so fewer inliers suffice; the result must also
+  // stay within guided_radius_px of the prediction over the whole predicted overlap, or it is
+  // rejected (chance agreements on faint fields fit homographies far from it).
+  double guided_radius_px = 80;
+  double guided_ratio_test = 0.9;
+  int guided_min_inliers = 12;
+  double guided_min_inlier_ratio = 0.1;
 
   // Rejects values out of range, naming the field.
   Status Validate() const;
@@ -168,6 +180,8 @@ struct Registration {
   double rotation_deg = 0;
   double anisotropy = 0;
   double scale_variation = 0;
+  // Registered by RegisterFramesGuided (around a prediction), not by the unguided tiers.
+  bool guided = false;
   // The inlier correspondences, full-resolution pixels (for motion estimation and mosaicking).
   std::vector<Eigen::Vector2d> points_a;
   std::vector<Eigen::Vector2d> points_b;
@@ -179,6 +193,14 @@ struct Registration {
 // with ORB is retried with SIFT (extracted on first need); the reason then names every attempt.
 Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
                             const RegistrationOptions& options);
+
+// Registers frame a to frame b around a predicted homography (x_b ~ P x_a), with full-size SIFT
+// keypoints (extracted on first need where the frames still can), the guided options above and
+// the rest of the quality gate. For pairs the unguided tiers rejected; the prediction must come
+// from evidence independent of this pair.
+Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints& b,
+                                  const Eigen::Matrix3d& predicted_b_from_a,
+                                  const RegistrationOptions& options);
 
 // Extracts both frames' keypoints and registers them: the one-pair convenience.
 Result<Registration> RegisterImages(const Image& a, const Image& b,

@@ -202,6 +202,16 @@ struct VisualNavigatorOptions {
   // and half the error) at about 50 ms more a frame; these trade that back for time.
   bool loop_closure_orb_only = false;
   bool loop_closure_orb_only_when_tracked = false;
+  // When the pair to the previous keyframe failed but loop closures placed the frame, register
+  // that pair again around the homography the smoothed poses predict (RegisterFramesGuided):
+  // the closures are independent image evidence, and the guided match recovers faint pairs
+  // whose true matches the ratio test lost among repeated patterns. The result enters the
+  // smoother as an image-motion factor (not the filter, which the closures already corrected).
+  // Off by default: on Seneca the smoothed poses at the frame's own time still predict the
+  // failed pairs (frames 9->10) hundreds of pixels off, so nothing is recovered yet, while a
+  // guided match around the pair's true motion (composed from other registrations) finds 18
+  // inliers. A better prediction (composing the closure's own registration) is the next step.
+  bool guided_reregistration = false;
   // Keypoints kept for closure candidates, at most this many MiB (the oldest go first); the
   // smoother's window bounds the count as well.
   double max_keyframe_store_mb = 128;
