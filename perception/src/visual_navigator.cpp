@@ -99,10 +99,6 @@ struct VisualNavigator::Impl {
     FrameKeypoints keypoints;
     ViewGeometry view;
     double height_agl_m = 0;
-    // The camera tilt the images estimated (the last motion ending at this frame), else the
-    // view's pitch and roll: what a predicted homography from this frame starts from.
-    double tilt_pitch_deg = 0;
-    double tilt_roll_deg = 0;
     Eigen::Matrix2d position_cov = Eigen::Matrix2d::Identity();
   };
 
@@ -114,7 +110,16 @@ struct VisualNavigator::Impl {
   NavigationFilter filter;
   TrajectorySmoother smoother;
   SmootherSummary last_summary;
-  std::deque<Keyframe> keyframes;       // the ones still in the smoother's window
+  std::deque<Keyframe> keyframes;  // the ones still in the smoother's window
+  // Every registration that entered the smoother (consecutive pairs and loop closures) between
+  // frames still in its window: the image evidence a guided re-registration composes its
+  // prediction from.
+  struct Link {
+    int from = 0;
+    int to = 0;
+    Eigen::Matrix3d to_from_from = Eigen::Matrix3d::Identity();  // x_to ~ H x_from
+  };
+  std::vector<Link> links;
   std::vector<TrajectoryPoint> points;  // every processed frame, by smoother id
   std::vector<double> up_m;             // filter altitude (ENU up) per frame
   int frames = 0;
@@ -124,12 +129,50 @@ struct VisualNavigator::Impl {
   std::optional<Eigen::Vector3d> first_gps_enu;
 
   bool GpsAllowed() const { return !options.gps_denied || frames < options.gps_frames_when_denied; }
-  Keyframe* FindKeyframe(int id) {
-    for (auto& k : keyframes)
-      if (k.id == id) return &k;
-    return nullptr;
-  }
+  // The homography from keyframe `from` to the new frame composed of stored registrations only
+  // (the shortest chain of them: fewest registrations, as each one's error adds up), ending with
+  // one of `last` (registrations from stored keyframes to the new frame, not stored yet), and
+  // the number of registrations composed. nullopt when no chain connects them.
+  struct Composed {
+    Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
+    int registrations = 0;
+  };
+  std::optional<Composed> ComposedHomography(
+      int from, const std::vector<std::pair<int, Eigen::Matrix3d>>& last) const;
 };
+
+std::optional<VisualNavigator::Impl::Composed> VisualNavigator::Impl::ComposedHomography(
+    int from, const std::vector<std::pair<int, Eigen::Matrix3d>>& last) const {
+  // Breadth-first over the links, both ways (a registration inverts): each reached keyframe
+  // with the map from `from`'s pixels to its own.
+  struct Reached {
+    int id;
+    Composed composed;
+  };
+  std::vector<Reached> reached{{from, {}}};
+  auto seen = [&](int id) {
+    return std::any_of(reached.begin(), reached.end(),
+                       [id](const Reached& r) { return r.id == id; });
+  };
+  for (std::size_t next = 0; next < reached.size(); ++next) {
+    const Reached here = reached[next];
+    for (const auto& [k, to_from_k] : last) {
+      if (k == here.id)
+        return Composed{to_from_k * here.composed.h, here.composed.registrations + 1};
+    }
+    for (const Link& l : links) {
+      if (l.from == here.id && !seen(l.to)) {
+        reached.push_back(
+            {l.to, {l.to_from_from * here.composed.h, here.composed.registrations + 1}});
+      } else if (l.to == here.id && !seen(l.from)) {
+        reached.push_back(
+            {l.from,
+             {l.to_from_from.inverse() * here.composed.h, here.composed.registrations + 1}});
+      }
+    }
+  }
+  return std::nullopt;
+}
 
 VisualNavigator::VisualNavigator() = default;
 VisualNavigator::~VisualNavigator() = default;
@@ -375,9 +418,11 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                            std::max(solution.ibme_scale_sigma / solution.ibme_scale, 1e-4));
   if (previous) {
     if (report.registered) {
-      m.smoother.AddRelative(previous->id, id, report.motion->displacement_level_m,
-                             report.motion->heading_change_deg, report.motion->covariance,
-                             RelativeKind::kImageMotion);
+      if (m.smoother.AddRelative(previous->id, id, report.motion->displacement_level_m,
+                                 report.motion->heading_change_deg, report.motion->covariance,
+                                 RelativeKind::kImageMotion)) {
+        m.links.push_back({previous->id, id, report.registration.homography_b_from_a});
+      }
     } else {
       const auto dr = m.filter.MotionSinceKeyframe();
       m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
@@ -418,6 +463,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
     GroundMotion motion;
   };
   std::vector<Closure> closures;
+  std::vector<std::pair<int, Eigen::Matrix3d>> closure_homographies;  // keyframe id, x_id ~ H x_k
   // Closures are optional and may be many: they stop short of full-size SIFT, and use ORB only
   // when so configured (or while tracked, if closures are to stay cheap).
   RegistrationOptions closure_registration = m.options.registration;
@@ -437,42 +483,26 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                motion->heading_change_deg, motion->covariance,
                                RelativeKind::kLoopClosure)) {
       closures.push_back({c.keyframe, *motion});
+      closure_homographies.emplace_back(c.keyframe->id, r.homography_b_from_a);
       report.closures.push_back({c.keyframe->id, r.inliers, *motion});
       ++report.loop_closures;
     }
   }
 
   m.last_summary = m.smoother.Solve();
-  // --- Guided re-registration of a failed pair that loop closures placed
-  // --------------------------
-  double tilt_pitch_deg = report.motion ? report.motion->pitch_b_deg : view.pitch_deg;
-  double tilt_roll_deg = report.motion ? report.motion->roll_b_deg : view.roll_deg;
-  if (!closures.empty()) {
-    tilt_pitch_deg = closures.front().motion.pitch_b_deg;
-    tilt_roll_deg = closures.front().motion.roll_b_deg;
-  }
+  // --- Guided re-registration of a failed pair that loop closures placed -------------------------
+  // The prediction is the homography composed of other registrations only: a closure of this
+  // frame to an older keyframe, and the chain of stored registrations from the previous
+  // keyframe to that one. Independent of the pair itself, it is only as good as the chain.
   if (m.options.guided_reregistration && previous && !report.registration.accepted() &&
-      !closures.empty() && previous->height_agl_m > 0 && height_m > 0 &&
-      (m.last_summary.termination == SmootherTermination::kConverged ||
-       m.last_summary.termination == SmootherTermination::kBudget)) {
+      !closure_homographies.empty() && previous->height_agl_m > 0) {
     const double t0 = ThreadCpuMs();
-    const auto from = m.smoother.Estimate(previous->id);
-    const auto to = m.smoother.Estimate(id);
-    if (from && to) {
-      GroundMotion predicted;
-      predicted.height_a_m = previous->height_agl_m;
-      predicted.displacement_level_m = EnFromLevel(from->heading_deg).transpose() *
-                                       (to->position_en_m - from->position_en_m) /
-                                       m.smoother.scale();
-      predicted.heading_change_deg = WrapDeg180(to->heading_deg - from->heading_deg);
-      predicted.height_ratio = height_m / previous->height_agl_m;
-      predicted.pitch_a_deg = previous->tilt_pitch_deg;
-      predicted.roll_a_deg = previous->tilt_roll_deg;
-      predicted.pitch_b_deg = tilt_pitch_deg;
-      predicted.roll_b_deg = tilt_roll_deg;
-      const Eigen::Matrix3d predicted_h = HomographyFromMotion(previous->view, view, predicted);
-      const Registration guided = RegisterFramesGuided(previous->keypoints, *keypoints, predicted_h,
-                                                       m.options.registration);
+    const auto predicted = m.ComposedHomography(previous->id, closure_homographies);
+    if (!predicted) {
+      report.notes.push_back("no guided re-registration: no chain of registrations to a closure");
+    } else {
+      const Registration guided = RegisterFramesGuided(previous->keypoints, *keypoints,
+                                                       predicted->h, m.options.registration);
       if (!guided.accepted()) {
         report.notes.push_back("no guided re-registration: " + guided.reason);
       } else {
@@ -482,18 +512,19 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                              motion->heading_change_deg, motion->covariance,
                                              RelativeKind::kImageMotion)) {
           report.notes.push_back(fmt::format(
-              "registered around the prediction of {} loop closure(s): {} inliers (unguided: {})",
-              closures.size(), guided.inliers, report.registration.reason));
+              "registered around the prediction of {} other registrations (a loop closure and a "
+              "chain to it): {} inliers (unguided: {})",
+              predicted->registrations, guided.inliers, report.registration.reason));
           report.registration = guided;
           report.motion = *motion;
-          tilt_pitch_deg = motion->pitch_b_deg;
-          tilt_roll_deg = motion->roll_b_deg;
+          m.links.push_back({previous->id, id, guided.homography_b_from_a});
           m.last_summary = m.smoother.Solve();
         }
       }
     }
     report.ibme_ms += ThreadCpuMs() - t0;
   }
+  for (const auto& [k, h] : closure_homographies) m.links.push_back({k, id, h});
   if (m.last_summary.termination == SmootherTermination::kConverged ||
       m.last_summary.termination == SmootherTermination::kBudget) {
     const auto smoothed = m.smoother.Estimate(id);
@@ -528,8 +559,6 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   kf.keypoints = std::move(*keypoints);
   kf.view = view;
   kf.height_agl_m = height_m;
-  kf.tilt_pitch_deg = tilt_pitch_deg;
-  kf.tilt_roll_deg = tilt_roll_deg;
   kf.position_cov = Eigen::Vector2d(solution.position_sigma_m.x() * solution.position_sigma_m.x(),
                                     solution.position_sigma_m.y() * solution.position_sigma_m.y())
                         .asDiagonal();
@@ -537,6 +566,9 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   while (!m.keyframes.empty() && !m.smoother.InWindow(m.keyframes.front().id)) {
     m.keyframes.pop_front();
   }
+  std::erase_if(m.links, [&](const Impl::Link& l) {
+    return !m.smoother.InWindow(l.from) || !m.smoother.InWindow(l.to);
+  });
   // Bounded memory: a keyframe that needed every SIFT tier holds about 3.5 MB of keypoints; the
   // oldest stop being closure candidates (they stay in the smoother) beyond the budget.
   std::size_t bytes = 0;

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "aeroasis/core/pose.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "common/shared_data.hpp"
@@ -139,6 +140,36 @@ TEST(Replay, SenecaRunsEndToEndGpsDeniedAndCoastsThroughItsTurnarounds) {
   EXPECT_FALSE(run.reports[9].registration.accepted());
   EXPECT_NE(run.reports[9].solution.status, NavigationStatus::kTracked);
   EXPECT_GT(run.reports[9].solution.seconds_since_tracked, 10.0);
+}
+
+TEST(Replay, SenecaRegistersItsFaintPairAroundTheChainOfOtherRegistrations) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
+  auto vehicle = ReplayVehicle::Open(testing::SharedDataPath("aerial/seneca_a"));
+  ASSERT_TRUE(vehicle) << vehicle.error().message;
+  // The default pipeline (as the benchmark runs it) through the first turnaround and onto the
+  // second line. IMG_0483 -> IMG_0484 overlaps, but over bare soil no unguided tier finds more
+  // than 5 inliers. Loop closures place both frames (IMG_0479 -> IMG_0483, IMG_0476 ->
+  // IMG_0484), and the registrations between those keyframes compose into a prediction of
+  // the pair; matched around it, the pair registers.
+  VisualNavigatorOptions options;
+  options.gps_denied = true;
+  options.use_compass = false;
+  options.intrinsics = FastOptions(694, 1000, 750, false).intrinsics;
+  ASSERT_TRUE(options.guided_reregistration);  // the default
+  const ReplayRun run = Replay(*vehicle, options, 11);
+  ExpectWellFormed(run, 11);
+  const FrameReport& r = run.reports[10];
+  ASSERT_TRUE(r.registration.accepted()) << r.registration.reason;
+  EXPECT_TRUE(r.registration.guided);
+  EXPECT_GE(r.registration.inliers, 12);
+  ASSERT_TRUE(r.motion);
+  // A true registration: the motion agrees with the recorded GPS step (57.5 m, heading change
+  // about 17 deg) in direction, and in length up to the IBME scale (about 0.92 here).
+  const Eigen::Vector2d gps_step = run.gps_en[10] - run.gps_en[9];
+  const Eigen::Vector2d step = r.motion->DisplacementEn(run.trajectory[9].heading_deg);
+  EXPECT_NEAR(step.norm() / gps_step.norm(), 1.0, 0.15) << step.norm();
+  EXPECT_NEAR(WrapDeg180(HeadingDegOf(step) - HeadingDegOf(gps_step)), 0.0, 8.0);
+  EXPECT_NEAR(r.motion->heading_change_deg, 17.0, 8.0);
 }
 
 TEST(Replay, CaliterraRunsEndToEndGpsDeniedWithoutAnAltimeter) {

@@ -203,15 +203,16 @@ struct VisualNavigatorOptions {
   bool loop_closure_orb_only = false;
   bool loop_closure_orb_only_when_tracked = false;
   // When the pair to the previous keyframe failed but loop closures placed the frame, register
-  // that pair again around the homography the smoothed poses predict (RegisterFramesGuided):
-  // the closures are independent image evidence, and the guided match recovers faint pairs
-  // whose true matches the ratio test lost among repeated patterns. The result enters the
+  // that pair again (RegisterFramesGuided) around the homography composed of OTHER
+  // registrations: this frame's closure to an older keyframe and the shortest chain of stored
+  // registrations (consecutive pairs, closures) from the previous keyframe to that one. The
+  // guided match recovers faint pairs whose true matches the ratio test lost among repeated
+  // patterns (Seneca's IMG_0483 -> IMG_0484: 5 inliers unguided, 14 guided, within 2 deg of the
+  // GPS course; 35 of its 36 overlapping pairs registered instead of 34). The result enters the
   // smoother as an image-motion factor (not the filter, which the closures already corrected).
-  // Off by default: on Seneca the smoothed poses at the frame's own time still predict the
-  // failed pairs (frames 9->10) hundreds of pixels off, so nothing is recovered yet, while a
-  // guided match around the pair's true motion (composed from other registrations) finds 18
-  // inliers. A better prediction (composing the closure's own registration) is the next step.
-  bool guided_reregistration = false;
+  // The smoothed poses are no such prediction: they put that pair hundreds of pixels off. On by
+  // default: it runs only on failed pairs, so it costs nothing on a tracked frame.
+  bool guided_reregistration = true;
   // Keypoints kept for closure candidates, at most this many MiB (the oldest go first); the
   // smoother's window bounds the count as well.
   double max_keyframe_store_mb = 128;
