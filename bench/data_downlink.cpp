@@ -7,9 +7,8 @@
 // 0.1 (many ties), stored with PutBatch in batches of 5,000 and sync_payloads = false (no fsync
 // per payload file; the catalog still commits with synchronous=FULL): a durable Put costs a few
 // fsyncs (~10 ms on an ordinary disk), which would make the setup take a quarter of an hour.
-// The store is then reopened with the default, durable options for the measurements; the pass
-// reads payloads back on one thread per core (ProductStoreOptions::verify_threads), and is also
-// timed without reading them and on one thread, alternating with the default.
+// The store is then reopened with the default, durable options for the measurements; the passes
+// are also timed without reading the payloads back, alternating with the default.
 // Usage: data_downlink [products] [passes] [parent folder of the temporary store]
 // (Removing 100,000 files at the end can take minutes on a disk mounted with `discard`.)
 #include <fmt/format.h>
@@ -141,41 +140,34 @@ int main(int argc, char** argv) {
   }
 
   {
-    // Where the time of a big pass goes: the same passes without reading back the payloads, and
-    // reading them back on one thread; the full-budget passes alternate with the default
-    // store's, so the two figures of a row saw the same machine.
+    // Where the time of a big pass goes: the same passes without reading back the payloads,
+    // alternating with the default store's, so the two figures of a row saw the same machine.
     aeroasis::ProductStoreOptions no_verify;
     no_verify.verify_payloads_in_pass = false;
-    aeroasis::ProductStoreOptions one_thread;
-    one_thread.verify_threads = 1;
-    for (const auto& [options, label] :
-         {std::pair{no_verify, "payloads not read"}, std::pair{one_thread, "one reading thread"}}) {
-      auto other = aeroasis::ProductStore::Open(dir.string(), options);
-      if (!other) return Fail(other.error().message);
-      for (const std::uint64_t budget : {std::uint64_t{10'000'000}, total_bytes}) {
-        std::vector<double> total_ms, cpu_ms, default_ms;
-        std::size_t selected = 0;
-        for (int i = 0; i < passes; ++i) {
-          const auto default_start = Clock::now();
-          auto reference = store->PlanPass(budget);
-          if (!reference) return Fail(reference.error().message);
-          (void)aeroasis::ManifestToJson(*reference);
-          default_ms.push_back(MsSince(default_start));
-          const double cpu_start = CpuMs();
-          const auto start = Clock::now();
-          auto pass = other->PlanPass(budget);
-          if (!pass) return Fail(pass.error().message);
-          const std::string json = aeroasis::ManifestToJson(*pass);
-          total_ms.push_back(MsSince(start));
-          cpu_ms.push_back(CpuMs() - cpu_start);
-          selected = pass->selected.size();
-        }
-        fmt::print(
-            "{:>12} {:>8} {:>11} {:>9} {:>12.1f} {:>9} {:>8} {:>12.1f}  ({}; the default "
-            "store beside it: {:.1f} ms)\n",
-            budget, selected, "", "", Median(total_ms), "", "", Median(cpu_ms), label,
-            Median(default_ms));
+    auto unverified = aeroasis::ProductStore::Open(dir.string(), no_verify);
+    if (!unverified) return Fail(unverified.error().message);
+    for (const std::uint64_t budget : {std::uint64_t{10'000'000}, total_bytes}) {
+      std::vector<double> total_ms, cpu_ms, default_ms;
+      std::size_t selected = 0;
+      for (int i = 0; i < passes; ++i) {
+        const auto default_start = Clock::now();
+        auto reference = store->PlanPass(budget);
+        if (!reference) return Fail(reference.error().message);
+        (void)aeroasis::ManifestToJson(*reference);
+        default_ms.push_back(MsSince(default_start));
+        const double cpu_start = CpuMs();
+        const auto start = Clock::now();
+        auto pass = unverified->PlanPass(budget);
+        if (!pass) return Fail(pass.error().message);
+        const std::string json = aeroasis::ManifestToJson(*pass);
+        total_ms.push_back(MsSince(start));
+        cpu_ms.push_back(CpuMs() - cpu_start);
+        selected = pass->selected.size();
       }
+      fmt::print(
+          "{:>12} {:>8} {:>11} {:>9} {:>12.1f} {:>9} {:>8} {:>12.1f}  (payloads not read; "
+          "the default store beside it: {:.1f} ms)\n",
+          budget, selected, "", "", Median(total_ms), "", "", Median(cpu_ms), Median(default_ms));
     }
   }
 

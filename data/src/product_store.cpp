@@ -11,10 +11,8 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
-#include <optional>
 #include <random>
 #include <system_error>
-#include <thread>
 #include <unordered_set>
 #include <utility>
 
@@ -166,10 +164,6 @@ Status ProductStoreOptions::Validate() const {
     return Fail(fmt::format("ProductStoreOptions: busy_timeout_ms: expected >= 0, got {}",
                             busy_timeout_ms));
   }
-  if (verify_threads < 0) {
-    return Fail(
-        fmt::format("ProductStoreOptions: verify_threads: expected >= 0, got {}", verify_threads));
-  }
   return Ok();
 }
 
@@ -219,21 +213,19 @@ struct ProductStore::Impl {
 
   const std::string& catalog() const { return db.path(); }
 
-  // What is wrong with a product's payload file, or nothing; its bytes are left in `bytes`. Safe
-  // to call from several threads at once, each with its own buffer.
-  std::optional<std::string> PayloadFault(const StoredProduct& stored,
-                                          std::vector<std::uint8_t>* bytes) const {
+  // What is wrong with a product's payload file, or nothing; its bytes are left in `scratch`.
+  std::optional<std::string> PayloadFault(const StoredProduct& stored) {
     const std::string name = stored.payload_file.substr(payload_prefix.size());
     if (const int error =
-            data_internal::ReadFileAt(payload_fd, name, stored.product.bytes, bytes)) {
+            data_internal::ReadFileAt(payload_fd, name, stored.product.bytes, &scratch)) {
       if (error == ENOENT) return "payload file missing";
       return fmt::format("cannot read the payload: {}", std::strerror(error));
     }
-    if (bytes->size() != stored.product.bytes) {
-      return fmt::format("payload is {} bytes, the catalog says {}", bytes->size(),
+    if (scratch.size() != stored.product.bytes) {
+      return fmt::format("payload is {} bytes, the catalog says {}", scratch.size(),
                          stored.product.bytes);
     }
-    const std::uint32_t crc = data_internal::Crc32(*bytes);
+    const std::uint32_t crc = data_internal::Crc32(scratch);
     if (crc != stored.crc32) {
       return fmt::format(
           "checksum mismatch: the payload's CRC-32 is {:08x}, the catalog says {:08x}", crc,
@@ -605,7 +597,7 @@ Result<StoredProduct> ProductStore::Get(std::string_view id) const {
 Result<std::vector<std::uint8_t>> ProductStore::ReadPayload(std::string_view id) const {
   auto stored = Get(id);
   if (!stored) return Forward(stored);
-  if (auto fault = impl_->PayloadFault(*stored, &impl_->scratch)) {
+  if (auto fault = impl_->PayloadFault(*stored)) {
     return Fail(fmt::format("{}: product \"{}\": {}", stored->payload_file, id, *fault));
   }
   return std::vector<std::uint8_t>(impl_->scratch);
@@ -684,86 +676,42 @@ Result<DownlinkPass> ProductStore::PlanPass(std::uint64_t budget_bytes) {
     // One read snapshot for the walk; writers (a Put, an ack) are not held up by it.
     Transaction snapshot(m.db);
     if (auto s = snapshot.Begin("DEFERRED"); !s) return Forward(s);
-    struct Queued {
-      std::int64_t seq;
-      std::uint64_t bytes;
-    };
-    std::vector<Queued> queue;
+    std::uint64_t remaining = budget_bytes;
+    std::int64_t unsent = 0;
     Statement& walk = m.queue_walk;
     walk.Reset();
     for (;;) {
       auto row = walk.Step();
-      if (!row) {
-        walk.Reset();
-        return Forward(row);
-      }
+      if (!row) return Forward(row);
       if (!*row) break;
-      queue.push_back({walk.Int(0), static_cast<std::uint64_t>(walk.Int(1))});
+      ++unsent;
+      const std::int64_t seq = walk.Int(0);
+      const auto bytes = static_cast<std::uint64_t>(walk.Int(1));
+      if (bytes > remaining) {
+        if (bytes > budget_bytes) ++pass.oversize_count;
+        continue;
+      }
+      m.get_by_seq.Bind(1, seq);
+      auto stored = m.LookUp(m.get_by_seq,
+                             [&] { return fmt::format("{}: row {} vanished", m.catalog(), seq); });
+      if (!stored) {
+        walk.Reset();
+        return Forward(stored);
+      }
+      if (m.options.verify_payloads_in_pass) {
+        if (auto fault = m.PayloadFault(*stored)) {
+          pass.skipped_corrupt.push_back({stored->product.id, stored->payload_file, *fault});
+          continue;
+        }
+      }
+      remaining -= bytes;
+      pass.total_bytes += bytes;
+      selected_seqs.push_back(seq);
+      const DataProduct& p = stored->product;
+      pass.selected.push_back({p.id, p.kind, p.bytes, p.value, p.created_s, stored->crc32});
     }
     walk.Reset();
-    for (const Queued& q : queue) {
-      if (q.bytes > budget_bytes) ++pass.oversize_count;
-    }
-
-    // Greedy in send order: every product that still fits is taken unless its payload is bad.
-    // Payloads are read back a batch of candidates at a time, on several threads; a bad one gives
-    // its bytes back, so the candidates after it are drawn again from there.
-    constexpr std::size_t kBatch = 2048;
-    const std::size_t threads = m.options.verify_threads > 0
-                                    ? static_cast<std::size_t>(m.options.verify_threads)
-                                    : std::max<std::size_t>(1, std::thread::hardware_concurrency());
-    std::vector<std::vector<std::uint8_t>> buffers(threads);
-    std::uint64_t remaining = budget_bytes;
-    std::size_t next = 0;  // queue position the next batch starts from
-    std::vector<std::size_t> positions;
-    std::vector<StoredProduct> candidates;
-    std::vector<std::optional<std::string>> faults;
-    while (next < queue.size()) {
-      positions.clear();
-      candidates.clear();
-      std::uint64_t tentative = remaining;
-      std::size_t i = next;
-      for (; i < queue.size() && positions.size() < kBatch; ++i) {
-        if (queue[i].bytes > tentative) continue;
-        tentative -= queue[i].bytes;
-        positions.push_back(i);
-        m.get_by_seq.Bind(1, queue[i].seq);
-        auto stored = m.LookUp(m.get_by_seq, [&] {
-          return fmt::format("{}: row {} vanished", m.catalog(), queue[i].seq);
-        });
-        if (!stored) return Forward(stored);
-        candidates.push_back(std::move(*stored));
-      }
-      faults.assign(candidates.size(), std::nullopt);
-      if (m.options.verify_payloads_in_pass && !candidates.empty()) {
-        const std::size_t workers = std::min(threads, candidates.size());
-        const auto check = [&](std::size_t worker) {
-          for (std::size_t c = worker; c < candidates.size(); c += workers) {
-            faults[c] = m.PayloadFault(candidates[c], &buffers[worker]);
-          }
-        };
-        std::vector<std::thread> pool;
-        for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(check, w);
-        check(0);
-        for (std::thread& t : pool) t.join();
-      }
-      next = i;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        const StoredProduct& stored = candidates[c];
-        if (faults[c]) {
-          pass.skipped_corrupt.push_back({stored.product.id, stored.payload_file, *faults[c]});
-          next = positions[c] + 1;  // what it would have used is free again from here on
-          break;
-        }
-        remaining -= stored.product.bytes;
-        pass.total_bytes += stored.product.bytes;
-        selected_seqs.push_back(queue[positions[c]].seq);
-        const DataProduct& p = stored.product;
-        pass.selected.push_back({p.id, p.kind, p.bytes, p.value, p.created_s, stored.crc32});
-      }
-    }
-    pass.deferred_count = static_cast<std::int64_t>(queue.size()) -
-                          static_cast<std::int64_t>(pass.selected.size()) -
+    pass.deferred_count = unsent - static_cast<std::int64_t>(pass.selected.size()) -
                           static_cast<std::int64_t>(pass.skipped_corrupt.size());
     if (auto s = snapshot.Commit(); !s) return Forward(s);
   }
@@ -864,7 +812,7 @@ Result<StoreCheckReport> ProductStore::Check() const {
     auto stored = m.RowToProduct(*stmt);
     if (!stored) return Forward(stored);
     ++report.products;
-    if (auto fault = m.PayloadFault(*stored, &m.scratch)) {
+    if (auto fault = m.PayloadFault(*stored)) {
       report.bad_payloads.push_back({stored->product.id, stored->payload_file, *fault});
     }
   }

@@ -237,12 +237,11 @@ TEST_F(DownlinkTest, ACorruptPayloadIsSkippedReportedAndThePassGoesOn) {
       << refused.error().message;
 }
 
-TEST_F(DownlinkTest, PayloadsReadBackOnSeveralThreadsGiveTheSequentialSelection) {
-  // More products than one read-back batch, with bad payloads scattered through the queue: a bad
-  // one gives its bytes back to the products after it, exactly as a one-by-one walk would.
+TEST_F(DownlinkTest, ABadPayloadGivesItsBytesToTheProductsAfterIt) {
+  // Many products with bad payloads scattered through the queue: the pass is the budget rule's
+  // walk with the bad ones taking nothing.
   ProductStoreOptions fast;
   fast.sync_payloads = false;
-  fast.verify_threads = 3;
   store_.reset();
   store_.emplace(ProductStore::Open(store_dir(), fast).value());
   Rng rng(23);

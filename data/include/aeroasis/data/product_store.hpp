@@ -43,9 +43,6 @@ struct ProductStoreOptions {
   // A downlink pass reads back each product it would select and checks its CRC-32; a bad one is
   // skipped and reported (DownlinkPass::skipped_corrupt) and the pass goes on.
   bool verify_payloads_in_pass = true;
-  // Threads that read back payloads in a pass (0: one per core). Reading 100,000 small files is
-  // mostly system calls, which run side by side.
-  int verify_threads = 0;
 
   Status Validate() const;
 };
