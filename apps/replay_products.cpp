@@ -165,8 +165,7 @@ class MosaicObserver final : public FrameProduct {
 
  private:
   Status Add(const FramePoseStream::Ready& frame) override {
-    auto r = mosaic_->AddFrame(frame.image.image, frame.pose,
-                               frame.registered_to_previous ? &frame.to_previous : nullptr);
+    auto r = mosaic_->AddFrame(frame.image.image, frame.pose, frame.PairRegistration());
     if (!r) return tl::unexpected(r.error());
     return Ok();
   }

@@ -9,9 +9,12 @@
 //     navigator's loop closures, which GPS makes moot and the mosaic's own overlap registrations
 //     replace) and the mosaic (its own keypoints and overlap registrations, incremental
 //     compositing, the Ceres refinement over all frames, gains, the final compositing and the
-//     overview), from the decoded frames and their telemetry to the finished mosaic in memory;
+//     overview), from the decoded frames and their telemetry to the finished mosaic in memory.
+//     The mosaic is handed the navigator's registration of each consecutive pair, accepted or
+//     rejected (a pair the navigator could not register is not tried again);
 //   - cv::Stitcher::create(SCANS)->stitch() on the same decoded frames, to its panorama in memory.
-// Both run with OpenCV's default thread count. Wall-clock time, median over the runs; the frames
+// Both run with OpenCV's default thread count. Wall-clock time, median over the runs (and the
+// process's CPU time, all threads, steadier where the machine is shared); the frames
 // each kept (the stitcher keeps the largest group of frames it could match, and says which through
 // component(); ours renders every frame, placing the ones no registration reaches by their poses)
 // and the size of what each produced.
@@ -19,11 +22,15 @@
 // Two configurations of ours are timed (see RunFlight): the navigator as the replay runs it, less
 // its loop closures; and "fast", also without its last-resort full-size SIFT.
 //
+// --breakdown first runs the two halves of ours apart, one after the other: the navigator alone
+// (naming its slowest frames) and the mosaic alone on what the navigator handed over.
+//
 // Usage: perception_mosaic [--flight seneca_a|caliterra|brighton_beach|all] [--runs N]
-//                          [--frames N] [--no-stitcher] [--out DIR] [--data DIR]
+//                          [--frames N] [--no-stitcher] [--breakdown] [--out DIR] [--data DIR]
 // Default: seneca_a, its 40 frames, 3 runs. --out writes our products and the stitcher's panorama
 // after the timed runs.
 #include <fmt/format.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -71,6 +78,7 @@ struct Args {
   int runs = 3;
   int frames = 40;
   bool stitcher = true;
+  bool breakdown = false;
   std::string out;
   std::string data = AEROASIS_SHARED_DATA_DIR "/aerial";
 };
@@ -88,6 +96,15 @@ double NowMs() {
       .count();
 }
 
+// CPU time of the whole process (every thread), ms: on a machine shared with other work, a
+// steadier figure than the wall clock.
+double ProcessCpuMs() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 +
+         (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-3;
+}
+
 struct Recorded {
   std::vector<CapturedImage> images;
   std::vector<Telemetry> telemetry;
@@ -95,6 +112,7 @@ struct Recorded {
 
 struct OursResult {
   double ms = 0;
+  double cpu_ms = 0;
   double navigation_ms = 0;   // of which the navigator
   double median_ibme_ms = 0;  // per frame, the navigator's own (thread CPU) figures
   double median_frame_ms = 0;
@@ -126,6 +144,7 @@ VisualNavigatorOptions NavigatorOptions(const FlightConfig& config, const Record
 std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigatorOptions& options,
                                   const Recorded& recorded, const std::string& out_dir) {
   const double start = NowMs();
+  const double cpu_start = ProcessCpuMs();
   auto navigator = VisualNavigator::Create(frame, options);
   auto mosaic = MosaicBuilder::Create(frame, {});
   if (!navigator || !mosaic) return std::nullopt;
@@ -148,8 +167,7 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
       FramePoseStream::Ready ready = std::move(queue.front());
       queue.pop_front();
       lock.unlock();
-      auto added = mosaic->AddFrame(ready.image.image, ready.pose,
-                                    ready.registered_to_previous ? &ready.to_previous : nullptr);
+      auto added = mosaic->AddFrame(ready.image.image, ready.pose, ready.PairRegistration());
       if (!added) {
         fmt::print(stderr, "  mosaic: {}\n", added.error().message);
         continue;
@@ -198,6 +216,7 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
   }
   OursResult r;
   r.ms = NowMs() - start;
+  r.cpu_ms = ProcessCpuMs() - cpu_start;
   r.navigation_ms = navigation_ms;
   r.median_ibme_ms = Median(ibme_ms);
   r.median_frame_ms = Median(frame_ms);
@@ -214,8 +233,71 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
   return r;
 }
 
+// The two halves of ours apart, one after the other on one thread each: the navigator alone
+// (its slowest frames named), then the mosaic alone on the frames and poses it handed over.
+void RunBreakdown(const LocalFrame& frame, const VisualNavigatorOptions& options,
+                  const Recorded& recorded) {
+  auto navigator = VisualNavigator::Create(frame, options);
+  if (!navigator) return;
+  FramePoseStream stream(options);
+  std::vector<std::string> dropped;
+  std::vector<FramePoseStream::Ready> ready;
+  std::vector<std::pair<double, std::string>> slow;
+  const double nav_start = NowMs();
+  const double nav_cpu_start = ProcessCpuMs();
+  for (std::size_t i = 0; i < recorded.images.size(); ++i) {
+    const double t0 = NowMs();
+    auto report = navigator->ProcessFrame(recorded.images[i], recorded.telemetry[i]);
+    const double ms = NowMs() - t0;
+    if (!report) continue;
+    slow.emplace_back(ms, fmt::format("{} ({}{})", report->frame_name,
+                                      KeypointMethodName(report->registration.method_used),
+                                      report->registered ? "" : ", not registered"));
+    for (auto& r : stream.Push(recorded.images[i], *report, &dropped))
+      ready.push_back(std::move(r));
+  }
+  stream.Finish(&dropped);
+  const double nav_ms = NowMs() - nav_start;
+  const double nav_cpu_ms = ProcessCpuMs() - nav_cpu_start;
+  std::sort(slow.rbegin(), slow.rend());
+  fmt::print("  breakdown: navigator alone {:.0f} ms (CPU {:.0f} ms); slowest frames:", nav_ms,
+             nav_cpu_ms);
+  for (std::size_t i = 0; i < std::min<std::size_t>(5, slow.size()); ++i) {
+    fmt::print(" {:.0f} ms {};", slow[i].first, slow[i].second);
+  }
+  fmt::print("\n");
+  auto mosaic = MosaicBuilder::Create(frame, {});
+  if (!mosaic) return;
+  const double add_start = NowMs();
+  const double mosaic_cpu_start = ProcessCpuMs();
+  for (const auto& r : ready) {
+    (void)mosaic->AddFrame(r.image.image, r.pose, r.PairRegistration());
+  }
+  const double add_ms = NowMs() - add_start;
+  std::map<std::string, const TrajectoryPoint*> smoothed;
+  const auto trajectory = navigator->Trajectory();
+  for (const TrajectoryPoint& p : trajectory) smoothed[p.frame_name] = &p;
+  for (std::size_t i = 0; i < ready.size(); ++i) {
+    FramePose pose = ready[i].pose;
+    if (const auto it = smoothed.find(pose.frame_name); it != smoothed.end()) {
+      ApplyTrajectoryPoint(*it->second, &pose);
+      mosaic->UpdatePose(i, pose);
+    }
+  }
+  const double finish_start = NowMs();
+  auto summary = mosaic->Finish();
+  const double finish_ms = NowMs() - finish_start;
+  const double mosaic_cpu_ms = ProcessCpuMs() - mosaic_cpu_start;
+  if (!summary) return;
+  fmt::print(
+      "  breakdown: mosaic alone {:.0f} ms (CPU {:.0f} ms): adding {} frames {:.0f} ms, finish "
+      "{:.0f} ms (refinement CPU {:.0f} ms)\n",
+      add_ms + finish_ms, mosaic_cpu_ms, ready.size(), add_ms, finish_ms, summary->refinement_ms);
+}
+
 struct StitcherResult {
   double ms = 0;
+  double cpu_ms = 0;
   int status = 0;
   int frames_kept = 0;
   int width = 0, height = 0;
@@ -226,8 +308,10 @@ StitcherResult RunStitcher(const std::vector<cv::Mat>& frames, const std::string
   cv::Ptr<cv::Stitcher> stitcher = cv::Stitcher::create(cv::Stitcher::SCANS);
   cv::Mat panorama;
   const double start = NowMs();
+  const double cpu_start = ProcessCpuMs();
   const cv::Stitcher::Status status = stitcher->stitch(frames, panorama);
   r.ms = NowMs() - start;
+  r.cpu_ms = ProcessCpuMs() - cpu_start;
   r.status = static_cast<int>(status);
   r.frames_kept = status == cv::Stitcher::OK ? static_cast<int>(stitcher->component().size()) : 0;
   r.width = panorama.cols;
@@ -282,7 +366,7 @@ int RunFlight(const FlightConfig& config, const Args& args) {
   struct Variant {
     const char* name;
     VisualNavigatorOptions options;
-    std::vector<double> ms, nav_ms;
+    std::vector<double> ms, nav_ms, cpu_ms;
     std::optional<OursResult> last;
   };
   std::vector<Variant> variants = {{"ours", NavigatorOptions(config, flight), {}, {}, {}},
@@ -291,7 +375,8 @@ int RunFlight(const FlightConfig& config, const Args& args) {
   fmt::print("{}: {} frames {}x{}, OpenCV threads {}, {} runs\n", config.folder,
              recorded.images.size(), mats.front().cols, mats.front().rows, cv::getNumThreads(),
              args.runs);
-  std::vector<double> stitcher_ms;
+  if (args.breakdown) RunBreakdown(vehicle->frame(), variants[0].options, recorded);
+  std::vector<double> stitcher_ms, stitcher_cpu_ms;
   std::optional<StitcherResult> stitched;
   for (int run = 0; run < args.runs; ++run) {
     fmt::print("  run {}:", run + 1);
@@ -300,12 +385,14 @@ int RunFlight(const FlightConfig& config, const Args& args) {
       if (!o) return 1;
       v.ms.push_back(o->ms);
       v.nav_ms.push_back(o->navigation_ms);
+      v.cpu_ms.push_back(o->cpu_ms);
       v.last = o;
       fmt::print(" {} {:.0f} ms ({} frames kept);", v.name, o->ms, o->frames_kept);
     }
     if (args.stitcher) {
       const StitcherResult st = RunStitcher(mats, "");
       stitcher_ms.push_back(st.ms);
+      stitcher_cpu_ms.push_back(st.cpu_ms);
       stitched = st;
       fmt::print(" cv::Stitcher {:.0f} ms ({}, {} frames kept)", st.ms,
                  StitcherStatusName(st.status), st.frames_kept);
@@ -317,27 +404,32 @@ int RunFlight(const FlightConfig& config, const Args& args) {
     const OursResult& o = *v.last;
     const MosaicSummary& s = o.summary;
     fmt::print(
-        "  {:<12} median {:7.0f} ms (navigation {:.0f} ms, mosaic {:.0f} ms), kept {}/{} frames, "
+        "  {:<12} median {:7.0f} ms (navigation {:.0f} ms, mosaic {:.0f} ms; CPU {:.0f} ms), kept "
+        "{}/{} frames, "
         "overview {}x{} at {:.3f} m/px (full resolution {:.3f} m/px, {} tiles); pairs {} "
         "consecutive + {} overlap, refinement {} (pair RMS {:.2f} -> {:.2f} m)\n",
-        v.name, Median(v.ms), Median(v.nav_ms), Median(v.ms) - Median(v.nav_ms), o.frames_kept,
-        frames, o.width, o.height, o.metres_per_pixel, s.metres_per_pixel, s.tiles,
+        v.name, Median(v.ms), Median(v.nav_ms), Median(v.ms) - Median(v.nav_ms), Median(v.cpu_ms),
+        o.frames_kept, frames, o.width, o.height, o.metres_per_pixel, s.metres_per_pixel, s.tiles,
         s.consecutive_pairs_registered, s.overlap_pairs_registered, s.refinement_termination,
         s.pair_rms_before_m, s.pair_rms_after_m);
     fmt::print(
-        "  {:<12} mosaic CPU: adding frames {:.0f} ms (compositing {:.0f} ms), finish {:.0f} ms "
-        "(refinement {:.0f} ms); navigator per frame: median {:.0f} ms (IBME {:.0f} ms)\n",
-        "", s.add_frames_ms, s.render_ms, s.finish_ms, s.refinement_ms, o.median_frame_ms,
-        o.median_ibme_ms);
+        "  {:<12} mosaic thread CPU: adding frames {:.0f} ms (keypoints and registrations {:.0f} "
+        "ms), finish {:.0f} ms (refinement {:.0f} ms), compositing in both {:.0f} ms; navigator "
+        "per frame: median {:.0f} ms (IBME {:.0f} ms)\n",
+        "", s.add_frames_ms, s.registration_ms, s.finish_ms, s.refinement_ms, s.render_ms,
+        o.median_frame_ms, o.median_ibme_ms);
   }
   if (stitched) {
-    fmt::print("  {:<12} median {:7.0f} ms, {}, kept {}/{} frames, panorama {}x{}\n",
-               "cv::Stitcher", Median(stitcher_ms), StitcherStatusName(stitched->status),
-               stitched->frames_kept, frames, stitched->width, stitched->height);
+    fmt::print(
+        "  {:<12} median {:7.0f} ms (CPU {:.0f} ms), {}, kept {}/{} frames, panorama {}x{}\n",
+        "cv::Stitcher", Median(stitcher_ms), Median(stitcher_cpu_ms),
+        StitcherStatusName(stitched->status), stitched->frames_kept, frames, stitched->width,
+        stitched->height);
     for (const Variant& v : variants) {
       fmt::print(
-          "  ratio cv::Stitcher / {} = {:.2f}x (wall-clock medians, same frames, same run)\n",
-          v.name, Median(stitcher_ms) / Median(v.ms));
+          "  ratio cv::Stitcher / {} = {:.2f}x (wall-clock medians, same frames, same run; CPU "
+          "time {:.2f}x)\n",
+          v.name, Median(stitcher_ms) / Median(v.ms), Median(stitcher_cpu_ms) / Median(v.cpu_ms));
     }
   }
   if (!args.out.empty()) {
@@ -368,6 +460,8 @@ int main(int argc, char** argv) {
       args.runs = std::max(1, std::atoi(value("--runs")));
     } else if (!std::strcmp(argv[i], "--frames")) {
       args.frames = std::max(2, std::atoi(value("--frames")));
+    } else if (!std::strcmp(argv[i], "--breakdown")) {
+      args.breakdown = true;
     } else if (!std::strcmp(argv[i], "--no-stitcher")) {
       args.stitcher = false;
     } else if (!std::strcmp(argv[i], "--out")) {
@@ -377,7 +471,7 @@ int main(int argc, char** argv) {
     } else {
       fmt::print(stderr,
                  "usage: perception_mosaic [--flight NAME|all] [--runs N] [--frames N] "
-                 "[--no-stitcher] [--out DIR] [--data DIR]\n");
+                 "[--no-stitcher] [--breakdown] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }

@@ -61,22 +61,15 @@ void KeepEvenly(const std::vector<Eigen::Vector2d>& a, const std::vector<Eigen::
   }
 }
 
-// The feather weight of each pixel: (tent x * tent y)^p, highest at the centre.
-cv::Mat FeatherWeights(int width, int height, double exponent) {
-  cv::Mat w(height, width, CV_32F);
-  std::vector<float> tx(static_cast<std::size_t>(width));
-  for (int x = 0; x < width; ++x) {
-    tx[static_cast<std::size_t>(x)] =
-        static_cast<float>(1.0 - std::abs(2.0 * (x + 0.5) / width - 1.0));
+// The feather weight of each pixel is (tent x * tent y)^p = tent x^p * tent y^p, highest at the
+// centre: separable, one factor per column (or row) of a side of n pixels.
+std::vector<float> FeatherFactors(int n, double exponent) {
+  std::vector<float> t(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    t[static_cast<std::size_t>(i)] =
+        static_cast<float>(std::pow(1.0 - std::abs(2.0 * (i + 0.5) / n - 1.0), exponent));
   }
-  for (int y = 0; y < height; ++y) {
-    const double ty = 1.0 - std::abs(2.0 * (y + 0.5) / height - 1.0);
-    float* row = w.ptr<float>(y);
-    for (int x = 0; x < width; ++x) {
-      row[x] = static_cast<float>(std::pow(ty * tx[static_cast<std::size_t>(x)], exponent));
-    }
-  }
-  return w;
+  return t;
 }
 
 }  // namespace
@@ -224,19 +217,11 @@ struct MosaicBuilder::Impl {
   std::vector<Frame> frames;
   std::vector<PairConstraint> pairs;
   std::deque<Keypoints> keypoints;
-  std::map<std::pair<int, int>, cv::Mat> feather_cache;         // by stored size
   std::optional<mosaic_internal::RadialVignetting> vignetting;  // fitted at Finish
-  std::map<std::pair<int, int>, cv::Mat> devignette_cache;      // 1 / v(r), by stored size
   MosaicSummary summary;
   bool finished = false;
   cv::Mat final_overview;  // BGRA, after Finish
   MosaicGeoreference final_georeference;
-
-  const cv::Mat& Feather(int width, int height) {
-    auto& w = feather_cache[{width, height}];
-    if (w.empty()) w = FeatherWeights(width, height, options.feather_exponent);
-    return w;
-  }
 
   // Global grid pixel from ground (east, north): centres at integers.
   cv::Matx33d GlobalFromGround() const {
@@ -259,40 +244,12 @@ struct MosaicBuilder::Impl {
            up * up / 1e6;
   }
 
-  // The frame with the camera's fall-off taken out (when one was fitted).
-  cv::Mat Devignetted(const cv::Mat& bgr) {
-    if (!vignetting) return bgr;
-    cv::Mat& map = devignette_cache[{bgr.cols, bgr.rows}];
-    if (map.empty()) {
-      map.create(bgr.rows, bgr.cols, CV_32F);
-      for (int y = 0; y < bgr.rows; ++y) {
-        const double dy = (y + 0.5) / bgr.rows * 2 - 1;
-        for (int x = 0; x < bgr.cols; ++x) {
-          const double dx = (x + 0.5) / bgr.cols * 2 - 1;
-          map.at<float>(y, x) =
-              static_cast<float>(1.0 / vignetting->At(std::sqrt((dx * dx + dy * dy) / 2)));
-        }
-      }
-    }
-    cv::Mat out(bgr.size(), CV_8UC3);
-    for (int y = 0; y < bgr.rows; ++y) {
-      const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
-      const float* k = map.ptr<float>(y);
-      cv::Vec3b* o = out.ptr<cv::Vec3b>(y);
-      for (int x = 0; x < bgr.cols; ++x) {
-        for (int c = 0; c < 3; ++c) o[x][c] = cv::saturate_cast<std::uint8_t>(in[x][c] * k[x]);
-      }
-    }
-    return out;
-  }
-
   // Renders one frame at its pose into the tiles: `stored` is its kept copy, read back from disk
   // when not given; false when it cannot be read.
   bool Render(const Frame& f, double gain, cv::Mat stored = cv::Mat()) {
     if (stored.empty()) stored = f.kept;
     if (stored.empty()) stored = cv::imread(f.stored.string(), cv::IMREAD_COLOR);
     if (stored.empty()) return false;
-    stored = Devignetted(stored);
     double scale = f.stored_scale;  // stored px per full-res px
     // A frame finer than the mosaic is shrunk first, so that the warp does not alias.
     const double gsd_stored = f.pose.GroundSampleDistanceM() / scale;
@@ -303,7 +260,8 @@ struct MosaicBuilder::Impl {
       scale *= static_cast<double>(smaller.cols) / stored.cols;
       stored = smaller;
     }
-    const cv::Mat& weight = Feather(stored.cols, stored.rows);
+    const std::vector<float> weight_x = FeatherFactors(stored.cols, options.feather_exponent);
+    const std::vector<float> weight_y = FeatherFactors(stored.rows, options.feather_exponent);
     // Pixel centres onto pixel centres.
     const double half = 0.5 / scale - 0.5;
     const cv::Matx33d full_from_stored(1.0 / scale, 0, half, 0, 1.0 / scale, half, 0, 0, 1);
@@ -318,7 +276,12 @@ struct MosaicBuilder::Impl {
     std::vector<cv::Point2f> projected;
     cv::perspectiveTransform(corners, projected, cv::Mat(global_from_image));
     const cv::Rect bounds = cv::boundingRect(projected) + cv::Size(2, 2) - cv::Point(1, 1);
-    tiles.Splat(stored, weight, static_cast<float>(gain), global_from_image, bounds);
+    // The camera's fall-off (when one was fitted) is taken out as the frame is added.
+    mosaic_internal::FallOff fall_off;
+    if (vignetting)
+      fall_off = {static_cast<float>(vignetting->c2), static_cast<float>(vignetting->c4)};
+    tiles.Splat(stored, weight_x, weight_y, static_cast<float>(gain), fall_off, global_from_image,
+                bounds);
     return true;
   }
 
@@ -568,6 +531,7 @@ Result<MosaicFrameReport> MosaicBuilder::AddFrame(const Image& image, const Fram
   }
 
   // --- Registration -----------------------------------------------------------------------------
+  const double registration_start = ThreadCpuMs();
   std::optional<FrameKeypoints> keypoints;
   // Without a registration handed in, this frame may have to register with its successor too.
   const bool need_keypoints =
@@ -600,6 +564,7 @@ Result<MosaicFrameReport> MosaicBuilder::AddFrame(const Image& image, const Fram
   if (keypoints && m.options.max_overlap_registrations_per_frame > 0) {
     m.RegisterOverlaps(index, *keypoints, &report);
   }
+  m.summary.registration_ms += ThreadCpuMs() - registration_start;
   if (keypoints) {
     m.keypoints.push_back({index, std::move(*keypoints)});
     // Bounded: by count and by bytes (a frame that needed SIFT holds a few MB); only the newest

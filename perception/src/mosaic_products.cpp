@@ -55,7 +55,10 @@ json SummaryObject(const MosaicSummary& s) {
         {"west_m", s.overview.west_m},
         {"north_m", s.overview.north_m}}},
       {"cpu_ms",
-       {{"add_frames", s.add_frames_ms}, {"render", s.render_ms}, {"finish", s.finish_ms}}},
+       {{"add_frames", s.add_frames_ms},
+        {"registration", s.registration_ms},
+        {"render", s.render_ms},
+        {"finish", s.finish_ms}}},
   };
 }
 

@@ -20,6 +20,69 @@ std::filesystem::path TilePath(const std::filesystem::path& dir, int generation,
   return dir / fmt::format("tile_g{}_{}_{}.f16", generation, key.col, key.row);
 }
 
+// The bounding box (pixel rectangle, a pixel of margin for the interpolation) of the part of the
+// convex polygon `poly` inside `rect`; empty when they do not meet. Sutherland-Hodgman clipping
+// against the rectangle's four sides.
+cv::Rect ClippedBounds(const std::vector<cv::Point2d>& poly, const cv::Rect& rect) {
+  std::vector<cv::Point2d> in = poly, out;
+  const double x0 = rect.x - 1.0, y0 = rect.y - 1.0;
+  const double x1 = rect.x + rect.width + 1.0, y1 = rect.y + rect.height + 1.0;
+  // Each side keeps the points where inside(p) >= 0, and adds where an edge crosses it.
+  for (int side = 0; side < 4 && !in.empty(); ++side) {
+    const auto inside = [&](const cv::Point2d& p) {
+      switch (side) {
+        case 0:
+          return p.x - x0;
+        case 1:
+          return x1 - p.x;
+        case 2:
+          return p.y - y0;
+        default:
+          return y1 - p.y;
+      }
+    };
+    out.clear();
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      const cv::Point2d& p = in[i];
+      const cv::Point2d& q = in[(i + 1) % in.size()];
+      const double dp = inside(p), dq = inside(q);
+      if (dp >= 0) out.push_back(p);
+      if ((dp >= 0) != (dq >= 0)) out.push_back(p + (q - p) * (dp / (dp - dq)));
+    }
+    in.swap(out);
+  }
+  if (in.empty()) return {};
+  double bx0 = in[0].x, bx1 = in[0].x, by0 = in[0].y, by1 = in[0].y;
+  for (const cv::Point2d& p : in) {
+    bx0 = std::min(bx0, p.x);
+    bx1 = std::max(bx1, p.x);
+    by0 = std::min(by0, p.y);
+    by1 = std::max(by1, p.y);
+  }
+  const cv::Rect box(
+      cv::Point(static_cast<int>(std::floor(bx0)) - 1, static_cast<int>(std::floor(by0)) - 1),
+      cv::Point(static_cast<int>(std::ceil(bx1)) + 2, static_cast<int>(std::ceil(by1)) + 2));
+  return box & rect;
+}
+
+// A weight table padded for Sample: a zero before it and two after.
+std::vector<float> Padded(const std::vector<float>& table) {
+  std::vector<float> padded(table.size() + 3, 0.0F);
+  std::copy(table.begin(), table.end(), padded.begin() + 1);
+  return padded;
+}
+
+// The table (of n entries, Padded) at a fractional position, interpolated linearly, zero beyond
+// its ends: what bilinear warping of the weight image with a zero border gives, one axis at a
+// time (bilinear interpolation of a separable product is the product of the linear ones).
+// Without branches: positions are clamped to [-1, n], where the padding is zero.
+inline float Sample(const float* padded, int n, float at) {
+  const float a = std::min(std::max(at, -1.0F), static_cast<float>(n)) + 1.0F;  // [0, n + 1]
+  const int j = static_cast<int>(a);
+  const float f = a - static_cast<float>(j);
+  return padded[j] + f * (padded[j + 1] - padded[j]);
+}
+
 }  // namespace
 
 TileStore::TileStore(int tile_px, int max_cached, std::filesystem::path dir)
@@ -97,66 +160,158 @@ cv::Mat& TileStore::Acquire(const TileKey& key) {
   return inserted->second.data;
 }
 
-void TileStore::Splat(const cv::Mat& bgr, const cv::Mat& weight, float gain,
+void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
+                      const std::vector<float>& weight_y, float gain, FallOff fall_off,
                       const cv::Matx33d& global_from_image, const cv::Rect& global_bounds) {
-  assert(bgr.type() == CV_8UC3 && weight.type() == CV_32F && bgr.size() == weight.size());
+  assert(bgr.type() == CV_8UC3 && static_cast<int>(weight_x.size()) == bgr.cols &&
+         static_cast<int>(weight_y.size()) == bgr.rows);
   if (global_bounds.empty()) return;
   const int t = tile_px_;
   const int c0 = FloorDiv(global_bounds.x, t);
   const int c1 = FloorDiv(global_bounds.x + global_bounds.width - 1, t);
   const int r0 = FloorDiv(global_bounds.y, t);
   const int r1 = FloorDiv(global_bounds.y + global_bounds.height - 1, t);
-  // The parts of the tiles the frame covers. Colour and weight are warped apart: 8-bit colour
-  // warps several times faster than a float image, and the frame's own edge (where colour meets
-  // the black border) has no weight.
+  // The parts of the tiles the frame covers: blocks of kBlock px of each tile, cut down to where
+  // the frame's footprint (a convex quadrilateral) lands in them, so that a footprint at an angle
+  // to the grid costs nothing in the blocks it does not reach.
+  constexpr int kBlock = 64;
+  std::vector<cv::Point2d> footprint;
+  for (const cv::Vec3d& c :
+       {cv::Vec3d(-0.5, -0.5, 1), cv::Vec3d(bgr.cols - 0.5, -0.5, 1),
+        cv::Vec3d(bgr.cols - 0.5, bgr.rows - 0.5, 1), cv::Vec3d(-0.5, bgr.rows - 0.5, 1)}) {
+    const cv::Vec3d g = global_from_image * c;
+    footprint.emplace_back(g[0] / g[2], g[1] / g[2]);
+  }
   struct Part {
     TileKey key;
-    cv::Rect rect;  // in the global grid
-    cv::Mat colour;
-    cv::Mat weight;
+    cv::Rect rect;   // in the global grid
+    cv::Mat weight;  // CV_32F
+    cv::Mat source;  // CV_32FC2: where each pixel comes from in the image
     bool empty = true;
     cv::Mat tile;  // shares the tile's pixels
   };
   std::vector<Part> parts;
   for (int r = r0; r <= r1; ++r) {
     for (int c = c0; c <= c1; ++c) {
-      const cv::Rect part = cv::Rect(c * t, r * t, t, t) & global_bounds;
-      if (!part.empty()) parts.push_back({{c, r}, part, {}, {}, true, {}});
+      for (int by = 0; by < t; by += kBlock) {
+        for (int bx = 0; bx < t; bx += kBlock) {
+          const cv::Rect block(c * t + bx, r * t + by, std::min(kBlock, t - bx),
+                               std::min(kBlock, t - by));
+          const cv::Rect in_bounds = block & global_bounds;
+          if (in_bounds.empty()) continue;
+          const cv::Rect part = ClippedBounds(footprint, in_bounds);
+          if (!part.empty()) parts.push_back({{c, r}, part, {}, {}, true, {}});
+        }
+      }
     }
   }
-  const auto warp = [&](Part& p) {
-    // Image pixel -> pixel of the part.
-    const cv::Mat m(cv::Matx33d(1, 0, -p.rect.x, 0, 1, -p.rect.y, 0, 0, 1) * global_from_image);
-    cv::warpPerspective(weight, p.weight, m, p.rect.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                        0);
-    p.empty = cv::countNonZero(p.weight) == 0;
-    if (!p.empty) {
-      cv::warpPerspective(bgr, p.colour, m, p.rect.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-                          cv::Scalar::all(0));
+  // Global grid pixel -> image pixel, scaled so that the pixels the image's ground plane
+  // projects to come out with w > 0 (a homography's projective scale is arbitrary, its sign
+  // included).
+  const cv::Vec3d centre = global_from_image * cv::Vec3d(bgr.cols / 2.0, bgr.rows / 2.0, 1.0);
+  const cv::Matx33d image_from_global = global_from_image.inv() * (centre[2] < 0 ? -1.0 : 1.0);
+  const std::vector<float> padded_x = Padded(weight_x), padded_y = Padded(weight_y);
+  // The weight is separable, so it is evaluated where each pixel comes from rather than warped
+  // as an image: the product of the two factors, each interpolated linearly, is exactly what
+  // bilinear warping of the weight image gives.
+  const auto locate = [&](Part& p) {
+    const cv::Matx33d& n = image_from_global;
+    p.weight.create(p.rect.size(), CV_32F);
+    p.source.create(p.rect.size(), CV_32FC2);
+    const auto n00 = static_cast<float>(n(0, 0)), n10 = static_cast<float>(n(1, 0)),
+               n20 = static_cast<float>(n(2, 0));
+    bool any = false;
+    for (int y = 0; y < p.rect.height; ++y) {
+      const double gy = p.rect.y + y;
+      const double gx = p.rect.x;
+      // Image coordinates of global pixel (gx + x, gy): n * (gx + x, gy, 1), projected; a
+      // pixel with w <= 0 (beyond the horizon, which no part reaches) is sent off the image.
+      const auto u0 = static_cast<float>(n(0, 0) * gx + n(0, 1) * gy + n(0, 2));
+      const auto v0 = static_cast<float>(n(1, 0) * gx + n(1, 1) * gy + n(1, 2));
+      const auto w0 = static_cast<float>(n(2, 0) * gx + n(2, 1) * gy + n(2, 2));
+      auto* uv = p.source.ptr<cv::Vec2f>(y);
+      for (int x = 0; x < p.rect.width; ++x) {
+        const float fx = static_cast<float>(x);
+        const float w = w0 + n20 * fx;
+        const float inv = 1.0F / std::max(w, 1e-12F);
+        const bool ahead = w > 0;
+        uv[x][0] = ahead ? (u0 + n00 * fx) * inv : -2.0F;
+        uv[x][1] = ahead ? (v0 + n10 * fx) * inv : -2.0F;
+      }
+      float* row = p.weight.ptr<float>(y);
+      for (int x = 0; x < p.rect.width; ++x) {
+        const float k = Sample(padded_x.data(), bgr.cols, uv[x][0]) *
+                        Sample(padded_y.data(), bgr.rows, uv[x][1]);
+        row[x] = k;
+        any = any || k > 0;
+      }
     }
+    p.empty = !any;
   };
+  // Colour by bilinear interpolation at the same places (zero beyond the image, as its own edge
+  // has no weight), added into the tile where the weight is positive.
+  const int cols = bgr.cols, rows = bgr.rows;
+  const bool flat = fall_off.c2 == 0 && fall_off.c4 == 0;
+  // Normalised offsets from the centre: d = (u + 0.5) / cols * 2 - 1, r^2 = (dx^2 + dy^2) / 2.
+  const float sx = 2.0F / static_cast<float>(cols), sy = 2.0F / static_cast<float>(rows);
   const auto accumulate = [&](Part& p) {
     const int ox = p.rect.x - p.key.col * t, oy = p.rect.y - p.key.row * t;
+    const auto pixel = [&](int x, int y, int c) -> float {
+      return x >= 0 && y >= 0 && x < cols && y < rows ? bgr.ptr<cv::Vec3b>(y)[x][c] : 0.0F;
+    };
     for (int y = 0; y < p.rect.height; ++y) {
       const float* wy = p.weight.ptr<float>(y);
-      const cv::Vec3b* cy = p.colour.ptr<cv::Vec3b>(y);
+      const auto* uv = p.source.ptr<cv::Vec2f>(y);
       cv::Vec4f* ty = p.tile.ptr<cv::Vec4f>(oy + y) + ox;
       for (int x = 0; x < p.rect.width; ++x) {
         const float wx = wy[x];
         if (wx <= 0) continue;
+        // wx > 0: u in (-1, cols), v in (-1, rows).
+        const float u = uv[x][0] + 1.0F, v = uv[x][1] + 1.0F;
+        const int iu = static_cast<int>(u) - 1, iv = static_cast<int>(v) - 1;
+        const float fu = u - static_cast<float>(iu + 1), fv = v - static_cast<float>(iv + 1);
+        float colour[3];
+        if (iu >= 0 && iv >= 0 && iu + 1 < cols && iv + 1 < rows) {
+          const cv::Vec3b* a = bgr.ptr<cv::Vec3b>(iv) + iu;
+          const cv::Vec3b* b = bgr.ptr<cv::Vec3b>(iv + 1) + iu;
+          for (int c = 0; c < 3; ++c) {
+            const float top = a[0][c] + fu * (static_cast<float>(a[1][c]) - a[0][c]);
+            const float bottom = b[0][c] + fu * (static_cast<float>(b[1][c]) - b[0][c]);
+            colour[c] = top + fv * (bottom - top);
+          }
+        } else {
+          for (int c = 0; c < 3; ++c) {
+            const float top = pixel(iu, iv, c) + fu * (pixel(iu + 1, iv, c) - pixel(iu, iv, c));
+            const float bottom =
+                pixel(iu, iv + 1, c) + fu * (pixel(iu + 1, iv + 1, c) - pixel(iu, iv + 1, c));
+            colour[c] = top + fv * (bottom - top);
+          }
+        }
+        if (!flat) {
+          // Divided out, and clipped as the camera clips: a saturated pixel stays at 255.
+          const float dx = (uv[x][0] + 0.5F) * sx - 1.0F, dy = (uv[x][1] + 0.5F) * sy - 1.0F;
+          const float r2 = 0.5F * (dx * dx + dy * dy);
+          const float inv = 1.0F / (1.0F + fall_off.c2 * r2 + fall_off.c4 * r2 * r2);
+          for (float& c : colour) c = std::min(c * inv, 255.0F);
+        }
         const float k = wx * gain;
-        ty[x][0] += k * cy[x][0];
-        ty[x][1] += k * cy[x][1];
-        ty[x][2] += k * cy[x][2];
+        ty[x][0] += k * colour[0];
+        ty[x][1] += k * colour[1];
+        ty[x][2] += k * colour[2];
         ty[x][3] += wx;
       }
     }
   };
-  // Warping and adding run over the parts in parallel (OpenCV's threads); fetching the tiles
-  // (the cache, the disk) does not. With fewer cache places than parts, one part at a time.
-  if (static_cast<int>(parts.size()) <= max_cached_) {
+  // Locating and adding run over the parts in parallel (OpenCV's threads); fetching the tiles
+  // (the cache, the disk) does not. With fewer cache places than tiles touched, one part at a
+  // time. Parts never overlap (each lies in its own block), so they are added in parallel too.
+  int tiles_touched = 0;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (i == 0 || !(parts[i].key == parts[i - 1].key)) ++tiles_touched;
+  }
+  if (tiles_touched <= max_cached_) {
     cv::parallel_for_(cv::Range(0, static_cast<int>(parts.size())), [&](const cv::Range& range) {
-      for (int i = range.start; i < range.end; ++i) warp(parts[static_cast<std::size_t>(i)]);
+      for (int i = range.start; i < range.end; ++i) locate(parts[static_cast<std::size_t>(i)]);
     });
     for (Part& p : parts) {
       if (!p.empty) p.tile = Acquire(p.key);
@@ -169,11 +324,11 @@ void TileStore::Splat(const cv::Mat& bgr, const cv::Mat& weight, float gain,
     });
   } else {
     for (Part& p : parts) {
-      warp(p);
+      locate(p);
       if (p.empty) continue;
       p.tile = Acquire(p.key);
       accumulate(p);
-      p = Part{};  // release the patches
+      p = Part{};  // release the buffers
     }
   }
 }

@@ -197,6 +197,102 @@ TEST(Mosaic, KeepsEveryFrameAcrossAGapWithNoOverlap) {
   }
 }
 
+TEST(Mosaic, DoesNotRetryAPairTheNavigatorRejected) {
+  const MappingRun& run = Survey();
+  // Three frames of the first line, which the mosaic registers itself when told nothing: the
+  // second comes with a rejected registration (the navigator tried and failed), the third with
+  // none.
+  auto mosaic = MosaicBuilder::Create(run.frame, {});
+  ASSERT_TRUE(mosaic);
+  Registration rejected;
+  rejected.status = RegistrationStatus::kTooFewInliers;
+  const Registration* told[] = {nullptr, &rejected, nullptr};
+  for (std::size_t i = 0; i < 3; ++i) {
+    auto r = mosaic->AddFrame(run.frames[i].image.image, PoseOf(run, i), told[i]);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->registered_to_previous, i == 2) << "frame " << i;
+  }
+  auto s = mosaic->Finish();
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->consecutive_pairs_registered, 1);
+  EXPECT_EQ(s->frames_rendered, 3);
+}
+
+TEST(Mosaic, AUniformFrameFillsItsFootprintWithItsColour) {
+  const MappingRun& run = Survey();
+  // One frame of a single colour, at its pose, without gains or vignetting: the blend must give
+  // back that colour everywhere it reaches, and reach the whole footprint (no block left out).
+  MosaicOptions options;
+  options.gain_compensation = false;
+  options.vignetting_correction = false;
+  options.refine = false;
+  auto mosaic = MosaicBuilder::Create(run.frame, options);
+  ASSERT_TRUE(mosaic);
+  const FramePose pose = PoseOf(run, 5);
+  Image uniform = run.frames[5].image.image;
+  uniform.channels = 3;
+  uniform.pixels.resize(static_cast<std::size_t>(uniform.width) * uniform.height * 3);
+  for (std::size_t i = 0; i < uniform.pixels.size(); ++i) {
+    uniform.pixels[i] = static_cast<std::uint8_t>(60 + 70 * (i % 3));  // B 60, G 130, R 200
+  }
+  ASSERT_TRUE(mosaic->AddFrame(uniform, pose));
+  ASSERT_TRUE(mosaic->Finish());
+  MosaicGeoreference g;
+  const Image overview = mosaic->Overview(&g);
+  ASSERT_FALSE(overview.empty());
+  long covered = 0;
+  int worst = 0;
+  for (int y = 0; y < overview.height; ++y) {
+    for (int x = 0; x < overview.width; ++x) {
+      if (overview.at(x, y, 3) == 0) continue;
+      ++covered;
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(overview.at(x, y, c) - (60 + 70 * c)));
+    }
+  }
+  EXPECT_LE(worst, 1);
+  // The footprint's area on the ground (its four corners, shoelace) in overview pixels.
+  const CameraIntrinsics& k = pose.view.intrinsics;
+  std::vector<Eigen::Vector2d> corners;
+  for (const Eigen::Vector2d& c :
+       {Eigen::Vector2d(-0.5, -0.5), Eigen::Vector2d(k.width_px - 0.5, -0.5),
+        Eigen::Vector2d(k.width_px - 0.5, k.height_px - 0.5),
+        Eigen::Vector2d(-0.5, k.height_px - 0.5)}) {
+    auto ground = pose.GroundPoint(c, 1);
+    ASSERT_TRUE(ground);
+    corners.push_back(*ground);
+  }
+  double area_m2 = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const Eigen::Vector2d& a = corners[i];
+    const Eigen::Vector2d& b = corners[(i + 1) % 4];
+    area_m2 += 0.5 * (a.x() * b.y() - b.x() * a.y());
+  }
+  // The feathered edge where the weight (tent x * tent y)^3 is under the overview's 1e-6 is left
+  // transparent: about 5.6 % of a lone frame's area.
+  const double expected_px = std::abs(area_m2) / (g.metres_per_pixel * g.metres_per_pixel);
+  EXPECT_GT(static_cast<double>(covered), 0.92 * expected_px);
+  EXPECT_LT(static_cast<double>(covered), 1.01 * expected_px);
+  // And no hole: the weight is log-concave along any line, so every row and every column of
+  // the covered region is one run of pixels.
+  const auto runs = [&](int n, int length, bool rows) {
+    int bad = 0;
+    for (int i = 0; i < n; ++i) {
+      int starts = 0;
+      bool inside = false;
+      for (int j = 0; j < length; ++j) {
+        const bool on = (rows ? overview.at(j, i, 3) : overview.at(i, j, 3)) != 0;
+        if (on && !inside) ++starts;
+        inside = on;
+      }
+      if (starts > 1) ++bad;
+    }
+    return bad;
+  };
+  EXPECT_EQ(runs(overview.height, overview.width, true), 0);
+  EXPECT_EQ(runs(overview.width, overview.height, false), 0);
+}
+
 TEST(Mosaic, TileCacheAndMosaicSizeStayWithinTheirLimits) {
   const MappingRun& run = Survey();
   MosaicOptions options;

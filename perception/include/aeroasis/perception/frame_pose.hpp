@@ -82,6 +82,14 @@ class FramePoseStream {
     FramePose pose;
     Registration to_previous;  // the navigator's registration to the frame before
     bool registered_to_previous = false;
+    bool previous_handed_out = false;  // the frame before was handed out just before this one
+    // What a consumer registering the pair (this frame, the one handed out before it) is told of
+    // it: the navigator's registration, accepted or rejected (it tried the pair with stronger
+    // keypoints than a consumer would: a rejected pair is not worth trying again); nullptr when
+    // the frame before this one was dropped, so the registration is not about that pair.
+    const Registration* PairRegistration() const {
+      return previous_handed_out ? &to_previous : nullptr;
+    }
   };
   explicit FramePoseStream(VisualNavigatorOptions options) : options_(std::move(options)) {}
   // The frames that are ready now, in order (none, this one, or the held one and this one).

@@ -174,6 +174,7 @@ struct MosaicSummary {
   MosaicGeoreference overview;
   // Timing (thread CPU time), milliseconds.
   double add_frames_ms = 0;
+  double registration_ms = 0;  // of which keypoints and registrations
   double render_ms = 0;
   double finish_ms = 0;
 };
@@ -193,9 +194,11 @@ class MosaicBuilder {
 
   // Adds a frame at its pose estimate and blends it into the incremental mosaic.
   // `to_previous`: a registration from the previously added frame to this one computed already
-  // (the navigator's), used instead of registering the pair again; nullptr: the mosaic
-  // registers them itself. Errors: an unusable image or pose, naming the frame (the frame is not
-  // added); a frame too oblique to project is added but not rendered (see the report).
+  // (the navigator's), used instead of registering the pair again; a rejected one says the pair
+  // was tried and failed, and the mosaic does not try it again (the navigator's keypoints are the
+  // stronger); nullptr: the mosaic registers them itself. Errors: an unusable image or pose, naming
+  // the frame (the frame is not added); a frame too oblique to project is added but not rendered
+  // (see the report).
   Result<MosaicFrameReport> AddFrame(const Image& image, const FramePose& pose,
                                      const Registration* to_previous = nullptr);
   std::size_t frame_count() const;
