@@ -78,34 +78,6 @@ std::optional<Eigen::Vector2d> GroundRayAtUnitHeight(const ViewGeometry& view,
   return r.head<2>() / -r.z();
 }
 
-Eigen::Matrix3d HomographyFromMotion(const ViewGeometry& view_a, const ViewGeometry& view_b,
-                                     const GroundMotion& motion) {
-  const auto k_matrix = [](const CameraIntrinsics& k) {
-    Eigen::Matrix3d m;
-    m << k.fx_px, 0, k.cx_px, 0, k.fy_px, k.cy_px, 0, 0, 1;
-    return m;
-  };
-  const Eigen::Matrix3d level_from_body_a =
-      RotationEnuFromBody(Attitude{90.0, motion.pitch_a_deg, motion.roll_a_deg});
-  const Eigen::Matrix3d level_from_body_b =
-      RotationEnuFromBody(Attitude{90.0, motion.pitch_b_deg, motion.roll_b_deg});
-  // A ray r (a's level axes) meets the ground at r / -r_z (unit height below a); seen from b,
-  // moved by d and height_ratio below: -r_z * (g - (d, 0) ...) = M r, linear in r (see
-  // ReprojectionError below for the same model).
-  const double unit = motion.height_a_m > 0 ? 1.0 / motion.height_a_m : 1.0;
-  const Eigen::Vector2d d = motion.displacement_level_m * unit;
-  Eigen::Matrix3d m;
-  m << 1, 0, d.x(), 0, 1, d.y(), 0, 0, motion.height_ratio;
-  const double psi = DegToRad(motion.heading_change_deg);
-  Eigen::Matrix3d turn;
-  turn << std::cos(psi), -std::sin(psi), 0, std::sin(psi), std::cos(psi), 0, 0, 0, 1;
-  Eigen::Matrix3d h = k_matrix(view_b.intrinsics) * view_b.rotation_body_from_camera.transpose() *
-                      level_from_body_b.transpose() * turn * m * level_from_body_a *
-                      view_a.rotation_body_from_camera * k_matrix(view_a.intrinsics).inverse();
-  if (h(2, 2) != 0) h /= h(2, 2);
-  return h;
-}
-
 namespace {
 
 // Level-from-body rotation for a pitch and roll in radians: RotationEnuFromBody with the heading

@@ -5,7 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -169,36 +168,6 @@ TEST(ImageMotion, HeightRatioFollowsAClimbWithoutAnAltimeter) {
   // The climb is real (about 2 m/s) and the carried height follows it.
   EXPECT_GT(flight.back().truth.height_agl_m - flight.front().truth.height_agl_m, 20.0);
   EXPECT_NEAR(carried / flight.back().truth.height_agl_m, 1.0, 0.03);
-}
-
-TEST(ImageMotion, HomographyFromTheEstimatedMotionReproducesTheRegistration) {
-  const auto flight = FlySimulatedFlight(4, 0);
-  RegistrationOptions registration;
-  auto ka = ExtractKeypoints(flight[1].image.image, registration);
-  auto kb = ExtractKeypoints(flight[2].image.image, registration);
-  ASSERT_TRUE(ka && kb);
-  const Registration r = RegisterFrames(*ka, *kb, registration);
-  ASSERT_TRUE(r.accepted()) << r.reason;
-  const ViewGeometry va = ViewOf(flight[1]);
-  const ViewGeometry vb = ViewOf(flight[2]);
-  auto m = EstimateGroundMotion(r, va, vb, *flight[1].telemetry.sensors.laser_height_agl_m,
-                                SimOptions());
-  ASSERT_TRUE(m) << m.error().message;
-  const Eigen::Matrix3d h = HomographyFromMotion(va, vb, *m);
-  double worst = 0;
-  for (std::size_t i = 0; i < r.points_a.size(); ++i) {
-    worst = std::max(worst, (ApplyHomography(h, r.points_a[i]) - r.points_b[i]).norm());
-  }
-  // The inliers are within the registration's 3 px threshold; the model adds ground relief.
-  EXPECT_LT(worst, 6.0);
-  // A different motion predicts a different map: the test is not satisfied by any homography.
-  GroundMotion moved = *m;
-  moved.displacement_level_m.x() += 0.1 * m->height_a_m;
-  const Eigen::Vector2d centre(va.intrinsics.cx_px, va.intrinsics.cy_px);
-  EXPECT_GT(
-      (ApplyHomography(HomographyFromMotion(va, vb, moved), centre) - ApplyHomography(h, centre))
-          .norm(),
-      10.0);
 }
 
 TEST(ImageMotion, RefusesARejectedRegistrationAndANonPositiveHeight) {

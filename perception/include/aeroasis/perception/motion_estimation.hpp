@@ -102,12 +102,6 @@ std::optional<Eigen::Vector2d> GroundRayAtUnitHeight(const ViewGeometry& view,
                                                      const Eigen::Vector2d& pixel,
                                                      double min_depression_deg = 10);
 
-// The homography (x_b ~ H x_a, pixels) that the ground plane induces between two views for a
-// motion: its displacement (at its height_a_m), heading change, height ratio and the tilts of
-// both frames. The inverse of EstimateGroundMotion, for predicting where a pair should register.
-Eigen::Matrix3d HomographyFromMotion(const ViewGeometry& view_a, const ViewGeometry& view_b,
-                                     const GroundMotion& motion);
-
 // Rotation taking level-frame (forward, left) vectors to (east, north) for a heading in degrees
 // clockwise from north.
 Eigen::Matrix2d EnFromLevel(double heading_deg);
