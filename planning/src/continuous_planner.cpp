@@ -62,6 +62,37 @@ Status PlannerOptions::Validate() const {
   return Ok();
 }
 
+namespace {
+
+// Why the new plan leaves out a goal the previous plan had: put back where it was (or last), it
+// either breaks a constraint -- the evaluator names which -- or fits, and then the optimizer
+// found a plan that scores more without it.
+std::string WhyLeftOut(const RouteProblem& problem, const RouteSolution& best,
+                       const RouteSolution& previous, int node) {
+  const auto was_at = std::find(previous.visits.begin(), previous.visits.end(), node);
+  std::vector<std::size_t> positions = {best.visits.size()};
+  if (was_at != previous.visits.end()) {
+    // Not ahead of the goal being executed (the fixed prefix).
+    const auto at = static_cast<std::size_t>(was_at - previous.visits.begin());
+    const std::size_t first = std::min(problem.fixed_prefix.size(), best.visits.size());
+    positions.insert(positions.begin(), std::clamp(at, first, best.visits.size()));
+  }
+  std::string broken;
+  for (const std::size_t at : positions) {
+    std::vector<int> visits = best.visits;
+    visits.insert(visits.begin() + static_cast<std::ptrdiff_t>(at), node);
+    auto with_it = EvaluateRoute(problem, visits);
+    if (with_it) {
+      return fmt::format("swapped out: the plan without it scores {:.2f}, with it {:.2f}",
+                         best.value, with_it->value);
+    }
+    if (broken.empty()) broken = with_it.error().message;
+  }
+  return "no longer fits the plan: put back, " + broken;
+}
+
+}  // namespace
+
 ContinuousPlanner::ContinuousPlanner(const VehicleProfile& profile, const LocalFrame& frame,
                                      PlannerOptions options)
     : profile_(profile),
@@ -423,12 +454,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       Transition(*g, ObservationState::kPending,
                  "added to the plan: it fits in time, energy and storage", now, &out);
     } else if (g->state == ObservationState::kPending && !planned) {
-      const bool was_shed = shed.count(node_of.at(g->goal.id)) > 0;
+      const int node = node_of.at(g->goal.id);
       Transition(*g, ObservationState::kRequested,
-                 was_shed ? "deleted to repair the plan: no longer fits (lowest value per cost)"
-                          : fmt::format("swapped out: the plan without it scores {:.2f} (the "
-                                        "previous plan {:.2f})",
-                                        best.value, plan_.score),
+                 shed.count(node) > 0
+                     ? "deleted to repair the plan: no longer fits (lowest value per cost)"
+                     : WhyLeftOut(p, best, warm, node),
                  now, &out);
     }
   }

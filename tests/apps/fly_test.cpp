@@ -266,6 +266,12 @@ TEST(FlyCommand, ABatteryLossShedsTheGoalsWorthLeastAndKeepsTheReserve) {
     if (e["t"].get<double>() < fault_t && e["to"] == "pending") pending_before.insert(e["id"]);
     if (e["t"].get<double>() >= fault_t && e["from"] == "pending" && e["to"] == "requested") {
       shed_after.insert(e["id"]);
+      // The reason says what the loss broke: the plan repaired for energy, or a goal that no
+      // longer fits its energy budget.
+      const std::string reason = e["reason"];
+      EXPECT_TRUE(reason.find("repair") != std::string::npos ||
+                  reason.find("energy") != std::string::npos)
+          << e["id"] << ": " << reason;
     }
   }
   EXPECT_EQ(pending_before.size(), 6u);
