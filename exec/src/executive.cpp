@@ -147,13 +147,7 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
         Finish(now, ActivityState::kCompleted, "sonde released within tolerance", d);
         return;
       }
-      auto image = vehicle.Capture(a.camera);
-      if (!image) {
-        Finish(now, ActivityState::kFailed,
-               fmt::format("capture failed: {}", image.error().message), d);
-        return;
-      }
-      if (on_capture_) on_capture_(a, *image);
+      if (!CaptureImage(now, vehicle, d, "capture failed")) return;
       Finish(now, ActivityState::kCompleted, "captured within tolerance", d);
       return;
     }
@@ -202,17 +196,25 @@ bool Executive::AtFiringPoint(const CommittedActivity& a, const LocalFrame& fram
          (distance_m <= options_.fire_fraction * a.tolerance_m || at_closest || leaving);
 }
 
-bool Executive::SurveyCapture(MissionTime now, Vehicle& vehicle, double distance_m) {
-  Running& run = *running_;
-  auto image = vehicle.Capture(run.activity.camera);
+bool Executive::CaptureImage(MissionTime now, Vehicle& vehicle, double distance_m,
+                             std::string_view failure) {
+  auto image = vehicle.Capture(running_->activity.camera);
   if (!image) {
-    Finish(now, ActivityState::kFailed,
-           fmt::format("survey capture failed: {}", image.error().message), distance_m);
+    Finish(now, ActivityState::kFailed, fmt::format("{}: {}", failure, image.error().message),
+           distance_m);
     return false;
   }
+  if (on_capture_) on_capture_(running_->activity, *image);
+  return true;
+}
+
+bool Executive::SurveyCapture(MissionTime now, Vehicle& vehicle, double distance_m) {
+  Running& run = *running_;
+  if (!CaptureImage(now, vehicle, distance_m, "survey capture failed")) return false;
   ++run.captures;
   if (!run.first_miss_m) run.first_miss_m = distance_m;
-  if (on_capture_) on_capture_(run.activity, *image);
+  const CommittedActivity& a = run.activity;
+  run.next_capture_s = now + (a.capture_interval_s > 0 ? a.capture_interval_s : a.duration_s);
   return true;
 }
 
@@ -245,15 +247,11 @@ void Executive::ProgressSurvey(MissionTime now, Vehicle& vehicle, const Navigati
       if (!SurveyCapture(now, vehicle, distance_m)) return;
       run.survey_phase = Phase::kSurveying;
       run.on_station_since = now;
-      run.next_capture_s =
-          a.capture_interval_s > 0 ? now + a.capture_interval_s : now + a.duration_s;
       return;
     case Phase::kSurveying: {
       const bool done = now - *run.on_station_since >= a.duration_s;
       if (now >= run.next_capture_s || done) {
         if (!SurveyCapture(now, vehicle, distance_m)) return;
-        run.next_capture_s =
-            a.capture_interval_s > 0 ? now + a.capture_interval_s : now + a.duration_s;
       }
       if (!done) return;
       if (!change_altitude(a.cruise_altitude_m)) return;

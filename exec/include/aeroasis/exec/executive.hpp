@@ -3,6 +3,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/core/result.hpp"
@@ -57,7 +58,10 @@ class Executive {
   // or at the closest approach of the pass.
   bool AtFiringPoint(const CommittedActivity& a, const LocalFrame& frame,
                      const NavigationEstimate& nav, double distance_m) const;
-  // One survey image; false (and the activity failed) when the camera fails.
+  // The running activity's image, handed to the capture sink; false (and the activity failed,
+  // the reason starting with `failure`) when the camera fails.
+  bool CaptureImage(MissionTime now, Vehicle& vehicle, double distance_m, std::string_view failure);
+  // One survey image, counted, and the next one scheduled; false as CaptureImage.
   bool SurveyCapture(MissionTime now, Vehicle& vehicle, double distance_m);
   void ProgressSurvey(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav,
                       double distance_m);
