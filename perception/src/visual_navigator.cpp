@@ -129,20 +129,25 @@ struct VisualNavigator::Impl {
   std::optional<Eigen::Vector3d> first_gps_enu;
 
   bool GpsAllowed() const { return !options.gps_denied || frames < options.gps_frames_when_denied; }
+  // A loop closure of the new frame to an older keyframe, as it entered the smoother.
+  struct Closure {
+    Keyframe* keyframe;
+    GroundMotion motion;
+    Eigen::Matrix3d new_from_keyframe;  // the registration: x_new ~ H x_keyframe
+  };
   // The homography from keyframe `from` to the new frame composed of stored registrations only
   // (the shortest chain of them: fewest registrations, as each one's error adds up), ending with
-  // one of `last` (registrations from stored keyframes to the new frame, not stored yet), and
-  // the number of registrations composed. nullopt when no chain connects them.
+  // one of the new frame's `closures` (not stored yet), and the number of registrations composed.
+  // nullopt when no chain connects them.
   struct Composed {
     Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
     int registrations = 0;
   };
-  std::optional<Composed> ComposedHomography(
-      int from, const std::vector<std::pair<int, Eigen::Matrix3d>>& last) const;
+  std::optional<Composed> ComposedHomography(int from, const std::vector<Closure>& closures) const;
 };
 
 std::optional<VisualNavigator::Impl::Composed> VisualNavigator::Impl::ComposedHomography(
-    int from, const std::vector<std::pair<int, Eigen::Matrix3d>>& last) const {
+    int from, const std::vector<Closure>& closures) const {
   // Breadth-first over the links, both ways (a registration inverts): each reached keyframe
   // with the map from `from`'s pixels to its own.
   struct Reached {
@@ -156,9 +161,9 @@ std::optional<VisualNavigator::Impl::Composed> VisualNavigator::Impl::ComposedHo
   };
   for (std::size_t next = 0; next < reached.size(); ++next) {
     const Reached here = reached[next];
-    for (const auto& [k, to_from_k] : last) {
-      if (k == here.id)
-        return Composed{to_from_k * here.composed.h, here.composed.registrations + 1};
+    for (const Closure& c : closures) {
+      if (c.keyframe->id == here.id)
+        return Composed{c.new_from_keyframe * here.composed.h, here.composed.registrations + 1};
     }
     for (const Link& l : links) {
       if (l.from == here.id && !seen(l.to)) {
@@ -458,12 +463,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
       candidates.resize(static_cast<std::size_t>(attempts));
     }
   }
-  struct Closure {
-    Impl::Keyframe* keyframe;
-    GroundMotion motion;
-  };
-  std::vector<Closure> closures;
-  std::vector<std::pair<int, Eigen::Matrix3d>> closure_homographies;  // keyframe id, x_id ~ H x_k
+  std::vector<Impl::Closure> closures;
   // Closures are optional and may be many: they stop short of full-size SIFT, and use ORB only
   // when so configured (or while tracked, if closures are to stay cheap).
   RegistrationOptions closure_registration = m.options.registration;
@@ -482,8 +482,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
     if (m.smoother.AddRelative(c.keyframe->id, id, motion->displacement_level_m,
                                motion->heading_change_deg, motion->covariance,
                                RelativeKind::kLoopClosure)) {
-      closures.push_back({c.keyframe, *motion});
-      closure_homographies.emplace_back(c.keyframe->id, r.homography_b_from_a);
+      closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
       report.closures.push_back({c.keyframe->id, r.inliers, *motion});
       ++report.loop_closures;
     }
@@ -495,9 +494,9 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   // frame to an older keyframe, and the chain of stored registrations from the previous
   // keyframe to that one. Independent of the pair itself, it is only as good as the chain.
   if (m.options.guided_reregistration && previous && !report.registration.accepted() &&
-      !closure_homographies.empty() && previous->height_agl_m > 0) {
+      !closures.empty() && previous->height_agl_m > 0) {
     const double t0 = ThreadCpuMs();
-    const auto predicted = m.ComposedHomography(previous->id, closure_homographies);
+    const auto predicted = m.ComposedHomography(previous->id, closures);
     if (!predicted) {
       report.notes.push_back("no guided re-registration: no chain of registrations to a closure");
     } else {
@@ -524,7 +523,9 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
     }
     report.ibme_ms += ThreadCpuMs() - t0;
   }
-  for (const auto& [k, h] : closure_homographies) m.links.push_back({k, id, h});
+  for (const Impl::Closure& c : closures) {
+    m.links.push_back({c.keyframe->id, id, c.new_from_keyframe});
+  }
   if (m.last_summary.termination == SmootherTermination::kConverged ||
       m.last_summary.termination == SmootherTermination::kBudget) {
     const auto smoothed = m.smoother.Estimate(id);
@@ -532,7 +533,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
     // A loop closure is an image-based fix of the position: the filter takes the smoothed
     // position with the closure's uncertainty (the older keyframe's plus the motion's), so its
     // covariance shrinks as the position really is known again.
-    for (const Closure& c : closures) {
+    for (const Impl::Closure& c : closures) {
       const auto older = m.smoother.Estimate(c.keyframe->id);
       const Eigen::Matrix2d rot = EnFromLevel(older->heading_deg);
       const Eigen::Matrix2d cov =
