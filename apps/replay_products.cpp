@@ -251,7 +251,7 @@ class TerrainObserver final : public FrameProduct {
   Status Add(const FramePoseStream::Ready& frame) override {
     auto r = terrain_->AddFrame(
         frame.image.image, frame.pose,
-        frame.registered_to_previous ? &frame.to_previous.homography_b_from_a : nullptr);
+        frame.RegisteredToPrevious() ? &frame.to_previous.homography_b_from_a : nullptr);
     if (!r) return tl::unexpected(r.error());
     return Ok();
   }

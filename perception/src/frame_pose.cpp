@@ -187,7 +187,6 @@ std::vector<FramePoseStream::Ready> FramePoseStream::Push(const CapturedImage& i
   Ready r;
   r.image = image;
   r.to_previous = report.registration;
-  r.registered_to_previous = report.registration.accepted() && previous_out;
   r.previous_handed_out = previous_out;
   if (!(report.height_agl_m > 0)) {
     held_ = std::move(r);

@@ -80,8 +80,7 @@ class FramePoseStream {
   struct Ready {
     CapturedImage image;
     FramePose pose;
-    Registration to_previous;  // the navigator's registration to the frame before
-    bool registered_to_previous = false;
+    Registration to_previous;          // the navigator's registration to the frame before
     bool previous_handed_out = false;  // the frame before was handed out just before this one
     // What a consumer registering the pair (this frame, the one handed out before it) is told of
     // it: the navigator's registration, accepted or rejected (it tried the pair with stronger
@@ -90,6 +89,8 @@ class FramePoseStream {
     const Registration* PairRegistration() const {
       return previous_handed_out ? &to_previous : nullptr;
     }
+    // The navigator registered this frame to the one handed out before it.
+    bool RegisteredToPrevious() const { return previous_handed_out && to_previous.accepted(); }
   };
   explicit FramePoseStream(VisualNavigatorOptions options) : options_(std::move(options)) {}
   // The frames that are ready now, in order (none, this one, or the held one and this one).
