@@ -277,11 +277,8 @@ struct MosaicBuilder::Impl {
     cv::perspectiveTransform(corners, projected, cv::Mat(global_from_image));
     const cv::Rect bounds = cv::boundingRect(projected) + cv::Size(2, 2) - cv::Point(1, 1);
     // The camera's fall-off (when one was fitted) is taken out as the frame is added.
-    mosaic_internal::FallOff fall_off;
-    if (vignetting)
-      fall_off = {static_cast<float>(vignetting->c2), static_cast<float>(vignetting->c4)};
-    tiles.Splat(stored, weight_x, weight_y, static_cast<float>(gain), fall_off, global_from_image,
-                bounds);
+    tiles.Splat(stored, weight_x, weight_y, static_cast<float>(gain),
+                vignetting ? &*vignetting : nullptr, global_from_image, bounds);
     return true;
   }
 

@@ -52,7 +52,8 @@ using BlockMeans = std::vector<float>;
 struct RadialVignetting {
   double c2 = 0;
   double c4 = 0;
-  double At(double r) const { return 1 + c2 * r * r + c4 * r * r * r * r; }
+  double At(double r) const { return AtRadiusSquared(r * r); }
+  double AtRadiusSquared(double r2) const { return 1 + c2 * r2 + c4 * r2 * r2; }
 };
 
 // The fall-off common to all frames of one camera, from their block means: each frame's blocks

@@ -161,8 +161,9 @@ cv::Mat& TileStore::Acquire(const TileKey& key) {
 }
 
 void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
-                      const std::vector<float>& weight_y, float gain, FallOff fall_off,
-                      const cv::Matx33d& global_from_image, const cv::Rect& global_bounds) {
+                      const std::vector<float>& weight_y, float gain,
+                      const RadialVignetting* vignetting, const cv::Matx33d& global_from_image,
+                      const cv::Rect& global_bounds) {
   assert(bgr.type() == CV_8UC3 && static_cast<int>(weight_x.size()) == bgr.cols &&
          static_cast<int>(weight_y.size()) == bgr.rows);
   if (global_bounds.empty()) return;
@@ -251,7 +252,6 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
   // Colour by bilinear interpolation at the same places (zero beyond the image, as its own edge
   // has no weight), added into the tile where the weight is positive.
   const int cols = bgr.cols, rows = bgr.rows;
-  const bool flat = fall_off.c2 == 0 && fall_off.c4 == 0;
   // Normalised offsets from the centre: d = (u + 0.5) / cols * 2 - 1, r^2 = (dx^2 + dy^2) / 2.
   const float sx = 2.0F / static_cast<float>(cols), sy = 2.0F / static_cast<float>(rows);
   const auto accumulate = [&](Part& p) {
@@ -287,11 +287,11 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
             colour[c] = top + fv * (bottom - top);
           }
         }
-        if (!flat) {
+        if (vignetting != nullptr) {
           // Divided out, and clipped as the camera clips: a saturated pixel stays at 255.
           const float dx = (uv[x][0] + 0.5F) * sx - 1.0F, dy = (uv[x][1] + 0.5F) * sy - 1.0F;
           const float r2 = 0.5F * (dx * dx + dy * dy);
-          const float inv = 1.0F / (1.0F + fall_off.c2 * r2 + fall_off.c4 * r2 * r2);
+          const auto inv = static_cast<float>(1.0 / vignetting->AtRadiusSquared(r2));
           for (float& c : colour) c = std::min(c * inv, 255.0F);
         }
         const float k = wx * gain;

@@ -18,6 +18,8 @@
 #include <unordered_set>
 #include <vector>
 
+#include "mosaic_refinement.hpp"
+
 namespace aeroasis::mosaic_internal {
 
 struct TileKey {
@@ -33,13 +35,6 @@ struct TileKeyHash {
   }
 };
 
-// A camera's radial fall-off v(r) = 1 + c2 r^2 + c4 r^4, r = 0 at the image centre and 1 at its
-// corners (mosaic_refinement.hpp's RadialVignetting); zeros: none.
-struct FallOff {
-  float c2 = 0;
-  float c4 = 0;
-};
-
 class TileStore {
  public:
   TileStore(int tile_px, int max_cached, std::filesystem::path dir);
@@ -48,12 +43,13 @@ class TileStore {
   TileStore& operator=(const TileStore&) = delete;
 
   int tile_px() const { return tile_px_; }
-  // Adds a BGR image (CV_8UC3) times `gain` and divided by `fall_off`, weighted by the
+  // Adds a BGR image (CV_8UC3) times `gain` and divided by the camera's fall-off (`vignetting`;
+  // nullptr: none), weighted by the
   // separable weight weight_x[column] * weight_y[row] (as many entries as the image has columns
   // and rows), warped by global_from_image (image pixel -> global grid pixel, 3x3) into the
   // tiles covering `global_bounds` (the warped image's bounding box).
   void Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
-             const std::vector<float>& weight_y, float gain, FallOff fall_off,
+             const std::vector<float>& weight_y, float gain, const RadialVignetting* vignetting,
              const cv::Matx33d& global_from_image, const cv::Rect& global_bounds);
   // Visits every tile (loading the ones on disk as it goes, within the cache limit).
   void ForEach(const std::function<void(const TileKey&, const cv::Mat&)>& visit);
