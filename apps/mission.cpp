@@ -290,6 +290,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   Executive executive(
       {},
       [&](const CommittedActivity& a, const CapturedImage& image) {
+        if (science) goal_images.push_back(image);
         const double miss = true_miss_m(a);
         GoalOutcome& o = outcomes[a.observation_id];
         if (o.captured_at_s) {  // a survey's later images
@@ -297,7 +298,6 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                        {{"id", a.observation_id},
                         {"miss_distance_m", miss},
                         {"alt_m", frame.ToGeo(vehicle.truth().position_enu_m).alt_m}});
-          if (science) goal_images.push_back(image);
           return;
         }
         o.captured_at_s = image.metadata.t;
@@ -312,7 +312,6 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                                                                                    : "on_time";
         }
         events.Write(image.metadata.t, "capture", fields);
-        if (science) goal_images.push_back(image);
       },
       on_sonde);
 

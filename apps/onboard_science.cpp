@@ -144,16 +144,13 @@ Result<std::string> OnboardScience::StoreSonde(const std::string& observation_id
                        {"wind_en_mps", {s.wind_en_mps.x(), s.wind_en_mps.y()}},
                        {"air_density_kgpm3", s.air_density_kgpm3}});
   }
+  const auto point = [](const GeoPoint& g) {
+    return nlohmann::json{{"lat_deg", g.lat_deg}, {"lon_deg", g.lon_deg}, {"alt_m", g.alt_m}};
+  };
   const nlohmann::json j = {{"observation", observation_id},
                             {"released_at_s", sonde.released_at_s},
-                            {"release",
-                             {{"lat_deg", sonde.release_position.lat_deg},
-                              {"lon_deg", sonde.release_position.lon_deg},
-                              {"alt_m", sonde.release_position.alt_m}}},
-                            {"landing",
-                             {{"lat_deg", sonde.landing_position.lat_deg},
-                              {"lon_deg", sonde.landing_position.lon_deg},
-                              {"alt_m", sonde.landing_position.alt_m}}},
+                            {"release", point(sonde.release_position)},
+                            {"landing", point(sonde.landing_position)},
                             {"descent_s", sonde.descent_s},
                             {"profile", profile}};
   if (!store_) return p.id;
