@@ -20,7 +20,7 @@
 // and the size of what each produced.
 //
 // Two configurations of ours are timed (see RunFlight): the navigator as the replay runs it, less
-// its loop closures; and "fast", also without its last-resort full-size SIFT.
+// its loop closures; and "fast", also without its last-resort fine SIFT.
 //
 // --breakdown first runs the two halves of ours apart, one after the other: the navigator alone
 // (naming its slowest frames) and the mosaic alone on what the navigator handed over.
@@ -120,6 +120,18 @@ struct OursResult {
   int width = 0, height = 0;
   double metres_per_pixel = 0;
   MosaicSummary summary;
+  // The seams: for each reference pair (frame index - 1, frame index), the mean ground distance
+  // between where the final poses put the two ends of its correspondences, metres.
+  std::vector<std::pair<std::size_t, double>> seams;
+};
+
+// The yardstick the mosaic's seams are measured with: the correspondences of a consecutive pair
+// (index - 1, index) the default navigator registered, inliers of its accepted homography. A
+// mosaic that did not use them (a variant whose navigator could not register the pair) shows
+// whether the poses and its own registrations still line the two frames up.
+struct SeamReference {
+  std::size_t index = 0;
+  std::vector<Eigen::Vector2d> a, b;
 };
 
 VisualNavigatorOptions NavigatorOptions(const FlightConfig& config, const RecordedFlight& flight) {
@@ -141,8 +153,12 @@ VisualNavigatorOptions NavigatorOptions(const FlightConfig& config, const Record
   return options;
 }
 
+// `seam_reference`: filled by the first call, with the navigator's correspondences of each
+// consecutive pair it registered; every call then measures its mosaic's seams with them.
 std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigatorOptions& options,
-                                  const Recorded& recorded, const std::string& out_dir) {
+                                  const Recorded& recorded, const std::string& out_dir,
+                                  std::vector<SeamReference>* seam_reference) {
+  const bool fill_reference = seam_reference->empty();
   const double start = NowMs();
   const double cpu_start = ProcessCpuMs();
   auto navigator = VisualNavigator::Create(frame, options);
@@ -167,6 +183,10 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
       FramePoseStream::Ready ready = std::move(queue.front());
       queue.pop_front();
       lock.unlock();
+      const Registration* pair = ready.PairRegistration();
+      if (fill_reference && pair != nullptr && pair->accepted()) {
+        seam_reference->push_back({poses.size(), pair->points_a, pair->points_b});
+      }
       auto added = mosaic->AddFrame(ready.image.image, ready.pose, ready.PairRegistration());
       if (!added) {
         fmt::print(stderr, "  mosaic: {}\n", added.error().message);
@@ -225,6 +245,21 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
   r.height = summary->overview.height_px;
   r.metres_per_pixel = summary->overview.metres_per_pixel;
   r.summary = *summary;
+  for (const SeamReference& ref : *seam_reference) {
+    if (ref.index >= mosaic->frame_count()) continue;
+    const FramePose& a = mosaic->pose(ref.index - 1);
+    const FramePose& b = mosaic->pose(ref.index);
+    double sum_m = 0;
+    int n = 0;
+    for (std::size_t k = 0; k < ref.a.size(); ++k) {
+      const auto ga = a.GroundPoint(ref.a[k], 1);
+      const auto gb = b.GroundPoint(ref.b[k], 1);
+      if (!ga || !gb) continue;
+      sum_m += (*ga - *gb).norm();
+      ++n;
+    }
+    if (n > 0) r.seams.push_back({ref.index, sum_m / n});
+  }
   if (!out_dir.empty()) {
     if (auto s = mosaic->WriteProducts(out_dir); !s) {
       fmt::print(stderr, "  {}\n", s.error().message);
@@ -360,7 +395,7 @@ int RunFlight(const FlightConfig& config, const Args& args) {
     recorded.images.push_back(std::move(*image));
   }
   // Two configurations of ours: the navigator as the replay runs it (less its loop closures),
-  // and "fast", also without the navigator's last-resort full-size SIFT, which on Seneca's faint
+  // and "fast", also without the navigator's last-resort fine SIFT, which on Seneca's faint
   // fields costs a few hundred ms on the frames that need it: a pair it would have rescued is
   // then placed by the poses (GPS) and the mosaic's own registrations.
   struct Variant {
@@ -371,17 +406,18 @@ int RunFlight(const FlightConfig& config, const Args& args) {
   };
   std::vector<Variant> variants = {{"ours", NavigatorOptions(config, flight), {}, {}, {}},
                                    {"ours (fast)", NavigatorOptions(config, flight), {}, {}, {}}};
-  variants[1].options.registration.full_sift_fallback = false;
+  variants[1].options.registration.fine_sift_fallback = false;
   fmt::print("{}: {} frames {}x{}, OpenCV threads {}, {} runs\n", config.folder,
              recorded.images.size(), mats.front().cols, mats.front().rows, cv::getNumThreads(),
              args.runs);
   if (args.breakdown) RunBreakdown(vehicle->frame(), variants[0].options, recorded);
   std::vector<double> stitcher_ms, stitcher_cpu_ms;
   std::optional<StitcherResult> stitched;
+  std::vector<SeamReference> seam_reference;
   for (int run = 0; run < args.runs; ++run) {
     fmt::print("  run {}:", run + 1);
     for (Variant& v : variants) {
-      auto o = RunOurs(vehicle->frame(), v.options, recorded, "");
+      auto o = RunOurs(vehicle->frame(), v.options, recorded, "", &seam_reference);
       if (!o) return 1;
       v.ms.push_back(o->ms);
       v.nav_ms.push_back(o->navigation_ms);
@@ -418,6 +454,18 @@ int RunFlight(const FlightConfig& config, const Args& args) {
         "per frame: median {:.0f} ms (IBME {:.0f} ms)\n",
         "", s.add_frames_ms, s.registration_ms, s.finish_ms, s.refinement_ms, s.render_ms,
         o.median_frame_ms, o.median_ibme_ms);
+    std::vector<double> seam_m;
+    std::pair<std::size_t, double> worst{0, 0.0};
+    for (const auto& seam : o.seams) {
+      seam_m.push_back(seam.second);
+      if (seam.second > worst.second) worst = seam;
+    }
+    const auto over_1m =
+        std::count_if(seam_m.begin(), seam_m.end(), [](double m) { return m > 1; });
+    fmt::print(
+        "  {:<12} seams at the navigator's {} registered consecutive pairs: median {:.2f} m, worst "
+        "{:.2f} m (frames {}-{}), {} over 1 m\n",
+        "", seam_m.size(), Median(seam_m), worst.second, worst.first - 1, worst.first, over_1m);
   }
   if (stitched) {
     fmt::print(
@@ -435,7 +483,7 @@ int RunFlight(const FlightConfig& config, const Args& args) {
   if (!args.out.empty()) {
     const std::string out = args.out + "/" + config.folder;
     std::filesystem::create_directories(out);
-    RunOurs(vehicle->frame(), variants[0].options, recorded, out);
+    RunOurs(vehicle->frame(), variants[0].options, recorded, out, &seam_reference);
     if (args.stitcher) RunStitcher(mats, out + "/stitcher.jpg");
     fmt::print("  wrote {}\n", out);
   }

@@ -76,6 +76,9 @@ Status RegistrationOptions::Validate() const {
     return bad("sift_contrast_threshold", "(0, 1)", sift_contrast_threshold);
   }
   if (!(orb_scale > 0.1 && orb_scale <= 1)) return bad("orb_scale", "(0.1, 1]", orb_scale);
+  if (!(fine_sift_scale > 0.1 && fine_sift_scale <= 1)) {
+    return bad("fine_sift_scale", "(0.1, 1]", fine_sift_scale);
+  }
   if (!(coarse_sift_scale == 0 || (coarse_sift_scale > 0.1 && coarse_sift_scale < 1))) {
     return bad("coarse_sift_scale", "0 or (0.1, 1)", coarse_sift_scale);
   }
@@ -126,7 +129,7 @@ std::string RegistrationOptions::Describe() const {
   return fmt::format(
       "method={} max_side_px={} clahe_clip_limit={} clahe_tiles={} orb_scale={} "
       "max_orb_keypoints={} max_sift_keypoints={} sift_contrast_threshold={} "
-      "coarse_sift_scale={} full_sift_fallback={} affine_tilts={} "
+      "fine_sift_scale={} coarse_sift_scale={} fine_sift_fallback={} affine_tilts={} "
       "ratio_test={} "
       "bucket_grid={} max_matches_per_bucket={} "
       "ransac_threshold_px={} max_ransac_iterations={} ransac_confidence={} min_matches={} "
@@ -134,12 +137,12 @@ std::string RegistrationOptions::Describe() const {
       "max_scale={} max_anisotropy={} max_scale_variation={} guided_radius_px={} "
       "guided_ratio_test={} guided_min_inliers={} guided_min_inlier_ratio={}",
       KeypointMethodName(method), max_side_px, clahe_clip_limit, clahe_tiles, orb_scale,
-      max_orb_keypoints, max_sift_keypoints, sift_contrast_threshold, coarse_sift_scale,
-      full_sift_fallback, affine_tilts, ratio_test, bucket_grid, max_matches_per_bucket,
-      ransac_threshold_px, max_ransac_iterations, ransac_confidence, min_matches, min_inliers,
-      min_inlier_ratio, max_rms_px, min_inlier_spread, min_scale, max_scale, max_anisotropy,
-      max_scale_variation, guided_radius_px, guided_ratio_test, guided_min_inliers,
-      guided_min_inlier_ratio);
+      max_orb_keypoints, max_sift_keypoints, sift_contrast_threshold, fine_sift_scale,
+      coarse_sift_scale, fine_sift_fallback, affine_tilts, ratio_test, bucket_grid,
+      max_matches_per_bucket, ransac_threshold_px, max_ransac_iterations, ransac_confidence,
+      min_matches, min_inliers, min_inlier_ratio, max_rms_px, min_inlier_spread, min_scale,
+      max_scale, max_anisotropy, max_scale_variation, guided_radius_px, guided_ratio_test,
+      guided_min_inliers, guided_min_inlier_ratio);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -185,16 +188,16 @@ KeypointMethod MethodOf(Kind kind) {
 }
 
 // The kinds a method tries, in order.
-std::vector<Kind> KindsOf(KeypointMethod method, double coarse_scale, bool full_sift) {
+std::vector<Kind> KindsOf(KeypointMethod method, double coarse_scale, bool fine_sift) {
   switch (method) {
     case KeypointMethod::kOrb:
       return {Kind::kOrb};
     case KeypointMethod::kSift:
       return {Kind::kSift};
     case KeypointMethod::kOrbThenSift:
-      // The coarse copy first: it costs about half as much (SIFT's first octave doubles its
-      // input) and registers what full-size SIFT does on all but the faintest fields.
-      if (coarse_scale > 0 && full_sift) return {Kind::kOrb, Kind::kCoarseSift, Kind::kSift};
+      // The coarse copy first: it costs a fraction as much and registers what fine SIFT does on
+      // all but the faintest fields.
+      if (coarse_scale > 0 && fine_sift) return {Kind::kOrb, Kind::kCoarseSift, Kind::kSift};
       if (coarse_scale > 0) return {Kind::kOrb, Kind::kCoarseSift};
       return {Kind::kOrb, Kind::kSift};
     case KeypointMethod::kAffineSift:
@@ -267,6 +270,7 @@ void Extract(FrameKeypoints::Impl& f, Kind kind, const RegistrationOptions& opti
   double scale = f.scale;
   const double relative = kind == Kind::kOrb          ? options.orb_scale
                           : kind == Kind::kCoarseSift ? options.coarse_sift_scale
+                          : kind == Kind::kSift       ? options.fine_sift_scale
                                                       : 1.0;
   if (relative < 1.0) {
     cv::Mat smaller;
@@ -795,7 +799,7 @@ Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints&
   auto& sb = fb.sets[static_cast<int>(Kind::kSift)];
   if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) {
     r.status = RegistrationStatus::kTooFewKeypoints;
-    r.reason = "guided: full-size SIFT keypoints are not available on both frames";
+    r.reason = "guided: fine SIFT keypoints are not available on both frames";
     return r;
   }
   Extract(fa, Kind::kSift, options);
@@ -849,7 +853,7 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
   FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
   Registration result;
   std::string reasons;
-  for (Kind kind : KindsOf(options.method, options.coarse_sift_scale, options.full_sift_fallback)) {
+  for (Kind kind : KindsOf(options.method, options.coarse_sift_scale, options.fine_sift_fallback)) {
     auto& sa = fa.sets[static_cast<int>(kind)];
     auto& sb = fb.sets[static_cast<int>(kind)];
     // A frame whose shrunk copy was released can no longer grow a new kind: it was made with a

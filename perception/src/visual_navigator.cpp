@@ -464,10 +464,10 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
     }
   }
   std::vector<Impl::Closure> closures;
-  // Closures are optional and may be many: they stop short of full-size SIFT, and use ORB only
+  // Closures are optional and may be many: they stop short of fine SIFT, and use ORB only
   // when so configured (or while tracked, if closures are to stay cheap).
   RegistrationOptions closure_registration = m.options.registration;
-  closure_registration.full_sift_fallback = false;
+  closure_registration.fine_sift_fallback = false;
   if (closure_registration.method == KeypointMethod::kOrbThenSift &&
       (m.options.loop_closure_orb_only ||
        (report.registered && m.options.loop_closure_orb_only_when_tracked))) {

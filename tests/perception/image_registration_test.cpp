@@ -23,6 +23,7 @@ RegistrationOptions GraffitiOptions() {
   RegistrationOptions o;
   o.method = KeypointMethod::kSift;
   o.max_side_px = 800;  // full resolution
+  o.fine_sift_scale = 1.0;
   // No CLAHE: it maps each tile's intensities differently in the two views and so moves
   // keypoints a little; on faint fields that is worth the keypoints it brings, on a contrasty
   // wall it only costs accuracy (about 2 px at the corners with it, about 1 without).

@@ -39,8 +39,8 @@ VisualNavigatorOptions FastOptions(double fx_px, int width, int height, bool sta
   o.gps_denied = true;
   o.camera_stabilized = stabilized;
   o.motion.tilt_prior_sigma_deg = stabilized ? 1.0 : 3.0;
-  // Full-size SIFT (the last resort on Seneca's faintest fields) costs a few hundred ms a frame.
-  o.registration.full_sift_fallback = false;
+  // Fine SIFT (the last resort on Seneca's faintest fields) costs a few hundred ms a frame.
+  o.registration.fine_sift_fallback = false;
   o.max_loop_closures_per_frame = 1;
   o.max_loop_closures_when_coasting = 2;
   o.loop_closure_orb_only_when_tracked = true;

@@ -37,7 +37,7 @@ struct RegistrationOptions {
   KeypointMethod method = KeypointMethod::kOrbThenSift;
   // Frames are shrunk (area averaging) so that their longer side is at most this; registration
   // cost grows with the pixel count and down-looking frames carry far more detail than is needed.
-  // Full-size SIFT runs at this size; ORB and coarse SIFT on copies shrunk further.
+  // Each keypoint kind runs on a copy of it shrunk further by its own factor below.
   int max_side_px = 800;
   // CLAHE before detection: near-infrared crop fields and haze leave too little contrast for a
   // global threshold, local equalisation brings their texture up. 0 disables it.
@@ -47,17 +47,22 @@ struct RegistrationOptions {
   // corners gain little from finer detail, and ORB is the tier that must stay cheap.
   double orb_scale = 0.8;
   int max_orb_keypoints = 3000;
-  // Full-size SIFT is the last resort on the faintest fields (Seneca's bare soil), where it
-  // needs many keypoints and a low contrast threshold (OpenCV's 0.04 finds almost none there).
+  // Fine SIFT (kSift, and kOrbThenSift's last resort on the faintest fields, Seneca's bare soil)
+  // needs many keypoints and a low contrast threshold there (OpenCV's 0.04 finds almost none).
   int max_sift_keypoints = 4000;
   double sift_contrast_threshold = 0.01;
-  // kOrbThenSift's second try: SIFT on the shrunk frame shrunk again by this factor (0: none).
+  // Fine SIFT runs on the registration image shrunk by this factor (560 px at the defaults).
+  // SIFT doubles its input for its first octave, where nine in ten of a faint field's keypoints
+  // are found, so 560 px still finds them, at about half the cost of 800 px (bench/perception_
+  // mosaic; on Seneca the same pairs register as at 800 px; at 0.6 two of them no longer do).
+  double fine_sift_scale = 0.7;
+  // kOrbThenSift's second try: SIFT on the registration image shrunk by this factor (0: none).
   // Over dense foliage the fine-scale keypoints sit on leaves that do not repeat from one view
   // to the next (parallax, wind); a coarser copy keeps crowns, gaps and shadows, which do.
   double coarse_sift_scale = 0.48;
-  // kOrbThenSift's last resort, SIFT at full size, may be skipped where its cost is not worth it
+  // kOrbThenSift's last resort, fine SIFT, may be skipped where its cost is not worth it
   // (loop-closure attempts, which are many and optional).
-  bool full_sift_fallback = true;
+  bool fine_sift_fallback = true;
   // Rotations (tilts) simulated by ASIFT: 1 + this many tilt levels of sqrt(2).
   int affine_tilts = 3;
 
@@ -194,7 +199,7 @@ struct Registration {
 Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
                             const RegistrationOptions& options);
 
-// Registers frame a to frame b around a predicted homography (x_b ~ P x_a), with full-size SIFT
+// Registers frame a to frame b around a predicted homography (x_b ~ P x_a), with fine SIFT
 // keypoints (extracted on first need where the frames still can), the guided options above and
 // the rest of the quality gate. For pairs the unguided tiers rejected; the prediction must come
 // from evidence independent of this pair.

@@ -68,13 +68,13 @@ struct MosaicOptions {
   // --- Registration between frames -------------------------------------------------------------
   // Used for the frames the mosaic registers itself (all of them when no registration is handed
   // in, and the overlaps with older frames): smaller and with fewer keypoints than navigation's
-  // (the poses are known already; a registration here refines them), and without full-size SIFT,
+  // (the poses are known already; a registration here refines them), and without fine SIFT,
   // which is not worth its cost here.
   RegistrationOptions registration = [] {
     RegistrationOptions r;
     r.max_side_px = 640;
     r.max_orb_keypoints = 2000;
-    r.full_sift_fallback = false;
+    r.fine_sift_fallback = false;
     return r;
   }();
   // Older frames (not the predecessor) registered against each new frame when their footprints

@@ -197,7 +197,7 @@ struct VisualNavigatorOptions {
   int max_loop_closures_per_frame = 2;
   int max_loop_closures_when_coasting = 6;
   double loop_closure_overlap = 0.7;
-  // Closure attempts register with ORB and coarse SIFT (never full-size SIFT). On faint fields
+  // Closure attempts register with ORB and coarse SIFT (never fine SIFT). On faint fields
   // the coarse SIFT tier is what finds most closures (Seneca: 47 closures with it, 17 without,
   // and half the error) at about 50 ms more a frame; these trade that back for time.
   bool loop_closure_orb_only = false;
