@@ -20,7 +20,10 @@
 // and the size of what each produced.
 //
 // Two configurations of ours are timed (see RunFlight): the navigator as the replay runs it, less
-// its loop closures; and "fast", also without its last-resort fine SIFT.
+// its loop closures; and "fast", also without its last-resort fine SIFT. The seams of each are
+// checked at the correspondences of every consecutive pair the first navigator registered: the
+// ground distance between where the mosaic's final poses put the two ends (a variant that lost a
+// pair's registration shows there whether its mosaic still lines the two frames up).
 //
 // --breakdown first runs the two halves of ours apart, one after the other: the navigator alone
 // (naming its slowest frames) and the mosaic alone on what the navigator handed over.

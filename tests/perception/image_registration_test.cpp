@@ -212,6 +212,33 @@ TEST(ImageRegistration, NamesTheImageWhenItIsUnusable) {
   EXPECT_NE(k.error().message.find("IMG_0001.jpg"), std::string::npos);
 }
 
+// Seneca's bare soil in near-infrared: IMG_0484 -> IMG_0485 overlaps by most of a frame, yet
+// neither ORB nor coarse SIFT finds 20 consistent matches there. Fine SIFT, at its default
+// scale (560 px, not the registration image's 800), does.
+TEST(ImageRegistration, SenecaFaintPairRegistersOnlyWithFineSiftAtItsDefaultScale) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
+  const std::string dir = testing::SharedDataPath("aerial/seneca_a");
+  auto a = ReadImageFile(dir + "/IMG_0484.jpg");
+  auto b = ReadImageFile(dir + "/IMG_0485.jpg");
+  ASSERT_TRUE(a && b);
+  RegistrationOptions options;
+  ASSERT_LT(options.fine_sift_scale, 1.0);
+  ASSERT_TRUE(options.fine_sift_fallback);
+  auto r = RegisterImages(*a, *b, options);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_TRUE(r->accepted()) << r->reason;
+  EXPECT_EQ(r->method_used, KeypointMethod::kSift);
+  EXPECT_GE(r->inliers, options.min_inliers);
+  // Down-looking frames one second apart: nearly the same scale.
+  EXPECT_NEAR(r->scale, 1.0, 0.15);
+
+  options.fine_sift_fallback = false;
+  auto without = RegisterImages(*a, *b, options);
+  ASSERT_TRUE(without) << without.error().message;
+  EXPECT_FALSE(without->accepted());
+  EXPECT_NE(without->reason.find("coarse-sift"), std::string::npos) << without->reason;
+}
+
 TEST(ImageRegistration, OptionsValidationNamesTheField) {
   RegistrationOptions o;
   o.ratio_test = 1.5;
