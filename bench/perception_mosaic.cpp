@@ -156,6 +156,21 @@ VisualNavigatorOptions NavigatorOptions(const FlightConfig& config, const Record
   return options;
 }
 
+// Gives the mosaic the navigator's smoothed trajectory as the refinement's priors, frame by frame
+// where the trajectory has the frame (by name).
+void ApplySmoothedTrajectory(const std::vector<TrajectoryPoint>& trajectory,
+                             MosaicBuilder* mosaic) {
+  std::map<std::string, const TrajectoryPoint*> smoothed;
+  for (const TrajectoryPoint& p : trajectory) smoothed[p.frame_name] = &p;
+  for (std::size_t i = 0; i < mosaic->frame_count(); ++i) {
+    FramePose pose = mosaic->pose(i);
+    const auto it = smoothed.find(pose.frame_name);
+    if (it == smoothed.end()) continue;
+    ApplyTrajectoryPoint(*it->second, &pose);
+    mosaic->UpdatePose(i, pose);
+  }
+}
+
 // `seam_reference`: filled by the first call, with the navigator's correspondences of each
 // consecutive pair it registered; every call then measures its mosaic's seams with them.
 std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigatorOptions& options,
@@ -169,7 +184,6 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
   if (!navigator || !mosaic) return std::nullopt;
   double navigation_ms = 0;
   std::vector<double> ibme_ms, frame_ms;
-  std::vector<FramePose> poses;
   FramePoseStream stream(options);
   std::vector<std::string> dropped;
   // Two threads, as the vehicle's two cores would run it: navigation, and the mosaic taking each
@@ -188,14 +202,13 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
       lock.unlock();
       const Registration* pair = ready.PairRegistration();
       if (fill_reference && pair != nullptr && pair->accepted()) {
-        seam_reference->push_back({poses.size(), pair->points_a, pair->points_b});
+        seam_reference->push_back({mosaic->frame_count(), pair->points_a, pair->points_b});
       }
-      auto added = mosaic->AddFrame(ready.image.image, ready.pose, ready.PairRegistration());
+      auto added = mosaic->AddFrame(ready.image.image, ready.pose, pair);
       if (!added) {
         fmt::print(stderr, "  mosaic: {}\n", added.error().message);
         continue;
       }
-      poses.push_back(ready.pose);
     }
   });
   for (std::size_t i = 0; i < recorded.images.size(); ++i) {
@@ -223,15 +236,7 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
   ready_or_done.notify_one();
   mapper.join();
   for (const auto& d : dropped) fmt::print(stderr, "  dropped: {}\n", d);
-  const auto trajectory = navigator->Trajectory();
-  std::map<std::string, const TrajectoryPoint*> smoothed;
-  for (const TrajectoryPoint& p : trajectory) smoothed[p.frame_name] = &p;
-  for (std::size_t i = 0; i < poses.size(); ++i) {
-    const auto it = smoothed.find(poses[i].frame_name);
-    if (it == smoothed.end()) continue;
-    ApplyTrajectoryPoint(*it->second, &poses[i]);
-    mosaic->UpdatePose(i, poses[i]);
-  }
+  ApplySmoothedTrajectory(navigator->Trajectory(), &*mosaic);
   auto summary = mosaic->Finish();
   if (!summary) {
     fmt::print(stderr, "  mosaic: {}\n", summary.error().message);
@@ -312,16 +317,7 @@ void RunBreakdown(const LocalFrame& frame, const VisualNavigatorOptions& options
     (void)mosaic->AddFrame(r.image.image, r.pose, r.PairRegistration());
   }
   const double add_ms = NowMs() - add_start;
-  std::map<std::string, const TrajectoryPoint*> smoothed;
-  const auto trajectory = navigator->Trajectory();
-  for (const TrajectoryPoint& p : trajectory) smoothed[p.frame_name] = &p;
-  for (std::size_t i = 0; i < ready.size(); ++i) {
-    FramePose pose = ready[i].pose;
-    if (const auto it = smoothed.find(pose.frame_name); it != smoothed.end()) {
-      ApplyTrajectoryPoint(*it->second, &pose);
-      mosaic->UpdatePose(i, pose);
-    }
-  }
+  ApplySmoothedTrajectory(navigator->Trajectory(), &*mosaic);
   const double finish_start = NowMs();
   auto summary = mosaic->Finish();
   const double finish_ms = NowMs() - finish_start;
