@@ -15,6 +15,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/flann.hpp>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 #include <utility>
 
 namespace aeroasis {
@@ -458,21 +459,39 @@ Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio)
   } else {
     // Randomised k-d trees: approximate, an order of magnitude faster than brute force on 128-D
     // SIFT descriptors; the ratio test discards the ambiguous cases the approximation affects.
-    std::vector<std::vector<cv::DMatch>> knn;
     // FLANN draws its random trees from std::rand and OpenCV's global RNG: seeding both here
     // makes every registration depend on its two frames only, not on what the process did
     // before (a replay of one flight gives the same figures alone or inside the benchmark).
     std::srand(0x5eed);
     cv::theRNG().state = 0x5eed;
-    cv::FlannBasedMatcher matcher(cv::makePtr<cv::flann::KDTreeIndexParams>(4),
-                                  cv::makePtr<cv::flann::SearchParams>(48));
-    matcher.knnMatch(a.descriptors, b.descriptors, knn, 2);
-    for (std::size_t i = 0; i < knn.size() && i < nearest.size(); ++i) {
-      if (knn[i].size() < 2) continue;
-      // Distances are compared as a ratio only, so float-to-int scaling is harmless here.
-      nearest[i].best = knn[i][0].trainIdx;
-      nearest[i].best_distance = static_cast<int>(knn[i][0].distance * 1024.0F);
-      nearest[i].second_distance = static_cast<int>(knn[i][1].distance * 1024.0F);
+    const cv::flann::Index index(b.descriptors, cv::flann::KDTreeIndexParams(4),
+                                 cvflann::FLANN_DIST_L2);
+    const int queries = a.descriptors.rows;
+    const auto search = [&](int begin, int end) {
+      cv::Mat indices;
+      cv::Mat distances;  // squared L2
+      // The index only reads its trees while searching: two searches may share it.
+      const_cast<cv::flann::Index&>(index).knnSearch(a.descriptors.rowRange(begin, end), indices,
+                                                     distances, 2, cv::flann::SearchParams(48));
+      for (int i = begin; i < end; ++i) {
+        const int* idx = indices.ptr<int>(i - begin);
+        const float* d = distances.ptr<float>(i - begin);
+        if (idx[0] < 0 || idx[1] < 0) continue;
+        // Distances are compared as a ratio only, so float-to-int scaling is harmless here.
+        nearest[static_cast<std::size_t>(i)].best = idx[0];
+        nearest[static_cast<std::size_t>(i)].best_distance =
+            static_cast<int>(std::sqrt(d[0]) * 1024.0F);
+        nearest[static_cast<std::size_t>(i)].second_distance =
+            static_cast<int>(std::sqrt(d[1]) * 1024.0F);
+      }
+    };
+    if (queries >= 1000 && cv::getNumThreads() > 1) {
+      // Half the queries on a second core (a fine SIFT pair: ~60 ms of search).
+      std::thread first_half([&] { search(0, queries / 2); });
+      search(queries / 2, queries);
+      first_half.join();
+    } else {
+      search(0, queries);
     }
   }
   std::vector<int> best_for_b(static_cast<std::size_t>(b.descriptors.rows), -1);
@@ -859,8 +878,17 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
     // A frame whose shrunk copy was released can no longer grow a new kind: it was made with a
     // method that did not need it, so this pair is registered with what both frames have.
     if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) continue;
-    Extract(fa, kind, options);
-    Extract(fb, kind, options);
+    if (!sa.extracted && !sb.extracted && &fa != &fb && cv::getNumThreads() > 1) {
+      // Both frames need this kind (the first pair of a faint stretch reaching fine SIFT, ~0.1 s
+      // a frame): each on its own core. A plain thread, not OpenCV's pool, whose workers would
+      // spin on the core another thread (the mosaic's) is using.
+      std::thread first([&] { Extract(fa, kind, options); });
+      Extract(fb, kind, options);
+      first.join();
+    } else {
+      Extract(fa, kind, options);
+      Extract(fb, kind, options);
+    }
     if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
     if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
     result = RegisterWith(sa, sb, kind, fa.width, fa.height, options);
