@@ -441,7 +441,7 @@ int RunFlight(const FlightConfig& config, const Args& args) {
     fmt::print(
         "  {:<12} median {:7.0f} ms (navigation {:.0f} ms, mosaic {:.0f} ms; CPU {:.0f} ms), kept "
         "{}/{} frames, "
-        "overview {}x{} at {:.3f} m/px (full resolution {:.3f} m/px, {} tiles); pairs {} "
+        "overview {}x{} at {:.3f} m/px (rendered at {:.3f} m/px, {} tiles); pairs {} "
         "consecutive + {} overlap, refinement {} (pair RMS {:.2f} -> {:.2f} m)\n",
         v.name, Median(v.ms), Median(v.nav_ms), Median(v.ms) - Median(v.nav_ms), Median(v.cpu_ms),
         o.frames_kept, frames, o.width, o.height, o.metres_per_pixel, s.metres_per_pixel, s.tiles,

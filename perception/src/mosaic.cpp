@@ -251,10 +251,12 @@ struct MosaicBuilder::Impl {
     if (stored.empty()) stored = cv::imread(f.stored.string(), cv::IMREAD_COLOR);
     if (stored.empty()) return false;
     double scale = f.stored_scale;  // stored px per full-res px
-    // A frame finer than the mosaic is shrunk first, so that the warp does not alias.
+    // A frame more than twice as fine as the mosaic is shrunk to twice its resolution first:
+    // bilinear sampling then averages about a mosaic pixel's footprint, so the warp neither
+    // aliases nor blurs the way sampling a frame shrunk to the mosaic's own resolution does.
     const double gsd_stored = f.pose.GroundSampleDistanceM() / scale;
-    if (gsd_stored < metres_per_pixel / 1.5) {
-      const double shrink = gsd_stored / metres_per_pixel;
+    if (gsd_stored < metres_per_pixel / 2.5) {
+      const double shrink = 2.0 * gsd_stored / metres_per_pixel;
       cv::Mat smaller;
       cv::resize(stored, smaller, cv::Size(), shrink, shrink, cv::INTER_AREA);
       scale *= static_cast<double>(smaller.cols) / stored.cols;
@@ -705,6 +707,18 @@ Result<MosaicSummary> MosaicBuilder::Finish() {
   }
 
   // --- Final rendering --------------------------------------------------------------------------
+  // The mosaic is delivered at most max_overview_side_px on a side: when the preview says it
+  // would be larger at full resolution, it is rendered at the coarser resolution it is delivered
+  // at (a quarter of the pixels per halving), not rendered finer and shrunk after. Frames kept
+  // finer than that are shrunk (area-averaged) as they are rendered.
+  {
+    const cv::Rect preview = m.tiles.Bounds();
+    double side = std::max(preview.width, preview.height) * m.metres_per_pixel / m.final_mpp;
+    while (side > m.options.max_overview_side_px) {
+      m.final_mpp *= 2;
+      side /= 2;
+    }
+  }
   m.tiles.Clear();
   m.metres_per_pixel = m.final_mpp;  // from the preview to the full resolution
   const double render_start = ThreadCpuMs();

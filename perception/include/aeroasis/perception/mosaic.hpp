@@ -21,7 +21,8 @@
 // memory (least recently used ones go to disk under the work folder), frames are kept for the
 // final rendering within a memory budget (on disk beyond), keypoints only for the last few frames,
 // and the resolution halves whenever the mosaic would grow past max_mosaic_megapixels. mosaic.png
-// is a downsampled overview at most max_overview_side_px on a side.
+// is at most max_overview_side_px on a side: the final rendering is done at the resolution that
+// fits it (when the full resolution does not), else at full resolution and reduced after.
 //
 // Products: mosaic.png (BGRA, transparent where no frame reaches), mosaic.json (georeference:
 // the ENU geotransform, lat/lon corners, metres per pixel, frame count and the refinement's
@@ -50,7 +51,8 @@ struct MosaicOptions {
   double metres_per_pixel = 0;
   double resolution_factor = 1.0;
   // The incremental mosaic (the preview during the flight) is kept this many times coarser than
-  // the final one, which Finish renders at full resolution; 1: the preview at full resolution.
+  // the final one, which Finish renders at full resolution (or the coarser one mosaic.png is
+  // delivered at); 1: the preview at full resolution.
   int preview_factor = 4;
   double max_mosaic_megapixels = 64;
   int tile_size_px = 256;
@@ -59,7 +61,7 @@ struct MosaicOptions {
   // Folder for tiles and frames on disk; empty: a fresh folder under the system temporary
   // folder, removed with the builder.
   std::string work_dir;
-  int max_overview_side_px = 4096;  // mosaic.png
+  int max_overview_side_px = 4096;  // mosaic.png, and the final rendering when coarser
   // The frames are kept for the final rendering, in memory up to this many MiB, then on disk as
   // JPEG of this quality.
   double max_frames_in_memory_mb = 192;
@@ -162,7 +164,7 @@ struct MosaicSummary {
   double gain_max = 1;
   double vignetting_corner = 1;  // fitted brightness at the corners over the centre (1: none)
   // Resolution and tiles.
-  double metres_per_pixel = 0;  // of the full-resolution tiles
+  double metres_per_pixel = 0;  // of the final rendering's tiles
   int coarsenings = 0;
   int tile_size_px = 0;
   int tiles = 0;                // non-empty tiles of the final mosaic
