@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
@@ -224,9 +225,56 @@ struct MosaicBuilder::Impl {
   MosaicGeoreference final_georeference;
 
   // Global grid pixel from ground (east, north): centres at integers.
-  cv::Matx33d GlobalFromGround() const {
-    const double s = 1.0 / metres_per_pixel;
+  cv::Matx33d GlobalFromGround(double mpp) const {
+    const double s = 1.0 / mpp;
     return cv::Matx33d(s, 0, -0.5, 0, -s, -0.5, 0, 0, 1);
+  }
+
+  // Where a frame at `pose` lands in the global grid (global_from_full: its full-resolution
+  // pixels to the grid's): its footprint's bounding box with a pixel of margin (what Render
+  // covers, and the overview must hold).
+  static cv::Rect FootprintBounds(const cv::Matx33d& global_from_full, const FramePose& pose) {
+    const double w = pose.view.intrinsics.width_px;
+    const double h = pose.view.intrinsics.height_px;
+    const std::vector<cv::Point2d> corners = {
+        {-0.5, -0.5}, {w - 0.5, -0.5}, {w - 0.5, h - 0.5}, {-0.5, h - 0.5}};
+    std::vector<cv::Point2d> projected;
+    cv::perspectiveTransform(corners, projected, cv::Mat(global_from_full));
+    double x0 = projected[0].x, x1 = x0, y0 = projected[0].y, y1 = y0;
+    for (const cv::Point2d& p : projected) {
+      x0 = std::min(x0, p.x);
+      x1 = std::max(x1, p.x);
+      y0 = std::min(y0, p.y);
+      y1 = std::max(y1, p.y);
+    }
+    const int c0 = static_cast<int>(std::floor(x0)) - 1, r0 = static_cast<int>(std::floor(y0)) - 1;
+    return {c0, r0, static_cast<int>(std::ceil(x1)) + 2 - c0,
+            static_cast<int>(std::ceil(y1)) + 2 - r0};
+  }
+  cv::Rect FootprintBounds(const FramePose& pose, double mpp) const {
+    return FootprintBounds(GlobalFromGround(mpp) * ToCv(pose.GroundFromPixel()), pose);
+  }
+
+  // The union of the renderable frames' footprints at `mpp`: the extent of the mosaic's content.
+  cv::Rect ContentBounds(double mpp) const {
+    cv::Rect all;
+    for (const Frame& f : frames) {
+      if (f.renderable)
+        all = all.empty() ? FootprintBounds(f.pose, mpp) : all | FootprintBounds(f.pose, mpp);
+    }
+    return all;
+  }
+
+  // The reduction (a power of two) that brings content of this extent within
+  // max_overview_side_px, its pixels spanning at most one more reduced pixel than its size.
+  int OverviewFactor(const cv::Rect& content) const {
+    const int side = std::max(content.width, content.height);
+    int f = 1;
+    while (static_cast<double>(side) / f + 1 > options.max_overview_side_px &&
+           f < options.tile_size_px) {
+      f *= 2;
+    }
+    return f;
   }
 
   // Halves the resolution of the final mosaic, and of the tiles held now.
@@ -267,31 +315,30 @@ struct MosaicBuilder::Impl {
     // Pixel centres onto pixel centres.
     const double half = 0.5 / scale - 0.5;
     const cv::Matx33d full_from_stored(1.0 / scale, 0, half, 0, 1.0 / scale, half, 0, 0, 1);
-    const cv::Matx33d global_from_image =
-        GlobalFromGround() * ToCv(f.pose.GroundFromPixel()) * full_from_stored;
-    // The footprint's bounding box in the global grid.
-    std::vector<cv::Point2f> corners = {
-        {0, 0},
-        {static_cast<float>(stored.cols), 0},
-        {static_cast<float>(stored.cols), static_cast<float>(stored.rows)},
-        {0, static_cast<float>(stored.rows)}};
-    std::vector<cv::Point2f> projected;
-    cv::perspectiveTransform(corners, projected, cv::Mat(global_from_image));
-    const cv::Rect bounds = cv::boundingRect(projected) + cv::Size(2, 2) - cv::Point(1, 1);
+    const cv::Matx33d global_from_full =
+        GlobalFromGround(metres_per_pixel) * ToCv(f.pose.GroundFromPixel());
+    const cv::Matx33d global_from_image = global_from_full * full_from_stored;
+    const cv::Rect bounds = FootprintBounds(global_from_full, f.pose);
     // The camera's fall-off (when one was fitted) is taken out as the frame is added.
     tiles.Splat(stored, weight_x, weight_y, static_cast<float>(gain),
                 vignetting ? &*vignetting : nullptr, global_from_image, bounds);
     return true;
   }
 
-  MosaicGeoreference OverviewGeoreference(cv::Rect* bounds, int* factor) const {
-    *bounds = tiles.Bounds();
-    int f = 1;
-    while (std::max(bounds->width, bounds->height) / f > options.max_overview_side_px &&
-           f < options.tile_size_px) {
-      f *= 2;
-    }
+  // `bounds`: the part of the global grid the overview is made of, from the tiles' grid or, when
+  // the frames' poses are the ones they were rendered at (`as_rendered`), from where they reach,
+  // its corner on the reduced grid; the factor follows what frames cover either way.
+  MosaicGeoreference OverviewGeoreference(bool as_rendered, cv::Rect* bounds, int* factor) const {
+    const cv::Rect tiled = tiles.Bounds();
+    const cv::Rect content = ContentBounds(metres_per_pixel) & tiled;
+    const int f = OverviewFactor(content.empty() ? tiled : content);
     *factor = f;
+    *bounds = tiled;
+    if (as_rendered && !content.empty()) {
+      const auto down = [f](int v) { return (v >= 0 ? v : v - f + 1) / f * f; };
+      const int x0 = down(content.x), y0 = down(content.y);
+      *bounds = cv::Rect(x0, y0, content.x + content.width - x0, content.y + content.height - y0);
+    }
     MosaicGeoreference g;
     g.metres_per_pixel = metres_per_pixel * f;
     g.west_m = bounds->x * metres_per_pixel;
@@ -301,11 +348,12 @@ struct MosaicBuilder::Impl {
     return g;
   }
 
-  // Streams the tiles into a downsampled BGRA overview, cropped to where frames reach.
-  cv::Mat BuildOverview(MosaicGeoreference* georeference) {
+  // Streams the tiles into a downsampled BGRA overview, cropped to where frames reach (a view
+  // into the canvas: a copy of it would be as large again, and fresh pages are slow to fault in).
+  cv::Mat BuildOverview(bool as_rendered, MosaicGeoreference* georeference) {
     cv::Rect bounds;
     int factor = 1;
-    MosaicGeoreference g = OverviewGeoreference(&bounds, &factor);
+    MosaicGeoreference g = OverviewGeoreference(as_rendered, &bounds, &factor);
     if (bounds.empty()) {
       *georeference = g;
       return cv::Mat();
@@ -350,7 +398,7 @@ struct MosaicBuilder::Impl {
     g.width_px = x1 - x0 + 1;
     g.height_px = y1 - y0 + 1;
     *georeference = g;
-    return bgra(cv::Rect(x0, y0, g.width_px, g.height_px)).clone();
+    return bgra(cv::Rect(x0, y0, g.width_px, g.height_px));
   }
 
   // Registers the new frame with older frames whose footprints overlap its own.
@@ -707,18 +755,14 @@ Result<MosaicSummary> MosaicBuilder::Finish() {
   }
 
   // --- Final rendering --------------------------------------------------------------------------
-  // The mosaic is delivered at most max_overview_side_px on a side: when the preview says it
-  // would be larger at full resolution, it is rendered at the coarser resolution it is delivered
-  // at (a quarter of the pixels per halving), not rendered finer and shrunk after. Frames kept
-  // finer than that are shrunk (area-averaged) as they are rendered.
-  {
-    const cv::Rect preview = m.tiles.Bounds();
-    double side = std::max(preview.width, preview.height) * m.metres_per_pixel / m.final_mpp;
-    while (side > m.options.max_overview_side_px) {
-      m.final_mpp *= 2;
-      side /= 2;
-    }
+  // The mosaic is delivered at most max_overview_side_px on a side: when the frames' footprints
+  // at their refined poses say it would be larger at full resolution, it is rendered at the
+  // coarser resolution it is delivered at (a quarter of the pixels per halving), not rendered
+  // finer and shrunk after (the overview then takes the tiles as they are).
+  for (auto& f : m.frames) {
+    f.renderable = f.pose.CornersBelowHorizon(m.options.min_corner_depression_deg);
   }
+  while (m.OverviewFactor(m.ContentBounds(m.final_mpp)) > 1) m.final_mpp *= 2;
   m.tiles.Clear();
   m.metres_per_pixel = m.final_mpp;  // from the preview to the full resolution
   const double render_start = ThreadCpuMs();
@@ -739,7 +783,7 @@ Result<MosaicSummary> MosaicBuilder::Finish() {
     while (m.FinalMegapixels() > m.options.max_mosaic_megapixels) m.Coarsen();
   }
   s.render_ms += ThreadCpuMs() - render_start;
-  m.final_overview = m.BuildOverview(&m.final_georeference);
+  m.final_overview = m.BuildOverview(true, &m.final_georeference);
   s.overview = m.final_georeference;
   if (!m.tiles.error().empty()) return Fail(m.tiles.error());
   m.FillTileFigures();
@@ -756,7 +800,7 @@ Image MosaicBuilder::Overview(MosaicGeoreference* georeference) {
     bgra = m.final_overview;
     g = m.final_georeference;
   } else {
-    bgra = m.BuildOverview(&g);
+    bgra = m.BuildOverview(false, &g);
   }
   if (georeference) *georeference = g;
   Image out;
@@ -764,7 +808,12 @@ Image MosaicBuilder::Overview(MosaicGeoreference* georeference) {
   out.width = bgra.cols;
   out.height = bgra.rows;
   out.channels = 4;
-  out.pixels.assign(bgra.data, bgra.data + bgra.total() * bgra.elemSize());
+  const std::size_t row_bytes = static_cast<std::size_t>(bgra.cols) * bgra.elemSize();
+  out.pixels.resize(row_bytes * static_cast<std::size_t>(bgra.rows));
+  for (int r = 0; r < bgra.rows; ++r) {
+    std::memcpy(out.pixels.data() + row_bytes * static_cast<std::size_t>(r), bgra.ptr(r),
+                row_bytes);
+  }
   return out;
 }
 

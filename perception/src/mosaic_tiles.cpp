@@ -254,6 +254,8 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
   const int cols = bgr.cols, rows = bgr.rows;
   // Normalised offsets from the centre: d = (u + 0.5) / cols * 2 - 1, r^2 = (dx^2 + dy^2) / 2.
   const float sx = 2.0F / static_cast<float>(cols), sy = 2.0F / static_cast<float>(rows);
+  const float c2 = vignetting ? static_cast<float>(vignetting->c2) : 0.0F;
+  const float c4 = vignetting ? static_cast<float>(vignetting->c4) : 0.0F;
   const auto accumulate = [&](Part& p) {
     const int ox = p.rect.x - p.key.col * t, oy = p.rect.y - p.key.row * t;
     const auto pixel = [&](int x, int y, int c) -> float {
@@ -291,7 +293,7 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
           // Divided out, and clipped as the camera clips: a saturated pixel stays at 255.
           const float dx = (uv[x][0] + 0.5F) * sx - 1.0F, dy = (uv[x][1] + 0.5F) * sy - 1.0F;
           const float r2 = 0.5F * (dx * dx + dy * dy);
-          const auto inv = static_cast<float>(1.0 / vignetting->AtRadiusSquared(r2));
+          const float inv = 1.0F / (1.0F + c2 * r2 + c4 * r2 * r2);  // AtRadiusSquared, in float
           for (float& c : colour) c = std::min(c * inv, 255.0F);
         }
         const float k = wx * gain;
@@ -334,11 +336,17 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
 }
 
 void TileStore::ForEach(const std::function<void(const TileKey&, const cv::Mat&)>& visit) {
-  std::vector<TileKey> keys(keys_.begin(), keys_.end());
-  // Resident tiles first, so that a full cache is not cycled through the disk for nothing.
-  std::stable_partition(keys.begin(), keys.end(),
-                        [&](const TileKey& k) { return cache_.count(k) > 0; });
-  for (const TileKey& k : keys) visit(k, Acquire(k));
+  // Reading only: resident tiles in place, neither touched nor marked dirty, and the ones on disk
+  // read one at a time past the cache. Loading them into it would evict (and write back) as many
+  // resident tiles as there are on disk, for a single pass over each.
+  for (const TileKey& k : keys_) {
+    const auto it = cache_.find(k);
+    if (it != cache_.end()) {
+      visit(k, it->second.data);
+    } else if (on_disk_.count(k)) {
+      visit(k, Read(k));
+    }
+  }
 }
 
 cv::Rect TileStore::Bounds() const {

@@ -51,7 +51,8 @@ class TileStore {
   void Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
              const std::vector<float>& weight_y, float gain, const RadialVignetting* vignetting,
              const cv::Matx33d& global_from_image, const cv::Rect& global_bounds);
-  // Visits every tile (loading the ones on disk as it goes, within the cache limit).
+  // Visits every tile, for reading: the cache stays as it is, and a tile on disk is read into
+  // a buffer of its own for its visit (one tile beyond the cache limit, while it is visited).
   void ForEach(const std::function<void(const TileKey&, const cv::Mat&)>& visit);
   // Global pixel bounds of all tiles (empty when there are none).
   cv::Rect Bounds() const;

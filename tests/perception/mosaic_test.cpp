@@ -315,6 +315,58 @@ TEST(Mosaic, TileCacheAndMosaicSizeStayWithinTheirLimits) {
   EXPECT_EQ(s.frames_rendered, 24);
 }
 
+// A mosaic delivered coarser than its full resolution (max_overview_side_px) is rendered at the
+// delivered resolution, not finer, and shows the same ground as the full-resolution one reduced.
+TEST(Mosaic, RendersAtTheDeliveredResolutionWhenTheFullOneWouldNotFit) {
+  const MappingRun& run = Survey();
+  MosaicBuilder full = BuildMosaic(run);
+  const MosaicSummary& f = full.summary();
+  ASSERT_DOUBLE_EQ(f.overview.metres_per_pixel, f.metres_per_pixel);
+  const int full_side = std::max(f.overview.width_px, f.overview.height_px);
+
+  MosaicOptions options;
+  options.max_overview_side_px = full_side * 2 / 3;  // fits at half the full resolution
+  MosaicBuilder reduced = BuildMosaic(run, options);
+  const MosaicSummary& s = reduced.summary();
+  EXPECT_DOUBLE_EQ(s.metres_per_pixel, 2 * f.metres_per_pixel);  // the tiles themselves
+  EXPECT_DOUBLE_EQ(s.overview.metres_per_pixel, s.metres_per_pixel);
+  EXPECT_LE(std::max(s.overview.width_px, s.overview.height_px), options.max_overview_side_px);
+  EXPECT_LT(s.tiles, f.tiles);
+  EXPECT_EQ(s.frames_rendered, f.frames_rendered);
+
+  // The same ground point in both: colours agree where both mosaics cover it, averaged over the
+  // full-resolution pixels a reduced pixel spans.
+  MosaicGeoreference gf, gs;
+  const Image a = full.Overview(&gf);
+  const Image b = reduced.Overview(&gs);
+  double sum = 0;
+  int n = 0;
+  for (int y = 2; y < b.height - 2; y += 3) {
+    for (int x = 2; x < b.width - 2; x += 3) {
+      if (b.at(x, y, 3) != 255) continue;
+      const Eigen::Vector2d p = gf.EnToPixel(gs.PixelToEn(Eigen::Vector2d(x, y)));
+      const int x0 = static_cast<int>(std::floor(p.x())), y0 = static_cast<int>(std::floor(p.y()));
+      if (x0 < 0 || y0 < 0 || x0 + 1 >= a.width || y0 + 1 >= a.height) continue;
+      bool covered = true;
+      double mean_a = 0;
+      for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx) {
+          covered = covered && a.at(x0 + dx, y0 + dy, 3) == 255;
+          mean_a += a.at(x0 + dx, y0 + dy, 1) / 4.0;
+        }
+      }
+      if (!covered) continue;
+      sum += std::abs(mean_a - b.at(x, y, 1));
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 1000);
+  std::cout << "full " << f.metres_per_pixel << " m/px, " << f.tiles << " tiles; reduced "
+            << s.metres_per_pixel << " m/px, " << s.tiles << " tiles; mean |difference| " << sum / n
+            << " grey levels over " << n << " points\n";
+  EXPECT_LT(sum / n, 6.0);
+}
+
 TEST(Mosaic, ProductsParseAndAgree) {
   const MappingRun& run = Survey();
   MosaicBuilder mosaic = BuildMosaic(run);
