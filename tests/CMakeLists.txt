@@ -24,6 +24,9 @@ aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS})
 aeroasis_test_suite(exec aeroasis::exec)
 aeroasis_test_suite(planning aeroasis::planning)
 aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS})
+# The descriptor-matching kernels are internal to the perception library; their test checks that
+# every kernel the CPU runs agrees with the portable one.
+target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
 aeroasis_test_suite(analysis aeroasis::analysis ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 aeroasis_test_suite(data aeroasis::data SQLite::SQLite3)
 aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data)

@@ -18,6 +18,8 @@
 #include <thread>
 #include <utility>
 
+#include "hamming_match.hpp"
+
 namespace aeroasis {
 
 const char* KeypointMethodName(KeypointMethod method) {
@@ -375,56 +377,6 @@ struct Matches {
   std::vector<double> quality;  // best / second-best distance: lower is more distinctive
 };
 
-// The two nearest neighbours of each query among the train descriptors (Hamming distance).
-struct TwoNearest {
-  int best = -1;
-  int best_distance = 1 << 30;
-  int second_distance = 1 << 30;
-};
-
-// Brute force over 256-bit ORB descriptors, four 64-bit words each. Written out because
-// Debian's OpenCV is built for the baseline x86-64 ISA, whose software popcount makes its
-// BFMatcher take ~50 ms for 2000 x 2000 descriptors; with the POPCNT instruction this loop takes
-// under 10. The loop is inlined into two entry points below, one compiled with POPCNT enabled
-// and one portable.
-[[gnu::always_inline]] inline void HammingTwoNearestLoop(const std::uint64_t* query, int nq,
-                                                         const std::uint64_t* train, int nt,
-                                                         TwoNearest* out) {
-  for (int i = 0; i < nq; ++i) {
-    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
-    TwoNearest r;
-    for (int j = 0; j < nt; ++j) {
-      const std::uint64_t* t = train + 4 * static_cast<std::ptrdiff_t>(j);
-      const int d = __builtin_popcountll(q[0] ^ t[0]) + __builtin_popcountll(q[1] ^ t[1]) +
-                    __builtin_popcountll(q[2] ^ t[2]) + __builtin_popcountll(q[3] ^ t[3]);
-      if (d < r.second_distance) {
-        if (d < r.best_distance) {
-          r.second_distance = r.best_distance;
-          r.best_distance = d;
-          r.best = j;
-        } else {
-          r.second_distance = d;
-        }
-      }
-    }
-    out[i] = r;
-  }
-}
-
-#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
-#define AEROASIS_HAVE_POPCNT_DISPATCH 1
-__attribute__((target("popcnt")))
-#endif
-void HammingTwoNearestPopcnt(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
-                             TwoNearest* out) {
-  HammingTwoNearestLoop(query, nq, train, nt, out);
-}
-
-void HammingTwoNearestPortable(const std::uint64_t* query, int nq, const std::uint64_t* train,
-                               int nt, TwoNearest* out) {
-  HammingTwoNearestLoop(query, nq, train, nt, out);
-}
-
 // Descriptor rows as packed 64-bit words (ORB's 32 bytes per row).
 std::vector<std::uint64_t> PackBinary(const cv::Mat& d) {
   assert(d.type() == CV_8U && d.cols == 32);
@@ -440,22 +392,15 @@ std::vector<std::uint64_t> PackBinary(const cv::Mat& d) {
 Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio) {
   Matches out;
   if (a.descriptors.rows < 2 || b.descriptors.rows < 2) return out;
-  std::vector<TwoNearest> nearest(static_cast<std::size_t>(a.descriptors.rows));
+  std::vector<registration_internal::TwoNearest> nearest(
+      static_cast<std::size_t>(a.descriptors.rows));
   if (a.descriptors.type() == CV_8U && a.descriptors.cols == 32) {
     const std::vector<std::uint64_t> qa = PackBinary(a.descriptors);
     const std::vector<std::uint64_t> tb = PackBinary(b.descriptors);
-#ifdef AEROASIS_HAVE_POPCNT_DISPATCH
-    if (__builtin_cpu_supports("popcnt")) {
-      HammingTwoNearestPopcnt(qa.data(), a.descriptors.rows, tb.data(), b.descriptors.rows,
-                              nearest.data());
-    } else {
-      HammingTwoNearestPortable(qa.data(), a.descriptors.rows, tb.data(), b.descriptors.rows,
-                                nearest.data());
-    }
-#else
-    HammingTwoNearestPortable(qa.data(), a.descriptors.rows, tb.data(), b.descriptors.rows,
-                              nearest.data());
-#endif
+    static const registration_internal::HammingKernel kernel =
+        registration_internal::AvailableHammingKernels().front();
+    registration_internal::HammingTwoNearest(qa.data(), a.descriptors.rows, tb.data(),
+                                             b.descriptors.rows, nearest.data(), kernel);
   } else {
     // Randomised k-d trees: approximate, an order of magnitude faster than brute force on 128-D
     // SIFT descriptors; the ratio test discards the ambiguous cases the approximation affects.
@@ -497,7 +442,7 @@ Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio)
   std::vector<int> best_for_b(static_cast<std::size_t>(b.descriptors.rows), -1);
   std::vector<int> best_distance(static_cast<std::size_t>(b.descriptors.rows), 1 << 30);
   for (std::size_t i = 0; i < nearest.size(); ++i) {
-    const TwoNearest& n = nearest[i];
+    const registration_internal::TwoNearest& n = nearest[i];
     if (n.best < 0 || !(n.best_distance < ratio * n.second_distance)) continue;
     const auto j = static_cast<std::size_t>(n.best);
     if (n.best_distance < best_distance[j]) {
@@ -507,7 +452,7 @@ Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio)
   }
   for (std::size_t j = 0; j < best_for_b.size(); ++j) {
     if (best_for_b[j] < 0) continue;
-    const TwoNearest& n = nearest[static_cast<std::size_t>(best_for_b[j])];
+    const registration_internal::TwoNearest& n = nearest[static_cast<std::size_t>(best_for_b[j])];
     out.a.push_back(a.points[static_cast<std::size_t>(best_for_b[j])]);
     out.b.push_back(b.points[j]);
     out.quality.push_back(

@@ -1,0 +1,141 @@
+#include "hamming_match.hpp"
+
+#include <cassert>
+#include <cstddef>
+
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#include <immintrin.h>
+#define AEROASIS_HAVE_X86_DISPATCH 1
+#endif
+
+namespace aeroasis::registration_internal {
+namespace {
+
+// Keeps d (of train descriptor j) if it is among the two nearest so far.
+[[gnu::always_inline]] inline void Offer(int d, int j, TwoNearest& r) {
+  if (d < r.second_distance) {
+    if (d < r.best_distance) {
+      r.second_distance = r.best_distance;
+      r.best_distance = d;
+      r.best = j;
+    } else {
+      r.second_distance = d;
+    }
+  }
+}
+
+// The scalar loop, inlined into a POPCNT and a portable entry point.
+[[gnu::always_inline]] inline void ScalarLoop(const std::uint64_t* query, int nq,
+                                              const std::uint64_t* train, int nt, TwoNearest* out) {
+  for (int i = 0; i < nq; ++i) {
+    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
+    TwoNearest r;
+    for (int j = 0; j < nt; ++j) {
+      const std::uint64_t* t = train + 4 * static_cast<std::ptrdiff_t>(j);
+      Offer(__builtin_popcountll(q[0] ^ t[0]) + __builtin_popcountll(q[1] ^ t[1]) +
+                __builtin_popcountll(q[2] ^ t[2]) + __builtin_popcountll(q[3] ^ t[3]),
+            j, r);
+    }
+    out[i] = r;
+  }
+}
+
+void Portable(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
+              TwoNearest* out) {
+  ScalarLoop(query, nq, train, nt, out);
+}
+
+#ifdef AEROASIS_HAVE_X86_DISPATCH
+__attribute__((target("popcnt"))) void Popcnt(const std::uint64_t* query, int nq,
+                                              const std::uint64_t* train, int nt, TwoNearest* out) {
+  ScalarLoop(query, nq, train, nt, out);
+}
+
+// Eight train descriptors at a time: the train set word-major (word w of descriptor j at
+// w * stride + j), so that one load holds word w of eight descriptors. A block whose eight
+// distances are all at or beyond the current second best is skipped whole; the others are offered
+// one by one in train order, exactly as the scalar loop does (the second best only falls within a
+// block, so a lane the mask leaves out would have been refused anyway).
+__attribute__((target("avx512f,avx512vpopcntdq"))) void Avx512(const std::uint64_t* query, int nq,
+                                                               const std::uint64_t* train, int nt,
+                                                               TwoNearest* out) {
+  const int stride = (nt + 7) / 8 * 8;
+  std::vector<std::uint64_t> words(4 * static_cast<std::size_t>(stride), 0);
+  for (int j = 0; j < nt; ++j) {
+    for (int w = 0; w < 4; ++w) {
+      words[static_cast<std::size_t>(w * stride + j)] =
+          train[4 * static_cast<std::ptrdiff_t>(j) + w];
+    }
+  }
+  const std::uint64_t* t0 = words.data();
+  const std::uint64_t* t1 = t0 + stride;
+  const std::uint64_t* t2 = t1 + stride;
+  const std::uint64_t* t3 = t2 + stride;
+  alignas(64) long long lanes[8];
+  for (int i = 0; i < nq; ++i) {
+    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
+    const __m512i q0 = _mm512_set1_epi64(static_cast<long long>(q[0]));
+    const __m512i q1 = _mm512_set1_epi64(static_cast<long long>(q[1]));
+    const __m512i q2 = _mm512_set1_epi64(static_cast<long long>(q[2]));
+    const __m512i q3 = _mm512_set1_epi64(static_cast<long long>(q[3]));
+    TwoNearest r;
+    for (int j = 0; j < nt; j += 8) {
+      __m512i d = _mm512_popcnt_epi64(_mm512_xor_si512(q0, _mm512_loadu_si512(t0 + j)));
+      d = _mm512_add_epi64(d,
+                           _mm512_popcnt_epi64(_mm512_xor_si512(q1, _mm512_loadu_si512(t1 + j))));
+      d = _mm512_add_epi64(d,
+                           _mm512_popcnt_epi64(_mm512_xor_si512(q2, _mm512_loadu_si512(t2 + j))));
+      d = _mm512_add_epi64(d,
+                           _mm512_popcnt_epi64(_mm512_xor_si512(q3, _mm512_loadu_si512(t3 + j))));
+      const int valid = nt - j < 8 ? nt - j : 8;
+      const __mmask8 in_range = static_cast<__mmask8>((1U << valid) - 1U);
+      const __mmask8 closer =
+          _mm512_mask_cmplt_epi64_mask(in_range, d, _mm512_set1_epi64(r.second_distance));
+      if (closer == 0) continue;
+      _mm512_store_si512(lanes, d);
+      for (int k = 0; k < valid; ++k) {
+        if ((closer >> k) & 1U) Offer(static_cast<int>(lanes[k]), j + k, r);
+      }
+    }
+    out[i] = r;
+  }
+}
+#endif
+
+}  // namespace
+
+std::vector<HammingKernel> AvailableHammingKernels() {
+  std::vector<HammingKernel> kernels;
+#ifdef AEROASIS_HAVE_X86_DISPATCH
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vpopcntdq")) {
+    kernels.push_back(HammingKernel::kAvx512);
+  }
+  if (__builtin_cpu_supports("popcnt")) kernels.push_back(HammingKernel::kPopcnt);
+#endif
+  kernels.push_back(HammingKernel::kPortable);
+  return kernels;
+}
+
+void HammingTwoNearest(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
+                       TwoNearest* out, HammingKernel kernel) {
+  switch (kernel) {
+#ifdef AEROASIS_HAVE_X86_DISPATCH
+    case HammingKernel::kAvx512:
+      Avx512(query, nq, train, nt, out);
+      return;
+    case HammingKernel::kPopcnt:
+      Popcnt(query, nq, train, nt, out);
+      return;
+#else
+    case HammingKernel::kAvx512:
+    case HammingKernel::kPopcnt:
+      assert(false && "kernel not available on this CPU (AvailableHammingKernels)");
+      break;
+#endif
+    case HammingKernel::kPortable:
+      break;
+  }
+  Portable(query, nq, train, nt, out);
+}
+
+}  // namespace aeroasis::registration_internal
