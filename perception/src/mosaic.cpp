@@ -358,22 +358,28 @@ struct MosaicBuilder::Impl {
       *georeference = g;
       return cv::Mat();
     }
-    // Tiles do not overlap: each is reduced and normalised straight into its place.
-    cv::Mat bgra(g.height_px, g.width_px, CV_8UC4, cv::Scalar::all(0));
+    // Tiles do not overlap: each is reduced and normalised straight into its place, a batch of
+    // them at a time on OpenCV's threads (each a part of the canvas of its own).
+    cv::Mat bgra(g.height_px, g.width_px, CV_8UC4);
+    mosaic_internal::AdviseHugePages(bgra.data, bgra.total() * bgra.elemSize());
+    bgra.setTo(cv::Scalar::all(0));
     const int t = options.tile_size_px;
     const int small = t / factor;
-    int x0 = g.width_px, y0 = g.height_px, x1 = -1, y1 = -1;
     constexpr float kMinWeight = 1e-6F;
-    cv::Mat reduced;
-    tiles.ForEach([&](const mosaic_internal::TileKey& k, const cv::Mat& data) {
-      if (factor == 1) {
-        reduced = data;
-      } else {
-        cv::resize(data, reduced, cv::Size(small, small), 0, 0, cv::INTER_AREA);
+    struct Job {
+      mosaic_internal::TileKey key;
+      cv::Mat data;
+      int x0, y0, x1, y1;  // the pixels it covered, in the canvas (x1 < 0: none)
+    };
+    const auto place = [&](Job& job) {
+      cv::Mat reduced = job.data;
+      if (factor != 1) {
+        cv::resize(job.data, reduced, cv::Size(small, small), 0, 0, cv::INTER_AREA);
       }
-      const int x = (k.col * t - bounds.x) / factor;
-      const int y = (k.row * t - bounds.y) / factor;
+      const int x = (job.key.col * t - bounds.x) / factor;
+      const int y = (job.key.row * t - bounds.y) / factor;
       const cv::Rect dst = cv::Rect(x, y, small, small) & cv::Rect(0, 0, g.width_px, g.height_px);
+      job.x0 = g.width_px, job.y0 = g.height_px, job.x1 = -1, job.y1 = -1;
       for (int row = dst.y; row < dst.y + dst.height; ++row) {
         const cv::Vec4f* in = reduced.ptr<cv::Vec4f>(row - y) + (dst.x - x);
         cv::Vec4b* out = bgra.ptr<cv::Vec4b>(row) + dst.x;
@@ -382,13 +388,35 @@ struct MosaicBuilder::Impl {
           if (w <= kMinWeight) continue;
           for (int c = 0; c < 3; ++c) out[col][c] = cv::saturate_cast<std::uint8_t>(in[col][c] / w);
           out[col][3] = 255;
-          x0 = std::min(x0, dst.x + col);
-          x1 = std::max(x1, dst.x + col);
-          y0 = std::min(y0, row);
-          y1 = std::max(y1, row);
+          job.x0 = std::min(job.x0, dst.x + col);
+          job.x1 = std::max(job.x1, dst.x + col);
+          job.y0 = std::min(job.y0, row);
+          job.y1 = std::max(job.y1, row);
         }
       }
+    };
+    int x0 = g.width_px, y0 = g.height_px, x1 = -1, y1 = -1;
+    std::vector<Job> batch;
+    const auto flush = [&] {
+      cv::parallel_for_(cv::Range(0, static_cast<int>(batch.size())), [&](const cv::Range& r) {
+        for (int i = r.start; i < r.end; ++i) place(batch[static_cast<std::size_t>(i)]);
+      });
+      for (const Job& job : batch) {
+        if (job.x1 < 0) continue;
+        x0 = std::min(x0, job.x0);
+        x1 = std::max(x1, job.x1);
+        y0 = std::min(y0, job.y0);
+        y1 = std::max(y1, job.y1);
+      }
+      batch.clear();
+    };
+    // A batch holds its tiles' pixels (a tile read from disk is a copy): a few, not all.
+    constexpr std::size_t kBatch = 8;
+    tiles.ForEach([&](const mosaic_internal::TileKey& k, const cv::Mat& data) {
+      batch.push_back({k, data, 0, 0, -1, -1});
+      if (batch.size() == kBatch) flush();
     });
+    flush();
     if (x1 < 0) {
       *georeference = g;
       return cv::Mat();

@@ -1,11 +1,13 @@
 #include "mosaic_tiles.hpp"
 
 #include <fmt/format.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cassert>
 #include <climits>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
@@ -86,8 +88,98 @@ inline float Sample(const float* padded, int n, float at) {
 }  // namespace
 
 TileStore::TileStore(int tile_px, int max_cached, std::filesystem::path dir)
-    : tile_px_(tile_px), max_cached_(std::max(1, max_cached)), dir_(std::move(dir)) {
+    : tile_px_(tile_px),
+      max_cached_(std::max(1, max_cached)),
+      slots_(static_cast<std::size_t>(tile_px) * static_cast<std::size_t>(tile_px) * 16),
+      dir_(std::move(dir)) {
   assert(tile_px_ >= 16);
+}
+
+void AdviseHugePages(void* data, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = 2U << 20U;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  // Advice only: where the kernel refuses it, the memory works as before.
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+SlotAllocator::SlotAllocator(std::size_t slot_bytes)
+    : slot_bytes_((slot_bytes + 63) / 64 * 64),
+      // At least 2 MiB and 16 slots a block, a whole number of 2 MiB pages.
+      block_bytes_(
+          (std::max<std::size_t>(16 * ((slot_bytes + 63) / 64 * 64), 2U << 20U) + (2U << 20U) - 1) /
+          (2U << 20U) * (2U << 20U)) {}
+
+SlotAllocator::~SlotAllocator() {
+  for (void* b : blocks_) std::free(b);
+}
+
+// OpenCV's "compute the step" marker for a user-given buffer (CV_AUTOSTEP of its C API).
+constexpr std::size_t kAutoStep = 0x7fffffff;
+
+cv::UMatData* SlotAllocator::allocate(int dims, const int* sizes, int type, void* data0,
+                                      std::size_t* step, cv::AccessFlag, cv::UMatUsageFlags) const {
+  std::size_t total = CV_ELEM_SIZE(type);
+  for (int i = dims - 1; i >= 0; --i) {
+    if (step != nullptr) {
+      if (data0 != nullptr && step[i] != kAutoStep) {
+        assert(total <= step[i]);
+        total = step[i];
+      } else {
+        step[i] = total;
+      }
+    }
+    total *= static_cast<std::size_t>(sizes[i]);
+  }
+  auto* u = new cv::UMatData(this);
+  u->size = total;
+  if (data0 != nullptr) {
+    u->data = u->origdata = static_cast<std::uint8_t*>(data0);
+    u->flags |= cv::UMatData::USER_ALLOCATED;
+    return u;
+  }
+  if (total != slot_bytes_ && (total + 63) / 64 * 64 != slot_bytes_) {
+    u->data = u->origdata = static_cast<std::uint8_t*>(cv::fastMalloc(total));
+    return u;
+  }
+  const std::lock_guard lock(mutex_);
+  if (free_.empty()) {
+    void* block = std::aligned_alloc(2U << 20U, block_bytes_);
+    if (block == nullptr) throw std::bad_alloc();
+    AdviseHugePages(block, block_bytes_);
+    blocks_.push_back(block);
+    for (std::size_t off = 0; off + slot_bytes_ <= block_bytes_; off += slot_bytes_) {
+      free_.push_back(static_cast<std::uint8_t*>(block) + off);
+    }
+  }
+  u->data = u->origdata = free_.back();
+  free_.pop_back();
+  u->userdata = const_cast<SlotAllocator*>(this);  // marks a slot
+  return u;
+}
+
+bool SlotAllocator::allocate(cv::UMatData* u, cv::AccessFlag, cv::UMatUsageFlags) const {
+  return u != nullptr;
+}
+
+void SlotAllocator::deallocate(cv::UMatData* u) const {
+  if (u == nullptr) return;
+  assert(u->urefcount == 0 && u->refcount == 0);
+  if (!(u->flags & cv::UMatData::USER_ALLOCATED)) {
+    if (u->userdata == this) {
+      const std::lock_guard lock(mutex_);
+      free_.push_back(u->origdata);
+    } else {
+      cv::fastFree(u->origdata);
+    }
+    u->origdata = nullptr;
+  }
+  delete u;
 }
 
 TileStore::~TileStore() {
@@ -112,19 +204,25 @@ void TileStore::Write(const TileKey& key, const cv::Mat& data) {
   ++written_;
 }
 
-cv::Mat TileStore::Read(const TileKey& key) {
+cv::Mat TileStore::NewTile() {
+  cv::Mat tile;
+  tile.allocator = &slots_;
+  tile.create(tile_px_, tile_px_, CV_32FC4);
+  return tile;
+}
+
+void TileStore::Read(const TileKey& key, cv::Mat* into) {
   cv::Mat half(tile_px_, tile_px_, CV_16FC4);
   std::ifstream in(PathOf(key), std::ios::binary);
   in.read(reinterpret_cast<char*>(half.data),
           static_cast<std::streamsize>(half.total() * half.elemSize()));
   if (!in) {
     if (error_.empty()) error_ = fmt::format("{}: cannot read a mosaic tile", PathOf(key).string());
-    return cv::Mat(tile_px_, tile_px_, CV_32FC4, cv::Scalar::all(0));
+    into->setTo(cv::Scalar::all(0));
+    return;
   }
   ++read_;
-  cv::Mat data;
-  half.convertTo(data, CV_32FC4);
-  return data;
+  half.convertTo(*into, CV_32FC4);  // into its own buffer: same size and type
 }
 
 void TileStore::EvictOne() {
@@ -146,10 +244,11 @@ cv::Mat& TileStore::Acquire(const TileKey& key) {
   }
   while (static_cast<int>(cache_.size()) >= max_cached_) EvictOne();
   Entry e;
+  e.data = NewTile();
   if (on_disk_.count(key)) {
-    e.data = Read(key);
+    Read(key, &e.data);
   } else {
-    e.data = cv::Mat(tile_px_, tile_px_, CV_32FC4, cv::Scalar::all(0));
+    e.data.setTo(cv::Scalar::all(0));
   }
   keys_.insert(key);
   lru_.push_front(key);
@@ -344,7 +443,9 @@ void TileStore::ForEach(const std::function<void(const TileKey&, const cv::Mat&)
     if (it != cache_.end()) {
       visit(k, it->second.data);
     } else if (on_disk_.count(k)) {
-      visit(k, Read(k));
+      cv::Mat tile = NewTile();
+      Read(k, &tile);
+      visit(k, tile);
     }
   }
 }

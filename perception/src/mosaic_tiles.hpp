@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <list>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <string>
 #include <unordered_map>
@@ -33,6 +34,35 @@ struct TileKeyHash {
     return std::hash<std::int64_t>()((static_cast<std::int64_t>(k.col) << 32) ^
                                      static_cast<std::uint32_t>(k.row));
   }
+};
+
+// Asks the kernel to back [data, data + bytes) with transparent huge pages where it covers whole
+// 2 MiB pages (madvise; a no-op where the kernel does not offer them). Call before first touch.
+void AdviseHugePages(void* data, std::size_t bytes);
+
+// Allocates cv::Mat buffers of one size (a tile's) from slots carved out of large blocks backed by
+// huge pages; a freed slot is kept for the next buffer of that size, other sizes go to OpenCV's
+// fastMalloc. Page faults are costly on virtual machines (fresh 4 KiB pages were about half of
+// the final rendering's time on the project's VMs); a tile's first touch then faults 2 MiB at a
+// time, and tiles evicted and loaded again reuse memory already faulted in. Every Mat allocated
+// with it must be released before it is destroyed.
+class SlotAllocator final : public cv::MatAllocator {
+ public:
+  explicit SlotAllocator(std::size_t slot_bytes);
+  ~SlotAllocator() override;
+  SlotAllocator(const SlotAllocator&) = delete;
+  SlotAllocator& operator=(const SlotAllocator&) = delete;
+  cv::UMatData* allocate(int dims, const int* sizes, int type, void* data, std::size_t* step,
+                         cv::AccessFlag flags, cv::UMatUsageFlags usage) const override;
+  bool allocate(cv::UMatData* data, cv::AccessFlag flags, cv::UMatUsageFlags usage) const override;
+  void deallocate(cv::UMatData* data) const override;
+
+ private:
+  std::size_t slot_bytes_;
+  std::size_t block_bytes_;
+  mutable std::mutex mutex_;
+  mutable std::vector<void*> blocks_;
+  mutable std::vector<std::uint8_t*> free_;
 };
 
 class TileStore {
@@ -79,11 +109,14 @@ class TileStore {
   cv::Mat& Acquire(const TileKey& key);  // creates (zeros), loads or touches; may evict
   void EvictOne();
   void Write(const TileKey& key, const cv::Mat& data);
-  cv::Mat Read(const TileKey& key);
+  // Reads a tile from disk into *into (a tile buffer); zeros, and an error, when it cannot.
+  void Read(const TileKey& key, cv::Mat* into);
+  cv::Mat NewTile();  // a tile buffer from the slots, uninitialised
   std::filesystem::path PathOf(const TileKey& key) const;
 
   int tile_px_;
   int max_cached_;
+  SlotAllocator slots_;  // before every Mat of tiles: it must outlive them
   std::filesystem::path dir_;
   int generation_ = 0;                             // file names of a level or rendering pass
   std::unordered_set<TileKey, TileKeyHash> keys_;  // every tile, in memory or on disk
