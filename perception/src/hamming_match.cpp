@@ -100,6 +100,64 @@ __attribute__((target("avx512f,avx512vpopcntdq"))) void Avx512(const std::uint64
     out[i] = r;
   }
 }
+
+// The set bits of each byte of v (a nibble lookup).
+__attribute__((target("avx2"), always_inline)) inline __m256i ByteCounts(__m256i lut,
+                                                                         __m256i nibble,
+                                                                         __m256i v) {
+  const __m256i lo = _mm256_shuffle_epi8(lut, _mm256_and_si256(v, nibble));
+  const __m256i hi = _mm256_shuffle_epi8(lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), nibble));
+  return _mm256_add_epi8(lo, hi);
+}
+
+// Four train descriptors at a time with AVX2, which has no popcount of its own: per byte from a
+// nibble lookup (vpshufb), the four words' byte counts added (at most 32, no overflow), then
+// summed per 64-bit lane (vpsadbw). The same word-major layout and block skipping as Avx512.
+__attribute__((target("avx2"))) void Avx2(const std::uint64_t* query, int nq,
+                                          const std::uint64_t* train, int nt, TwoNearest* out) {
+  const int stride = (nt + 3) / 4 * 4;
+  std::vector<std::uint64_t> words(4 * static_cast<std::size_t>(stride), 0);
+  for (int j = 0; j < nt; ++j) {
+    for (int w = 0; w < 4; ++w) {
+      words[static_cast<std::size_t>(w * stride + j)] =
+          train[4 * static_cast<std::ptrdiff_t>(j) + w];
+    }
+  }
+  const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2,
+                                       1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+  const __m256i nibble = _mm256_set1_epi8(0x0f);
+  const auto* t = reinterpret_cast<const __m256i*>(words.data());
+  const int blocks = stride / 4;
+  alignas(32) long long lanes[4];
+  for (int i = 0; i < nq; ++i) {
+    const std::uint64_t* q = query + 4 * static_cast<std::ptrdiff_t>(i);
+    const __m256i q0 = _mm256_set1_epi64x(static_cast<long long>(q[0]));
+    const __m256i q1 = _mm256_set1_epi64x(static_cast<long long>(q[1]));
+    const __m256i q2 = _mm256_set1_epi64x(static_cast<long long>(q[2]));
+    const __m256i q3 = _mm256_set1_epi64x(static_cast<long long>(q[3]));
+    TwoNearest r;
+    for (int b = 0; b < blocks; ++b) {
+      __m256i c = ByteCounts(lut, nibble, _mm256_xor_si256(q0, _mm256_loadu_si256(t + b)));
+      c = _mm256_add_epi8(
+          c, ByteCounts(lut, nibble, _mm256_xor_si256(q1, _mm256_loadu_si256(t + blocks + b))));
+      c = _mm256_add_epi8(
+          c, ByteCounts(lut, nibble, _mm256_xor_si256(q2, _mm256_loadu_si256(t + 2 * blocks + b))));
+      c = _mm256_add_epi8(
+          c, ByteCounts(lut, nibble, _mm256_xor_si256(q3, _mm256_loadu_si256(t + 3 * blocks + b))));
+      const __m256i d = _mm256_sad_epu8(c, _mm256_setzero_si256());
+      const int closer = _mm256_movemask_pd(
+          _mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_set1_epi64x(r.second_distance), d)));
+      if (closer == 0) continue;
+      _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), d);
+      const int j = 4 * b;
+      const int valid = nt - j < 4 ? nt - j : 4;
+      for (int k = 0; k < valid; ++k) {
+        if ((closer >> k) & 1) Offer(static_cast<int>(lanes[k]), j + k, r);
+      }
+    }
+    out[i] = r;
+  }
+}
 #endif
 
 }  // namespace
@@ -110,6 +168,7 @@ std::vector<HammingKernel> AvailableHammingKernels() {
   if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vpopcntdq")) {
     kernels.push_back(HammingKernel::kAvx512);
   }
+  if (__builtin_cpu_supports("avx2")) kernels.push_back(HammingKernel::kAvx2);
   if (__builtin_cpu_supports("popcnt")) kernels.push_back(HammingKernel::kPopcnt);
 #endif
   kernels.push_back(HammingKernel::kPortable);
@@ -123,10 +182,14 @@ void HammingTwoNearest(const std::uint64_t* query, int nq, const std::uint64_t* 
     case HammingKernel::kAvx512:
       Avx512(query, nq, train, nt, out);
       return;
+    case HammingKernel::kAvx2:
+      Avx2(query, nq, train, nt, out);
+      return;
     case HammingKernel::kPopcnt:
       Popcnt(query, nq, train, nt, out);
       return;
 #else
+    case HammingKernel::kAvx2:
     case HammingKernel::kAvx512:
     case HammingKernel::kPopcnt:
       assert(false && "kernel not available on this CPU (AvailableHammingKernels)");

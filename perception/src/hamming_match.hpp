@@ -2,9 +2,9 @@
 // Brute-force two-nearest-neighbour search over 256-bit binary descriptors (ORB), internal to
 // image_registration.cpp (and its test). Debian's OpenCV is built for the baseline x86-64 ISA,
 // whose software popcount makes its BFMatcher take ~50 ms for 2000 x 2000 descriptors; the kernels
-// here use the CPU's popcount instructions, chosen at run time: POPCNT (~10 ms), and AVX-512's
-// VPOPCNTQ over eight train descriptors at a time where the CPU has it. Every kernel gives the
-// same answer as the portable one.
+// here use the CPU's popcount instructions, chosen at run time: POPCNT (~10 ms), AVX2 (a nibble
+// lookup over four train descriptors at a time) and AVX-512's VPOPCNTQ over eight, where the CPU
+// has them. Every kernel gives the same answer as the portable one.
 #include <cstdint>
 #include <vector>
 
@@ -18,7 +18,7 @@ struct TwoNearest {
   int second_distance = 1 << 30;
 };
 
-enum class HammingKernel { kPortable, kPopcnt, kAvx512 };
+enum class HammingKernel { kPortable, kPopcnt, kAvx2, kAvx512 };
 
 // The kernels this CPU can run, the fastest first (kPortable always, last).
 std::vector<HammingKernel> AvailableHammingKernels();
