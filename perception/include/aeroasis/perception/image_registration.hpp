@@ -49,7 +49,7 @@ struct RegistrationOptions {
   int max_orb_keypoints = 3000;
   // Fine SIFT (kSift, and kOrbThenSift's last resort on the faintest fields, Seneca's bare soil)
   // needs many keypoints and a low contrast threshold there (OpenCV's 0.04 finds almost none).
-  int max_sift_keypoints = 4000;
+  int max_sift_keypoints = 3000;
   double sift_contrast_threshold = 0.01;
   // Fine SIFT runs on the registration image shrunk by this factor (560 px at the defaults).
   // SIFT doubles its input for its first octave, where nine in ten of a faint field's keypoints
