@@ -46,6 +46,26 @@ void Portable(const std::uint64_t* query, int nq, const std::uint64_t* train, in
 }
 
 #ifdef AEROASIS_HAVE_X86_DISPATCH
+// The train set word-major for the vector kernels: word w of descriptor j at w * stride + j
+// (stride: nt rounded up to whole blocks, the padding zero), so one load holds a word of a block.
+std::vector<std::uint64_t> WordMajor(const std::uint64_t* train, int nt, int stride) {
+  std::vector<std::uint64_t> words(4 * static_cast<std::size_t>(stride), 0);
+  for (int j = 0; j < nt; ++j) {
+    for (int w = 0; w < 4; ++w) {
+      words[static_cast<std::size_t>(w * stride + j)] =
+          train[4 * static_cast<std::ptrdiff_t>(j) + w];
+    }
+  }
+  return words;
+}
+
+// Offers the lanes of a block (train descriptors j, j + 1, ...) that `closer` marks, in order.
+void OfferBlock(const long long* lanes, unsigned closer, int j, int valid, TwoNearest& r) {
+  for (int k = 0; k < valid; ++k) {
+    if ((closer >> k) & 1U) Offer(static_cast<int>(lanes[k]), j + k, r);
+  }
+}
+
 __attribute__((target("popcnt"))) void Popcnt(const std::uint64_t* query, int nq,
                                               const std::uint64_t* train, int nt, TwoNearest* out) {
   ScalarLoop(query, nq, train, nt, out);
@@ -60,13 +80,7 @@ __attribute__((target("avx512f,avx512vpopcntdq"))) void Avx512(const std::uint64
                                                                const std::uint64_t* train, int nt,
                                                                TwoNearest* out) {
   const int stride = (nt + 7) / 8 * 8;
-  std::vector<std::uint64_t> words(4 * static_cast<std::size_t>(stride), 0);
-  for (int j = 0; j < nt; ++j) {
-    for (int w = 0; w < 4; ++w) {
-      words[static_cast<std::size_t>(w * stride + j)] =
-          train[4 * static_cast<std::ptrdiff_t>(j) + w];
-    }
-  }
+  const std::vector<std::uint64_t> words = WordMajor(train, nt, stride);
   const std::uint64_t* t0 = words.data();
   const std::uint64_t* t1 = t0 + stride;
   const std::uint64_t* t2 = t1 + stride;
@@ -93,9 +107,7 @@ __attribute__((target("avx512f,avx512vpopcntdq"))) void Avx512(const std::uint64
           _mm512_mask_cmplt_epi64_mask(in_range, d, _mm512_set1_epi64(r.second_distance));
       if (closer == 0) continue;
       _mm512_store_si512(lanes, d);
-      for (int k = 0; k < valid; ++k) {
-        if ((closer >> k) & 1U) Offer(static_cast<int>(lanes[k]), j + k, r);
-      }
+      OfferBlock(lanes, closer, j, valid, r);
     }
     out[i] = r;
   }
@@ -116,13 +128,7 @@ __attribute__((target("avx2"), always_inline)) inline __m256i ByteCounts(__m256i
 __attribute__((target("avx2"))) void Avx2(const std::uint64_t* query, int nq,
                                           const std::uint64_t* train, int nt, TwoNearest* out) {
   const int stride = (nt + 3) / 4 * 4;
-  std::vector<std::uint64_t> words(4 * static_cast<std::size_t>(stride), 0);
-  for (int j = 0; j < nt; ++j) {
-    for (int w = 0; w < 4; ++w) {
-      words[static_cast<std::size_t>(w * stride + j)] =
-          train[4 * static_cast<std::ptrdiff_t>(j) + w];
-    }
-  }
+  const std::vector<std::uint64_t> words = WordMajor(train, nt, stride);
   const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2,
                                        1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
   const __m256i nibble = _mm256_set1_epi8(0x0f);
@@ -151,9 +157,7 @@ __attribute__((target("avx2"))) void Avx2(const std::uint64_t* query, int nq,
       _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), d);
       const int j = 4 * b;
       const int valid = nt - j < 4 ? nt - j : 4;
-      for (int k = 0; k < valid; ++k) {
-        if ((closer >> k) & 1) Offer(static_cast<int>(lanes[k]), j + k, r);
-      }
+      OfferBlock(lanes, static_cast<unsigned>(closer), j, valid, r);
     }
     out[i] = r;
   }
