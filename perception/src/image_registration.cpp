@@ -409,15 +409,14 @@ Matches MatchKeypoints(const KeypointSet& a, const KeypointSet& b, double ratio)
     // before (a replay of one flight gives the same figures alone or inside the benchmark).
     std::srand(0x5eed);
     cv::theRNG().state = 0x5eed;
-    const cv::flann::Index index(b.descriptors, cv::flann::KDTreeIndexParams(4),
-                                 cvflann::FLANN_DIST_L2);
+    // Not const only because knnSearch is not: it reads the trees, so two searches may share it.
+    cv::flann::Index index(b.descriptors, cv::flann::KDTreeIndexParams(4), cvflann::FLANN_DIST_L2);
     const int queries = a.descriptors.rows;
     const auto search = [&](int begin, int end) {
       cv::Mat indices;
       cv::Mat distances;  // squared L2
-      // The index only reads its trees while searching: two searches may share it.
-      const_cast<cv::flann::Index&>(index).knnSearch(a.descriptors.rowRange(begin, end), indices,
-                                                     distances, 2, cv::flann::SearchParams(48));
+      index.knnSearch(a.descriptors.rowRange(begin, end), indices, distances, 2,
+                      cv::flann::SearchParams(48));
       for (int i = begin; i < end; ++i) {
         const int* idx = indices.ptr<int>(i - begin);
         const float* d = distances.ptr<float>(i - begin);
@@ -824,9 +823,10 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
     // method that did not need it, so this pair is registered with what both frames have.
     if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) continue;
     if (!sa.extracted && !sb.extracted && &fa != &fb && cv::getNumThreads() > 1) {
-      // Both frames need this kind (the first pair of a faint stretch reaching fine SIFT, ~0.1 s
-      // a frame): each on its own core. A plain thread, not OpenCV's pool, whose workers would
-      // spin on the core another thread (the mosaic's) is using.
+      // Both frames need this kind (the first pair of a faint stretch): extracted side by side,
+      // which fills the second core where SIFT's own parallel parts leave it idle. A plain
+      // thread, not OpenCV's pool, whose workers would spin on the core another thread (the
+      // mosaic's) is using.
       std::thread first([&] { Extract(fa, kind, options); });
       Extract(fb, kind, options);
       first.join();

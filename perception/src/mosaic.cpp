@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
-#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <map>
@@ -796,8 +795,7 @@ Result<MosaicSummary> MosaicBuilder::Finish() {
   const double render_start = ThreadCpuMs();
   s.frames_rendered = 0;
   for (auto& f : m.frames) {
-    if (!f.pose.CornersBelowHorizon(m.options.min_corner_depression_deg)) {
-      f.renderable = false;
+    if (!f.renderable) {  // its view too oblique at the refined pose (set above)
       if (f.reason.empty()) f.reason = "view too oblique after refinement";
       continue;
     }
@@ -836,12 +834,9 @@ Image MosaicBuilder::Overview(MosaicGeoreference* georeference) {
   out.width = bgra.cols;
   out.height = bgra.rows;
   out.channels = 4;
-  const std::size_t row_bytes = static_cast<std::size_t>(bgra.cols) * bgra.elemSize();
-  out.pixels.resize(row_bytes * static_cast<std::size_t>(bgra.rows));
-  for (int r = 0; r < bgra.rows; ++r) {
-    std::memcpy(out.pixels.data() + row_bytes * static_cast<std::size_t>(r), bgra.ptr(r),
-                row_bytes);
-  }
+  // The overview is a view into a larger canvas: copied row by row into the image's pixels.
+  out.pixels.resize(bgra.total() * bgra.elemSize());
+  bgra.copyTo(cv::Mat(bgra.rows, bgra.cols, bgra.type(), out.pixels.data()));
   return out;
 }
 

@@ -95,11 +95,15 @@ TileStore::TileStore(int tile_px, int max_cached, std::filesystem::path dir)
   assert(tile_px_ >= 16);
 }
 
+namespace {
+constexpr std::size_t kHugePage = 2U << 20U;  // x86-64's transparent huge page
+constexpr std::size_t RoundUp(std::size_t n, std::size_t to) { return (n + to - 1) / to * to; }
+}  // namespace
+
 void AdviseHugePages(void* data, std::size_t bytes) {
 #ifdef MADV_HUGEPAGE
-  constexpr std::uintptr_t kHuge = 2U << 20U;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  const auto begin = RoundUp(reinterpret_cast<std::uintptr_t>(data), kHugePage);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) / kHugePage * kHugePage;
   // Advice only: where the kernel refuses it, the memory works as before.
   if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 #else
@@ -109,11 +113,9 @@ void AdviseHugePages(void* data, std::size_t bytes) {
 }
 
 SlotAllocator::SlotAllocator(std::size_t slot_bytes)
-    : slot_bytes_((slot_bytes + 63) / 64 * 64),
-      // At least 2 MiB and 16 slots a block, a whole number of 2 MiB pages.
-      block_bytes_(
-          (std::max<std::size_t>(16 * ((slot_bytes + 63) / 64 * 64), 2U << 20U) + (2U << 20U) - 1) /
-          (2U << 20U) * (2U << 20U)) {}
+    : slot_bytes_(RoundUp(slot_bytes, 64)),
+      // At least 16 slots a block, a whole number of huge pages.
+      block_bytes_(RoundUp(16 * slot_bytes_, kHugePage)) {}
 
 SlotAllocator::~SlotAllocator() {
   for (void* b : blocks_) std::free(b);
@@ -143,13 +145,13 @@ cv::UMatData* SlotAllocator::allocate(int dims, const int* sizes, int type, void
     u->flags |= cv::UMatData::USER_ALLOCATED;
     return u;
   }
-  if (total != slot_bytes_ && (total + 63) / 64 * 64 != slot_bytes_) {
+  if (RoundUp(total, 64) != slot_bytes_) {
     u->data = u->origdata = static_cast<std::uint8_t*>(cv::fastMalloc(total));
     return u;
   }
   const std::lock_guard lock(mutex_);
   if (free_.empty()) {
-    void* block = std::aligned_alloc(2U << 20U, block_bytes_);
+    void* block = std::aligned_alloc(kHugePage, block_bytes_);
     if (block == nullptr) throw std::bad_alloc();
     AdviseHugePages(block, block_bytes_);
     blocks_.push_back(block);
@@ -353,8 +355,6 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
   const int cols = bgr.cols, rows = bgr.rows;
   // Normalised offsets from the centre: d = (u + 0.5) / cols * 2 - 1, r^2 = (dx^2 + dy^2) / 2.
   const float sx = 2.0F / static_cast<float>(cols), sy = 2.0F / static_cast<float>(rows);
-  const float c2 = vignetting ? static_cast<float>(vignetting->c2) : 0.0F;
-  const float c4 = vignetting ? static_cast<float>(vignetting->c4) : 0.0F;
   const auto accumulate = [&](Part& p) {
     const int ox = p.rect.x - p.key.col * t, oy = p.rect.y - p.key.row * t;
     const auto pixel = [&](int x, int y, int c) -> float {
@@ -392,7 +392,7 @@ void TileStore::Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
           // Divided out, and clipped as the camera clips: a saturated pixel stays at 255.
           const float dx = (uv[x][0] + 0.5F) * sx - 1.0F, dy = (uv[x][1] + 0.5F) * sy - 1.0F;
           const float r2 = 0.5F * (dx * dx + dy * dy);
-          const float inv = 1.0F / (1.0F + c2 * r2 + c4 * r2 * r2);  // AtRadiusSquared, in float
+          const auto inv = static_cast<float>(1.0 / vignetting->AtRadiusSquared(r2));
           for (float& c : colour) c = std::min(c * inv, 255.0F);
         }
         const float k = wx * gain;

@@ -74,10 +74,10 @@ class TileStore {
 
   int tile_px() const { return tile_px_; }
   // Adds a BGR image (CV_8UC3) times `gain` and divided by the camera's fall-off (`vignetting`;
-  // nullptr: none), weighted by the
-  // separable weight weight_x[column] * weight_y[row] (as many entries as the image has columns
-  // and rows), warped by global_from_image (image pixel -> global grid pixel, 3x3) into the
-  // tiles covering `global_bounds` (the warped image's bounding box).
+  // nullptr: none), weighted by the separable weight weight_x[column] * weight_y[row] (as many
+  // entries as the image has columns and rows), warped by global_from_image (image pixel ->
+  // global grid pixel, 3x3) into the tiles covering `global_bounds` (the warped image's bounding
+  // box).
   void Splat(const cv::Mat& bgr, const std::vector<float>& weight_x,
              const std::vector<float>& weight_y, float gain, const RadialVignetting* vignetting,
              const cv::Matx33d& global_from_image, const cv::Rect& global_bounds);

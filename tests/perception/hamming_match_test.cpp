@@ -1,7 +1,7 @@
 // The binary-descriptor matching kernels (perception/src/hamming_match.hpp): every kernel this CPU
 // runs finds the same two nearest neighbours, with the same distances, as the portable loop --
 // on random descriptors, on near-duplicates (ties), and on train counts that do not fill the
-// vector kernel's blocks of eight.
+// vector kernels' blocks (of four and of eight).
 #include "hamming_match.hpp"
 
 #include <gtest/gtest.h>

@@ -21,8 +21,8 @@
 // memory (least recently used ones go to disk under the work folder), frames are kept for the
 // final rendering within a memory budget (on disk beyond), keypoints only for the last few frames,
 // and the resolution halves whenever the mosaic would grow past max_mosaic_megapixels. mosaic.png
-// is at most max_overview_side_px on a side: the final rendering is done at the resolution that
-// fits it (when the full resolution does not), else at full resolution and reduced after.
+// is at most max_overview_side_px on a side: the final rendering is done at full resolution
+// when what the frames cover fits it, else at the coarser resolution (halvings) that does.
 //
 // Products: mosaic.png (BGRA, transparent where no frame reaches), mosaic.json (georeference:
 // the ENU geotransform, lat/lon corners, metres per pixel, frame count and the refinement's
