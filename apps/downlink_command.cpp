@@ -59,7 +59,17 @@ Result<std::uint64_t> ParseBudget(const std::string& text) {
 Result<ProductStore> OpenExistingStore(const std::string& dir) {
   ProductStoreOptions options;
   options.create_if_missing = false;  // never invent a store to downlink from
-  return ProductStore::Open(dir, options);
+  auto store = ProductStore::Open(dir, options);
+  if (!store) return store;
+  if (store->interrupted_puts_cleaned() > 0) {
+    spdlog::info("{}: cleaned up after {} interrupted Put(s) (products never reported stored)", dir,
+                 store->interrupted_puts_cleaned());
+  }
+  for (const QuarantinedFile& file : store->quarantined()) {
+    spdlog::warn("{}: not in the catalog; moved to {} (kept for the operators to inspect)",
+                 file.from, file.to);
+  }
+  return store;
 }
 
 int RunDownlink(const DownlinkArgs& args) {

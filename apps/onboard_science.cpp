@@ -1,6 +1,7 @@
 #include "onboard_science.hpp"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -37,6 +38,9 @@ Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(const std::string
   if (!store_dir.empty()) {
     auto store = ProductStore::Open(store_dir);
     if (!store) return tl::unexpected(store.error());
+    for (const QuarantinedFile& file : store->quarantined()) {
+      spdlog::warn("{}: not in the catalog; moved to {}", file.from, file.to);
+    }
     s->store_.emplace(std::move(*store));
   }
   return s;
@@ -173,14 +177,9 @@ Result<std::optional<DownlinkPass>> OnboardScience::Downlink(MissionTime t,
   if (auto s = store_->Put(summary, summary_->Json()); !s) return tl::unexpected(s.error());
   auto pass = store_->PlanPass(budget_bytes);
   if (!pass) return tl::unexpected(pass.error());
-  DownlinkAck ack;
-  ack.source = fmt::format("simulated ground, pass {}", pass->pass);
-  ack.store_id = pass->store_id;
-  ack.pass = pass->pass;
-  for (const ManifestItem& item : pass->selected) {
-    ack.ids.push_back(item.id);
-    prioritizer_->Forget(item.id);
-  }
+  // The simulated ground receives everything the pass selected and acknowledges its manifest.
+  const DownlinkAck ack{fmt::format("simulated ground, pass {}", pass->pass), *pass};
+  for (const ManifestItem& item : pass->selected) prioritizer_->Forget(item.id);
   if (auto acked = store_->Acknowledge(ack); !acked) return tl::unexpected(acked.error());
   return std::optional<DownlinkPass>(std::move(*pass));
 }

@@ -28,7 +28,7 @@ aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS})
 # every kernel the CPU runs agrees with the portable one.
 target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
 aeroasis_test_suite(analysis aeroasis::analysis ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
-aeroasis_test_suite(data aeroasis::data SQLite::SQLite3)
+aeroasis_test_suite(data aeroasis::data SQLite::SQLite3 nlohmann_json::nlohmann_json)
 aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data)
 if(TARGET aeroasis_apps_tests)
   add_dependencies(aeroasis_apps_tests aeroasis_cli)

@@ -1,8 +1,10 @@
 // The downlink manifest's JSON form, written for the ground and read back from its ack.
 #include <fmt/format.h>
 
+#include <charconv>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <unordered_set>
@@ -66,6 +68,87 @@ std::string ManifestToJson(const DownlinkPass& pass) {
   return out;
 }
 
+namespace {
+
+// Reads the manifest's fields; each error names the source and the field's path.
+class ManifestReader {
+ public:
+  explicit ManifestReader(const std::string& source) : source_(source) {}
+
+  Result<const nlohmann::json*> Field(const nlohmann::json& object, const std::string& path,
+                                      const char* key) const {
+    const auto it = object.find(key);
+    if (it == object.end()) return Fail(fmt::format("{}: {}: missing", source_, path));
+    return &*it;
+  }
+  Result<std::string> String(const nlohmann::json& object, const std::string& path, const char* key,
+                             bool allow_empty = false) const {
+    auto field = Field(object, path, key);
+    if (!field) return tl::unexpected(field.error());
+    if (!(*field)->is_string() || (!allow_empty && (*field)->get<std::string>().empty())) {
+      return Fail(
+          fmt::format("{}: {}: expected a non-empty string, got {}", source_, path,
+                      (*field)->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+    }
+    return (*field)->get<std::string>();
+  }
+  // A whole number from `min` up to the largest int64.
+  Result<std::int64_t> Integer(const nlohmann::json& object, const std::string& path,
+                               const char* key, std::int64_t min) const {
+    auto field = Field(object, path, key);
+    if (!field) return tl::unexpected(field.error());
+    const nlohmann::json& j = **field;
+    const bool ok = (j.is_number_unsigned() &&
+                     j.get<std::uint64_t>() <=
+                         static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) ||
+                    (j.is_number_integer() && !j.is_number_unsigned());
+    if (!ok || j.get<std::int64_t>() < min) {
+      return Fail(fmt::format("{}: {}: expected a whole number >= {}, got {}", source_, path, min,
+                              j.dump()));
+    }
+    return j.get<std::int64_t>();
+  }
+  Result<double> Number(const nlohmann::json& object, const std::string& path,
+                        const char* key) const {
+    auto field = Field(object, path, key);
+    if (!field) return tl::unexpected(field.error());
+    if (!(*field)->is_number()) {
+      return Fail(
+          fmt::format("{}: {}: expected a number, got {}", source_, path, (*field)->dump()));
+    }
+    return (*field)->get<double>();
+  }
+  Result<const nlohmann::json*> Array(const nlohmann::json& object, const std::string& path,
+                                      const char* key) const {
+    auto field = Field(object, path, key);
+    if (!field) return field;
+    if (!(*field)->is_array()) {
+      return Fail(
+          fmt::format("{}: {}: expected an array, got {}", source_, path, (*field)->type_name()));
+    }
+    return field;
+  }
+  Status Object(const nlohmann::json& j, const std::string& path) const {
+    if (j.is_object()) return Ok();
+    return Fail(fmt::format("{}: {}: expected an object, got {}", source_, path, j.type_name()));
+  }
+
+ private:
+  const std::string& source_;
+};
+
+// Assigns the value of a Result to `out`, or returns its error from the enclosing function.
+#define AEROASIS_READ(out, expr)                       \
+  do {                                                 \
+    auto aeroasis_read_ = (expr);                      \
+    if (!aeroasis_read_) {                             \
+      return tl::unexpected(aeroasis_read_.error());   \
+    }                                                  \
+    out = static_cast<decltype(out)>(*aeroasis_read_); \
+  } while (false)
+
+}  // namespace
+
 Result<DownlinkAck> ParseManifest(std::string_view json_text, const std::string& source) {
   nlohmann::json doc;
   try {
@@ -76,49 +159,69 @@ Result<DownlinkAck> ParseManifest(std::string_view json_text, const std::string&
   if (!doc.is_object()) {
     return Fail(fmt::format("{}: expected a manifest object, got {}", source, doc.type_name()));
   }
+  const ManifestReader read(source);
+  std::string format;
+  AEROASIS_READ(format, read.String(doc, "format", "format"));
+  if (format != kManifestFormat) {
+    return Fail(fmt::format("{}: format: expected \"{}\", got {}", source, kManifestFormat,
+                            JsonQuote(format)));
+  }
   DownlinkAck ack;
   ack.source = source;
-  if (auto it = doc.find("format"); it != doc.end() && *it != kManifestFormat) {
-    return Fail(
-        fmt::format("{}: format: expected \"{}\", got {}", source, kManifestFormat, it->dump()));
-  }
-  const auto store_id = doc.find("store_id");
-  if (store_id == doc.end() || !store_id->is_string() || store_id->get<std::string>().empty()) {
-    return Fail(fmt::format("{}: store_id: expected the store's id (a string), got {}", source,
-                            store_id == doc.end() ? "nothing" : store_id->dump()));
-  }
-  ack.store_id = store_id->get<std::string>();
-  const auto pass = doc.find("pass");
-  if (pass == doc.end() || !pass->is_number_integer() || pass->get<std::int64_t>() < 1) {
-    return Fail(fmt::format("{}: pass: expected a pass number >= 1, got {}", source,
-                            pass == doc.end() ? "nothing" : pass->dump()));
-  }
-  ack.pass = pass->get<std::int64_t>();
-  const auto selected = doc.find("selected");
-  if (selected == doc.end() || !selected->is_array()) {
-    return Fail(fmt::format("{}: selected: expected an array of products, got {}", source,
-                            selected == doc.end() ? "nothing" : selected->type_name()));
-  }
+  DownlinkPass& m = ack.manifest;
+  AEROASIS_READ(m.store_id, read.String(doc, "store_id", "store_id"));
+  AEROASIS_READ(m.pass, read.Integer(doc, "pass", "pass", 1));
+  AEROASIS_READ(m.budget_bytes, read.Integer(doc, "budget_bytes", "budget_bytes", 0));
+  AEROASIS_READ(m.total_bytes, read.Integer(doc, "total_bytes", "total_bytes", 0));
+  AEROASIS_READ(m.deferred_count, read.Integer(doc, "deferred_count", "deferred_count", 0));
+  AEROASIS_READ(m.oversize_count, read.Integer(doc, "oversize_count", "oversize_count", 0));
+
+  const nlohmann::json* selected = nullptr;
+  AEROASIS_READ(selected, read.Array(doc, "selected", "selected"));
   std::unordered_set<std::string> seen;
   for (std::size_t i = 0; i < selected->size(); ++i) {
-    const auto& item = (*selected)[i];
-    const auto id = item.find("id");  // end() for a non-object
-    if (!item.is_object() || id == item.end() || !id->is_string() ||
-        id->get<std::string>().empty()) {
-      return Fail(fmt::format("{}: selected[{}].id: expected a product id (a string), got {}",
-                              source, i,
-                              !item.is_object()  ? item.dump()
-                              : id == item.end() ? std::string("nothing")
-                                                 : id->dump()));
+    const nlohmann::json& item = (*selected)[i];
+    const std::string at = fmt::format("selected[{}]", i);
+    if (auto s = read.Object(item, at); !s) return tl::unexpected(s.error());
+    ManifestItem out;
+    AEROASIS_READ(out.id, read.String(item, at + ".id", "id"));
+    if (!seen.insert(out.id).second) {
+      return Fail(fmt::format("{}: {}.id: {} is listed twice", source, at, JsonQuote(out.id)));
     }
-    std::string value = id->get<std::string>();
-    if (!seen.insert(value).second) {
-      return Fail(fmt::format("{}: selected[{}].id: \"{}\" is listed twice", source, i, value));
+    std::string kind;
+    AEROASIS_READ(kind, read.String(item, at + ".kind", "kind"));
+    AEROASIS_READ(out.kind, ParseProductKind(kind, fmt::format("{}: {}.kind", source, at)));
+    AEROASIS_READ(out.bytes, read.Integer(item, at + ".bytes", "bytes", 0));
+    AEROASIS_READ(out.value, read.Number(item, at + ".value", "value"));
+    AEROASIS_READ(out.created_s, read.Number(item, at + ".created_s", "created_s"));
+    std::string crc;
+    AEROASIS_READ(crc, read.String(item, at + ".crc32", "crc32"));
+    std::uint32_t crc_value = 0;
+    const auto [ptr, ec] = std::from_chars(crc.data(), crc.data() + crc.size(), crc_value, 16);
+    if (crc.size() != 8 || ec != std::errc() || ptr != crc.data() + crc.size()) {
+      return Fail(fmt::format("{}: {}.crc32: expected 8 hexadecimal digits, got {}", source, at,
+                              JsonQuote(crc)));
     }
-    ack.ids.push_back(std::move(value));
+    out.crc32 = crc_value;
+    m.selected.push_back(std::move(out));
+  }
+
+  const nlohmann::json* skipped = nullptr;
+  AEROASIS_READ(skipped, read.Array(doc, "skipped_corrupt", "skipped_corrupt"));
+  for (std::size_t i = 0; i < skipped->size(); ++i) {
+    const nlohmann::json& item = (*skipped)[i];
+    const std::string at = fmt::format("skipped_corrupt[{}]", i);
+    if (auto s = read.Object(item, at); !s) return tl::unexpected(s.error());
+    PayloadProblem bad;
+    AEROASIS_READ(bad.id, read.String(item, at + ".id", "id"));
+    AEROASIS_READ(bad.file, read.String(item, at + ".file", "file", true));
+    AEROASIS_READ(bad.reason, read.String(item, at + ".reason", "reason", true));
+    m.skipped_corrupt.push_back(std::move(bad));
   }
   return ack;
 }
+
+#undef AEROASIS_READ
 
 Result<DownlinkAck> ReadManifestFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

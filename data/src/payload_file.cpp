@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <stdio.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
@@ -60,6 +61,30 @@ Status WritePayloadFile(const fs::path& dir, const std::string& name,
         fmt::format("{}: cannot rename from {}: {}", path.string(), temp.string(), ec.message()));
   }
   return Ok();
+}
+
+Result<fs::path> MoveWithoutReplacing(const fs::path& from, const fs::path& to_dir) {
+  const std::string name = from.filename().string();
+  for (int n = 0; n < 1000; ++n) {
+    const fs::path to = to_dir / (n == 0 ? name : fmt::format("{}.{}", name, n));
+    // RENAME_NOREPLACE fails with EEXIST rather than replacing; a file system without it gets a
+    // hard link (which also refuses an existing name) and an unlink of the old name.
+    int rc = ::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE);
+    if (rc != 0 && (errno == EINVAL || errno == ENOSYS)) {
+      rc = ::link(from.c_str(), to.c_str());
+      if (rc == 0 && ::unlink(from.c_str()) != 0) {
+        return Fail(fmt::format("{}: moved to {} but cannot remove the old name: {}", from.string(),
+                                to.string(), std::strerror(errno)));
+      }
+    }
+    if (rc == 0) return to;
+    if (errno != EEXIST) {
+      return Fail(fmt::format("{}: cannot move to {}: {}", from.string(), to.string(),
+                              std::strerror(errno)));
+    }
+  }
+  return Fail(
+      fmt::format("{}: cannot move into {}: 1000 names taken", from.string(), to_dir.string()));
 }
 
 int ReadFileAt(int dir_fd, const std::string& name, std::uint64_t expected_size,

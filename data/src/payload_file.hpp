@@ -23,6 +23,11 @@ Status SyncDirectory(const std::filesystem::path& dir);
 Status WritePayloadFile(const std::filesystem::path& dir, const std::string& name,
                         std::span<const std::uint8_t> bytes, bool sync);
 
+// Moves the file `from` into the folder `to_dir` under its own name, or NAME.1, NAME.2, ... when
+// that is taken: atomically (one rename), never replacing a file. Returns where it went.
+Result<std::filesystem::path> MoveWithoutReplacing(const std::filesystem::path& from,
+                                                   const std::filesystem::path& to_dir);
+
 // Reads the file `name` in the folder open as `dir_fd` into `bytes` (resized to fit, its capacity
 // reused: a pass reads many payloads). `expected_size` is a hint that saves system calls when it
 // is right; the file is read whole either way. Returns 0, or the errno of what failed (ENOENT:

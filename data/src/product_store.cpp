@@ -6,11 +6,13 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <system_error>
 #include <unordered_set>
@@ -31,10 +33,16 @@ using data_internal::Transaction;
 namespace {
 
 constexpr const char* kFormat = "aeroasis-product-store";
-constexpr int kSchemaVersion = 1;
+// Version 2 records what each pass sent in full (its counts, skipped products, each item's
+// value), so an acknowledgement is checked field by field, and the pending payload names.
+constexpr int kSchemaVersion = 2;
 constexpr const char* kCatalogName = "catalog.sqlite";
+// The catalog is built under this name and renamed, so a catalog.sqlite always holds a schema.
+constexpr const char* kNewCatalogName = "catalog.sqlite.new";
 constexpr const char* kPayloadDirName = "payloads";
+constexpr const char* kQuarantineDirName = "quarantine";
 constexpr const char* kLockName = "store.lock";
+constexpr const char* kTempSuffix = ".tmp";  // WriteFileAtomically's temporary name
 constexpr std::size_t kMaxIdBytes = 256;
 constexpr std::size_t kMaxNameIdChars = 64;  // of the id, in a payload file name
 
@@ -61,13 +69,29 @@ CREATE TABLE passes(
   pass INTEGER PRIMARY KEY AUTOINCREMENT,
   budget_bytes INTEGER NOT NULL,
   total_bytes INTEGER NOT NULL,
-  selected INTEGER NOT NULL);
+  selected INTEGER NOT NULL,
+  deferred INTEGER NOT NULL,
+  oversize INTEGER NOT NULL,
+  skipped TEXT NOT NULL);
 CREATE TABLE pass_items(
   pass INTEGER NOT NULL,
   seq INTEGER NOT NULL,
   position INTEGER NOT NULL,
+  value REAL NOT NULL,
   PRIMARY KEY (pass, seq)) WITHOUT ROWID;
+CREATE TABLE pending_payloads(name TEXT PRIMARY KEY) WITHOUT ROWID;
 )sql";
+
+// The tables of kSchema, for checking an existing catalog.
+constexpr const char* kTables[] = {"meta", "products", "passes", "pass_items", "pending_payloads"};
+
+// The skipped_corrupt list of a pass as the passes table records it: a JSON array of
+// [id, file, reason], compared as text with the acknowledged manifest's.
+std::string SkippedRecord(const std::vector<PayloadProblem>& skipped) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& bad : skipped) out.push_back({bad.id, bad.file, bad.reason});
+  return out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
 
 constexpr const char* kProductColumns =
     "id, kind, bytes, value, created_s, lat_deg, lon_deg, alt_m, provenance, payload_file, crc32, "
@@ -183,7 +207,8 @@ struct ProductStore::Impl {
   fs::path payload_dir;
   ProductStoreOptions options;
   std::string store_id;
-  std::int64_t orphans_removed = 0;
+  std::int64_t interrupted_puts_cleaned = 0;
+  std::vector<QuarantinedFile> quarantined;
   std::uint64_t name_salt;
   std::uint64_t name_counter = 0;
   std::string payload_prefix;         // payload_dir and a '/', for building payload paths fast
@@ -192,18 +217,21 @@ struct ProductStore::Impl {
   LockFile lock;  // released after the database closes (members go in reverse order)
   Database db;
   // Prepared statements: declared after db, so finalized before it closes.
-  Statement find_seq;     // id -> seq, sent_pass
-  Statement insert;       // a product row
-  Statement get_by_id;    // id -> full row
-  Statement get_by_seq;   // seq -> full row
-  Statement set_value;    // value, id
-  Statement queue_walk;   // unsent (seq, bytes) in send order
-  Statement queue_full;   // unsent full rows in send order, LIMIT ?
-  Statement insert_pass;  // budget, total, selected
-  Statement insert_item;  // pass, seq, position
-  Statement find_pass;    // pass -> 1
-  Statement find_item;    // pass, seq -> 1
-  Statement mark_sent;    // pass, seq
+  Statement find_seq;      // id -> seq, sent_pass
+  Statement find_acked;    // id -> seq, sent_pass, kind, bytes, created_s, crc32
+  Statement add_pending;   // a payload name, before its file is written
+  Statement drop_pending;  // a payload name, with its row
+  Statement insert;        // a product row
+  Statement get_by_id;     // id -> full row
+  Statement get_by_seq;    // seq -> full row
+  Statement set_value;     // value, id
+  Statement queue_walk;    // unsent (seq, bytes) in send order
+  Statement queue_full;    // unsent full rows in send order, LIMIT ?
+  Statement insert_pass;   // budget, total, selected
+  Statement insert_item;   // pass, seq, position
+  Statement find_pass;     // pass -> budget_bytes, total_bytes, deferred, oversize, skipped
+  Statement find_item;     // pass, seq -> value
+  Statement mark_sent;     // pass, seq
 
   ~Impl() {
     if (payload_fd >= 0) ::close(payload_fd);
@@ -240,6 +268,10 @@ struct ProductStore::Impl {
       std::string sql;
     } const statements[] = {
         {&find_seq, "SELECT seq, sent_pass FROM products WHERE id = ?1"},
+        {&find_acked,
+         "SELECT seq, sent_pass, kind, bytes, created_s, crc32 FROM products WHERE id = ?1"},
+        {&add_pending, "INSERT INTO pending_payloads(name) VALUES (?1)"},
+        {&drop_pending, "DELETE FROM pending_payloads WHERE name = ?1"},
         {&insert,
          "INSERT INTO products(id, kind, bytes, value, created_s, lat_deg, lon_deg, alt_m, "
          "provenance, payload_file, crc32) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)"},
@@ -253,10 +285,14 @@ struct ProductStore::Impl {
                                   "sent_pass = 0 ORDER BY value DESC, created_s, id LIMIT ?1",
                                   kProductColumns)},
         {&insert_pass,
-         "INSERT INTO passes(budget_bytes, total_bytes, selected) VALUES (?1, ?2, ?3)"},
-        {&insert_item, "INSERT INTO pass_items(pass, seq, position) VALUES (?1, ?2, ?3)"},
-        {&find_pass, "SELECT 1 FROM passes WHERE pass = ?1"},
-        {&find_item, "SELECT 1 FROM pass_items WHERE pass = ?1 AND seq = ?2"},
+         "INSERT INTO passes(budget_bytes, total_bytes, selected, deferred, oversize, skipped) "
+         "VALUES (?1, ?2, ?3, ?4, ?5, ?6)"},
+        {&insert_item,
+         "INSERT INTO pass_items(pass, seq, position, value) VALUES (?1, ?2, ?3, ?4)"},
+        {&find_pass,
+         "SELECT budget_bytes, total_bytes, deferred, oversize, skipped FROM passes "
+         "WHERE pass = ?1"},
+        {&find_item, "SELECT value FROM pass_items WHERE pass = ?1 AND seq = ?2"},
         {&mark_sent, "UPDATE products SET sent_pass = ?1 WHERE seq = ?2"},
     };
     for (const auto& s : statements) {
@@ -308,7 +344,7 @@ struct ProductStore::Impl {
   }
 
   // Payload folder files no catalog row names: what a Put killed between its rename and its
-  // commit leaves, or a temporary file.
+  // commit leaves (its name pending), a Put in progress in another process, or something else.
   Result<std::vector<fs::path>> Orphans() {
     auto names = db.QueryColumn("SELECT payload_file FROM products");
     if (!names) return Forward(names);
@@ -319,56 +355,110 @@ struct ProductStore::Impl {
       if (!known.count(entry.path().filename().string())) orphans.push_back(entry.path());
     }
     if (ec) return Fail(fmt::format("{}: cannot list: {}", payload_dir.string(), ec.message()));
+    std::sort(orphans.begin(), orphans.end());
     return orphans;
   }
 
-  // Only called while holding the lock exclusively: nobody else can be between a rename and a
-  // commit.
-  Status RemoveOrphans() {
+  // Only called while holding the lock exclusively: nobody else can be between a pending name
+  // and its commit. A pending name with no row is a Put that was killed: its files (the payload,
+  // its temporary) are the store's own and are removed; then every other unlisted file is moved
+  // to the quarantine folder, never removed.
+  Status RecoverInterruptedPuts() {
+    auto pending = db.QueryColumn(
+        "SELECT name FROM pending_payloads WHERE name NOT IN (SELECT payload_file FROM products)");
+    if (!pending) return Forward(pending);
+    for (const auto& name : *pending) {
+      for (const std::string& file : {name, name + kTempSuffix}) {
+        if (::unlinkat(payload_fd, file.c_str(), 0) != 0 && errno != ENOENT) {
+          return Fail(fmt::format("{}: cannot remove the leftover of an interrupted Put: {}",
+                                  (payload_dir / file).string(), std::strerror(errno)));
+        }
+      }
+    }
+    interrupted_puts_cleaned = static_cast<std::int64_t>(pending->size());
+    if (!pending->empty() && options.sync_payloads) {
+      if (auto s = data_internal::SyncDirectory(payload_dir); !s) return s;
+    }
+    // Only once the files are gone: a kill before this leaves the names for the next Open.
+    if (auto s = db.Exec("DELETE FROM pending_payloads"); !s) return s;
+
     auto orphans = Orphans();
     if (!orphans) return Forward(orphans);
+    if (orphans->empty()) return Ok();
+    const fs::path quarantine_dir = fs::path(dir) / kQuarantineDirName;
     std::error_code ec;
-    for (const auto& path : *orphans) orphans_removed += fs::remove(path, ec) ? 1 : 0;
-    if (orphans_removed > 0 && options.sync_payloads) {
-      return data_internal::SyncDirectory(payload_dir);
+    const bool made = fs::create_directory(quarantine_dir, ec);
+    if (ec) {
+      return Fail(fmt::format("{}: cannot make the quarantine folder: {}", quarantine_dir.string(),
+                              ec.message()));
     }
-    return Ok();
+    if (made) {
+      if (auto s = data_internal::SyncDirectory(dir); !s) return s;
+    }
+    for (const auto& from : *orphans) {
+      auto to = data_internal::MoveWithoutReplacing(from, quarantine_dir);
+      if (!to) return Forward(to);
+      quarantined.push_back({from.string(), to->string()});
+    }
+    if (auto s = data_internal::SyncDirectory(quarantine_dir); !s) return s;
+    return data_internal::SyncDirectory(payload_dir);
   }
 };
 
 namespace {
 
-// Makes the schema in an empty catalog, or checks that an existing one is a product store's.
-Status InitializeCatalog(Database& db, std::string* store_id) {
-  auto tables = db.QueryText("SELECT count(*) FROM sqlite_schema");
-  if (!tables) return Forward(tables);
-  if (*tables == "0") {
-    Transaction tx(db);
-    if (auto s = tx.Begin(); !s) return s;
-    // Another process may have made it between the count and the lock.
-    auto again = db.QueryText("SELECT count(*) FROM sqlite_schema");
-    if (!again) return Forward(again);
-    if (*again == "0") {
-      if (auto s = db.Exec(kSchema); !s) return s;
-      auto meta = db.Prepare("INSERT INTO meta(key, value) VALUES (?1, ?2)");
-      if (!meta) return Forward(meta);
-      const std::pair<const char*, std::string> rows[] = {
-          {"format", kFormat},
-          {"version", std::to_string(kSchemaVersion)},
-          {"store_id", RandomHex(16)},
-      };
-      for (const auto& [key, value] : rows) {
-        meta->Reset();
-        meta->Bind(1, std::string_view(key)).Bind(2, std::string_view(value));
-        if (auto s = meta->Run(); !s) return s;
-      }
-    }
-    if (auto s = tx.Commit(); !s) return s;
+// Builds a new catalog under a temporary name (rollback journal, so nothing but the one file
+// remains once it is closed), then renames it into place: a catalog.sqlite is never without its
+// schema, and a creation killed half-way leaves only the temporary, which the next creation
+// replaces. Called holding the store lock exclusively.
+Status CreateCatalog(const fs::path& root, int busy_timeout_ms) {
+  const fs::path temp = root / kNewCatalogName;
+  std::error_code ec;
+  for (const fs::path& stale : {temp, fs::path(temp).concat("-journal")}) {
+    fs::remove(stale, ec);
+    if (ec) return Fail(fmt::format("{}: cannot remove: {}", stale.string(), ec.message()));
   }
-  auto has_meta =
-      db.QueryText("SELECT count(*) FROM sqlite_schema WHERE type = 'table' AND name = 'meta'");
-  if (!has_meta) return Forward(has_meta);
-  if (*has_meta != "1") {
+  {
+    auto db = Database::Open(temp.string(), /*create=*/true, busy_timeout_ms);
+    if (!db) return Forward(db);
+    if (auto s = db->Exec("PRAGMA synchronous = FULL"); !s) return s;
+    Transaction tx(*db);
+    if (auto s = tx.Begin(); !s) return s;
+    if (auto s = db->Exec(kSchema); !s) return s;
+    auto meta = db->Prepare("INSERT INTO meta(key, value) VALUES (?1, ?2)");
+    if (!meta) return Forward(meta);
+    const std::pair<const char*, std::string> rows[] = {
+        {"format", kFormat},
+        {"version", std::to_string(kSchemaVersion)},
+        {"store_id", RandomHex(16)},
+    };
+    for (const auto& [key, value] : rows) {
+      meta->Reset();
+      meta->Bind(1, std::string_view(key)).Bind(2, std::string_view(value));
+      if (auto s = meta->Run(); !s) return s;
+    }
+    if (auto s = tx.Commit(); !s) return s;  // synchronous=FULL: the file is synced
+  }
+  const fs::path catalog = root / kCatalogName;
+  if (::rename(temp.c_str(), catalog.c_str()) != 0) {
+    return Fail(fmt::format("{}: cannot rename {} to it: {}", catalog.string(), temp.string(),
+                            std::strerror(errno)));
+  }
+  return data_internal::SyncDirectory(root);
+}
+
+// Checks that an existing catalog is a product store's: its format, version and tables.
+Status CheckCatalog(Database& db, std::string* store_id) {
+  auto tables = db.QueryColumn("SELECT name FROM sqlite_schema WHERE type = 'table'");
+  if (!tables) return Forward(tables);
+  if (tables->empty()) {
+    return Fail(fmt::format(
+        "{}: not a product store catalog: it has no tables (refused rather than made into a new "
+        "store; nothing in the folder was changed)",
+        db.path()));
+  }
+  const std::unordered_set<std::string> present(tables->begin(), tables->end());
+  if (!present.count("meta")) {
     return Fail(
         fmt::format("{}: not a product store catalog: it has tables but no meta table", db.path()));
   }
@@ -384,6 +474,11 @@ Status InitializeCatalog(Database& db, std::string* store_id) {
     return Fail(fmt::format("{}: meta.version: expected {}, got \"{}\"", db.path(), kSchemaVersion,
                             *version));
   }
+  for (const char* table : kTables) {
+    if (!present.count(table)) {
+      return Fail(fmt::format("{}: not a product store catalog: no table {}", db.path(), table));
+    }
+  }
   auto id = db.QueryText("SELECT value FROM meta WHERE key = 'store_id'");
   if (!id) return Forward(id);
   if (id->empty()) return Fail(fmt::format("{}: meta.store_id: missing", db.path()));
@@ -391,9 +486,21 @@ Status InitializeCatalog(Database& db, std::string* store_id) {
   return Ok();
 }
 
-// The names a folder being made into a store may already hold (a store whose first Open was
-// killed before its catalog was made).
-bool IsStoreEntry(const std::string& name) { return name == kLockName || name == kPayloadDirName; }
+// The names a folder being made into a store may already hold: the lock, and what a first Open
+// killed while building the catalog leaves.
+bool IsNewStoreEntry(const std::string& name) {
+  return name == kLockName || name == kNewCatalogName ||
+         name == std::string(kNewCatalogName) + "-journal";
+}
+
+// Takes the lock exclusively, waiting up to `timeout_ms` for other users to let it go.
+bool LockExclusively(int fd, int timeout_ms) {
+  for (int waited_ms = 0;; waited_ms += 10) {
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) return true;
+    if (errno != EWOULDBLOCK || waited_ms >= timeout_ms) return false;
+    ::usleep(10 * 1000);
+  }
+}
 
 }  // namespace
 
@@ -421,32 +528,66 @@ Result<ProductStore> ProductStore::Open(const std::string& dir,
   }
 
   const fs::path catalog = root / kCatalogName;
-  const bool has_catalog = fs::exists(catalog, ec);
-  if (!has_catalog) {
+  const std::string lock_path = (root / kLockName).string();
+  auto open_lock = [&]() -> Result<LockFile> {
+    LockFile lock(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
+    if (lock.fd() < 0) {
+      return Fail(
+          fmt::format("{}: cannot open the lock file: {}", lock_path, std::strerror(errno)));
+    }
+    return lock;
+  };
+  LockFile lock;
+  bool exclusive = false;
+  if (!fs::exists(catalog, ec)) {
+    // Only a missing or empty folder becomes a store; anything else is somebody's data.
     for (const auto& entry : fs::directory_iterator(root, ec)) {
       const std::string name = entry.path().filename().string();
-      if (!IsStoreEntry(name)) {
+      if (!IsNewStoreEntry(name)) {
         return Fail(fmt::format(
             "{}: not a product store: there is no {} and the folder holds other things (\"{}\")",
             dir, kCatalogName, name));
       }
     }
+    if (ec) return Fail(fmt::format("{}: cannot list: {}", dir, ec.message()));
     if (!options.create_if_missing) {
       return Fail(fmt::format("{}: not a product store: no {}", dir, kCatalogName));
     }
+    auto opened = open_lock();
+    if (!opened) return Forward(opened);
+    lock = std::move(*opened);
+    if (!LockExclusively(lock.fd(), options.busy_timeout_ms)) {
+      return Fail(
+          fmt::format("{}: cannot lock to make the store: {}", lock_path, std::strerror(errno)));
+    }
+    exclusive = true;
+    // Another process may have made it while this one waited for the lock.
+    if (!fs::exists(catalog, ec)) {
+      if (auto s = CreateCatalog(root, options.busy_timeout_ms); !s) return Forward(s);
+    }
+  } else {
+    auto opened = open_lock();
+    if (!opened) return Forward(opened);
+    lock = std::move(*opened);
+    exclusive = ::flock(lock.fd(), LOCK_EX | LOCK_NB) == 0;
+    if (!exclusive && ::flock(lock.fd(), LOCK_SH) != 0) {
+      return Fail(fmt::format("{}: cannot lock: {}", lock_path, std::strerror(errno)));
+    }
   }
 
-  const std::string lock_path = (root / kLockName).string();
-  LockFile lock(::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644));
-  if (lock.fd() < 0) {
-    return Fail(fmt::format("{}: cannot open the lock file: {}", lock_path, std::strerror(errno)));
+  // SQLite would take an empty file for an empty database; an empty catalog is a damaged store.
+  const fs::file_status catalog_status = fs::status(catalog, ec);
+  if (ec || catalog_status.type() != fs::file_type::regular) {
+    return Fail(fmt::format("{}: not a product store catalog: {}", catalog.string(),
+                            ec ? ec.message() : std::string("not a regular file")));
   }
-  const bool exclusive = ::flock(lock.fd(), LOCK_EX | LOCK_NB) == 0;
-  if (!exclusive && ::flock(lock.fd(), LOCK_SH) != 0) {
-    return Fail(fmt::format("{}: cannot lock: {}", lock_path, std::strerror(errno)));
+  if (fs::file_size(catalog, ec) == 0 && !ec) {
+    return Fail(fmt::format(
+        "{}: the catalog is empty (0 bytes): refused rather than made into a new store; "
+        "nothing in {} was changed",
+        catalog.string(), dir));
   }
-
-  auto db = Database::Open(catalog.string(), options.create_if_missing, options.busy_timeout_ms);
+  auto db = Database::Open(catalog.string(), /*create=*/false, options.busy_timeout_ms);
   if (!db) return Forward(db);
   // A file that is not an SQLite database fails at its first read, here.
   auto mode = db->QueryText("PRAGMA journal_mode = WAL");
@@ -464,10 +605,7 @@ Result<ProductStore> ProductStore::Open(const std::string& dir,
   if (auto s = db->Exec("PRAGMA cache_size = -65536"); !s) return Forward(s);
 
   auto impl = std::make_unique<Impl>(dir, options, std::move(lock), std::move(*db));
-  if (auto s = InitializeCatalog(impl->db, &impl->store_id); !s) return Forward(s);
-  if (!has_catalog && options.sync_payloads) {
-    if (auto s = data_internal::SyncDirectory(root); !s) return Forward(s);
-  }
+  if (auto s = CheckCatalog(impl->db, &impl->store_id); !s) return Forward(s);
   if (fs::create_directory(impl->payload_dir, ec) && options.sync_payloads) {
     if (auto s = data_internal::SyncDirectory(root); !s) return Forward(s);
   }
@@ -482,7 +620,7 @@ Result<ProductStore> ProductStore::Open(const std::string& dir,
   }
   if (auto s = impl->Prepare(); !s) return Forward(s);
   if (exclusive) {
-    if (auto s = impl->RemoveOrphans(); !s) return Forward(s);
+    if (auto s = impl->RecoverInterruptedPuts(); !s) return Forward(s);
     if (::flock(impl->lock.fd(), LOCK_SH) != 0) {
       return Fail(fmt::format("{}: cannot lock: {}", lock_path, std::strerror(errno)));
     }
@@ -497,7 +635,10 @@ ProductStore::~ProductStore() = default;
 
 const std::string& ProductStore::dir() const { return impl_->dir; }
 const std::string& ProductStore::store_id() const { return impl_->store_id; }
-std::int64_t ProductStore::orphans_removed() const { return impl_->orphans_removed; }
+std::int64_t ProductStore::interrupted_puts_cleaned() const {
+  return impl_->interrupted_puts_cleaned;
+}
+const std::vector<QuarantinedFile>& ProductStore::quarantined() const { return impl_->quarantined; }
 
 Status ProductStore::Put(const DataProduct& product, std::span<const std::uint8_t> payload) {
   const ProductToPut one{product, payload};
@@ -532,31 +673,54 @@ Status ProductStore::PutBatch(std::span<const ProductToPut> products) {
     }
   }
 
-  // 1. Payloads, each complete under its final name before any row names it.
+  // 1. The payload names, pending: whatever a kill leaves under them is provably the store's.
   std::vector<std::string> names;
   names.reserve(products.size());
-  auto remove_written = [&] {
-    std::error_code ec;
-    for (const auto& name : names) fs::remove(m.payload_dir / name, ec);
-  };
   for (const auto& p : products) {
     names.push_back(PayloadFileName(p.product.id, Mix64(m.name_salt + ++m.name_counter)));
-    auto s = data_internal::WritePayloadFile(m.payload_dir, names.back(), p.payload,
+  }
+  auto set_pending = [&](Statement& stmt) -> Status {
+    Transaction tx(m.db);
+    if (auto s = tx.Begin(); !s) return s;
+    for (const auto& name : names) {
+      stmt.Reset();
+      stmt.Bind(1, std::string_view(name));
+      auto s = stmt.Run();
+      stmt.Reset();
+      if (!s) return s;
+    }
+    return tx.Commit();
+  };
+  if (auto s = set_pending(m.add_pending); !s) return s;
+  std::size_t written_count = 0;
+  // After a failure: the files written so far, then their pending names (a kill in between
+  // leaves the names, so the next Open finishes the job).
+  auto undo = [&] {
+    for (std::size_t i = 0; i < written_count; ++i) {
+      ::unlinkat(m.payload_fd, names[i].c_str(), 0);
+    }
+    (void)set_pending(m.drop_pending);
+  };
+
+  // 2. Payloads, each complete under its final name before any row names it.
+  for (const auto& p : products) {
+    auto s = data_internal::WritePayloadFile(m.payload_dir, names[written_count], p.payload,
                                              m.options.sync_payloads);
     if (!s) {
-      names.pop_back();
-      remove_written();
+      undo();
       return Fail(fmt::format("product \"{}\": {}", p.product.id, s.error().message));
     }
+    ++written_count;
   }
   if (m.options.sync_payloads) {
     if (auto s = data_internal::SyncDirectory(m.payload_dir); !s) {
-      remove_written();
+      undo();
       return s;
     }
   }
 
-  // 2. The rows, in one transaction: durable at COMMIT (synchronous=FULL).
+  // 3. The rows, and the names no longer pending, in one transaction: durable at COMMIT
+  // (synchronous=FULL).
   Status written = [&]() -> Status {
     Transaction tx(m.db);
     if (auto s = tx.Begin(); !s) return s;
@@ -580,10 +744,15 @@ Status ProductStore::PutBatch(std::span<const ProductToPut> products) {
       auto s = ins.Run();
       ins.Reset();
       if (!s) return Fail(fmt::format("product \"{}\": {}", p.id, s.error().message));
+      m.drop_pending.Reset();
+      m.drop_pending.Bind(1, std::string_view(names[i]));
+      s = m.drop_pending.Run();
+      m.drop_pending.Reset();
+      if (!s) return s;
     }
     return tx.Commit();
   }();
-  if (!written) remove_written();
+  if (!written) undo();
   return written;
 }
 
@@ -720,9 +889,13 @@ Result<DownlinkPass> ProductStore::PlanPass(std::uint64_t budget_bytes) {
   Transaction tx(m.db);
   if (auto s = tx.Begin(); !s) return Forward(s);
   m.insert_pass.Reset();
+  const std::string skipped = SkippedRecord(pass.skipped_corrupt);
   m.insert_pass.Bind(1, static_cast<std::int64_t>(budget_bytes))
       .Bind(2, static_cast<std::int64_t>(pass.total_bytes))
-      .Bind(3, static_cast<std::int64_t>(pass.selected.size()));
+      .Bind(3, static_cast<std::int64_t>(pass.selected.size()))
+      .Bind(4, pass.deferred_count)
+      .Bind(5, pass.oversize_count)
+      .Bind(6, std::string_view(skipped));
   auto inserted = m.insert_pass.Run();
   m.insert_pass.Reset();
   if (!inserted) return Forward(inserted);
@@ -731,7 +904,8 @@ Result<DownlinkPass> ProductStore::PlanPass(std::uint64_t budget_bytes) {
     m.insert_item.Reset();
     m.insert_item.Bind(1, pass.pass)
         .Bind(2, selected_seqs[i])
-        .Bind(3, static_cast<std::int64_t>(i));
+        .Bind(3, static_cast<std::int64_t>(i))
+        .Bind(4, pass.selected[i].value);
     auto s = m.insert_item.Run();
     m.insert_item.Reset();
     if (!s) return Forward(s);
@@ -742,52 +916,103 @@ Result<DownlinkPass> ProductStore::PlanPass(std::uint64_t budget_bytes) {
 
 Result<AckReport> ProductStore::Acknowledge(const DownlinkAck& ack) {
   Impl& m = *impl_;
-  if (ack.store_id != m.store_id) {
+  const DownlinkPass& manifest = ack.manifest;
+  if (manifest.store_id != m.store_id) {
     return Fail(fmt::format("{}: store_id: expected \"{}\" (the store in {}), got \"{}\"",
-                            ack.source, m.store_id, m.dir, ack.store_id));
+                            ack.source, m.store_id, m.dir, manifest.store_id));
   }
+  // A field of the manifest that differs from the store's record: the ack is refused.
+  auto mismatch = [&](const std::string& field, const auto& expected, const auto& got) {
+    return Fail(fmt::format("{}: {}: expected {} (as the store in {} recorded it), got {}",
+                            ack.source, field, expected, m.dir, got));
+  };
   Transaction tx(m.db);
   if (auto s = tx.Begin(); !s) return Forward(s);
   m.find_pass.Reset();
-  m.find_pass.Bind(1, ack.pass);
+  m.find_pass.Bind(1, manifest.pass);
   auto pass_row = m.find_pass.Step();
-  m.find_pass.Reset();
   if (!pass_row) return Forward(pass_row);
   if (!*pass_row) {
+    m.find_pass.Reset();
     auto last = m.db.QueryText("SELECT coalesce(max(pass), 0) FROM passes");
     return Fail(fmt::format("{}: pass: expected a pass the store in {} made (1 to {}), got {}",
-                            ack.source, m.dir, last ? *last : "?", ack.pass));
+                            ack.source, m.dir, last ? *last : "?", manifest.pass));
   }
+  const auto budget = static_cast<std::uint64_t>(m.find_pass.Int(0));
+  const auto total = static_cast<std::uint64_t>(m.find_pass.Int(1));
+  const std::int64_t deferred = m.find_pass.Int(2);
+  const std::int64_t oversize = m.find_pass.Int(3);
+  const std::string skipped = m.find_pass.Text(4);
+  m.find_pass.Reset();
+  if (manifest.budget_bytes != budget) {
+    return mismatch("budget_bytes", budget, manifest.budget_bytes);
+  }
+  if (manifest.total_bytes != total) return mismatch("total_bytes", total, manifest.total_bytes);
+  if (manifest.deferred_count != deferred) {
+    return mismatch("deferred_count", deferred, manifest.deferred_count);
+  }
+  if (manifest.oversize_count != oversize) {
+    return mismatch("oversize_count", oversize, manifest.oversize_count);
+  }
+  if (const std::string got = SkippedRecord(manifest.skipped_corrupt); got != skipped) {
+    return mismatch("skipped_corrupt", skipped, got);
+  }
+
   AckReport report;
-  report.pass = ack.pass;
-  for (std::size_t i = 0; i < ack.ids.size(); ++i) {
-    const std::string& id = ack.ids[i];
-    m.find_seq.Reset();
-    m.find_seq.Bind(1, std::string_view(id));
-    auto row = m.find_seq.Step();
-    const std::int64_t seq = row && *row ? m.find_seq.Int(0) : 0;
-    const std::int64_t sent_pass = row && *row ? m.find_seq.Int(1) : 0;
-    m.find_seq.Reset();
+  report.pass = manifest.pass;
+  std::vector<std::int64_t> to_mark;
+  for (std::size_t i = 0; i < manifest.selected.size(); ++i) {
+    const ManifestItem& item = manifest.selected[i];
+    const std::string at = fmt::format("selected[{}]", i);
+    m.find_acked.Reset();
+    m.find_acked.Bind(1, std::string_view(item.id));
+    auto row = m.find_acked.Step();
     if (!row) return Forward(row);
     if (!*row) {
-      return Fail(fmt::format("{}: selected[{}].id: no product \"{}\" in the store in {}",
-                              ack.source, i, id, m.dir));
+      m.find_acked.Reset();
+      return Fail(fmt::format("{}: {}.id: no product \"{}\" in the store in {}", ack.source, at,
+                              item.id, m.dir));
     }
+    const std::int64_t seq = m.find_acked.Int(0);
+    const std::int64_t sent_pass = m.find_acked.Int(1);
+    const std::string kind = m.find_acked.Text(2);
+    const auto bytes = static_cast<std::uint64_t>(m.find_acked.Int(3));
+    const double created_s = m.find_acked.Real(4);
+    const auto crc32 = static_cast<std::uint32_t>(m.find_acked.Int(5));
+    m.find_acked.Reset();
     m.find_item.Reset();
-    m.find_item.Bind(1, ack.pass).Bind(2, seq);
-    auto item = m.find_item.Step();
+    m.find_item.Bind(1, manifest.pass).Bind(2, seq);
+    auto in_pass = m.find_item.Step();
+    if (!in_pass) return Forward(in_pass);
+    const double value = *in_pass ? m.find_item.Real(0) : 0;
     m.find_item.Reset();
-    if (!item) return Forward(item);
-    if (!*item) {
-      return Fail(fmt::format("{}: selected[{}].id: product \"{}\" was not selected in pass {}",
-                              ack.source, i, id, ack.pass));
+    if (!*in_pass) {
+      return Fail(fmt::format("{}: {}.id: product \"{}\" was not selected in pass {}", ack.source,
+                              at, item.id, manifest.pass));
     }
+    const std::string product = fmt::format("{} (product \"{}\")", at, item.id);
+    if (kind != ProductKindName(item.kind)) {
+      return mismatch(product + ".kind", kind, ProductKindName(item.kind));
+    }
+    if (bytes != item.bytes) return mismatch(product + ".bytes", bytes, item.bytes);
+    if (crc32 != item.crc32) {
+      return mismatch(product + ".crc32", fmt::format("{:08x}", crc32),
+                      fmt::format("{:08x}", item.crc32));
+    }
+    if (created_s != item.created_s) {
+      return mismatch(product + ".created_s", created_s, item.created_s);
+    }
+    if (value != item.value) return mismatch(product + ".value", value, item.value);
     if (sent_pass != 0) {
       ++report.already_sent;
-      continue;
+    } else {
+      to_mark.push_back(seq);
     }
+  }
+  // Every field checked: only now is anything marked (the transaction makes it all or nothing).
+  for (const std::int64_t seq : to_mark) {
     m.mark_sent.Reset();
-    m.mark_sent.Bind(1, ack.pass).Bind(2, seq);
+    m.mark_sent.Bind(1, manifest.pass).Bind(2, seq);
     auto s = m.mark_sent.Run();
     m.mark_sent.Reset();
     if (!s) return Forward(s);
@@ -819,6 +1044,11 @@ Result<StoreCheckReport> ProductStore::Check() const {
   auto orphans = m.Orphans();
   if (!orphans) return Forward(orphans);
   for (const auto& path : *orphans) report.orphan_files.push_back(path.string());
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(fs::path(m.dir) / kQuarantineDirName, ec)) {
+    report.quarantined_files.push_back(entry.path().string());
+  }
+  std::sort(report.quarantined_files.begin(), report.quarantined_files.end());
   return report;
 }
 

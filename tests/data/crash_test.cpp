@@ -62,7 +62,8 @@ void Report(int fd, int k) {
     if (k % 5 == 0) {
       auto pass = store->PlanPass(64 * 1024);
       if (pass && !pass->selected.empty()) {
-        DownlinkAck ack{"in-test", pass->store_id, pass->pass, {pass->selected[0].id}};
+        DownlinkAck ack{"in-test", *pass};
+        ack.manifest.selected.resize(1);  // the ground received the first product
         (void)store->Acknowledge(ack);
       }
     }
@@ -150,6 +151,9 @@ TEST_F(StoreCrashTest, EveryReportedProductSurvivesSigkillAtRandomMoments) {
       ADD_FAILURE() << "run " << run << ": " << bad.file << ": " << bad.id << ": " << bad.reason;
     }
     EXPECT_TRUE(check->orphan_files.empty()) << "run " << run << ": Open removed the orphans";
+    // What a killed Put leaves is recognized as the store's own (its name pending), never taken
+    // for somebody else's file.
+    EXPECT_TRUE(check->quarantined_files.empty()) << "run " << run << ": a leftover quarantined";
     const std::vector<std::string> ids = store->Ids().value();
     const std::set<std::string> stored(ids.begin(), ids.end());
     EXPECT_EQ(stored.size(), ids.size()) << "run " << run << ": a product stored twice";

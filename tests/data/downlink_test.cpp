@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aeroasis/core/random.hpp"
@@ -60,6 +63,12 @@ class DownlinkTest : public testing::StoreTest {
     auto ack = ParseManifest(ManifestToJson(pass), "manifest.json");
     EXPECT_TRUE(ack) << ack.error().message;
     return *ack;
+  }
+  // A manifest item with what the store holds for `id` (as a pass would list it).
+  ManifestItem ItemOf(const std::string& id) {
+    const StoredProduct s = store_->Get(id).value();
+    return {s.product.id,    s.product.kind,      s.product.bytes,
+            s.product.value, s.product.created_s, s.crc32};
   }
   std::optional<ProductStore> store_;
 };
@@ -186,7 +195,8 @@ TEST_F(DownlinkTest, ThePartOfAManifestTheGroundReceivedCanBeAcknowledgedAlone) 
   Put("c", 1, 0, 100);
   auto pass = store_->PlanPass(1000).value();
   DownlinkAck ack = AckOf(pass);
-  ack.ids = {"b"};
+  ASSERT_EQ(ack.manifest.selected.size(), 3u);
+  ack.manifest.selected = {ack.manifest.selected[1]};  // only b arrived
   ASSERT_TRUE(store_->Acknowledge(ack));
   EXPECT_EQ(Ids(store_->PlanPass(1000).value()), (std::vector<std::string>{"a", "c"}));
 }
@@ -229,7 +239,7 @@ TEST_F(DownlinkTest, ACorruptPayloadIsSkippedReportedAndThePassGoesOn) {
   EXPECT_NE(json.find(rotten), std::string::npos);
   // A skipped product is not in the pass, so it cannot be acknowledged from it.
   DownlinkAck ack = AckOf(*pass);
-  ack.ids.push_back("rotten");
+  ack.manifest.selected.push_back(ItemOf("rotten"));
   auto refused = store_->Acknowledge(ack);
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("selected[2].id: product \"rotten\" was not selected"),
@@ -299,18 +309,115 @@ TEST_F(DownlinkTest, AckRefusesAnotherStoresManifestAnUnknownPassAndUnknownIds) 
     EXPECT_NE(r.error().message.find(text), std::string::npos) << r.error().message;
   };
   DownlinkAck other = AckOf(pass);
-  other.store_id = "0123456789abcdef0123456789abcdef";
+  other.manifest.store_id = "0123456789abcdef0123456789abcdef";
   expect_refused(other, "manifest.json: store_id: expected \"" + store_->store_id());
   DownlinkAck future = AckOf(pass);
-  future.pass = 99;
+  future.manifest.pass = 99;
   expect_refused(future, "manifest.json: pass: expected a pass the store");
   DownlinkAck unknown = AckOf(pass);
-  unknown.ids = {"a", "zzz"};
+  unknown.manifest.selected.push_back(unknown.manifest.selected[0]);
+  unknown.manifest.selected[1].id = "zzz";
   expect_refused(unknown, "manifest.json: selected[1].id: no product \"zzz\"");
   DownlinkAck not_in_pass = AckOf(pass);
-  not_in_pass.ids = {"b"};
+  not_in_pass.manifest.selected = {ItemOf("b")};
   expect_refused(not_in_pass, "selected[0].id: product \"b\" was not selected in pass 1");
   EXPECT_EQ(store_->UnsentCount().value(), 2) << "a refused ack marks nothing";
+}
+
+TEST_F(DownlinkTest, AckRefusesAManifestWhoseFieldsDifferFromTheStoreAndMarksNothing) {
+  Put("a", 3, 10, 100);
+  Put("b", 2, 20, 100);
+  Put("huge", 1, 30, 5000);
+  const DownlinkPass pass = store_->PlanPass(1000).value();
+  ASSERT_EQ(Ids(pass), (std::vector<std::string>{"a", "b"}));
+  ASSERT_TRUE(store_->SetValue("b", 7)) << "re-prioritized after the pass: its ack still holds";
+  // Each edit is on the second product (or the pass), so the first must not be marked either.
+  const std::vector<std::pair<std::string, std::function<void(DownlinkPass&)>>> edits = {
+      {"selected[1] (product \"b\").bytes: expected 100",
+       [](auto& m) { m.selected[1].bytes = 99; }},
+      {"selected[1] (product \"b\").crc32: expected", [](auto& m) { m.selected[1].crc32 ^= 1; }},
+      {"selected[1] (product \"b\").kind: expected image",
+       [](auto& m) { m.selected[1].kind = ProductKind::kSummary; }},
+      {"selected[1] (product \"b\").created_s: expected 20",
+       [](auto& m) { m.selected[1].created_s = 21; }},
+      {"selected[1] (product \"b\").value: expected 2", [](auto& m) { m.selected[1].value = 7; }},
+      {"budget_bytes: expected 1000", [](auto& m) { m.budget_bytes = 2000; }},
+      {"total_bytes: expected 200", [](auto& m) { m.total_bytes = 100; }},
+      {"deferred_count: expected 1", [](auto& m) { m.deferred_count = 0; }},
+      {"oversize_count: expected 1", [](auto& m) { m.oversize_count = 0; }},
+      {"skipped_corrupt: expected []",
+       [](auto& m) {
+         m.skipped_corrupt.push_back({"a", "x.bin", "made up"});
+       }},
+  };
+  for (const auto& [text, edit] : edits) {
+    DownlinkAck ack = AckOf(pass);
+    edit(ack.manifest);
+    // Through the JSON, as the ground's file arrives.
+    auto parsed = ParseManifest(ManifestToJson(ack.manifest), "manifest.json");
+    ASSERT_TRUE(parsed) << parsed.error().message;
+    auto refused = store_->Acknowledge(*parsed);
+    ASSERT_FALSE(refused) << text;
+    EXPECT_NE(refused.error().message.find("manifest.json: " + text), std::string::npos)
+        << refused.error().message;
+    EXPECT_EQ(store_->UnsentCount().value(), 3) << text << ": a refused ack marks nothing";
+  }
+  ASSERT_TRUE(store_->Acknowledge(AckOf(pass)));
+  EXPECT_EQ(store_->UnsentCount().value(), 1);
+}
+
+TEST_F(DownlinkTest, AckRefusesAnotherStoresManifestWithItsStoreIdEdited) {
+  Put("a", 3, 10, 100);
+  const DownlinkPass ours = store_->PlanPass(1000).value();
+  // Another store with a product of the same id and its own pass 1.
+  auto other = ProductStore::Open((dir_ / "other").string());
+  ASSERT_TRUE(other) << other.error().message;
+  ASSERT_TRUE(other->Put(MakeProduct("a", 3, 10), MakePayload(100, 2)));
+  DownlinkPass theirs = other->PlanPass(1000).value();
+  ASSERT_EQ(theirs.pass, ours.pass);
+  theirs.store_id = store_->store_id();
+  auto ack = ParseManifest(ManifestToJson(theirs), "manifest.json");
+  ASSERT_TRUE(ack) << ack.error().message;
+  auto refused = store_->Acknowledge(*ack);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("manifest.json: selected[0] (product \"a\").crc32"),
+            std::string::npos)
+      << refused.error().message;
+  EXPECT_EQ(store_->UnsentCount().value(), 1);
+}
+
+TEST(DownlinkManifest, EveryFieldIsRequired) {
+  DownlinkPass pass;
+  pass.store_id = "abc";
+  pass.pass = 1;
+  pass.selected.push_back({"x", ProductKind::kImage, 10, 1.5, 2, 0xdeadbeef});
+  const nlohmann::json full = nlohmann::json::parse(ManifestToJson(pass));
+  for (const char* key : {"format", "store_id", "pass", "budget_bytes", "total_bytes", "selected",
+                          "deferred_count", "oversize_count", "skipped_corrupt"}) {
+    nlohmann::json doc = full;
+    doc.erase(key);
+    auto r = ParseManifest(doc.dump(), "m.json");
+    ASSERT_FALSE(r) << key;
+    EXPECT_NE(r.error().message.find(std::string("m.json: ") + key + ": missing"),
+              std::string::npos)
+        << r.error().message;
+  }
+  for (const char* key : {"id", "kind", "bytes", "value", "created_s", "crc32"}) {
+    nlohmann::json doc = full;
+    doc["selected"][0].erase(key);
+    auto r = ParseManifest(doc.dump(), "m.json");
+    ASSERT_FALSE(r) << key;
+    EXPECT_NE(r.error().message.find(std::string("m.json: selected[0].") + key + ": missing"),
+              std::string::npos)
+        << r.error().message;
+  }
+  nlohmann::json bad_crc = full;
+  bad_crc["selected"][0]["crc32"] = "xyz";
+  auto r = ParseManifest(bad_crc.dump(), "m.json");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("m.json: selected[0].crc32: expected 8 hexadecimal digits"),
+            std::string::npos)
+      << r.error().message;
 }
 
 TEST(DownlinkManifest, JsonCarriesTheFieldsAndReadsBack) {
@@ -333,27 +440,60 @@ TEST(DownlinkManifest, JsonCarriesTheFieldsAndReadsBack) {
   EXPECT_LT(json.find("\"s1\""), json.find("\"img/7\"")) << "send order";
   auto ack = ParseManifest(json, "m.json");
   ASSERT_TRUE(ack) << ack.error().message;
-  EXPECT_EQ(ack->store_id, "abc");
-  EXPECT_EQ(ack->pass, 4);
-  EXPECT_EQ(ack->ids, (std::vector<std::string>{"s1", "img/7", R"(odd "id" \ here)"}));
+  const DownlinkPass& m = ack->manifest;
+  EXPECT_EQ(m.store_id, "abc");
+  EXPECT_EQ(m.pass, 4);
+  EXPECT_EQ(m.budget_bytes, 1000u);
+  EXPECT_EQ(m.total_bytes, 700u);
+  EXPECT_EQ(m.deferred_count, 12);
+  EXPECT_EQ(m.oversize_count, 0);
+  ASSERT_EQ(m.selected.size(), pass.selected.size());
+  for (std::size_t i = 0; i < m.selected.size(); ++i) {
+    const ManifestItem& got = m.selected[i];
+    const ManifestItem& want = pass.selected[i];
+    EXPECT_EQ(got.id, want.id);
+    EXPECT_EQ(got.kind, want.kind);
+    EXPECT_EQ(got.bytes, want.bytes);
+    EXPECT_EQ(got.value, want.value);
+    EXPECT_EQ(got.created_s, want.created_s);
+    EXPECT_EQ(got.crc32, want.crc32);
+  }
+  ASSERT_EQ(m.skipped_corrupt.size(), 1u);
+  EXPECT_EQ(m.skipped_corrupt[0].file, pass.skipped_corrupt[0].file);
+  EXPECT_EQ(m.skipped_corrupt[0].reason, "checksum mismatch");
   EXPECT_EQ(ack->source, "m.json");
 }
 
 TEST(DownlinkManifest, MalformedManifestsNameTheFileAndField) {
+  DownlinkPass pass;
+  pass.store_id = "s";
+  pass.pass = 1;
+  pass.selected = {{"a", ProductKind::kImage, 3, 1, 0, 7}, {"b", ProductKind::kImage, 3, 1, 0, 8}};
+  const nlohmann::json base = nlohmann::json::parse(ManifestToJson(pass));
+  auto with = [&](const nlohmann::json::json_pointer& at, nlohmann::json value) {
+    nlohmann::json doc = base;
+    doc[at] = std::move(value);
+    return doc.dump();
+  };
+  using Ptr = nlohmann::json::json_pointer;
   const std::map<std::string, std::string> cases = {
       {"{not json", "m.json: not valid JSON"},
       {"[1, 2]", "m.json: expected a manifest object"},
-      {R"({"pass": 1, "selected": []})", "m.json: store_id:"},
-      {R"({"store_id": "s", "pass": 0, "selected": []})", "m.json: pass: expected a pass number"},
-      {R"({"store_id": "s", "pass": "1", "selected": []})", "m.json: pass:"},
-      {R"({"store_id": "s", "pass": 1})", "m.json: selected: expected an array"},
-      {R"({"store_id": "s", "pass": 1, "selected": [{"id": "a"}, {"bytes": 3}]})",
-       "m.json: selected[1].id: expected a product id"},
-      {R"({"store_id": "s", "pass": 1, "selected": [{"id": "a"}, {"id": 5}]})",
-       "m.json: selected[1].id:"},
-      {R"({"store_id": "s", "pass": 1, "selected": [{"id": "a"}, {"id": "a"}]})",
-       "m.json: selected[1].id: \"a\" is listed twice"},
-      {R"({"format": "other", "store_id": "s", "pass": 1, "selected": []})", "m.json: format:"},
+      {with(Ptr("/store_id"), ""), "m.json: store_id: expected a non-empty string"},
+      {with(Ptr("/pass"), 0), "m.json: pass: expected a whole number >= 1, got 0"},
+      {with(Ptr("/pass"), "1"), "m.json: pass:"},
+      {with(Ptr("/budget_bytes"), -1), "m.json: budget_bytes: expected a whole number >= 0"},
+      {with(Ptr("/selected"), 5), "m.json: selected: expected an array"},
+      {with(Ptr("/selected/1"), 3), "m.json: selected[1]: expected an object"},
+      {with(Ptr("/selected/1/id"), 5), "m.json: selected[1].id:"},
+      {with(Ptr("/selected/1/id"), "a"), "m.json: selected[1].id: \"a\" is listed twice"},
+      {with(Ptr("/selected/1/kind"), "photo"), "m.json: selected[1].kind"},
+      {with(Ptr("/selected/1/bytes"), 1.5), "m.json: selected[1].bytes: expected a whole number"},
+      {with(Ptr("/selected/0/value"), "high"), "m.json: selected[0].value: expected a number"},
+      {with(Ptr("/selected/0/crc32"), "0000000g"), "m.json: selected[0].crc32: expected 8"},
+      {with(Ptr("/skipped_corrupt"), nlohmann::json::array({1})),
+       "m.json: skipped_corrupt[0]: expected an object"},
+      {with(Ptr("/format"), "other"), "m.json: format: expected"},
   };
   for (const auto& [text, expected] : cases) {
     auto ack = ParseManifest(text, "m.json");

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -278,30 +280,146 @@ TEST_F(ProductStoreTest, OpenWithoutCreateRejectsAMissingStore) {
   EXPECT_NE(store.error().message.find("no catalog.sqlite"), std::string::npos);
 }
 
-TEST_F(ProductStoreTest, OpenRemovesOrphanPayloadsOnlyWhenNoOneElseHasTheStoreOpen) {
+// Runs SQL on a store's catalog behind its back (what another tool, or a killed Put, leaves).
+void ExecOnCatalog(const std::string& store_dir, const char* sql) {
+  const std::string catalog = (fs::path(store_dir) / "catalog.sqlite").string();
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(catalog.c_str(), &db), SQLITE_OK);
+  char* error = nullptr;
+  EXPECT_EQ(sqlite3_exec(db, sql, nullptr, nullptr, &error), SQLITE_OK) << (error ? error : "");
+  sqlite3_free(error);
+  sqlite3_close(db);
+}
+
+std::string ReadAll(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST_F(ProductStoreTest, OpenRemovesOnlyWhatAnInterruptedPutLeftAndQuarantinesOtherFiles) {
   {
     auto store = ProductStore::Open(store_dir());
     ASSERT_TRUE(store) << store.error().message;
     ASSERT_TRUE(store->Put(MakeProduct("kept", 1, 0), "payload"));
   }
-  // What a Put killed between its rename and its commit, or during its write, leaves behind.
+  // A Put killed between its rename and its commit: its name is pending in the catalog.
   const fs::path payloads = fs::path(store_dir()) / "payloads";
+  ExecOnCatalog(store_dir(),
+                "INSERT INTO pending_payloads(name) VALUES ('lost-0123456789abcdef.bin'), "
+                "('never-written-0123456789abcdef.bin')");
   std::ofstream(payloads / "lost-0123456789abcdef.bin") << "never committed";
   std::ofstream(payloads / "lost-0123456789abcdef.bin.tmp") << "half written";
+  // Files the catalog does not list and no Put of this store was writing: somebody's data.
+  std::ofstream(payloads / "unlisted-fedcba9876543210.bin") << "a product of another catalog";
+  std::ofstream(payloads / "notes.txt") << "an operator's notes";
 
+  const fs::path quarantine = fs::path(store_dir()) / "quarantine";
+  {
+    auto first = ProductStore::Open(store_dir());
+    ASSERT_TRUE(first) << first.error().message;
+    EXPECT_EQ(first->interrupted_puts_cleaned(), 2);
+    EXPECT_FALSE(fs::exists(payloads / "lost-0123456789abcdef.bin"));
+    EXPECT_FALSE(fs::exists(payloads / "lost-0123456789abcdef.bin.tmp"));
+    ASSERT_EQ(first->quarantined().size(), 2u);
+    EXPECT_EQ(first->quarantined()[0].from, (payloads / "notes.txt").string());
+    EXPECT_EQ(first->quarantined()[0].to, (quarantine / "notes.txt").string());
+    EXPECT_EQ(first->quarantined()[1].to, (quarantine / "unlisted-fedcba9876543210.bin").string());
+    EXPECT_EQ(ReadAll(quarantine / "notes.txt"), "an operator's notes");
+    EXPECT_EQ(ReadAll(quarantine / "unlisted-fedcba9876543210.bin"),
+              "a product of another catalog");
+    EXPECT_EQ(AsString(first->ReadPayload("kept").value()), "payload");
+    auto check = first->Check();
+    ASSERT_TRUE(check);
+    EXPECT_TRUE(check->orphan_files.empty());
+    EXPECT_EQ(check->quarantined_files.size(), 2u);
+  }
+
+  // A second file of the same name is quarantined beside the first, never over it.
+  std::ofstream(payloads / "notes.txt") << "newer notes";
+  auto again = ProductStore::Open(store_dir());
+  ASSERT_TRUE(again) << again.error().message;
+  EXPECT_EQ(again->interrupted_puts_cleaned(), 0) << "the pending names went with their files";
+  ASSERT_EQ(again->quarantined().size(), 1u);
+  EXPECT_EQ(again->quarantined()[0].to, (quarantine / "notes.txt.1").string());
+  EXPECT_EQ(ReadAll(quarantine / "notes.txt"), "an operator's notes");
+  EXPECT_EQ(ReadAll(quarantine / "notes.txt.1"), "newer notes");
+}
+
+TEST_F(ProductStoreTest, OpenLeavesThePayloadFolderAloneWhileAnotherProcessHasTheStoreOpen) {
   auto first = ProductStore::Open(store_dir());
   ASSERT_TRUE(first) << first.error().message;
-  EXPECT_EQ(first->orphans_removed(), 2);
-  EXPECT_EQ(AsString(first->ReadPayload("kept").value()), "payload");
-
-  // With the store open elsewhere (a writer may be between its rename and its commit), a second
-  // Open leaves the payload folder alone.
+  // A writer may be between its rename and its commit: a second Open touches nothing.
+  const fs::path payloads = fs::path(store_dir()) / "payloads";
+  ExecOnCatalog(store_dir(),
+                "INSERT INTO pending_payloads(name) VALUES ('in-flight-0123456789abcdef.bin')");
   std::ofstream(payloads / "in-flight-0123456789abcdef.bin") << "about to be committed";
   auto second = ProductStore::Open(store_dir());
   ASSERT_TRUE(second) << second.error().message;
-  EXPECT_EQ(second->orphans_removed(), 0);
+  EXPECT_EQ(second->interrupted_puts_cleaned(), 0);
+  EXPECT_TRUE(second->quarantined().empty());
   EXPECT_TRUE(fs::exists(payloads / "in-flight-0123456789abcdef.bin"));
   EXPECT_EQ(second->Check()->orphan_files.size(), 1u);
+}
+
+TEST_F(ProductStoreTest, AZeroByteCatalogIsAnErrorNamingItAndNothingIsDeleted) {
+  std::string store_id;
+  {
+    auto store = ProductStore::Open(store_dir());
+    ASSERT_TRUE(store) << store.error().message;
+    store_id = store->store_id();
+    ASSERT_TRUE(store->Put(MakeProduct("a", 1, 0), "payload a"));
+    ASSERT_TRUE(store->Put(MakeProduct("b", 1, 0), "payload b"));
+  }
+  const fs::path catalog = fs::path(store_dir()) / "catalog.sqlite";
+  for (const char* suffix : {"-wal", "-shm"}) fs::remove(fs::path(catalog).concat(suffix));
+  fs::resize_file(catalog, 0);
+  const fs::path payloads = fs::path(store_dir()) / "payloads";
+  auto files = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(payloads)) names.push_back(e.path().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  const std::vector<std::string> before = files();
+  ASSERT_EQ(before.size(), 2u);
+  for (const bool create : {true, false}) {
+    ProductStoreOptions options;
+    options.create_if_missing = create;
+    auto store = ProductStore::Open(store_dir(), options);
+    ASSERT_FALSE(store) << "a new store " << store->store_id() << " over store " << store_id;
+    EXPECT_NE(store.error().message.find(catalog.string() + ": the catalog is empty (0 bytes)"),
+              std::string::npos)
+        << store.error().message;
+    EXPECT_EQ(files(), before) << "every payload is still there";
+    EXPECT_EQ(fs::file_size(catalog), 0u) << "the catalog was not rewritten";
+    EXPECT_FALSE(fs::exists(fs::path(store_dir()) / "quarantine"));
+  }
+}
+
+TEST_F(ProductStoreTest, ACatalogWithNoTablesIsAnErrorNotANewStore) {
+  fs::create_directories(store_dir());
+  // A valid SQLite file with no tables (what an earlier version made of a zero-byte catalog).
+  ExecOnCatalog(store_dir(), "PRAGMA user_version = 7");
+  const std::string catalog = (fs::path(store_dir()) / "catalog.sqlite").string();
+  ASSERT_GT(fs::file_size(catalog), 0u);
+  auto store = ProductStore::Open(store_dir());
+  ASSERT_FALSE(store);
+  EXPECT_NE(store.error().message.find(catalog + ": not a product store catalog: it has no tables"),
+            std::string::npos)
+      << store.error().message;
+}
+
+TEST_F(ProductStoreTest, AStoreWhoseFirstOpenWasKilledWhileMakingTheCatalogOpensAsNew) {
+  // What a first Open killed before its rename leaves: the lock and a half-built catalog.
+  fs::create_directories(store_dir());
+  std::ofstream(fs::path(store_dir()) / "store.lock");
+  std::ofstream(fs::path(store_dir()) / "catalog.sqlite.new") << "half a database";
+  std::ofstream(fs::path(store_dir()) / "catalog.sqlite.new-journal") << "its journal";
+  auto store = ProductStore::Open(store_dir());
+  ASSERT_TRUE(store) << store.error().message;
+  ASSERT_TRUE(store->Put(MakeProduct("a", 1, 0), "payload"));
+  EXPECT_FALSE(fs::exists(fs::path(store_dir()) / "catalog.sqlite.new"));
+  EXPECT_EQ(store->Check()->integrity, "ok");
 }
 
 TEST_F(ProductStoreTest, ValueUpdatesAreOneTransaction) {

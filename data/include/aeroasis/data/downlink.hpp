@@ -54,16 +54,16 @@ struct DownlinkPass {
 // "oversize_count", "skipped_corrupt": [{"id", "file", "reason"}...]}.
 std::string ManifestToJson(const DownlinkPass& pass);
 
-// What the ground acknowledges: a manifest as read back (fields other than these are ignored, so
-// a ground tool may add its own).
+// What the ground acknowledges: a manifest as read back, possibly with `selected` trimmed to the
+// products received (every other field as written; fields the manifest does not define are
+// ignored, so a ground tool may add its own).
 struct DownlinkAck {
-  std::string source;  // where it came from, for errors (the manifest file)
-  std::string store_id;
-  std::int64_t pass = 0;
-  std::vector<std::string> ids;  // selected[i].id, in manifest order
+  std::string source;     // where it came from, for errors (the manifest file)
+  DownlinkPass manifest;  // every field the manifest carries
 };
 
-// Parses a manifest; errors name `source` and the field ("manifest.json: selected[2].id: ...").
+// Parses a manifest; every field is required. Errors name `source` and the field
+// ("manifest.json: selected[2].crc32: ...").
 Result<DownlinkAck> ParseManifest(std::string_view json_text, const std::string& source);
 Result<DownlinkAck> ReadManifestFile(const std::string& path);
 

@@ -3,16 +3,21 @@
 //
 // A store is a folder:
 //   DIR/catalog.sqlite   the catalog (SQLite, WAL, synchronous=FULL): products, values, passes,
-//   acks DIR/payloads/        one file per product, written atomically, its CRC-32 in the catalog
+//                        acks, and the payload names of Puts in progress
+//   DIR/payloads/        one file per product, written atomically, its CRC-32 in the catalog
+//   DIR/quarantine/      payload-folder files the catalog does not list, moved aside by Open
 //   DIR/store.lock       held (flock) by every open store; see Open
 //
-// Durability (Put): the payload is written to a temporary file, fsynced, renamed to its final
-// name and the folder fsynced; only then is the catalog row inserted, in its own transaction
-// (synchronous=FULL: durable at COMMIT); only then does Put return Ok. So a process killed at any
-// moment, or a power cut, never leaves a catalog row without its payload, and every product Put
-// reported stored is there after a restart. A kill between the rename and the COMMIT leaves a
-// payload file no row refers to (an orphan); Open removes orphans when it is the only user of the
-// store. Product ids are unique (a catalog constraint), so nothing is ever stored twice.
+// Durability (Put): the payload's file name is first recorded in the catalog as pending (its own
+// transaction); the payload is written to a temporary file, fsynced, renamed to its final name
+// and the folder fsynced; only then is the catalog row inserted and the pending name dropped, in
+// one transaction (synchronous=FULL: durable at COMMIT); only then does Put return Ok. So a
+// process killed at any moment, or a power cut, never leaves a catalog row without its payload,
+// and every product Put reported stored is there after a restart. A kill between the rename and
+// the COMMIT leaves a payload file no row refers to, but its name is pending: provably the store's
+// own leftover, which Open removes when it is the only user of the store. Any other file in the
+// payload folder that no row lists is never removed: Open moves it to DIR/quarantine/ and names
+// it (quarantined()). Product ids are unique (a catalog constraint), so nothing is stored twice.
 //
 // One ProductStore object is not thread-safe; several processes may open one store (SQLite
 // serializes the writes; a writer waits up to busy_timeout_ms for another).
@@ -30,8 +35,9 @@
 namespace aeroasis {
 
 struct ProductStoreOptions {
-  // Make an empty store when DIR does not exist (or is an empty folder). When false, a missing
-  // store is an error (the downlink command, which must not invent a store).
+  // Make an empty store when DIR does not exist or is an empty folder (never anywhere else: a
+  // folder with an empty or unreadable catalog is an error, not a new store). When false, a
+  // missing store is an error (the downlink command, which must not invent a store).
   bool create_if_missing = true;
   // fsync each payload file and the payloads folder before its catalog row commits. Turning it
   // off keeps the order of operations, so a killed process still loses nothing reported stored,
@@ -67,21 +73,31 @@ struct ValueUpdate {
   double value = 0;
 };
 
+// A payload-folder file no catalog row lists, moved aside by Open (never overwriting a file).
+struct QuarantinedFile {
+  std::string from;  // where it was, DIR/payloads/NAME
+  std::string to;    // where it is now, DIR/quarantine/NAME (a ".N" suffix if NAME was taken)
+};
+
 // The result of ProductStore::Check.
 struct StoreCheckReport {
   std::string integrity = "ok";  // PRAGMA integrity_check: "ok" or what SQLite found
   std::int64_t products = 0;
-  std::vector<PayloadProblem> bad_payloads;  // missing, unreadable or failing the checksum
-  std::vector<std::string> orphan_files;     // payload folder files no catalog row refers to
+  std::vector<PayloadProblem> bad_payloads;    // missing, unreadable or failing the checksum
+  std::vector<std::string> orphan_files;       // payload folder files no catalog row refers to
+  std::vector<std::string> quarantined_files;  // files in DIR/quarantine/
   bool ok() const { return integrity == "ok" && bad_payloads.empty(); }
 };
 
 class ProductStore {
  public:
-  // Opens the store in `dir`, making it when missing and options.create_if_missing. Errors name
-  // the path: a `dir` that is a file, a folder with other things in it and no catalog, a catalog
-  // that is not an SQLite database or not a product store's. When no other process has the store
-  // open, removes orphaned payload files (see orphans_removed()).
+  // Opens the store in `dir`, making it (atomically: the catalog is built under a temporary name
+  // and renamed) when `dir` is missing or empty and options.create_if_missing. Errors name the
+  // path: a `dir` that is a file, a folder with other things in it and no catalog, a catalog that
+  // is empty, unreadable, not an SQLite database or not a product store's (meta.format,
+  // meta.version, its tables). When no other process has the store open, removes what killed
+  // Puts left (interrupted_puts_cleaned()) and quarantines every other unlisted payload-folder
+  // file (quarantined()).
   static Result<ProductStore> Open(const std::string& dir, const ProductStoreOptions& options = {});
 
   ProductStore(ProductStore&& other) noexcept;
@@ -91,8 +107,11 @@ class ProductStore {
   const std::string& dir() const;
   // A random id made with the store; manifests carry it so an ack for another store is refused.
   const std::string& store_id() const;
-  // Orphaned payload files Open removed.
-  std::int64_t orphans_removed() const;
+  // Puts that Open found interrupted (a pending payload name with no product row); their
+  // leftover files were removed.
+  std::int64_t interrupted_puts_cleaned() const;
+  // Payload-folder files no catalog row lists that Open moved to DIR/quarantine/.
+  const std::vector<QuarantinedFile>& quarantined() const;
 
   // Stores one product; its payload's size is product.bytes (0 means "take it from the payload";
   // any other mismatch is an error). Returns Ok only once product and payload are durable. An id
@@ -130,9 +149,11 @@ class ProductStore {
   // resent).
   Result<DownlinkPass> PlanPass(std::uint64_t budget_bytes);
 
-  // Records the ground's acknowledgement: every listed product is marked sent in `ack.pass` and
-  // never selected again. All or nothing; errors name ack.source and the field: a store_id of
-  // another store, a pass this store never made, an unknown id or one not in that pass.
+  // Records the ground's acknowledgement: every listed product is marked sent in its pass and
+  // never selected again. Every field of the manifest is checked against what the store holds and
+  // what the pass recorded (store_id, pass, budget_bytes, total_bytes, deferred_count,
+  // oversize_count, skipped_corrupt; each product's id, kind, bytes, value, created_s, crc32); a
+  // mismatch refuses the whole ack, naming ack.source, the product and the field.
   Result<AckReport> Acknowledge(const DownlinkAck& ack);
 
   // A full check: PRAGMA integrity_check, every payload against its size and CRC-32, and payload
