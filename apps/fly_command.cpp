@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/run_folder.hpp"
 #include "commands.hpp"
 #include "mission.hpp"
 
@@ -16,6 +17,7 @@ struct FlyArgs {
   std::string scenario = "field-demo";
   std::optional<std::uint64_t> seed;
   std::string out_dir;
+  bool overwrite = false;
   bool realtime = false;
   double duration_s = 0;  // 0: the scenario's
   double gps_outage_at_s = 0;
@@ -70,6 +72,12 @@ int RunFly(const FlyArgs& args) {
   options.gps_outage_s = args.gps_outage_s;
   options.battery_loss_at_s = args.battery_loss_at_s;
   options.battery_loss_fraction = args.battery_loss_fraction;
+  // Claimed before anything is flown, and held to the end: the folder is this run's alone.
+  auto run_folder = RunFolder::Claim(options.out_dir, "fly", args.overwrite);
+  if (!run_folder) {
+    spdlog::error("{}", run_folder.error().message);
+    return 2;
+  }
   spdlog::info("fly {} ({}), seed {}, {:.0f} s of mission, output {}", scenario->name,
                scenario->source, scenario->seed, scenario->duration_s, options.out_dir);
   auto result = RunMission(*scenario, options);
@@ -105,7 +113,12 @@ void RegisterFlyCommand(CLI::App& app) {
                   "embedded scenario name (field-demo, titan-huygens) or a scenario YAML file")
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
-  cmd->add_option("--out", args->out_dir, "output folder (default: out/<scenario>)");
+  cmd->add_option("--out", args->out_dir,
+                  "output folder (default: out/<scenario>); must be new, empty, or given "
+                  "--overwrite");
+  cmd->add_flag("--overwrite", args->overwrite,
+                "replace the outputs of an earlier run in --out (only a folder an aeroasis run "
+                "made)");
   cmd->add_option("--duration", args->duration_s,
                   "mission seconds to fly (default: the scenario's)")
       ->check(CLI::PositiveNumber);

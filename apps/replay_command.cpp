@@ -31,6 +31,7 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/pose.hpp"
+#include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "commands.hpp"
@@ -47,6 +48,7 @@ namespace fs = std::filesystem;
 struct ReplayArgs {
   std::string directory;
   std::string out_dir;  // empty: out/replay/<folder name>
+  bool overwrite = false;
   bool gps_denied = false;
   bool no_compass = false;
   double fx_px = 0;                 // 0: the recording's intrinsics
@@ -328,10 +330,21 @@ int RunReplay(const ReplayArgs& args) {
           : fs::absolute(dir).lexically_normal().filename().string();
   const fs::path out =
       args.out_dir.empty() ? fs::path("out/replay") / folder_name : fs::path(args.out_dir);
+  // The outputs never go into (or over) the flight being replayed.
   std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) {
-    spdlog::error("{}: cannot create the output folder: {}", out.string(), ec.message());
+  const fs::path flight_dir = fs::weakly_canonical(dir, ec);
+  const fs::path out_full = fs::weakly_canonical(out, ec);
+  if (auto [a, b] =
+          std::mismatch(out_full.begin(), out_full.end(), flight_dir.begin(), flight_dir.end());
+      a == out_full.end()) {
+    spdlog::error(
+        "{}: the output folder holds the flight being replayed ({}); choose another --out",
+        out.string(), args.directory);
+    return 2;
+  }
+  auto run_folder = RunFolder::Claim(out.string(), "replay", args.overwrite);
+  if (!run_folder) {
+    spdlog::error("{}", run_folder.error().message);
     return 2;
   }
   auto events = EventLog::Open((out / "events.jsonl").string());
@@ -566,7 +579,12 @@ void RegisterReplayCommand(CLI::App& app) {
       ->required();
   cmd->add_flag("--gps-denied", args->gps_denied,
                 "use GPS only for the first two frames (start position and heading)");
-  cmd->add_option("--out", args->out_dir, "output folder (default: out/replay/<folder name>)");
+  cmd->add_option("--out", args->out_dir,
+                  "output folder (default: out/replay/<folder name>); must be new, empty, or "
+                  "given --overwrite");
+  cmd->add_flag("--overwrite", args->overwrite,
+                "replace the outputs of an earlier run in --out (only a folder an aeroasis run "
+                "made)");
   cmd->add_option("--fx-px", args->fx_px,
                   "focal length in pixels of the stored images, overriding the recording's")
       ->check(CLI::PositiveNumber);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/core/time_format.hpp"
 #include "aeroasis/exec/executive.hpp"
@@ -24,6 +25,7 @@ struct SimArgs {
   std::string scenario = "field-demo";
   double duration_s = 0;  // 0: the scenario's own
   std::string out_dir = "out/sim";
+  bool overwrite = false;
   std::optional<std::uint64_t> seed;
 };
 
@@ -87,6 +89,11 @@ int RunSim(const SimArgs& args) {
   SimulatedAerobot& vehicle = **aerobot;
 
   const std::filesystem::path out(args.out_dir);
+  auto run_folder = RunFolder::Claim(args.out_dir, "sim", args.overwrite);
+  if (!run_folder) {
+    spdlog::error("{}", run_folder.error().message);
+    return 2;
+  }
   auto recorder =
       FlightRecorder::Create(out.string(), vehicle.camera(CameraId::kNavigation).intrinsics);
   if (!recorder) {
@@ -229,8 +236,12 @@ void RegisterSimCommand(CLI::App& app) {
   cmd->add_option("--duration", args->duration_s,
                   "mission seconds to fly (default: the scenario's)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--out", args->out_dir, "output folder for the recorded flight")
+  cmd->add_option("--out", args->out_dir,
+                  "output folder for the recorded flight; must be new, empty, or given --overwrite")
       ->capture_default_str();
+  cmd->add_flag("--overwrite", args->overwrite,
+                "replace the outputs of an earlier run in --out (only a folder an aeroasis run "
+                "made)");
   cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
   cmd->callback([args] { SetExitCode(RunSim(*args)); });
 }
