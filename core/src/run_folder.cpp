@@ -95,7 +95,7 @@ Result<RunFolder> RunFolder::Claim(const std::string& dir, std::string_view comm
   if (has_other && !has_marker) {
     return Fail(fmt::format(
         "{}: the output folder holds other things (\"{}\") and is not an aeroasis run folder (no "
-        "{}): refusing to write into it{}; choose an empty or new --out",
+        "{}): refusing to write into it{}; choose an empty or new --out (or empty it yourself)",
         dir, first_other, kMarkerName, overwrite ? " or to delete it (--overwrite)" : ""));
   }
 
