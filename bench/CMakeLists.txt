@@ -20,3 +20,6 @@ foreach(src ${bench_sources})
     aeroasis_bench(${name} aeroasis::perception ${OpenCV_LIBS} fmt::fmt)
   endif()
 endforeach()
+# The crash stress run shares the SIGKILL test's harness (tests/data/store_crash_harness.hpp).
+target_include_directories(data_crash_stress PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
