@@ -11,6 +11,7 @@ packages=(
   libexpected-dev nlohmann-json3-dev libexiv2-dev libsqlite3-dev
   zlib1g-dev  # crc32 of the data store's payloads
   libpcl-dev
+  libsodium-dev  # Ed25519 signatures of the uplink (uplink/)
 )
 missing=()
 for p in "${packages[@]}"; do
