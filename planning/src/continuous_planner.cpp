@@ -8,6 +8,7 @@
 #include <cmath>
 #include <set>
 #include <tuple>
+#include <utility>
 
 #include "aeroasis/planning/route_optimizer.hpp"
 #include "aeroasis/planning/traverse_model.hpp"
@@ -26,6 +27,8 @@ const char* ObservationStateName(ObservationState state) {
       return "executed";
     case ObservationState::kFailed:
       return "failed";
+    case ObservationState::kWithdrawn:
+      return "withdrawn";
   }
   return "unknown";
 }
@@ -148,6 +151,29 @@ Status ContinuousPlanner::AddGoal(ObservationGoal goal, MissionTime now) {
   return Ok();
 }
 
+Status ContinuousPlanner::WithdrawGoal(const std::string& goal_id, MissionTime now,
+                                       const std::string& reason) {
+  Tracked* g = Find(goal_id);
+  if (!g) return Fail(fmt::format("goal '{}': not a known goal", goal_id));
+  const bool open = g->state == ObservationState::kRequested ||
+                    g->state == ObservationState::kPending ||
+                    (g->state == ObservationState::kCommitted && !g->started);
+  if (!open || g->withdraw_reason) {
+    return Fail(fmt::format("goal '{}': cannot be withdrawn: it is {}{}", goal_id,
+                            ObservationStateName(g->state),
+                            g->withdraw_reason ? " (withdrawal already asked)"
+                            : g->state == ObservationState::kCommitted ? " and started"
+                                                                       : ""));
+  }
+  if (g->state == ObservationState::kCommitted) {
+    g->withdraw_reason = reason;  // the next Step rescinds it
+  } else {
+    Transition(*g, ObservationState::kWithdrawn, fmt::format("withdrawn by the ground: {}", reason),
+               now, nullptr);
+  }
+  return Ok();
+}
+
 void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
   if (const auto* u = std::get_if<VehicleStateUpdate>(&message)) {
     state_ = *u;
@@ -182,9 +208,19 @@ void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
     Tracked* g = Find(r->id);
     if (!g || g->state != ObservationState::kCommitted) return;
     g->rescind_requested = false;
-    if (r->honoured) {
+    const std::optional<std::string> withdrawal = std::exchange(g->withdraw_reason, std::nullopt);
+    if (r->honoured && withdrawal) {
+      Transition(*g, ObservationState::kWithdrawn,
+                 fmt::format("withdrawn by the ground: {} (rescind honoured)", *withdrawal), r->t,
+                 nullptr);
+    } else if (r->honoured) {
       Transition(*g, ObservationState::kRequested, fmt::format("rescind honoured ({})", r->reason),
                  r->t, nullptr);
+    } else if (withdrawal) {
+      Transition(*g, ObservationState::kCommitted,
+                 fmt::format("withdrawal refused: the executive has it ({})", r->reason), r->t,
+                 nullptr);
+      g->started = true;
     } else {
       // The executive has it; the plan must now keep it where it is.
       g->started = true;
@@ -314,9 +350,24 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   // Routing problem: start where the vehicle is now, candidates are the goals still open.
   const TraverseModel traverse(profile_, options_.airspeed_mps, options_.altitude_m, wind_en_mps_);
   std::vector<Tracked*> candidates;
+  std::vector<Tracked*> withdrawing;  // committed, the ground wants them back: rescinded below
   Tracked* executing = nullptr;
   for (auto& [id, g] : goals_) {
-    if (g.state == ObservationState::kExecuted || g.state == ObservationState::kFailed) continue;
+    if (g.state == ObservationState::kExecuted || g.state == ObservationState::kFailed ||
+        g.state == ObservationState::kWithdrawn) {
+      continue;
+    }
+    if (g.withdraw_reason && g.started) {
+      // It started before the rescind could be asked: it executes after all.
+      Transition(g, g.state,
+                 fmt::format("withdrawal refused: already started ({})", *g.withdraw_reason), now,
+                 &out);
+      g.withdraw_reason.reset();
+    }
+    if (g.withdraw_reason) {
+      withdrawing.push_back(&g);
+      continue;
+    }
     if (g.state == ObservationState::kCommitted && g.started) executing = &g;
     candidates.push_back(&g);
   }
@@ -474,6 +525,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
                                             ? "the plan now takes another goal first"
                                             : "no longer fits the plan"});
   }
+  for (Tracked* g : withdrawing) {
+    if (g->rescind_requested) continue;
+    g->rescind_requested = true;
+    out.rescinds.push_back({g->goal.id, "withdrawn by the ground: " + *g->withdraw_reason});
+  }
 
   // Projected timing, ETAs and resources.
   Plan plan;
@@ -523,7 +579,7 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     Tracked& next = *Find(next_id);
     // One committed observation waits in the executive at a time, and none while a rescind is
     // still unanswered: the executive runs them in commit order.
-    bool committed_waiting = false;
+    bool committed_waiting = !withdrawing.empty();
     for (Tracked* g : candidates) {
       committed_waiting |= g->state == ObservationState::kCommitted && !g->started;
     }

@@ -392,5 +392,71 @@ TEST_F(PlannerTest, PlansNoMoreSondeDropsThanTheVehicleCarriesBestFirst) {
   EXPECT_TRUE(said_why);
 }
 
+// The ground takes goals back (an uplinked withdrawal): a pending goal leaves the plan at once;
+// a committed one is rescinded first; a started one cannot be withdrawn.
+TEST_F(PlannerTest, AWithdrawnPendingGoalLeavesThePlanAndIsNeverPlannedAgain) {
+  MakePlanner(1800);
+  AddGoal("east", 1500, 0, 2);
+  AddGoal("north", 0, 1500, 2);
+  State(0, 0, {0, 0});
+  planner_->Step(now_);
+  const std::string pending = StateOf("east") == ObservationState::kPending ? "east" : "north";
+  ASSERT_EQ(StateOf(pending), ObservationState::kPending);
+  now_ = 5;
+  ASSERT_TRUE(planner_->WithdrawGoal(pending, now_, "cloud cover"));
+  EXPECT_EQ(StateOf(pending), ObservationState::kWithdrawn);
+  const PlannerOutput out = planner_->Step(now_);
+  bool reported = false;
+  for (const ObservationTransition& tr : out.transitions) {
+    reported |= tr.goal_id == pending && tr.to == ObservationState::kWithdrawn &&
+                tr.reason.find("cloud cover") != std::string::npos;
+  }
+  EXPECT_TRUE(reported);
+  const std::vector<std::string> planned = Planned();
+  EXPECT_EQ(std::count(planned.begin(), planned.end(), pending), 0);
+  EXPECT_FALSE(planner_->WithdrawGoal(pending, now_, "again"));
+  EXPECT_FALSE(planner_->WithdrawGoal("no-such-goal", now_, "x"));
+  ExpectPlanFeasible();
+}
+
+TEST_F(PlannerTest, AWithdrawnCommittedGoalIsRescindedThenWithdrawn) {
+  MakePlanner(1800);
+  AddGoal("east", 1500, 0, 2);
+  State(0, 0, {0, 0});
+  planner_->Step(now_);
+  ASSERT_EQ(StateOf("east"), ObservationState::kCommitted);
+  now_ = 2;
+  ASSERT_TRUE(planner_->WithdrawGoal("east", now_, "not needed"));
+  const PlannerOutput out = planner_->Step(now_);
+  ASSERT_EQ(out.rescinds.size(), 1u);
+  EXPECT_EQ(out.rescinds[0].id, "east");
+  EXPECT_NE(out.rescinds[0].reason.find("withdrawn by the ground"), std::string::npos);
+  EXPECT_TRUE(out.commits.empty());
+  planner_->ProcessMessage(RescindReply{now_, "east", true, "not started"});
+  EXPECT_EQ(StateOf("east"), ObservationState::kWithdrawn);
+  planner_->Step(now_);
+  EXPECT_TRUE(Planned().empty());
+}
+
+TEST_F(PlannerTest, AStartedGoalCannotBeWithdrawnAndARefusedRescindKeepsItCommitted) {
+  MakePlanner(1800);
+  AddGoal("east", 1500, 0, 2);
+  State(0, 0, {0, 0});
+  planner_->Step(now_);
+  ASSERT_EQ(StateOf("east"), ObservationState::kCommitted);
+  ASSERT_TRUE(planner_->WithdrawGoal("east", now_, "not needed"));
+  planner_->Step(now_);
+  planner_->ProcessMessage(RescindReply{now_, "east", false, "already started at t=0.5 s"});
+  EXPECT_EQ(StateOf("east"), ObservationState::kCommitted);
+  auto refused = planner_->WithdrawGoal("east", now_, "again");
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("started"), std::string::npos) << refused.error().message;
+  now_ = 3;
+  planner_->Step(now_);
+  ASSERT_FALSE(Planned().empty());
+  EXPECT_EQ(Planned().front(), "east");
+  ExpectPlanFeasible();
+}
+
 }  // namespace
 }  // namespace aeroasis

@@ -60,6 +60,7 @@ enum class ObservationState {
   kCommitted,  // sent to the executive
   kExecuted,   // achieved
   kFailed,     // the executive could not achieve it
+  kWithdrawn,  // taken back by the ground before it started
 };
 const char* ObservationStateName(ObservationState state);
 
@@ -118,6 +119,11 @@ class ContinuousPlanner {
   // A new goal (uplinked or onboard) enters as requested. Rejected: invalid values or a repeated
   // id.
   Status AddGoal(ObservationGoal goal, MissionTime now);
+  // The ground takes a goal back. Requested or pending: withdrawn now. Committed, not started:
+  // the next Step asks the executive to rescind it and it is withdrawn when the rescind is
+  // honoured (refused: it executes after all, and a transition says why). Errors: an unknown id,
+  // or a goal already started, executed, failed or withdrawn.
+  Status WithdrawGoal(const std::string& goal_id, MissionTime now, const std::string& reason);
   // State updates, activity status and rescind replies from the executive.
   void ProcessMessage(const ExecutiveMessage& message);
   // Data sent to the ground (and acknowledged) frees storage.
@@ -148,6 +154,7 @@ class ContinuousPlanner {
     ObservationState state = ObservationState::kRequested;
     bool started = false;  // the executive began it: it cannot be rescinded any more
     bool rescind_requested = false;
+    std::optional<std::string> withdraw_reason;  // the ground asked for it back
     std::optional<double> eta_s;
   };
   void Transition(Tracked& g, ObservationState to, std::string reason, MissionTime t,
