@@ -13,6 +13,7 @@ void RegisterFlyCommand(CLI::App& app);
 void RegisterCampaignCommand(CLI::App& app);
 void RegisterSignaturesCommand(CLI::App& app);
 void RegisterAnalyzeCommand(CLI::App& app);
+void RegisterUplinkCommand(CLI::App& app);
 
 int ExitCode();
 void SetExitCode(int code);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/uplink/keys.hpp"
 #include "commands.hpp"
 #include "mission.hpp"
 
@@ -22,6 +23,8 @@ struct FlyArgs {
   double gps_outage_s = 0;
   double battery_loss_at_s = 0;
   double battery_loss_fraction = 0;
+  std::string uplink_dir;
+  std::string uplink_key;
 };
 
 nlohmann::json SummaryJson(const MissionResult& r) {
@@ -70,6 +73,19 @@ int RunFly(const FlyArgs& args) {
   options.gps_outage_s = args.gps_outage_s;
   options.battery_loss_at_s = args.battery_loss_at_s;
   options.battery_loss_fraction = args.battery_loss_fraction;
+  if (!args.uplink_dir.empty()) {
+    auto key = LoadPublicKey(args.uplink_key);
+    if (!key) {
+      spdlog::error("{}", key.error().message);
+      return 2;
+    }
+    if (key->mission != scenario->name) {
+      spdlog::error("{}: mission: expected {} (the scenario flown), got {}", args.uplink_key,
+                    scenario->name, key->mission);
+      return 2;
+    }
+    options.uplink = UplinkSettings{args.uplink_dir, *key, {}};
+  }
   spdlog::info("fly {} ({}), seed {}, {:.0f} s of mission, output {}", scenario->name,
                scenario->source, scenario->seed, scenario->duration_s, options.out_dir);
   auto result = RunMission(*scenario, options);
@@ -121,6 +137,14 @@ void RegisterFlyCommand(CLI::App& app) {
   cmd->add_option("--battery-loss", args->battery_loss_fraction,
                   "fault injection: the fraction of the battery's capacity lost (0..1)")
       ->check(CLI::Range(0.0, 1.0));
+  CLI::Option* uplink_key = cmd->add_option(
+      "--uplink-key", args->uplink_key,
+      "the ground's public key (aeroasis uplink keygen's uplink.pub) that verifies --uplink");
+  cmd->add_option("--uplink", args->uplink_dir,
+                  "a folder of signed uplink messages (aeroasis uplink sign), each taking effect "
+                  "at its time")
+      ->needs(uplink_key);
+  uplink_key->needs("--uplink");
   cmd->callback([args] { SetExitCode(RunFly(*args)); });
 }
 

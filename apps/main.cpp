@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   aeroasis::apps::RegisterCampaignCommand(app);
   aeroasis::apps::RegisterSignaturesCommand(app);
   aeroasis::apps::RegisterAnalyzeCommand(app);
+  aeroasis::apps::RegisterUplinkCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

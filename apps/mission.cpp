@@ -210,6 +210,17 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     log = std::move(*opened);
   }
   MissionEvents events(std::move(log));
+  std::optional<UplinkInbox> uplink;
+  if (options.uplink) {
+    if (options.out_dir.empty()) return Fail("uplink: needs an output folder for its window state");
+    auto opened =
+        UplinkInbox::Open(*options.uplink, scenario.name, (out / "uplink_window.state").string());
+    if (!opened) return tl::unexpected(opened.error());
+    uplink = std::move(*opened);
+    spdlog::info("uplink: {} messages in {}, ground key {}, sequence window {}, last accepted {}",
+                 uplink->waiting(), options.uplink->dir, options.uplink->ground_key.KeyId(),
+                 options.uplink->receiver.sequence_window, uplink->receiver().highest_accepted());
+  }
 
   // --- The planner ---------------------------------------------------------------------------
   PlannerOptions planner_options;
@@ -550,6 +561,30 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       } else {
         ++it;
       }
+    }
+    // Signed uplink messages due now: verified, their window saved, then they take effect; a
+    // rejected one is a fault and changes nothing.
+    for (UplinkDelivery& d : uplink ? uplink->TakeDue(t) : std::vector<UplinkDelivery>{}) {
+      if (d.rejected) {
+        events.Write(t, "fault",
+                     {{"what", "uplink rejected"},
+                      {"file", d.file},
+                      {"rejection", UplinkRejectionName(d.rejected->reason)},
+                      {"reason", d.rejected->message}});
+        continue;
+      }
+      events.Write(t, "uplink",
+                   {{"file", d.file},
+                    {"sequence", d.sequence},
+                    {"kind", UplinkPayloadKindName(d.kind)},
+                    {"effective_at_s", d.effective_at_s}});
+      for (ObservationGoal& g : d.goals) add_goal(std::move(g), t);
+      for (const GoalWithdrawal& w : d.withdrawals) {
+        if (auto s = planner.WithdrawGoal(w.goal_id, t, w.reason); !s) {
+          events.Write(t, "fault", {{"what", "withdrawal refused"}, {"reason", s.error().message}});
+        }
+      }
+      replan_now = true;
     }
 
     // The planner: every planner interval, and at once after an update that changes the plan.

@@ -13,6 +13,7 @@
 
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/scenario.hpp"
+#include "uplink_inbox.hpp"
 
 namespace aeroasis::apps {
 
@@ -37,6 +38,9 @@ struct MissionOptions {
   // Fault injection: the battery loses battery_loss_fraction of its capacity at battery_loss_at_s.
   double battery_loss_at_s = 0;
   double battery_loss_fraction = 0;
+  // The authenticated uplink (fly --uplink): signed messages arriving at their times; the sequence
+  // window is kept in OUT/uplink_window.state (needs out_dir). None: no uplink.
+  std::optional<UplinkSettings> uplink;
 };
 
 struct GoalOutcome {

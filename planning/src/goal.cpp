@@ -96,4 +96,26 @@ Result<std::vector<ObservationGoal>> LoadGoalFile(const std::string& path) {
   return ParseGoalFile(text.str(), path);
 }
 
+Result<std::vector<GoalWithdrawal>> ParseGoalWithdrawals(std::string_view yaml_text,
+                                                         const std::string& source_name) {
+  auto doc = ConfigDocument::Parse(yaml_text, source_name);
+  if (!doc) return tl::unexpected(doc.error());
+  std::vector<GoalWithdrawal> withdrawals;
+  std::set<std::string> ids;
+  for (const ConfigNode& n : doc->Root().List("withdraw", true)) {
+    GoalWithdrawal w;
+    w.goal_id = n.String("id");
+    if (!w.goal_id.empty() && !ids.insert(w.goal_id).second) {
+      n.Reject("id", "a unique id", "'" + w.goal_id + "' again");
+    }
+    w.reason = n.String("reason");
+    withdrawals.push_back(std::move(w));
+  }
+  if (auto status = doc->Finish(); !status) return tl::unexpected(status.error());
+  if (withdrawals.empty()) {
+    return Fail(fmt::format("{}: withdraw: expected at least one goal, got none", source_name));
+  }
+  return withdrawals;
+}
+
 }  // namespace aeroasis

@@ -194,6 +194,10 @@ Result<std::string> SignUplinkMessage(const UplinkMessage& message, const Uplink
   return text;
 }
 
+Result<std::string> ReadUplinkMessageFile(const std::string& path) {
+  return ReadBoundedFile(path, kMaxUplinkMessageBytes);
+}
+
 UplinkResult<UplinkMessage> ParseUplinkEnvelope(std::string_view bytes, const std::string& source) {
   auto e = ParseEnvelope(bytes, source);
   if (!e) return tl::unexpected(e.error());

@@ -53,4 +53,14 @@ Result<std::vector<ObservationGoal>> ParseGoalFile(std::string_view yaml_text,
                                                    const std::string& source_name);
 Result<std::vector<ObservationGoal>> LoadGoalFile(const std::string& path);
 
+// The ground taking goals back (an uplinked command; ContinuousPlanner::WithdrawGoal):
+//   withdraw:
+//     - {id: ground-goal-2, reason: "cloud cover over the site"}
+struct GoalWithdrawal {
+  std::string goal_id;
+  std::string reason;
+};
+Result<std::vector<GoalWithdrawal>> ParseGoalWithdrawals(std::string_view yaml_text,
+                                                         const std::string& source_name);
+
 }  // namespace aeroasis

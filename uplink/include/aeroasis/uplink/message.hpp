@@ -77,6 +77,9 @@ using UplinkResult = tl::expected<T, UplinkRejected>;
 // out of range (sequence 0, a negative or non-finite time, a payload over the size limit).
 Result<std::string> SignUplinkMessage(const UplinkMessage& message, const UplinkSecretKey& key);
 
+// A message file's bytes: a regular file of at most kMaxUplinkMessageBytes. Errors name the path.
+Result<std::string> ReadUplinkMessageFile(const std::string& path);
+
 // Reads the envelope without checking the signature: for scheduling a message by its time only.
 // Nothing read here may be acted on before VerifyUplinkMessage (or UplinkReceiver) passes it.
 UplinkResult<UplinkMessage> ParseUplinkEnvelope(std::string_view bytes, const std::string& source);
