@@ -53,5 +53,25 @@ TEST(GoalFile, RejectsBadGoalsNamingFileAndField) {
   EXPECT_FALSE(LoadGoalFile("/nonexistent/goals.yaml"));
 }
 
+TEST(GoalWithdrawals, ReadsIdsAndReasonsAndNamesTheFieldOfEveryMistake) {
+  auto w = ParseGoalWithdrawals(
+      "withdraw:\n  - {id: g1, reason: cloud cover}\n  - {id: g2, reason: done}\n", "w.yaml");
+  ASSERT_TRUE(w) << w.error().message;
+  ASSERT_EQ(w->size(), 2u);
+  EXPECT_EQ((*w)[0].goal_id, "g1");
+  EXPECT_EQ((*w)[0].reason, "cloud cover");
+  for (const auto& [text, field] : std::vector<std::pair<std::string, std::string>>{
+           {"withdraw:\n  - {reason: x}\n", "withdraw[0].id"},
+           {"withdraw:\n  - {id: g1}\n", "withdraw[0].reason"},
+           {"withdraw:\n  - {id: g1, reason: a}\n  - {id: g1, reason: b}\n", "withdraw[1].id"},
+           {"withdraw:\n  - {id: g1, reason: a, when: now}\n", "withdraw[0].when"},
+           {"goals: []\n", "withdraw"}}) {
+    auto bad = ParseGoalWithdrawals(text, "w.yaml");
+    ASSERT_FALSE(bad) << text;
+    EXPECT_NE(bad.error().message.find("w.yaml: " + field), std::string::npos)
+        << bad.error().message;
+  }
+}
+
 }  // namespace
 }  // namespace aeroasis
