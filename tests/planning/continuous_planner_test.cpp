@@ -419,12 +419,21 @@ TEST_F(PlannerTest, AWithdrawnPendingGoalLeavesThePlanAndIsNeverPlannedAgain) {
   ExpectPlanFeasible();
 }
 
-TEST_F(PlannerTest, AWithdrawnCommittedGoalIsRescindedThenWithdrawn) {
-  MakePlanner(1800);
-  AddGoal("east", 1500, 0, 2);
-  State(0, 0, {0, 0});
-  planner_->Step(now_);
-  ASSERT_EQ(StateOf("east"), ObservationState::kCommitted);
+// "east" alone, committed at once.
+class WithdrawalTest : public PlannerTest {
+ protected:
+  void CommitEast() {
+    MakePlanner(1800);
+    AddGoal("east", 1500, 0, 2);
+    State(0, 0, {0, 0});
+    planner_->Step(now_);
+    ASSERT_EQ(StateOf("east"), ObservationState::kCommitted);
+  }
+};
+
+TEST_F(WithdrawalTest, AWithdrawnCommittedGoalIsRescindedThenWithdrawn) {
+  CommitEast();
+  if (HasFatalFailure()) return;
   now_ = 2;
   ASSERT_TRUE(planner_->WithdrawGoal("east", now_, "not needed"));
   const PlannerOutput out = planner_->Step(now_);
@@ -438,12 +447,9 @@ TEST_F(PlannerTest, AWithdrawnCommittedGoalIsRescindedThenWithdrawn) {
   EXPECT_TRUE(Planned().empty());
 }
 
-TEST_F(PlannerTest, AStartedGoalCannotBeWithdrawnAndARefusedRescindKeepsItCommitted) {
-  MakePlanner(1800);
-  AddGoal("east", 1500, 0, 2);
-  State(0, 0, {0, 0});
-  planner_->Step(now_);
-  ASSERT_EQ(StateOf("east"), ObservationState::kCommitted);
+TEST_F(WithdrawalTest, AStartedGoalCannotBeWithdrawnAndARefusedRescindKeepsItCommitted) {
+  CommitEast();
+  if (HasFatalFailure()) return;
   ASSERT_TRUE(planner_->WithdrawGoal("east", now_, "not needed"));
   planner_->Step(now_);
   planner_->ProcessMessage(RescindReply{now_, "east", false, "already started at t=0.5 s"});
