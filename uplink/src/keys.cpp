@@ -245,7 +245,10 @@ Status WriteUplinkKeys(const UplinkKeyPair& keys, const std::string& dir) {
     }
   }
   if (auto s = WriteNewFile(secret, FormatSecretKey(keys.secret_key), 0600); !s) return s;
-  if (auto s = WriteNewFile(pub, FormatPublicKey(keys.public_key), 0644); !s) return s;
+  if (auto s = WriteNewFile(pub, FormatPublicKey(keys.public_key), 0644); !s) {
+    ::unlink(secret.c_str());  // half a pair is no pair: the next keygen starts clean
+    return s;
+  }
   return SyncDirectory(dir);
 }
 

@@ -208,6 +208,7 @@ UplinkResult<UplinkMessage> VerifyUplinkMessage(std::string_view bytes, const st
                                                 const UplinkPublicKey& key,
                                                 const std::string& mission) {
   if (auto s = InitSodium(); !s) {
+    // A message that cannot be verified is treated as one that does not verify.
     return tl::unexpected(UplinkRejected{UplinkRejection::kForged, s.error().message});
   }
   auto e = ParseEnvelope(bytes, source);
