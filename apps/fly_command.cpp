@@ -7,6 +7,7 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/run_folder.hpp"
+#include "aeroasis/uplink/keys.hpp"
 #include "commands.hpp"
 #include "mission.hpp"
 
@@ -24,6 +25,8 @@ struct FlyArgs {
   double gps_outage_s = 0;
   double battery_loss_at_s = 0;
   double battery_loss_fraction = 0;
+  std::string uplink_dir;
+  std::string uplink_key;
 };
 
 nlohmann::json SummaryJson(const MissionResult& r) {
@@ -72,6 +75,19 @@ int RunFly(const FlyArgs& args) {
   options.gps_outage_s = args.gps_outage_s;
   options.battery_loss_at_s = args.battery_loss_at_s;
   options.battery_loss_fraction = args.battery_loss_fraction;
+  if (!args.uplink_dir.empty()) {
+    auto key = LoadPublicKey(args.uplink_key);
+    if (!key) {
+      spdlog::error("{}", key.error().message);
+      return 2;
+    }
+    if (key->mission != scenario->name) {
+      spdlog::error("{}: mission: expected {} (the scenario flown), got {}", args.uplink_key,
+                    scenario->name, key->mission);
+      return 2;
+    }
+    options.uplink = UplinkSettings{args.uplink_dir, *key, {}};
+  }
   // Claimed before anything is flown, and held to the end: the folder is this run's alone.
   auto run_folder = RunFolder::Claim(options.out_dir, "fly", args.overwrite);
   if (!run_folder) {
@@ -134,6 +150,14 @@ void RegisterFlyCommand(CLI::App& app) {
   cmd->add_option("--battery-loss", args->battery_loss_fraction,
                   "fault injection: the fraction of the battery's capacity lost (0..1)")
       ->check(CLI::Range(0.0, 1.0));
+  CLI::Option* uplink_key = cmd->add_option(
+      "--uplink-key", args->uplink_key,
+      "the ground's public key (aeroasis uplink keygen's uplink.pub) that verifies --uplink");
+  cmd->add_option("--uplink", args->uplink_dir,
+                  "a folder of signed uplink messages (aeroasis uplink sign), each taking effect "
+                  "at its time")
+      ->needs(uplink_key);
+  uplink_key->needs("--uplink");
   cmd->callback([args] { SetExitCode(RunFly(*args)); });
 }
 
