@@ -115,7 +115,7 @@ TEST_F(UplinkCliTest, KeygenSignVerifyAndEveryBadInputNamesTheFileAndField) {
   expect_refused("--seq 2 " + P("goal.yaml") + " --out " + P("x.msg"), "permissions");
 }
 
-// A short field-demo flight (200 s of mission) with an uplink folder holding a valid goal, a
+// A short field-demo flight (90 s of mission) with an uplink folder holding a valid goal, a
 // replayed copy of it, a forged message (the ground's content, another key's signature), one
 // signed with another key, and a withdrawal of the uplinked goal.
 TEST_F(UplinkCliTest, FlyReceivesTheValidGoalAndRejectsForgedReplayedAndForeignMessages) {
@@ -138,7 +138,7 @@ TEST_F(UplinkCliTest, FlyReceivesTheValidGoalAndRejectsForgedReplayedAndForeignM
   Sign("ground", 3, 60, "withdraw.yaml", "msgs/e-withdraw.msg");
 
   const fs::path out = dir_ / "out";
-  const auto run = RunCli("fly --duration 200 --out " + out.string() + " --uplink " + P("msgs") +
+  const auto run = RunCli("fly --duration 90 --out " + out.string() + " --uplink " + P("msgs") +
                           " --uplink-key " + P("ground/uplink.pub"));
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto events = ReadEvents(out / "events.jsonl");
