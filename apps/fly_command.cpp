@@ -25,6 +25,7 @@ struct FlyArgs {
   double battery_loss_fraction = 0;
   std::string uplink_dir;
   std::string uplink_key;
+  std::string uplink_state;
 };
 
 nlohmann::json SummaryJson(const MissionResult& r) {
@@ -84,7 +85,7 @@ int RunFly(const FlyArgs& args) {
                     scenario->name, key->mission);
       return 2;
     }
-    options.uplink = UplinkSettings{args.uplink_dir, *key, {}};
+    options.uplink = UplinkSettings{args.uplink_dir, *key, {}, args.uplink_state};
   }
   spdlog::info("fly {} ({}), seed {}, {:.0f} s of mission, output {}", scenario->name,
                scenario->source, scenario->seed, scenario->duration_s, options.out_dir);
@@ -145,6 +146,10 @@ void RegisterFlyCommand(CLI::App& app) {
                   "at its time")
       ->needs(uplink_key);
   uplink_key->needs("--uplink");
+  cmd->add_option("--uplink-state", args->uplink_state,
+                  "the uplink's sequence-window state file (default: OUT/uplink_window.state); "
+                  "kept outside OUT it carries on from one flight to the next")
+      ->needs("--uplink");
   cmd->callback([args] { SetExitCode(RunFly(*args)); });
 }
 

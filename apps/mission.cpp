@@ -212,14 +212,19 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   MissionEvents events(std::move(log));
   std::optional<UplinkInbox> uplink;
   if (options.uplink) {
-    if (options.out_dir.empty()) return Fail("uplink: needs an output folder for its window state");
-    auto opened =
-        UplinkInbox::Open(*options.uplink, scenario.name, (out / "uplink_window.state").string());
+    if (options.out_dir.empty() && options.uplink->state_path.empty()) {
+      return Fail("uplink: needs an output folder or a state path for its window state");
+    }
+    const std::string state = options.uplink->state_path.empty()
+                                  ? (out / "uplink_window.state").string()
+                                  : options.uplink->state_path;
+    auto opened = UplinkInbox::Open(*options.uplink, scenario.name, state);
     if (!opened) return tl::unexpected(opened.error());
     uplink = std::move(*opened);
-    spdlog::info("uplink: {} messages in {}, ground key {}, sequence window {}, last accepted {}",
-                 uplink->waiting(), options.uplink->dir, options.uplink->ground_key.KeyId(),
-                 options.uplink->receiver.sequence_window, uplink->receiver().highest_accepted());
+    spdlog::info(
+        "uplink: {} messages in {}, ground key {}, sequence window {}, last accepted {} ({})",
+        uplink->waiting(), options.uplink->dir, options.uplink->ground_key.KeyId(),
+        options.uplink->receiver.sequence_window, uplink->receiver().highest_accepted(), state);
   }
 
   // --- The planner ---------------------------------------------------------------------------

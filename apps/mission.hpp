@@ -39,7 +39,7 @@ struct MissionOptions {
   double battery_loss_at_s = 0;
   double battery_loss_fraction = 0;
   // The authenticated uplink (fly --uplink): signed messages arriving at their times; the sequence
-  // window is kept in OUT/uplink_window.state (needs out_dir). None: no uplink.
+  // window is kept in OUT/uplink_window.state unless the settings say where. None: no uplink.
   std::optional<UplinkSettings> uplink;
 };
 

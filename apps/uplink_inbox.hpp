@@ -22,6 +22,9 @@ struct UplinkSettings {
   std::string dir;             // the messages
   UplinkPublicKey ground_key;  // the ground's public key, held on board
   UplinkReceiverOptions receiver;
+  // The sequence window's state; empty: OUT/uplink_window.state. Kept outside OUT, it carries on
+  // from one flight to the next, as the aerobot's own would.
+  std::string state_path;
 };
 
 // One message handled: accepted (its goals or withdrawals to apply now) or rejected.

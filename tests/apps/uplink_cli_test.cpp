@@ -138,8 +138,9 @@ TEST_F(UplinkCliTest, FlyReceivesTheValidGoalAndRejectsForgedReplayedAndForeignM
   Sign("ground", 3, 60, "withdraw.yaml", "msgs/e-withdraw.msg");
 
   const fs::path out = dir_ / "out";
-  const auto run = RunCli("fly --duration 90 --out " + out.string() + " --uplink " + P("msgs") +
-                          " --uplink-key " + P("ground/uplink.pub"));
+  const std::string uplink = " --uplink " + P("msgs") + " --uplink-key " + P("ground/uplink.pub") +
+                             " --uplink-state " + P("window.state");
+  const auto run = RunCli("fly --duration 90 --out " + out.string() + uplink);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto events = ReadEvents(out / "events.jsonl");
   int received = 0, injected = 0;
@@ -170,7 +171,7 @@ TEST_F(UplinkCliTest, FlyReceivesTheValidGoalAndRejectsForgedReplayedAndForeignM
   EXPECT_EQ(rejected, expected);
   EXPECT_TRUE(withdrawn);
   // The window on disk: 1 and 3 spent, 2 still free (the forged one did not spend it).
-  const std::string state = ReadText(out / "uplink_window.state");
+  const std::string state = ReadText(P("window.state"));
   EXPECT_NE(state.find("highest_accepted: 3\nrecent_accepted: 1,3\n"), std::string::npos) << state;
   const auto summary = nlohmann::json::parse(ReadText(out / "summary.json"));
   bool summarized = false;
@@ -179,6 +180,25 @@ TEST_F(UplinkCliTest, FlyReceivesTheValidGoalAndRejectsForgedReplayedAndForeignM
     EXPECT_NE(g["id"], "injected");
   }
   EXPECT_TRUE(summarized) << summary["goals"].dump();
+
+  // The next flight keeps the window (the aerobot's state outlives a run): the same folder again
+  // is all rejected, and the goal is not received a second time.
+  const auto again = RunCli("fly --duration 65 --out " + P("out-again") + uplink);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  std::map<std::string, std::string> second;
+  for (const auto& e : ReadEvents(dir_ / "out-again" / "events.jsonl")) {
+    EXPECT_FALSE(e["type"] == "goal_received" && e["id"] == "uplinked-1") << e.dump();
+    EXPECT_NE(e["type"], "uplink") << e.dump();
+    if (e["type"] == "fault" && e["what"] == "uplink rejected") {
+      second[fs::path(e["file"].get<std::string>()).filename().string()] = e["rejection"];
+    }
+  }
+  const std::map<std::string, std::string> all_rejected = {{"a-goal.msg", "replayed"},
+                                                           {"b-replayed.msg", "replayed"},
+                                                           {"c-forged.msg", "forged"},
+                                                           {"d-wrong-key.msg", "wrong key"},
+                                                           {"e-withdraw.msg", "replayed"}};
+  EXPECT_EQ(second, all_rejected);
 }
 
 TEST_F(UplinkCliTest, FlyRefusesAKeyForAnotherMissionAndACorruptWindowState) {
@@ -189,12 +209,12 @@ TEST_F(UplinkCliTest, FlyRefusesAKeyForAnotherMissionAndACorruptWindowState) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.output.find("mission: expected field-demo"), std::string::npos) << run.output;
   Keygen("ground");
-  fs::create_directories(P("out"));
-  WriteText(P("out/uplink_window.state"), "aeroasis-uplink-window 1\ngarbage\n");
+  WriteText(P("corrupt.state"), "aeroasis-uplink-window 1\ngarbage\n");
   run = RunCli("fly --duration 5 --out " + P("out") + " --uplink " + P("msgs") + " --uplink-key " +
-               P("ground/uplink.pub"));
+               P("ground/uplink.pub") + " --uplink-state " + P("corrupt.state"));
   EXPECT_EQ(run.exit_code, 2);
-  EXPECT_NE(run.output.find(P("out/uplink_window.state")), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find(P("corrupt.state") + ": mission"), std::string::npos) << run.output;
+  EXPECT_EQ(ReadText(P("corrupt.state")), "aeroasis-uplink-window 1\ngarbage\n");
   run = RunCli("fly --duration 5 --out " + P("out2") + " --uplink " + P("no-such-folder") +
                " --uplink-key " + P("ground/uplink.pub"));
   EXPECT_EQ(run.exit_code, 2);
