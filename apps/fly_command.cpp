@@ -27,6 +27,7 @@ struct FlyArgs {
   double battery_loss_fraction = 0;
   std::string uplink_dir;
   std::string uplink_key;
+  std::string uplink_state;
 };
 
 nlohmann::json SummaryJson(const MissionResult& r) {
@@ -86,7 +87,7 @@ int RunFly(const FlyArgs& args) {
                     scenario->name, key->mission);
       return 2;
     }
-    options.uplink = UplinkSettings{args.uplink_dir, *key, {}};
+    options.uplink = UplinkSettings{args.uplink_dir, *key, {}, args.uplink_state};
   }
   // Claimed before anything is flown, and held to the end: the folder is this run's alone.
   auto run_folder = RunFolder::Claim(options.out_dir, "fly", args.overwrite);
@@ -158,6 +159,10 @@ void RegisterFlyCommand(CLI::App& app) {
                   "at its time")
       ->needs(uplink_key);
   uplink_key->needs("--uplink");
+  cmd->add_option("--uplink-state", args->uplink_state,
+                  "the uplink's sequence-window state file (default: OUT/uplink_window.state); "
+                  "kept outside OUT it carries on from one flight to the next")
+      ->needs("--uplink");
   cmd->callback([args] { SetExitCode(RunFly(*args)); });
 }
 
