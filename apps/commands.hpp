@@ -14,6 +14,9 @@ void RegisterCampaignCommand(CLI::App& app);
 void RegisterSignaturesCommand(CLI::App& app);
 void RegisterAnalyzeCommand(CLI::App& app);
 
+// --overwrite for a command whose --out is a run folder (aeroasis/core/run_folder.hpp).
+void AddOverwriteFlag(CLI::App* cmd, bool* overwrite);
+
 int ExitCode();
 void SetExitCode(int code);
 

@@ -113,12 +113,8 @@ void RegisterFlyCommand(CLI::App& app) {
                   "embedded scenario name (field-demo, titan-huygens) or a scenario YAML file")
       ->capture_default_str();
   cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
-  cmd->add_option("--out", args->out_dir,
-                  "output folder (default: out/<scenario>); must be new, empty, or given "
-                  "--overwrite");
-  cmd->add_flag("--overwrite", args->overwrite,
-                "replace the outputs of an earlier run in --out (only a folder an aeroasis run "
-                "made)");
+  cmd->add_option("--out", args->out_dir, "output folder (default: out/<scenario>)");
+  AddOverwriteFlag(cmd, &args->overwrite);
   cmd->add_option("--duration", args->duration_s,
                   "mission seconds to fly (default: the scenario's)")
       ->check(CLI::PositiveNumber);

@@ -579,12 +579,8 @@ void RegisterReplayCommand(CLI::App& app) {
       ->required();
   cmd->add_flag("--gps-denied", args->gps_denied,
                 "use GPS only for the first two frames (start position and heading)");
-  cmd->add_option("--out", args->out_dir,
-                  "output folder (default: out/replay/<folder name>); must be new, empty, or "
-                  "given --overwrite");
-  cmd->add_flag("--overwrite", args->overwrite,
-                "replace the outputs of an earlier run in --out (only a folder an aeroasis run "
-                "made)");
+  cmd->add_option("--out", args->out_dir, "output folder (default: out/replay/<folder name>)");
+  AddOverwriteFlag(cmd, &args->overwrite);
   cmd->add_option("--fx-px", args->fx_px,
                   "focal length in pixels of the stored images, overriding the recording's")
       ->check(CLI::PositiveNumber);

@@ -236,12 +236,9 @@ void RegisterSimCommand(CLI::App& app) {
   cmd->add_option("--duration", args->duration_s,
                   "mission seconds to fly (default: the scenario's)")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--out", args->out_dir,
-                  "output folder for the recorded flight; must be new, empty, or given --overwrite")
+  cmd->add_option("--out", args->out_dir, "output folder for the recorded flight")
       ->capture_default_str();
-  cmd->add_flag("--overwrite", args->overwrite,
-                "replace the outputs of an earlier run in --out (only a folder an aeroasis run "
-                "made)");
+  AddOverwriteFlag(cmd, &args->overwrite);
   cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
   cmd->callback([args] { SetExitCode(RunSim(*args)); });
 }

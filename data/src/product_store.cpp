@@ -557,8 +557,11 @@ Result<ProductStore> ProductStore::Open(const std::string& dir,
     if (!opened) return Forward(opened);
     lock = std::move(*opened);
     if (!LockExclusively(lock.fd(), options.busy_timeout_ms)) {
-      return Fail(
-          fmt::format("{}: cannot lock to make the store: {}", lock_path, std::strerror(errno)));
+      return Fail(fmt::format(
+          "{}: cannot lock to make the store: {}", lock_path,
+          errno == EWOULDBLOCK
+              ? fmt::format("another process held it for {} ms", options.busy_timeout_ms)
+              : std::string(std::strerror(errno))));
     }
     exclusive = true;
     // Another process may have made it while this one waited for the lock.
