@@ -15,6 +15,9 @@ void RegisterSignaturesCommand(CLI::App& app);
 void RegisterAnalyzeCommand(CLI::App& app);
 void RegisterUplinkCommand(CLI::App& app);
 
+// --overwrite for a command whose --out is a run folder (aeroasis/core/run_folder.hpp).
+void AddOverwriteFlag(CLI::App* cmd, bool* overwrite);
+
 int ExitCode();
 void SetExitCode(int code);
 
