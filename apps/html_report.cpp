@@ -15,6 +15,7 @@
 #include <set>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/utf8.hpp"
 
 namespace aeroasis::apps {
 namespace {
@@ -251,7 +252,8 @@ std::string StateColour(std::string_view name) {
   return kPalette[hash % std::size(kPalette)];
 }
 
-std::string EscapeHtml(std::string_view text) {
+std::string EscapeHtml(std::string_view raw) {
+  const std::string text = EscapeInvalidUtf8(raw);  // a page is UTF-8 whatever the names were
   std::string out;
   out.reserve(text.size());
   for (char c : text) {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "aeroasis/core/json_text.hpp"
+
 namespace aeroasis {
 
 Status PrioritizationOptions::Validate() const {
@@ -195,7 +197,7 @@ std::string SummaryBuilder::Json() const {
   }
   const nlohmann::json j = {
       {"images", images_}, {"bad_data_images", bad_images_}, {"units", units}};
-  return j.dump();
+  return JsonText(j);
 }
 
 PlannedProduct SummaryBuilder::Product(const std::string& id, MissionTime created_s) const {

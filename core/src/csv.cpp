@@ -2,6 +2,8 @@
 
 #include <cctype>
 
+#include "aeroasis/core/utf8.hpp"
+
 namespace aeroasis {
 
 std::string_view TrimWhitespace(std::string_view text) {
@@ -42,6 +44,18 @@ Result<std::vector<std::string>> SplitCsvLine(std::string_view line) {
   if (quoted) return Fail("unterminated quoted cell");
   cells.push_back(was_quoted ? cell : std::string(TrimWhitespace(cell)));
   return cells;
+}
+
+std::string CsvCell(std::string_view raw) {
+  std::string text = EscapeInvalidUtf8(raw);
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+  return out;
 }
 
 }  // namespace aeroasis

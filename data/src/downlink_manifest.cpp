@@ -7,6 +7,8 @@
 #include <sstream>
 #include <unordered_set>
 
+#include "aeroasis/core/json_text.hpp"
+#include "aeroasis/core/read_file.hpp"
 #include "aeroasis/data/downlink.hpp"
 
 namespace aeroasis {
@@ -15,8 +17,8 @@ namespace {
 constexpr const char* kManifestFormat = "aeroasis-downlink-manifest";
 
 // A JSON string literal of `text`. Product ids are printable ASCII (the store checks), so the
-// usual case is a plain copy; anything else goes through nlohmann's escaping, with bytes that are
-// not UTF-8 replaced rather than thrown on.
+// usual case is a plain copy; anything else goes through the project's JSON writer, which escapes
+// bytes that are not UTF-8 rather than throwing on them.
 std::string JsonQuote(std::string_view text) {
   bool plain = true;
   for (unsigned char c : text) plain = plain && c >= 0x20 && c < 0x7f && c != '"' && c != '\\';
@@ -28,8 +30,7 @@ std::string JsonQuote(std::string_view text) {
     out += '"';
     return out;
   }
-  return nlohmann::json(std::string(text))
-      .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return JsonText(nlohmann::json(std::string(text)));
 }
 
 }  // namespace
@@ -121,11 +122,9 @@ Result<DownlinkAck> ParseManifest(std::string_view json_text, const std::string&
 }
 
 Result<DownlinkAck> ReadManifestFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(fmt::format("{}: cannot open the manifest", path));
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseManifest(text.str(), path);
+  auto text = ReadWholeFile(path);
+  if (!text) return tl::unexpected(text.error());
+  return ParseManifest(*text, path);
 }
 
 }  // namespace aeroasis

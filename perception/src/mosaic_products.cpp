@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_text.hpp"
 
 namespace aeroasis {
 
@@ -77,7 +78,7 @@ json Ring(const LocalFrame& frame, const std::vector<Eigen::Vector2d>& corners_e
 }  // namespace
 
 std::string MosaicSummaryJson(const MosaicSummary& summary) {
-  return SummaryObject(summary).dump();
+  return JsonText(SummaryObject(summary));
 }
 
 namespace mosaic_internal {
@@ -157,7 +158,7 @@ Status WriteMosaicProducts(const std::string& out_dir, const std::string& prefix
       {"summary", SummaryObject(summary)},
       {"frames", frames},
   };
-  if (auto s = WriteFileAtomically((dir / (prefix + ".json")).string(), georef.dump(2) + "\n");
+  if (auto s = WriteFileAtomically((dir / (prefix + ".json")).string(), JsonText(georef, 2) + "\n");
       !s) {
     return s;
   }
@@ -197,7 +198,8 @@ Status WriteMosaicProducts(const std::string& out_dir, const std::string& prefix
                       {"properties", {{"name", "camera track"}}},
                       {"geometry", {{"type", "LineString"}, {"coordinates", track}}}});
   const json geojson = {{"type", "FeatureCollection"}, {"features", features}};
-  if (auto s = WriteFileAtomically((dir / (prefix + ".geojson")).string(), geojson.dump() + "\n");
+  if (auto s =
+          WriteFileAtomically((dir / (prefix + ".geojson")).string(), JsonText(geojson) + "\n");
       !s) {
     return s;
   }

@@ -21,6 +21,7 @@
 #include <unordered_map>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "ceres_solver.hpp"
 #include "pose_priors.hpp"
@@ -848,7 +849,7 @@ std::string TerrainSummaryJson(const TerrainSummary& s) {
          "ground"}}},
       {"cpu_ms", s.cpu_ms},
   };
-  return j.dump();
+  return JsonText(j);
 }
 
 Status TerrainReconstructor::WriteProducts(const std::string& out_dir,
@@ -949,7 +950,7 @@ Status TerrainReconstructor::WriteProducts(const std::string& out_dir,
          "resolution_m"}}},
       {"summary", nlohmann::json::parse(TerrainSummaryJson(m.summary))},
   };
-  return WriteFileAtomically((dir / (prefix + ".json")).string(), j.dump(2) + "\n");
+  return WriteFileAtomically((dir / (prefix + ".json")).string(), JsonText(j, 2) + "\n");
 }
 
 }  // namespace aeroasis

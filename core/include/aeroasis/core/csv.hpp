@@ -16,4 +16,9 @@ std::string_view TrimWhitespace(std::string_view text);
 // quote inside a quoted cell). Error: an unterminated quoted cell (the caller names file and line).
 Result<std::vector<std::string>> SplitCsvLine(std::string_view line);
 
+// `text` as one cell of a CSV record the project writes: quoted when it holds a comma, a quote or
+// a line break (RFC 4180), and made valid UTF-8 (EscapeInvalidUtf8), so a file name from the
+// file system can neither split a record nor make the file unreadable as text.
+std::string CsvCell(std::string_view text);
+
 }  // namespace aeroasis
