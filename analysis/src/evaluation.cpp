@@ -3,13 +3,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
 #include <map>
 #include <numeric>
 #include <sstream>
 
 #include "aeroasis/core/csv.hpp"
 #include "aeroasis/core/random.hpp"
+#include "aeroasis/core/read_file.hpp"
+#include "aeroasis/core/utf8.hpp"
 
 namespace aeroasis {
 
@@ -26,8 +27,9 @@ int Column(const std::vector<std::string>& header, std::initializer_list<const c
 }  // namespace
 
 Result<std::vector<LabelRow>> ReadLabelsCsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Fail(path + ": cannot open file");
+  auto text = ReadWholeFile(path);
+  if (!text) return tl::unexpected(text.error());
+  std::istringstream in(*text);
   std::string line;
   if (!std::getline(in, line)) return Fail(path + ": empty file (expected a header line)");
   auto header_cells = SplitCsvLine(line);
@@ -61,6 +63,12 @@ Result<std::vector<LabelRow>> ReadLabelsCsv(const std::string& path) {
     if (r.filename.empty() || r.label.empty()) {
       return Fail(fmt::format("{}: line {}: {}: expected a non-empty value", path, line_no,
                               r.filename.empty() ? "filename" : header[label_col]));
+    }
+    // A class name becomes a signature's name in YAML, JSON and HTML outputs: it must be text.
+    if (const auto bad = FirstInvalidUtf8(r.label)) {
+      return Fail(
+          fmt::format("{}: line {}: {}: expected UTF-8 text, got byte 0x{:02X} at offset {}", path,
+                      line_no, header[label_col], static_cast<unsigned char>(r.label[*bad]), *bad));
     }
     rows.push_back(std::move(r));
   }

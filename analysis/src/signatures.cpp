@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "aeroasis/core/config_reader.hpp"
+#include "aeroasis/core/read_file.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 
 namespace aeroasis {
@@ -161,11 +162,9 @@ Result<SignatureSet> ParseSignatures(const std::string& yaml_text, const std::st
 }
 
 Result<SignatureSet> LoadSignatures(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(path + ": cannot open file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseSignatures(text.str(), path);
+  auto text = ReadWholeFile(path);
+  if (!text) return tl::unexpected(text.error());
+  return ParseSignatures(*text, path);
 }
 
 std::string SignaturesToYaml(const SignatureSet& set) {

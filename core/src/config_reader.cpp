@@ -1,13 +1,16 @@
 #include "aeroasis/core/config_reader.hpp"
 
 #include <fmt/format.h>
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <map>
 #include <set>
-#include <sstream>
+
+#include "aeroasis/core/read_file.hpp"
+#include "aeroasis/core/utf8.hpp"
 
 namespace aeroasis {
 
@@ -53,12 +56,54 @@ std::optional<double> ParseDouble(const std::string& s) {
   return v;
 }
 
+// What yaml-cpp accepts but a configuration must not hold, as an error naming the field: text
+// that is not UTF-8 (YAML is UTF-8, and every name read here ends up in JSON and HTML outputs), a
+// key that is a list or a mapping rather than a field name, and a key written twice in one
+// mapping (yaml-cpp would keep the first silently).
+std::optional<std::string> StructureProblem(const YAML::Node& node, const std::string& path,
+                                            const std::string& source) {
+  const auto not_utf8 = [&](const std::string& field, const std::string& text,
+                            const YAML::Mark& mark) -> std::optional<std::string> {
+    const auto bad = FirstInvalidUtf8(text);
+    if (!bad) return std::nullopt;
+    return fmt::format(
+        "{}: line {}: {}: expected UTF-8 text, got byte 0x{:02X} at offset {} in '{}'", source,
+        mark.line + 1, EscapeInvalidUtf8(field), static_cast<unsigned char>(text[*bad]), *bad,
+        EscapeInvalidUtf8(text));
+  };
+  if (node.IsScalar()) return not_utf8(path, node.Scalar(), node.Mark());
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      if (auto p = StructureProblem(node[i], fmt::format("{}[{}]", path, i), source)) return p;
+    }
+    return std::nullopt;
+  }
+  if (!node.IsMap()) return std::nullopt;
+  std::map<std::string, int> first_line;  // key -> its line (1-based)
+  for (const auto& kv : node) {
+    const int line = kv.first.Mark().line + 1;
+    if (!kv.first.IsScalar()) {
+      return fmt::format("{}: line {}: {}: expected a field name as the key, got {}", source, line,
+                         path.empty() ? "top level" : EscapeInvalidUtf8(path), KindName(kv.first));
+    }
+    const std::string& key = kv.first.Scalar();
+    const std::string child = JoinPath(path, key);
+    if (auto p = not_utf8(child, key, kv.first.Mark())) return p;
+    if (const auto [it, inserted] = first_line.emplace(key, line); !inserted) {
+      return fmt::format("{}: line {}: {}: repeated (first at line {}); a field may appear once",
+                         source, line, child, it->second);
+    }
+    if (auto p = StructureProblem(kv.second, child, source)) return p;
+  }
+  return std::nullopt;
+}
+
 void FindUnknown(const YAML::Node& node, const std::string& path, const std::set<std::string>& read,
                  std::optional<std::string>* unknown) {
   if (*unknown) return;
   if (node.IsMap()) {
     for (const auto& kv : node) {
-      const std::string child = JoinPath(path, kv.first.as<std::string>());
+      const std::string child = JoinPath(path, kv.first.Scalar());
       if (!read.count(child)) {
         *unknown = child;
         return;
@@ -80,6 +125,11 @@ Result<ConfigDocument> ConfigDocument::Parse(std::string_view text, std::string 
   state->source = std::move(source_name);
   try {
     state->root = YAML::Load(std::string(text));
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp words this one "bad file"; the limit is its own (about 500 levels).
+    return Fail(fmt::format(
+        "{}: line {}, column {}: lists and mappings nested too deeply for the YAML reader",
+        state->source, e.mark.line + 1, e.mark.column + 1));
   } catch (const YAML::Exception& e) {
     return Fail(fmt::format("{}: line {}, column {}: not valid YAML ({})", state->source,
                             e.mark.line + 1, e.mark.column + 1, e.msg));
@@ -88,15 +138,14 @@ Result<ConfigDocument> ConfigDocument::Parse(std::string_view text, std::string 
     return Fail(fmt::format("{}: expected a YAML mapping at the top level, got {}", state->source,
                             KindName(state->root)));
   }
+  if (auto problem = StructureProblem(state->root, "", state->source)) return Fail(*problem);
   return ConfigDocument(std::move(state));
 }
 
 Result<ConfigDocument> ConfigDocument::LoadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(fmt::format("{}: cannot open file", path));
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return Parse(buffer.str(), path);
+  auto text = ReadWholeFile(path);
+  if (!text) return tl::unexpected(text.error());
+  return Parse(*text, path);
 }
 
 ConfigNode ConfigDocument::Root() const {

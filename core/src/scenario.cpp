@@ -3,9 +3,9 @@
 #include <fmt/format.h>
 
 #include <filesystem>
-#include <fstream>
 
 #include "aeroasis/core/config_reader.hpp"
+#include "aeroasis/core/read_file.hpp"
 
 namespace aeroasis {
 
@@ -160,7 +160,7 @@ Result<Scenario> ParseScenario(std::string_view yaml_text, const std::string& so
                                                                        : Ellipsoid::Wgs84();
   s.seed = root.Seed("seed", 1);
   s.start_utc = root.String("start_utc", s.start_utc);
-  s.duration_s = root.Number("duration_s", 1, 1e7);
+  s.duration_s = root.Number("duration_s", kMinMissionDurationS, kMaxMissionDurationS);
   s.nav_frame_interval_s = root.Number("nav_frame_interval_s", 0.1, 3600, s.nav_frame_interval_s);
   s.origin = ReadGeoPoint(root.Child("origin"), 0.0);
   const ConfigNode start = root.Child("start");
@@ -199,16 +199,15 @@ Result<Scenario> LoadScenario(const std::string& name_or_path) {
     if (name == name_or_path) return ParseScenario(text, fmt::format("embedded:{}", name));
   }
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(name_or_path, ec)) {
+  if (!std::filesystem::exists(name_or_path, ec)) {
     std::string known;
     for (const auto& n : EmbeddedScenarioNames()) known += (known.empty() ? "" : ", ") + n;
     return Fail(fmt::format("scenario '{}': not an embedded scenario ({}) nor a readable file",
                             name_or_path, known));
   }
-  std::ifstream in(name_or_path, std::ios::binary);
-  if (!in) return Fail(fmt::format("{}: cannot open file", name_or_path));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return ParseScenario(text, name_or_path);
+  auto text = ReadWholeFile(name_or_path);  // a folder or an unreadable file says so
+  if (!text) return tl::unexpected(text.error());
+  return ParseScenario(*text, name_or_path);
 }
 
 }  // namespace aeroasis

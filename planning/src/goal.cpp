@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "aeroasis/core/config_reader.hpp"
+#include "aeroasis/core/read_file.hpp"
 
 namespace aeroasis {
 
@@ -89,11 +90,9 @@ Result<std::vector<ObservationGoal>> ParseGoalFile(std::string_view yaml_text,
 }
 
 Result<std::vector<ObservationGoal>> LoadGoalFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(fmt::format("{}: cannot open goal file", path));
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseGoalFile(text.str(), path);
+  auto text = ReadWholeFile(path);
+  if (!text) return tl::unexpected(text.error());
+  return ParseGoalFile(*text, path);
 }
 
 }  // namespace aeroasis

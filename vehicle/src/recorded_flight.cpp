@@ -19,6 +19,7 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/csv.hpp"
+#include "aeroasis/core/read_file.hpp"
 #include "aeroasis/core/time_format.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
@@ -82,15 +83,6 @@ std::optional<std::string> ExifDateToIso(std::string_view text) {
   iso[4] = '-';
   iso[7] = '-';
   return iso;
-}
-
-Result<std::string> ReadWholeFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(fmt::format("{}: cannot open for reading", path.string()));
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) return Fail(fmt::format("{}: read error", path.string()));
-  return buffer.str();
 }
 
 // Lines with their 1-based numbers, CR of CRLF files and a UTF-8 byte-order mark removed.
@@ -252,7 +244,7 @@ struct PosesTable {
 Result<PosesTable> ReadPosesCsv(const fs::path& directory) {
   const fs::path csv_path = directory / kPosesFile;
   const std::string path = csv_path.string();
-  const auto text = ReadWholeFile(csv_path);
+  const auto text = ReadWholeFile(path);
   if (!text) return tl::unexpected(text.error());
   const auto lines = SplitLines(*text);
   if (lines.empty() || TrimWhitespace(lines.front().second).empty()) {
@@ -628,7 +620,7 @@ Status ValidateIntrinsics(const CameraIntrinsics& k, const std::string& source) 
 
 Result<CameraIntrinsics> ReadCameraYaml(const fs::path& yaml_path) {
   const std::string path = yaml_path.string();
-  const auto text = ReadWholeFile(yaml_path);
+  const auto text = ReadWholeFile(path);
   if (!text) return tl::unexpected(text.error());
   std::map<std::string, std::pair<int, std::string>, std::less<>> entries;  // key -> line, value
   for (const auto& [number, raw] : SplitLines(*text)) {

@@ -103,6 +103,10 @@ struct MissionSpec {
   std::string signatures = "";
 };
 
+// The accepted mission length (duration_s), for the scenario file and the --duration options.
+inline constexpr double kMinMissionDurationS = 1;
+inline constexpr double kMaxMissionDurationS = 1e7;
+
 struct Scenario {
   std::string name;
   std::string description;
