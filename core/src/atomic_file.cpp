@@ -27,7 +27,7 @@ Status WriteFileAtomically(const std::string& path_name, const void* data, std::
     const ssize_t n = ::write(fd, bytes + written, size - written);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      const std::string reason = std::strerror(errno);
+      const std::string reason = n < 0 ? std::strerror(errno) : "no progress (disk full?)";
       ::close(fd);
       ::unlink(temp_name.c_str());
       return Fail(fmt::format("{}: write failed: {}", temp_name, reason));
@@ -42,9 +42,10 @@ Status WriteFileAtomically(const std::string& path_name, const void* data, std::
   std::error_code ec;
   fs::rename(temp, path, ec);
   if (ec) {
-    fs::remove(temp, ec);
-    return Fail(
-        fmt::format("{}: cannot rename from {}: {}", path.string(), temp_name, ec.message()));
+    const std::string reason = ec.message();  // before the clean-up below overwrites ec
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    return Fail(fmt::format("{}: cannot rename from {}: {}", path.string(), temp_name, reason));
   }
   return Ok();
 }

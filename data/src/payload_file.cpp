@@ -55,9 +55,10 @@ Status WritePayloadFile(const fs::path& dir, const std::string& name,
   std::error_code ec;
   fs::rename(temp, path, ec);
   if (ec) {
-    fs::remove(temp, ec);
-    return Fail(
-        fmt::format("{}: cannot rename from {}: {}", path.string(), temp.string(), ec.message()));
+    const std::string reason = ec.message();  // before the clean-up below overwrites ec
+    std::error_code ignored;
+    fs::remove(temp, ignored);
+    return Fail(fmt::format("{}: cannot rename from {}: {}", path.string(), temp.string(), reason));
   }
   return Ok();
 }
