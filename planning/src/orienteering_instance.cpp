@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "aeroasis/core/read_file.hpp"
+
 namespace aeroasis {
 namespace {
 
@@ -125,6 +127,12 @@ Result<OrienteeringInstance> ParseOp(const std::vector<Line>& lines, const Parse
         header.number,
         fmt::format("field 2 (P): expected 1 path (the planner flies one route), got {}", *paths));
   }
+  if (lines.size() > static_cast<std::size_t>(kMaxOrienteeringGoals) + 3) {
+    return p.At(lines[kMaxOrienteeringGoals + 3].number,
+                fmt::format("{} points after the header: more than start, end and the {} goals the "
+                            "planner accepts",
+                            lines.size() - 1, kMaxOrienteeringGoals));
+  }
   if (lines.size() < 3) {
     return p.At(lines.back().number,
                 fmt::format("expected at least 2 points (start and end) after the header, got "
@@ -173,6 +181,11 @@ Result<OrienteeringInstance> ParseOptw(const std::vector<Line>& lines, const Par
   }
   auto customers = p.Integer(header, 2, "N", 0);
   if (!customers) return tl::unexpected(customers.error());
+  if (*customers > kMaxOrienteeringGoals) {
+    return p.At(header.number, fmt::format("field 3 (N): expected at most {} customers (the "
+                                           "planner's limit), got {}",
+                                           kMaxOrienteeringGoals, *customers));
+  }
   if (lines.size() < 2) {
     return p.At(header.number, "expected line 2 'D Q' after the header, the file ends here");
   }
@@ -301,12 +314,9 @@ Result<OrienteeringInstance> ParseOrienteeringInstance(std::string_view text,
 
 Result<OrienteeringInstance> ReadOrienteeringInstance(const std::string& path,
                                                       const OrienteeringReadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Fail(fmt::format("{}: cannot open the orienteering instance", path));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Fail(fmt::format("{}: read error", path));
-  return ParseOrienteeringInstance(text.str(), path, options);
+  auto text = ReadWholeFile(path);
+  if (!text) return tl::unexpected(text.error());
+  return ParseOrienteeringInstance(*text, path, options);
 }
 
 }  // namespace aeroasis

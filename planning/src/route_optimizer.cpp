@@ -495,7 +495,12 @@ bool SpanFeasible(const Model& m, const Route& r, int before, const int* nodes, 
 
 class Search {
  public:
-  Search(const Model& m, const RouteOptimizerOptions& o) : m_(m), rng_(o.seed) {
+  using Clock = std::chrono::steady_clock;
+
+  // `deadline`: the construction and local-search loops stop (keeping a feasible route) once it
+  // has passed; it is the caller's time limit, so a run that finishes in time never reads it.
+  Search(const Model& m, const RouteOptimizerOptions& o, Clock::time_point deadline)
+      : m_(m), rng_(o.seed), deadline_(deadline) {
     prefix_len_ = static_cast<int>(m.prefix.size());
     scratch_.reserve(static_cast<std::size_t>(m.n));
     BuildNeighbors(o.neighbor_count);
@@ -510,6 +515,8 @@ class Search {
 
   int prefix_len() const { return prefix_len_; }
 
+  bool Expired() const { return Clock::now() >= deadline_; }
+
   // Greedy insertion by value^alpha / cost, each score perturbed by up to +-noise, until no
   // unvisited goal fits. Each candidate's cheapest gap is cached: after an insertion only the
   // cached gap and the two new gaps beside the inserted goal are re-checked, and a full scan runs
@@ -519,8 +526,10 @@ class Search {
     cand_.clear();
     pow_value_.resize(static_cast<std::size_t>(m_.n));
     cache_.resize(static_cast<std::size_t>(m_.n));
+    std::size_t scanned = 0;
     for (int v : m_.free_goals) {
       if (r.pos[static_cast<std::size_t>(v)] >= 0) continue;
+      if (++scanned % 256 == 0 && Expired()) break;
       const Insertion ins = BestInsertion(m_, r, v, prefix_len_);
       if (ins.gap < 0) continue;
       cand_.push_back(v);
@@ -529,7 +538,7 @@ class Search {
       pow_value_[static_cast<std::size_t>(v)] =
           alpha == 1.0 ? val : (alpha == 2.0 ? val * val : std::pow(val, alpha));
     }
-    while (!cand_.empty()) {
+    while (!cand_.empty() && !Expired()) {
       double best_score = -kInf;
       std::size_t best_k = 0;
       for (std::size_t k = 0; k < cand_.size(); ++k) {
@@ -587,7 +596,7 @@ class Search {
     }
     // Every applied move strictly cuts the cost, so this only guards against pathological inputs.
     int budget = 20 * r.size() + 100;
-    while (!queue_.empty() && budget > 0) {
+    while (!queue_.empty() && budget > 0 && !Expired()) {
       const int v = queue_.back();
       queue_.pop_back();
       dirty_[static_cast<std::size_t>(v)] = 0;
@@ -632,6 +641,7 @@ class Search {
     for (int u : m_.free_goals) {
       const auto uu = static_cast<std::size_t>(u);
       if (r.pos[uu] >= 0) continue;
+      if (Expired()) break;
       const double value_u = m_.value[uu];
       int best_q = -1;
       double best_gain = 0;
@@ -1034,6 +1044,7 @@ class Search {
   std::vector<int> touched_;    // route positions whose arcs the last move changed
   std::vector<int> neighbors_;  // neighbor_k_ per node, nearest first
   std::size_t neighbor_k_ = 0;
+  Clock::time_point deadline_;
 };
 
 RouteSolution ToSolution(const Route& r) {
@@ -1151,7 +1162,12 @@ RouteOptimizerSummary OptimizeRoute(const RouteProblem& problem,
     return finish(RouteTermination::kInvalidInput, s.error().message);
 
   const Model m = BuildModel(problem);
-  Search search(m, options);
+  // The time limit covers the whole call: the initial plan's construction stops at it too (a
+  // 5,000-goal instance takes far longer to fill greedily than a typical limit).
+  const auto deadline =
+      t0 + std::chrono::duration_cast<Clock::duration>(
+               std::chrono::duration<double>(std::min(options.time_limit_s, 1e9)));
+  Search search(m, options, deadline);
   const int prefix_len = search.prefix_len();
 
   Route prefix_route = MakeRoute(m, m.prefix);
@@ -1185,6 +1201,7 @@ RouteOptimizerSummary OptimizeRoute(const RouteProblem& problem,
   search.Repair(current, 2.0, 0.0);
   Route best = current;
   summary.best_elapsed_s = elapsed();
+  const bool construction_cut = search.Expired();
 
   const double time_limit_s = options.time_limit_s;
   RouteTermination termination = RouteTermination::kIterationLimit;
@@ -1265,7 +1282,11 @@ RouteOptimizerSummary OptimizeRoute(const RouteProblem& problem,
   auto checked = EvaluateRoute(problem, summary.best.visits);
   assert(checked);
   if (checked) summary.best = std::move(*checked);
-  return finish(termination, fmt::format("{} iterations, best value {}", iter, summary.best.value));
+  return finish(termination,
+                fmt::format("{} iterations, best value {}{}", iter, summary.best.value,
+                            construction_cut ? " (the time limit ran out while the initial plan "
+                                               "was being built)"
+                                             : ""));
 }
 
 }  // namespace aeroasis

@@ -21,6 +21,12 @@ enum class OrienteeringFormat {
   kOptw,  // orienteering problem with time windows
 };
 
+// The most goals an instance may have (OPTW: N customers; OP: points besides start and end). The
+// planner works on a dense n x n travel matrix (8 bytes a pair), so 5,000 goals already take
+// 200 MB; a larger file is refused naming the field rather than failing to allocate (100,000
+// points would need 80 GB).
+inline constexpr int kMaxOrienteeringGoals = 5000;
+
 struct OrienteeringReadOptions {
   // OPTW travel time = Euclidean distance rounded DOWN to this many decimals: 1 for the Solomon
   // files (c/r/rc 1xx), 2 for the longer-horizon Cordeau files. OP files use the exact distance.
