@@ -10,6 +10,7 @@ packages=(
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev libgeographiclib-dev
   libexpected-dev nlohmann-json3-dev libexiv2-dev libsqlite3-dev
   zlib1g-dev  # crc32 of the data store's payloads
+  libjpeg-dev  # libjpeg directly: its corrupt-data warnings mark a damaged JPEG as corrupt
   libpcl-dev
 )
 missing=()

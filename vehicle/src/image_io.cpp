@@ -4,10 +4,17 @@
 
 #include <algorithm>
 #include <cctype>
+#include <csetjmp>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+// jpeglib.h needs FILE and size_t declared before it (<cstdio> above).
+#include <jpeglib.h>
+// The message codes, for telling corrupt-data warnings apart.
+#include <jerror.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
@@ -24,6 +31,10 @@ std::string LowerExtension(const std::string& path) {
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
+
+// OpenCV's own limit on a decoded image (CV_IO_MAX_IMAGE_PIXELS): a header claiming more is
+// refused before anything is allocated.
+constexpr std::uint64_t kMaxImagePixels = std::uint64_t{1} << 30;
 
 bool IsRestartMarker(std::uint8_t marker) { return marker >= 0xD0 && marker <= 0xD7; }
 
@@ -63,6 +74,95 @@ std::optional<std::string> JpegStructureProblem(const std::vector<std::uint8_t>&
   }
 }
 
+// libjpeg reports damaged entropy-coded data (a truncated or overwritten scan) as warnings and
+// goes on, filling what it could not decode with grey; these are the warnings that mean the
+// pixels are not the camera's. The others (an unknown JFIF revision or Adobe transform, a bad ICC
+// marker) are about metadata.
+bool IsCorruptDataWarning(int code) {
+  switch (code) {
+    case JWRN_ARITH_BAD_CODE:
+    case JWRN_BOGUS_PROGRESSION:
+    case JWRN_EXTRANEOUS_DATA:
+    case JWRN_HIT_MARKER:
+    case JWRN_HUFF_BAD_CODE:
+    case JWRN_JPEG_EOF:
+    case JWRN_MUST_RESYNC:
+    case JWRN_NOT_SEQUENTIAL:
+      return true;
+    default:
+      return false;
+  }
+}
+
+struct JpegErrors {
+  jpeg_error_mgr manager;  // first: libjpeg hands back a pointer to it
+  std::jmp_buf jump;
+  char message[JMSG_LENGTH_MAX];
+  bool corrupt;
+};
+
+[[noreturn]] void OnJpegError(j_common_ptr cinfo) {
+  auto* errors = reinterpret_cast<JpegErrors*>(cinfo->err);
+  (*cinfo->err->format_message)(cinfo, errors->message);
+  std::longjmp(errors->jump, 1);
+}
+
+void OnJpegMessage(j_common_ptr cinfo, int level) {
+  auto* errors = reinterpret_cast<JpegErrors*>(cinfo->err);
+  if (level >= 0 || errors->corrupt || !IsCorruptDataWarning(cinfo->err->msg_code)) return;
+  (*cinfo->err->format_message)(cinfo, errors->message);
+  errors->corrupt = true;
+}
+
+// Decodes a JPEG with libjpeg itself, so that its corrupt-data warnings are seen (OpenCV's decoder
+// only prints them). A grey file gives 1 channel, a colour one 3 in BGR order, as cv::imdecode
+// with IMREAD_UNCHANGED does; `*image` is left empty for CMYK files, which the caller hands to
+// OpenCV once this pass has checked their data. Returns the problem, or an empty string. Only
+// plain data lives in this frame: libjpeg leaves it by longjmp.
+std::string DecodeJpeg(const std::vector<std::uint8_t>& bytes, Image* image) {
+  jpeg_decompress_struct cinfo;
+  JpegErrors errors;
+  cinfo.err = jpeg_std_error(&errors.manager);
+  errors.manager.error_exit = OnJpegError;
+  errors.manager.emit_message = OnJpegMessage;
+  errors.message[0] = '\0';
+  errors.corrupt = false;
+  if (setjmp(errors.jump) != 0) {
+    jpeg_destroy_decompress(&cinfo);
+    return errors.message;
+  }
+  jpeg_create_decompress(&cinfo);
+  jpeg_mem_src(&cinfo, bytes.data(), static_cast<unsigned long>(bytes.size()));
+  jpeg_read_header(&cinfo, TRUE);
+  if (static_cast<std::uint64_t>(cinfo.image_width) * cinfo.image_height > kMaxImagePixels) {
+    std::snprintf(errors.message, sizeof errors.message,
+                  "%ux%u pixels, more than the %llu accepted", cinfo.image_width,
+                  cinfo.image_height, static_cast<unsigned long long>(kMaxImagePixels));
+    jpeg_destroy_decompress(&cinfo);
+    return errors.message;
+  }
+  const bool cmyk = cinfo.jpeg_color_space == JCS_CMYK || cinfo.jpeg_color_space == JCS_YCCK;
+  const bool grey = cinfo.jpeg_color_space == JCS_GRAYSCALE;
+  cinfo.out_color_space = cmyk ? JCS_CMYK : (grey ? JCS_GRAYSCALE : JCS_EXT_BGR);
+  jpeg_start_decompress(&cinfo);
+  const auto width = static_cast<std::size_t>(cinfo.output_width);
+  const auto channels = static_cast<std::size_t>(cinfo.output_components);
+  std::vector<std::uint8_t>& pixels = image->pixels;
+  pixels.resize(width * cinfo.output_height * channels);
+  while (cinfo.output_scanline < cinfo.output_height) {
+    JSAMPROW row = pixels.data() + cinfo.output_scanline * width * channels;
+    jpeg_read_scanlines(&cinfo, &row, 1);
+  }
+  jpeg_finish_decompress(&cinfo);
+  image->width = static_cast<int>(cinfo.output_width);
+  image->height = static_cast<int>(cinfo.output_height);
+  image->channels = static_cast<int>(channels);
+  jpeg_destroy_decompress(&cinfo);
+  if (errors.corrupt) return errors.message;
+  if (cmyk) *image = Image{};
+  return "";
+}
+
 }  // namespace
 
 Result<Image> ReadImageFile(const std::string& file) {
@@ -71,11 +171,18 @@ Result<Image> ReadImageFile(const std::string& file) {
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                   std::istreambuf_iterator<char>());
   if (in.bad()) return Fail(fmt::format("{}: read error", file));
+  // A JPEG is told by its content (the start-of-image marker), whatever the file is called.
+  const bool jpeg = bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8;
   const std::string ext = LowerExtension(file);
-  if (ext == ".jpg" || ext == ".jpeg") {
+  if (jpeg || ext == ".jpg" || ext == ".jpeg") {
     if (const auto problem = JpegStructureProblem(bytes)) {
       return Fail(fmt::format("{}: corrupt JPEG: {}", file, *problem));
     }
+    Image image;
+    if (const std::string problem = DecodeJpeg(bytes, &image); !problem.empty()) {
+      return Fail(fmt::format("{}: corrupt JPEG: {}", file, problem));
+    }
+    if (!image.empty()) return image;
   }
   cv::Mat mat;
   try {

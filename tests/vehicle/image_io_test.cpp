@@ -1,0 +1,111 @@
+// Reading images from outside: a damaged JPEG is an error naming the file, never pixels that
+// libjpeg made up (issue 17); good files decode to exactly what OpenCV gives.
+#include "aeroasis/vehicle/image_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/random.hpp"
+#include "common/shared_data.hpp"
+
+namespace aeroasis {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ImageIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("aeroasis_image_io_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // A textured frame, so that its scan data is long enough to cut in the middle.
+  static std::vector<std::uint8_t> TexturedJpeg(int channels) {
+    Image image;
+    image.width = 320;
+    image.height = 240;
+    image.channels = channels;
+    Rng rng(7);
+    for (int i = 0; i < image.width * image.height * channels; ++i) {
+      image.pixels.push_back(
+          static_cast<std::uint8_t>(((i / channels) % 97) * 2 + rng.Uniform(0, 50)));
+    }
+    auto bytes = EncodeImage(image, ".jpg", "textured");
+    EXPECT_TRUE(bytes);
+    return bytes ? *bytes : std::vector<std::uint8_t>{};
+  }
+  std::string Write(const std::string& name, const std::vector<std::uint8_t>& bytes) {
+    const fs::path path = dir_ / name;
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
+    return path.string();
+  }
+  // The file cut at `fraction` of its length with an end-of-image marker put back: every marker
+  // walk passes it, and libjpeg decodes it with only a warning.
+  static std::vector<std::uint8_t> CutWithEndMarker(std::vector<std::uint8_t> bytes,
+                                                    double fraction) {
+    bytes.resize(static_cast<std::size_t>(fraction * static_cast<double>(bytes.size())));
+    while (!bytes.empty() && bytes.back() == 0xFF) bytes.pop_back();  // no marker cut in half
+    bytes.push_back(0xFF);
+    bytes.push_back(0xD9);
+    return bytes;
+  }
+  fs::path dir_;
+};
+
+TEST_F(ImageIoTest, AJpegCutShortWithItsEndMarkerPutBackIsCorrupt) {
+  const std::string path = Write("cut.jpg", CutWithEndMarker(TexturedJpeg(3), 0.6));
+  // OpenCV alone decodes it, grey where the data stopped: the silent wrong input of issue 17.
+  ASSERT_FALSE(cv::imread(path, cv::IMREAD_UNCHANGED).empty());
+  auto image = ReadImageFile(path);
+  ASSERT_FALSE(image);
+  EXPECT_NE(image.error().message.find(path + ": corrupt JPEG"), std::string::npos)
+      << image.error().message;
+}
+
+TEST_F(ImageIoTest, AJpegIsCheckedWhateverItsFileIsCalled) {
+  const std::string path = Write("cut.png", CutWithEndMarker(TexturedJpeg(1), 0.5));
+  auto image = ReadImageFile(path);
+  ASSERT_FALSE(image);
+  EXPECT_NE(image.error().message.find("corrupt JPEG"), std::string::npos) << image.error().message;
+}
+
+TEST_F(ImageIoTest, GoodJpegsDecodeToOpenCvsPixels) {
+  std::vector<std::string> files = {Write("colour.jpg", TexturedJpeg(3)),
+                                    Write("grey.jpg", TexturedJpeg(1))};
+  const std::string real = testing::SharedDataPath("aerial/brighton_beach");
+  if (fs::is_directory(real)) {
+    for (const auto& entry : fs::directory_iterator(real)) {
+      if (entry.path().extension() == ".jpg" || entry.path().extension() == ".JPG") {
+        files.push_back(entry.path().string());
+        break;
+      }
+    }
+  }
+  for (const std::string& file : files) {
+    auto image = ReadImageFile(file);
+    ASSERT_TRUE(image) << image.error().message;
+    const cv::Mat expected = cv::imread(file, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(image->width, expected.cols) << file;
+    ASSERT_EQ(image->height, expected.rows) << file;
+    ASSERT_EQ(image->channels, expected.channels()) << file;
+    ASSERT_TRUE(expected.isContinuous());
+    EXPECT_TRUE(std::equal(image->pixels.begin(), image->pixels.end(), expected.data)) << file;
+  }
+}
+
+}  // namespace
+}  // namespace aeroasis
