@@ -25,6 +25,7 @@
 #include "aeroasis/analysis/prioritization.hpp"
 #include "aeroasis/analysis/signatures.hpp"
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/csv.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 #include "commands.hpp"
 
@@ -112,8 +113,9 @@ int RunAnalyze(const AnalyzeArgs& args) {
     const std::vector<PlannedProduct> products = prioritizer.Queue(record, *a, nullptr);
     const std::string best =
         a->matches.best >= 0 ? set->signatures[static_cast<std::size_t>(a->matches.best)].name : "";
-    csv += fmt::format("{},{},{:.4f},{:.4f},{},{:.4f}\n", name, best, a->matches.best_score,
-                       a->novelty, a->bad_data ? "true" : "false", products.front().product.value);
+    csv += fmt::format("{},{},{:.4f},{:.4f},{},{:.4f}\n", CsvCell(name), CsvCell(best),
+                       a->matches.best_score, a->novelty, a->bad_data ? "true" : "false",
+                       products.front().product.value);
     ++analysed;
     bad += a->bad_data;
     if (const auto it = labels.find(name); it != labels.end()) {

@@ -12,6 +12,8 @@
 #include <thread>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_text.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "mission.hpp"
 
@@ -68,7 +70,14 @@ int RunCampaign(const CampaignArgs& args) {
       MissionOptions options;
       options.policy = jobs[j].policy;
       options.progress = false;
-      auto r = RunMission(s, options);
+      Result<MissionResult> r = Fail("");
+      try {
+        r = RunMission(s, options);
+      } catch (const std::exception& e) {
+        // On a worker thread an exception would end the process without a word.
+        r = Fail(fmt::format("seed {} {}: unexpected error: {}", jobs[j].seed,
+                             PlanningPolicyName(jobs[j].policy), e.what()));
+      }
       if (!r) {
         std::lock_guard lock(error_mutex);
         if (first_error.empty()) first_error = r.error().message;
@@ -120,7 +129,7 @@ int RunCampaign(const CampaignArgs& args) {
       args.out_dir.empty() ? fmt::format("out/campaign-{}", scenario->name) : args.out_dir);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  if (auto s = WriteFileAtomically((dir / "campaign.json").string(), out.dump(2) + "\n"); !s) {
+  if (auto s = WriteFileAtomically((dir / "campaign.json").string(), JsonText(out, 2) + "\n"); !s) {
     spdlog::error("{}", s.error().message);
     return 1;
   }
@@ -137,11 +146,11 @@ void RegisterCampaignCommand(CLI::App& app) {
   cmd->add_option("--scenario", args->scenario, "embedded scenario name or a scenario YAML file")
       ->capture_default_str();
   cmd->add_option("--runs", args->runs, "seeds to fly (each by all three policies)")
-      ->check(CLI::PositiveNumber)
+      ->check(WholeNumberIn(1, 100000))
       ->capture_default_str();
   cmd->add_option("--out", args->out_dir, "output folder (default: out/campaign-<scenario>)");
-  cmd->add_option("--jobs", args->jobs, "parallel missions (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--jobs", args->jobs, "parallel missions (0, the default: all cores)")
+      ->check(WholeNumberIn(0, 1024));
   cmd->callback([args] { SetExitCode(RunCampaign(*args)); });
 }
 

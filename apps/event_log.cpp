@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "aeroasis/core/json_text.hpp"
+
 namespace aeroasis::apps {
 
 Result<EventLog> EventLog::Open(const std::string& path) {
@@ -15,7 +17,7 @@ Result<EventLog> EventLog::Open(const std::string& path) {
 void EventLog::Write(double t, const std::string& type, nlohmann::json fields) {
   nlohmann::json line = {{"t", t}, {"type", type}};
   line.update(fields);
-  *out_ << line.dump() << '\n';
+  *out_ << JsonText(line) << '\n';
   out_->flush();
 }
 

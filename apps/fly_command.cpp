@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_text.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "mission.hpp"
 
@@ -63,6 +65,15 @@ int RunFly(const FlyArgs& args) {
   }
   if (args.seed) scenario->seed = *args.seed;
   if (args.duration_s > 0) scenario->duration_s = args.duration_s;
+  for (const auto& [flag, at_s] : {std::pair{"--gps-outage-at", args.gps_outage_at_s},
+                                   std::pair{"--battery-loss-at", args.battery_loss_at_s}}) {
+    if (at_s > scenario->duration_s) {
+      spdlog::error(
+          "{}: {:g} s is after the end of the mission ({:g} s): the fault would never happen", flag,
+          at_s, scenario->duration_s);
+      return 2;
+    }
+  }
   MissionOptions options;
   options.out_dir = args.out_dir.empty() ? fmt::format("out/{}", scenario->name) : args.out_dir;
   options.realtime = args.realtime;
@@ -78,8 +89,8 @@ int RunFly(const FlyArgs& args) {
     return 2;
   }
   const std::filesystem::path out(options.out_dir);
-  if (auto s =
-          WriteFileAtomically((out / "summary.json").string(), SummaryJson(*result).dump(2) + "\n");
+  if (auto s = WriteFileAtomically((out / "summary.json").string(),
+                                   JsonText(SummaryJson(*result), 2) + "\n");
       !s) {
     spdlog::error("{}", s.error().message);
     return 1;
@@ -104,23 +115,32 @@ void RegisterFlyCommand(CLI::App& app) {
   cmd->add_option("--scenario", args->scenario,
                   "embedded scenario name (field-demo, titan-huygens) or a scenario YAML file")
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
+  cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)")
+      ->check(SeedNumber());
   cmd->add_option("--out", args->out_dir, "output folder (default: out/<scenario>)");
   cmd->add_option("--duration", args->duration_s,
                   "mission seconds to fly (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberIn(kMinMissionDurationS, kMaxMissionDurationS, "s"));
   cmd->add_flag("--realtime", args->realtime, "pace the simulated clock to the wall clock");
-  cmd->add_option("--gps-outage-at", args->gps_outage_at_s,
-                  "fault injection: start a GPS outage at this mission time (s)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--gps-outage", args->gps_outage_s, "fault injection: outage length (s)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--battery-loss-at", args->battery_loss_at_s,
-                  "fault injection: lose battery capacity at this mission time (s)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--battery-loss", args->battery_loss_fraction,
-                  "fault injection: the fraction of the battery's capacity lost (0..1)")
-      ->check(CLI::Range(0.0, 1.0));
+  // A fault time after the mission's end is refused in RunFly, where the duration is known.
+  CLI::Option* outage_at =
+      cmd->add_option("--gps-outage-at", args->gps_outage_at_s,
+                      "fault injection: start a GPS outage at this mission time (s)")
+          ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  CLI::Option* outage =
+      cmd->add_option("--gps-outage", args->gps_outage_s, "fault injection: outage length (s)")
+          ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  CLI::Option* loss_at =
+      cmd->add_option("--battery-loss-at", args->battery_loss_at_s,
+                      "fault injection: lose battery capacity at this mission time (s)")
+          ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  CLI::Option* loss =
+      cmd->add_option("--battery-loss", args->battery_loss_fraction,
+                      "fault injection: the fraction of the battery's capacity lost (0..1)")
+          ->check(NumberIn(0, 1));
+  // A fault time without its size would inject nothing, silently.
+  outage_at->needs(outage);
+  loss_at->needs(loss);
   cmd->callback([args] { SetExitCode(RunFly(*args)); });
 }
 

@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "aeroasis/core/json_text.hpp"
+#include "aeroasis/core/utf8.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "commands.hpp"
 
@@ -65,13 +67,14 @@ int RunInspect(const InspectArgs& args) {
     out["bad_images"] = bad_images;
   }
   if (args.json) {
-    fmt::print("{}\n", out.dump(2));
+    fmt::print("{}\n", JsonText(out, 2));
   } else {
-    fmt::print("{}: {} frames from {}, {:.0f} s, track {:.0f} m{}\n", flight.directory,
-               flight.frames.size(), flight.pose_source, span_s, track_m,
+    fmt::print("{}: {} frames from {}, {:.0f} s, track {:.0f} m{}\n",
+               EscapeInvalidUtf8(flight.directory), flight.frames.size(), flight.pose_source,
+               span_s, track_m,
                flight.intrinsics ? fmt::format(", fx {:.1f} px", flight.intrinsics->fx_px)
                                  : std::string(", intrinsics unknown"));
-    for (const auto& msg : bad_images) fmt::print("  bad image: {}\n", msg);
+    for (const auto& msg : bad_images) fmt::print("  bad image: {}\n", EscapeInvalidUtf8(msg));
   }
   return bad_images.empty() ? 0 : 1;
 }

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/analysis/signature_library.hpp"
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
 namespace aeroasis::apps {
@@ -154,7 +155,7 @@ Result<std::string> OnboardScience::StoreSonde(const std::string& observation_id
                             {"descent_s", sonde.descent_s},
                             {"profile", profile}};
   if (!store_) return p.id;
-  if (auto s = store_->Put(p, j.dump()); !s) {
+  if (auto s = store_->Put(p, JsonText(j)); !s) {
     return tl::unexpected(s.error());
   }
   return p.id;

@@ -5,15 +5,18 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/planning/orienteering_instance.hpp"
 #include "aeroasis/planning/route_optimizer.hpp"
 #include "aeroasis/planning/route_problem.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 
 namespace aeroasis::apps {
@@ -74,7 +77,7 @@ int RunPlan(const PlanArgs& args) {
       {"route", route},
       {"start_times", checked->service_start_s},
   };
-  const std::string text = out.dump(2) + "\n";
+  const std::string text = JsonText(out, 2) + "\n";
   if (auto s = WriteFileAtomically(args.out_path, text.data(), text.size()); !s) {
     spdlog::error("{}", s.error().message);
     return 1;
@@ -98,16 +101,18 @@ void RegisterPlanCommand(CLI::App& app) {
                   "instance file, OP ('Tmax P' first line) or OPTW ('k v N t' first line)")
       ->required();
   cmd->add_option("--time-limit", args->time_limit_s, "optimizer wall-clock budget in seconds")
-      ->check(CLI::Range(1e-3, 1e6))
+      ->check(NumberIn(1e-3, 1e6, "s"))
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "optimizer random seed")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "optimizer random seed")
+      ->check(SeedNumber())
+      ->capture_default_str();
   cmd->add_option("--max-iterations", args->max_iterations,
                   "stop after this many iterations (a run stopped this way is reproducible)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(WholeNumberIn(0, std::numeric_limits<int>::max()));
   cmd->add_option("--travel-decimals", args->travel_decimals,
                   "OPTW travel time = distance rounded down to this many decimals (default 1, "
                   "Solomon)")
-      ->check(CLI::Range(0, 9));
+      ->check(WholeNumberIn(0, 9));
   cmd->add_option("--out", args->out_path, "output JSON file")->capture_default_str();
   cmd->callback([args] { SetExitCode(RunPlan(*args)); });
 }

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -30,9 +31,13 @@
 #include <vector>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/csv.hpp"
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/pose.hpp"
+#include "aeroasis/core/utf8.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "event_log.hpp"
 #include "html_report.hpp"
@@ -153,7 +158,7 @@ class Progress {
       constexpr int kWidth = 30;
       const int filled = static_cast<int>(kWidth * done / total_);
       fmt::print(stderr, "\r[{}{}] {:>4}/{} {:<60.60}", std::string(filled, '#'),
-                 std::string(kWidth - filled, '.'), done, total_, what);
+                 std::string(kWidth - filled, '.'), done, total_, EscapeInvalidUtf8(what));
       if (done == total_) fmt::print(stderr, "\n");
     } else if (done * 10 / total_ != last_decile_ || done == total_) {
       last_decile_ = done * 10 / total_;
@@ -178,9 +183,9 @@ std::string TrajectoryCsv(const std::vector<TrajectoryPoint>& trajectory,
   for (std::size_t i = 0; i < trajectory.size(); ++i) {
     const TrajectoryPoint& p = trajectory[i];
     csv += fmt::format("{},{:.3f},{:.9f},{:.9f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{},{}\n",
-                       p.frame_name, p.t, p.position.lat_deg, p.position.lon_deg, p.position.alt_m,
-                       p.position_enu_m.x(), p.position_enu_m.y(), p.position_enu_m.z(),
-                       WrapDeg360(p.heading_deg),
+                       CsvCell(p.frame_name), p.t, p.position.lat_deg, p.position.lon_deg,
+                       p.position.alt_m, p.position_enu_m.x(), p.position_enu_m.y(),
+                       p.position_enu_m.z(), WrapDeg360(p.heading_deg),
                        NavigationStatusName(records[i].report.solution.status),
                        records[i].report.registration.inliers);
   }
@@ -310,7 +315,7 @@ HtmlReport ReplayReport(const std::string& title, const nlohmann::json& summary,
   map_section.Map(map);
   if (!skipped.empty()) report.AddSection("skipped", "Skipped").BulletList(skipped);
   report.AddSection("frames", "Frames").AddTable(FrameTable(records));
-  report.AddSection("details", "summary.json").Preformatted(summary.dump(2));
+  report.AddSection("details", "summary.json").Preformatted(JsonText(summary, 2));
   return report;
 }
 
@@ -526,7 +531,9 @@ int RunReplay(const ReplayArgs& args) {
     }
   }
 
-  int code = 0;
+  // A product that could not be made (an empty mosaic, say) fails the run once everything else
+  // is written: an error logged is a non-zero exit.
+  int code = summary.contains("errors") ? 1 : 0;
   const auto write = [&](const fs::path& path, const std::string& text) {
     if (auto s = WriteText(path, text); !s) {
       spdlog::error("{}", s.error().message);
@@ -534,7 +541,7 @@ int RunReplay(const ReplayArgs& args) {
     }
   };
   write(out / "trajectory.csv", TrajectoryCsv(trajectory, records));
-  write(out / "summary.json", summary.dump(2) + "\n");
+  write(out / "summary.json", JsonText(summary, 2) + "\n");
   const HtmlReport report = ReplayReport(
       fmt::format("aeroasis replay: {}{}", folder_name, args.gps_denied ? " (GPS-denied)" : ""),
       summary, trajectory, records, error_m, causal_error_m, skipped, observers);
@@ -569,21 +576,21 @@ void RegisterReplayCommand(CLI::App& app) {
   cmd->add_option("--out", args->out_dir, "output folder (default: out/replay/<folder name>)");
   cmd->add_option("--fx-px", args->fx_px,
                   "focal length in pixels of the stored images, overriding the recording's")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberIn(1, 1e6, "px"));
   cmd->add_option("--stabilized-camera", args->stabilized,
                   "camera on a stabilising gimbal: auto (poses.csv has gimbal angles), yes, no")
       ->check(CLI::IsMember({"auto", "yes", "no"}))
       ->capture_default_str();
   cmd->add_option("--tilt-sigma-deg", args->tilt_sigma_deg,
                   "how well pitch/roll describe the camera tilt (default 1 on a gimbal, else 3)")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberIn(0.01, 90, "deg"));
   cmd->add_flag("--no-compass", args->no_compass, "ignore the recorded heading");
   cmd->add_option("--compass-sigma-deg", args->compass_sigma_deg,
                   "one-sigma error of the recorded heading as the camera's, degrees (default 5); a "
                   "heading that is the GPS course is not used with --gps-denied")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberIn(0.01, 180, "deg"));
   cmd->add_option("--max-frames", args->max_frames, "process only the first N frames")
-      ->check(CLI::PositiveNumber);
+      ->check(WholeNumberIn(1, std::numeric_limits<int>::max()));
   cmd->add_flag("--quiet", args->quiet, "no progress display");
   cmd->callback([args] { SetExitCode(RunReplay(*args)); });
 }

@@ -1,5 +1,9 @@
 #include "science_worker.hpp"
 
+#include <fmt/format.h>
+
+#include <exception>
+
 namespace aeroasis::apps {
 
 ScienceWorker::ScienceWorker(OnboardScience& science, double latency_s)
@@ -56,7 +60,15 @@ void ScienceWorker::Run() {
       job = std::move(jobs_.front());
       jobs_.pop_front();
     }
-    AnalysedFrame frame{job.captured_s, science_.ProcessFrame(job.image, job.captured_s)};
+    AnalysedFrame frame{job.captured_s, Fail("")};
+    try {
+      frame.result = science_.ProcessFrame(job.image, job.captured_s);
+    } catch (const std::exception& e) {
+      // An exception here would end the process (it cannot reach main from this thread): the
+      // frame fails instead, and the flight loop reports it as it reports any failed frame.
+      frame.result = Fail(fmt::format("science frame captured at t={:.1f} s: unexpected error: {}",
+                                      job.captured_s, e.what()));
+    }
     {
       std::lock_guard lock(mutex_);
       results_.push_back(std::move(frame));

@@ -16,6 +16,7 @@
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 
 namespace aeroasis::apps {
@@ -117,7 +118,7 @@ void RegisterSignaturesCommand(CLI::App& app) {
   learn
       ->add_option("--l1", args->l1_penalty,
                    "L1 penalty: larger keeps fewer features per signature")
-      ->check(CLI::Range(0.0, 10.0))
+      ->check(NumberIn(0, 10))
       ->capture_default_str();
   learn->add_option("--out", args->out_path, "signature YAML file to write")->capture_default_str();
   learn->callback([args] { SetExitCode(RunLearn(*args)); });

@@ -8,12 +8,14 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/core/time_format.hpp"
 #include "aeroasis/exec/executive.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 #include "aeroasis/vehicle/recorded_flight.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "event_log.hpp"
 
@@ -209,7 +211,7 @@ int RunSim(const SimArgs& args) {
       {"activities", activities},
       {"captures", captures},
   };
-  std::ofstream(out / "sim_summary.json") << summary.dump(2) << "\n";
+  std::ofstream(out / "sim_summary.json") << JsonText(summary, 2) << "\n";
   spdlog::info(
       "recorded flight written to {} ({} frames: poses.csv, truth.csv, camera.yaml); "
       "summary in {}",
@@ -228,10 +230,11 @@ void RegisterSimCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--duration", args->duration_s,
                   "mission seconds to fly (default: the scenario's)")
-      ->check(CLI::PositiveNumber);
+      ->check(NumberIn(kMinMissionDurationS, kMaxMissionDurationS, "s"));
   cmd->add_option("--out", args->out_dir, "output folder for the recorded flight")
       ->capture_default_str();
-  cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)");
+  cmd->add_option("--seed", args->seed, "override the scenario's seed (wind, sensors, cameras)")
+      ->check(SeedNumber());
   cmd->callback([args] { SetExitCode(RunSim(*args)); });
 }
 

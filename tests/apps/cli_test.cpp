@@ -9,6 +9,7 @@
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
+#include "tiny_scenario.hpp"
 
 namespace aeroasis {
 namespace {
@@ -16,6 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 using RunResult = testing::CliRun;
+using testing::kTinyScenario;
 using testing::RunCli;
 
 class CliTest : public ::testing::Test {
@@ -34,22 +36,6 @@ class CliTest : public ::testing::Test {
   }
   fs::path dir_;
 };
-
-constexpr const char* kTinyScenario = R"(name: tiny
-vehicle: jpl-field-aerobot
-seed: 5
-duration_s: 60
-nav_frame_interval_s: 5
-origin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}
-start: {alt_m: 1050, heading_deg: 90, airspeed_mps: 8}
-terrain: {source: generated, style: mojave, seed: 3, extent_m: 1500, resolution_m: 3, base_elevation_m: 850}
-wind: {mean_speed_mps: 4, from_direction_deg: 270, gust_stddev_mps: 1}
-cameras:
-  navigation: {width_px: 160, height_px: 120, hfov_deg: 50}
-  science: {width_px: 200, height_px: 150}
-route:
-  - {id: goal-a, kind: image, lat_deg: 34.6005, lon_deg: -117.3750, tolerance_m: 30}
-)";
 
 TEST_F(CliTest, HelpListsTheSubcommands) {
   const RunResult r = RunCli("--help");
