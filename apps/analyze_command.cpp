@@ -23,6 +23,7 @@
 #include "aeroasis/analysis/evaluation.hpp"
 #include "aeroasis/analysis/image_analyzer.hpp"
 #include "aeroasis/analysis/prioritization.hpp"
+#include "aeroasis/analysis/signature_library.hpp"
 #include "aeroasis/analysis/signatures.hpp"
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
@@ -47,7 +48,7 @@ bool IsImageFile(const std::filesystem::path& p) {
 }
 
 int RunAnalyze(const AnalyzeArgs& args) {
-  auto set = LoadSignatures(args.signatures_path);
+  auto set = LoadSignatureSet(args.signatures_path);
   if (!set) {
     spdlog::error("{}", set.error().message);
     return 2;
@@ -151,7 +152,9 @@ void RegisterAnalyzeCommand(CLI::App& app) {
   auto args = std::make_shared<AnalyzeArgs>();
   CLI::App* cmd = app.add_subcommand(
       "analyze", "Match signatures, score novelty and bad data, and prioritize a folder of images");
-  cmd->add_option("--signatures", args->signatures_path, "signature YAML file")->required();
+  cmd->add_option("--signatures", args->signatures_path,
+                  "signature YAML file, or the name of an embedded set (e.g. hirise-tiles)")
+      ->required();
   cmd->add_option("--images", args->images_dir, "folder of images")->required();
   cmd->add_option("--labels", args->labels_path,
                   "optional labels CSV (filename,class_name,...) to report accuracy against");

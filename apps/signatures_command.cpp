@@ -1,19 +1,25 @@
 // `aeroasis signatures learn`: builds science signatures from labelled example images (the format
 // of the HiRISE tiles' labels.csv: filename,class_id,class_name,source_observation), one per class
-// and named after it, and writes them as an editable YAML signature file.
+// and named after it, and writes them as an editable YAML signature file. The signatures use the
+// learned tile model's outputs beside the hand-made features only where that measures better on
+// grouped folds of the examples (CompareFeatureSpaces); otherwise the hand-made features alone.
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
 
 #include "aeroasis/analysis/evaluation.hpp"
 #include "aeroasis/analysis/signatures.hpp"
+#include "aeroasis/analysis/tile_model.hpp"
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/random.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 #include "commands.hpp"
@@ -27,6 +33,11 @@ struct LearnArgs {
   std::vector<std::string> exclude_classes;
   std::string out_path = "signatures.yaml";
   double l1_penalty = SignatureLearningOptions{}.l1_penalty;
+  // "none", or an embedded tile model's name or a model file.
+  std::string tile_model = "hirise-tiles";
+  // auto: the learned features only where grouped folds of the examples measure them better.
+  std::string features = "auto";
+  int augment = 2;  // label-preserving copies of each example (rotations/flips, brightness)
 };
 
 int RunLearn(const LearnArgs& args) {
@@ -40,6 +51,17 @@ int RunLearn(const LearnArgs& args) {
     return 2;
   }
   const std::set<std::string> excluded(args.exclude_classes.begin(), args.exclude_classes.end());
+  std::optional<TileModel> model;
+  if (args.tile_model != "none" && args.features != "hand") {
+    auto m = LoadTileModel(args.tile_model);
+    if (!m) {
+      spdlog::error("--tile-model: {}", m.error().message);
+      return 2;
+    }
+    model = std::move(*m);
+  }
+  const LearnedFeatureLayout layout =
+      model ? LearnedFeatureLayout{args.tile_model, model->OutputNames()} : LearnedFeatureLayout{};
   auto extractor = FeatureExtractor::Create();
   if (!extractor) {
     spdlog::error("{}", extractor.error().message);
@@ -59,13 +81,33 @@ int RunLearn(const LearnArgs& args) {
       ++skipped;
       continue;
     }
-    auto features = extractor->ExtractImageFeatures(*image);
-    if (!features) {
-      spdlog::warn("skipped {}: {}", path, features.error().message);
+    // The example, then its augmented copies (seeded by the example's position in the file).
+    std::vector<Image> versions{*image};
+    for (int a = 0; a < args.augment; ++a) {
+      versions.push_back(AugmentExample(*image, Mix64(done * 64 + static_cast<std::size_t>(a))));
+    }
+    bool ok = true;
+    for (std::size_t v = 0; v < versions.size() && ok; ++v) {
+      auto features = extractor->ExtractImageFeatures(versions[v]);
+      Result<std::vector<double>> embedding = std::vector<double>{};
+      if (features && model) embedding = model->Embed(versions[v]);
+      if (!features || !embedding) {
+        spdlog::warn("skipped {}: {}", path,
+                     !features ? features.error().message : embedding.error().message);
+        ok = false;
+        break;
+      }
+      features->insert(features->end(), embedding->begin(), embedding->end());
+      LabelledExample e{row.label, row.group.empty() ? row.filename : row.group,
+                        std::move(*features)};
+      e.augmented = v > 0;
+      examples.push_back(std::move(e));
+    }
+    if (!ok) {
+      while (!examples.empty() && examples.back().augmented) examples.pop_back();
       ++skipped;
       continue;
     }
-    examples.push_back(LabelledExample{row.label, row.group, std::move(*features)});
     ++per_class[row.label];
     if (done % 100 == 0) spdlog::info("features: {} / {} examples", done, rows->size());
   }
@@ -74,13 +116,35 @@ int RunLearn(const LearnArgs& args) {
   }
   SignatureLearningOptions options;
   options.l1_penalty = args.l1_penalty;
+  options.use_learned_features = model.has_value();
+  std::vector<std::string> notes;
+  if (model && args.features == "auto") {
+    auto c = CompareFeatureSpaces(examples, 1, options, layout);
+    if (!c) {
+      spdlog::error("{}: {}", args.examples_path, c.error().message);
+      return 2;
+    }
+    options.use_learned_features = c->use_learned;
+    notes.push_back(fmt::format(
+        "features chosen on {} grouped folds of the examples: balanced accuracy hand-made {:.3f}, "
+        "with tile model '{}' {:.3f} -> {}",
+        c->folds, c->hand_only, args.tile_model, c->with_learned,
+        c->use_learned ? "with the tile model" : "hand-made only"));
+    spdlog::info("{}", notes.back());
+  }
   // The grey layout: colour images' feature vectors start with the same grey features, so the
   // signatures apply to grey and colour images alike.
-  auto set = LearnSignatures(examples, 1, options);
+  auto set = LearnSignatures(examples, 1, options, layout);
   if (!set) {
     spdlog::error("{}: {}", args.examples_path, set.error().message);
     return 2;
   }
+  set->notes = notes;
+  set->notes.insert(
+      set->notes.begin(),
+      fmt::format("learned by `aeroasis signatures learn` from {} ({} examples, {} "
+                  "augmented copies each)",
+                  args.examples_path, examples.size() / (1 + args.augment), args.augment));
   const std::string text = SignaturesToYaml(*set);
   if (auto s = WriteFileAtomically(args.out_path, text); !s) {
     spdlog::error("{}", s.error().message);
@@ -94,8 +158,9 @@ int RunLearn(const LearnArgs& args) {
     spdlog::info("signature '{}': {} examples, {} features (strongest: {}){}", s.name,
                  per_class[s.name], s.features.size(), top, s.artefact ? ", artefact" : "");
   }
-  spdlog::info("{} signatures from {} examples ({} skipped) written to {}", set->signatures.size(),
-               examples.size(), skipped, args.out_path);
+  spdlog::info("{} signatures from {} examples ({} skipped) written to {}{}",
+               set->signatures.size(), examples.size() / (1 + args.augment), skipped, args.out_path,
+               set->tile_model.empty() ? "" : ", using tile model " + set->tile_model);
   return 0;
 }
 
@@ -118,6 +183,22 @@ void RegisterSignaturesCommand(CLI::App& app) {
       ->add_option("--l1", args->l1_penalty,
                    "L1 penalty: larger keeps fewer features per signature")
       ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  learn
+      ->add_option("--tile-model", args->tile_model,
+                   "learned tile model whose outputs signatures may use: an embedded name or a "
+                   "model file, or none")
+      ->capture_default_str();
+  learn
+      ->add_option("--features", args->features,
+                   "auto: the tile model's outputs only where grouped folds of the examples "
+                   "measure them better; hand: hand-made only; both: always both")
+      ->check(CLI::IsMember({"auto", "hand", "both"}))
+      ->capture_default_str();
+  learn
+      ->add_option("--augment", args->augment,
+                   "label-preserving copies (rotation/flip, brightness, contrast) per example")
+      ->check(CLI::Range(0, 7))
       ->capture_default_str();
   learn->add_option("--out", args->out_path, "signature YAML file to write")->capture_default_str();
   learn->callback([args] { SetExitCode(RunLearn(*args)); });

@@ -2,8 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
 #include <utility>
+
+#include "aeroasis/analysis/tile_model.hpp"
 
 namespace aeroasis {
 
@@ -23,12 +27,24 @@ struct ImageAnalyzer::Impl {
   SignatureSet signatures;
   FeatureExtractor extractor;
   NoveltyModel novelty;
+  std::optional<TileModel> tile_model;  // the set's, when it names one
 
-  Impl(AnalyzerOptions o, SignatureSet s, FeatureExtractor e, NoveltyModel n)
+  Impl(AnalyzerOptions o, SignatureSet s, FeatureExtractor e, NoveltyModel n,
+       std::optional<TileModel> m)
       : options(std::move(o)),
         signatures(std::move(s)),
         extractor(std::move(e)),
-        novelty(std::move(n)) {}
+        novelty(std::move(n)),
+        tile_model(std::move(m)) {}
+
+  // Appends the tile model's embedding of `image` to its hand-made features.
+  Status AppendEmbedding(const Image& image, std::vector<double>& features) const {
+    if (!tile_model) return Ok();
+    Result<std::vector<double>> e = tile_model->Embed(image);
+    if (!e) return tl::unexpected(e.error());
+    features.insert(features.end(), e->begin(), e->end());
+    return Ok();
+  }
 
   bool IsArtefactMatch(const SignatureMatches& m) const {
     return m.best >= 0 && signatures.signatures[static_cast<std::size_t>(m.best)].artefact &&
@@ -67,11 +83,23 @@ Result<ImageAnalyzer> ImageAnalyzer::Create(SignatureSet signatures,
   if (Status s = options.Validate(); !s) return tl::unexpected(s.error());
   Result<FeatureExtractor> extractor = FeatureExtractor::Create(options.features);
   if (!extractor) return tl::unexpected(extractor.error());
+  std::optional<TileModel> tile_model;
+  if (!signatures.tile_model.empty()) {
+    Result<TileModel> m = LoadTileModel(signatures.tile_model);
+    if (!m) return tl::unexpected(m.error());
+    if (m->OutputNames() != signatures.learned_features) {
+      return Fail(fmt::format("tile model '{}': its outputs are not the ones the signatures name",
+                              signatures.tile_model));
+    }
+    tile_model = std::move(*m);
+  }
   Result<NoveltyModel> novelty =
-      NoveltyModel::ForCatalog(signatures.feature_channels, options.novelty);
+      tile_model
+          ? NoveltyModel::ForTileModel(signatures.feature_channels, *tile_model, options.novelty)
+          : NoveltyModel::ForCatalog(signatures.feature_channels, options.novelty);
   if (!novelty) return tl::unexpected(novelty.error());
   return ImageAnalyzer(std::make_unique<Impl>(options, std::move(signatures), std::move(*extractor),
-                                              std::move(*novelty)));
+                                              std::move(*novelty), std::move(tile_model)));
 }
 
 namespace {
@@ -94,6 +122,7 @@ Result<ImageAnalysis> ImageAnalyzer::AnalyzeImage(const Image& image) {
   }
   Result<std::vector<double>> f = impl_->extractor.ExtractImageFeatures(image);
   if (!f) return tl::unexpected(f.error());
+  if (Status s = impl_->AppendEmbedding(image, *f); !s) return tl::unexpected(s.error());
   return impl_->Analyze(std::move(*f), image.channels);
 }
 
@@ -107,7 +136,30 @@ Result<SceneAnalysis> ImageAnalyzer::AnalyzeScene(const Image& image, const Imag
   SceneAnalysis scene;
   scene.geolocation = r->geolocation;
   scene.image_ground = r->image_ground;
-  for (const RegionFeatures& region : r->regions) {
+  for (RegionFeatures& region : r->regions) {
+    if (impl_->tile_model) {
+      // The region's learned features: the model's embedding of a square crop around its box.
+      const int side = std::min(
+          {std::max({region.bbox_x1 - region.bbox_x0 + 1, region.bbox_y1 - region.bbox_y0 + 1, 32}),
+           image.width, image.height});
+      const int cx = (region.bbox_x0 + region.bbox_x1) / 2,
+                cy = (region.bbox_y0 + region.bbox_y1) / 2;
+      const int x0 = std::clamp(cx - side / 2, 0, image.width - side);
+      const int y0 = std::clamp(cy - side / 2, 0, image.height - side);
+      Image crop{side, side, image.channels, {}};
+      const auto row_bytes =
+          static_cast<std::size_t>(side) * static_cast<std::size_t>(image.channels);
+      crop.pixels.resize(row_bytes * static_cast<std::size_t>(side));
+      for (int y = 0; y < side; ++y) {
+        const std::size_t src = (static_cast<std::size_t>(y0 + y) * image.width + x0) *
+                                static_cast<std::size_t>(image.channels);
+        std::copy_n(image.pixels.begin() + static_cast<std::ptrdiff_t>(src), row_bytes,
+                    crop.pixels.begin() + static_cast<std::ptrdiff_t>(row_bytes * y));
+      }
+      if (Status s = impl_->AppendEmbedding(crop, region.values); !s) {
+        return tl::unexpected(s.error());
+      }
+    }
     RegionAnalysis ra;
     ra.region_id = region.id;
     ra.area_px = region.area_px;
@@ -117,6 +169,9 @@ Result<SceneAnalysis> ImageAnalyzer::AnalyzeScene(const Image& image, const Imag
                   impl_->IsArtefactMatch(ra.matches);
     ra.ground = region.ground;
     scene.regions.push_back(std::move(ra));
+  }
+  if (Status s = impl_->AppendEmbedding(image, r->image_features); !s) {
+    return tl::unexpected(s.error());
   }
   scene.image = impl_->Analyze(std::move(r->image_features), r->channels);
   return scene;

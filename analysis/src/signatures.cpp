@@ -12,6 +12,8 @@
 #include <set>
 #include <sstream>
 
+#include "aeroasis/analysis/evaluation.hpp"
+#include "aeroasis/analysis/tile_model.hpp"
 #include "aeroasis/core/config_reader.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 
@@ -32,12 +34,28 @@ double Sigmoid(double t) {
   return e / (1.0 + e);
 }
 
-// Resolves a feature name against the catalog, recording an error naming the field.
-int ResolveFeature(const ConfigNode& node, const std::string& name, int channels) {
+// Index of a name in the catalog, then in the learned outputs after it; nullopt when neither.
+std::optional<int> LayoutIndex(int channels, const std::vector<std::string>& learned,
+                               const std::string& name) {
+  if (const std::optional<int> index = FeatureIndex(channels, name)) return index;
+  const auto it = std::find(learned.begin(), learned.end(), name);
+  if (it == learned.end()) return std::nullopt;
+  return static_cast<int>(FeatureNames(channels).size()) + static_cast<int>(it - learned.begin());
+}
+
+// Resolves a feature name against the catalog (and the tile model's outputs), recording an error
+// naming the field.
+int ResolveFeature(const ConfigNode& node, const std::string& name, int channels,
+                   const SignatureSet& set) {
   if (name.empty()) return -1;  // the String() read has already recorded the error
-  const std::optional<int> index = FeatureIndex(channels, name);
+  const std::optional<int> index = LayoutIndex(channels, set.learned_features, name);
   if (!index) {
-    node.Reject("name", fmt::format("a feature of the {}-channel catalog", channels),
+    node.Reject("name",
+                set.tile_model.empty()
+                    ? fmt::format("a feature of the {}-channel catalog", channels)
+                    : fmt::format("a feature of the {}-channel catalog or an output of tile "
+                                  "model '{}'",
+                                  channels, set.tile_model),
                 fmt::format("'{}'", name));
     return -1;
   }
@@ -83,6 +101,10 @@ const char* SignatureModelKindName(SignatureModelKind kind) {
   return "unknown";
 }
 
+std::size_t SignatureSet::FeatureCount() const {
+  return FeatureNames(feature_channels).size() + learned_features.size();
+}
+
 std::optional<std::size_t> SignatureSet::Find(const std::string& name) const {
   for (std::size_t i = 0; i < signatures.size(); ++i) {
     if (signatures[i].name == name) return i;
@@ -102,6 +124,18 @@ Result<SignatureSet> ParseSignatures(const std::string& yaml_text, const std::st
     set.feature_channels = 1;
   }
   const int channels = set.feature_channels;
+  if (root.Has("tile_model")) {
+    set.tile_model = root.String("tile_model");
+    if (!set.tile_model.empty()) {
+      Result<TileModel> model = LoadTileModel(set.tile_model);
+      if (!model) {
+        root.Reject("tile_model", "an embedded tile model or a readable model file",
+                    fmt::format("'{}' ({})", set.tile_model, model.error().message));
+      } else {
+        set.learned_features = model->OutputNames();
+      }
+    }
+  }
   std::set<std::string> names;
   const std::vector<ConfigNode> items = root.List("signatures", true);
   if (items.empty() && root.Has("signatures")) {
@@ -128,7 +162,7 @@ Result<SignatureSet> ParseSignatures(const std::string& yaml_text, const std::st
     for (const ConfigNode& f : features) {
       SignatureFeature sf;
       sf.name = f.String("name");
-      sf.index = ResolveFeature(f, sf.name, channels);
+      sf.index = ResolveFeature(f, sf.name, channels, set);
       if (sf.index >= 0 && !used.insert(sf.name).second) {
         f.Reject("name", "a feature listed once per signature", fmt::format("'{}' again", sf.name));
       }
@@ -144,7 +178,7 @@ Result<SignatureSet> ParseSignatures(const std::string& yaml_text, const std::st
     for (const ConfigNode& r : model.List("ranges", false)) {
       SignatureRange sr;
       sr.name = r.String("name");
-      sr.index = ResolveFeature(r, sr.name, channels);
+      sr.index = ResolveFeature(r, sr.name, channels, set);
       sr.min = r.OptionalNumber("min", -1e12, 1e12);
       sr.max = r.OptionalNumber("max", -1e12, 1e12);
       if (!sr.min && !sr.max) {
@@ -169,7 +203,9 @@ Result<SignatureSet> LoadSignatures(const std::string& path) {
 }
 
 std::string SignaturesToYaml(const SignatureSet& set) {
-  std::string out =
+  std::string out;
+  for (const std::string& note : set.notes) out += "# " + note + "\n";
+  out +=
       "# aeroasis science signatures (format_version 1). Edit freely; every field is validated on "
       "load.\n"
       "# Each feature is standardised, z = (value - center) / scale, clipped to +-5, then\n"
@@ -179,9 +215,12 @@ std::string SignaturesToYaml(const SignatureSet& set) {
       "# and is 0 outside any of the optional `ranges`. science_value in [0, 1] is what a\n"
       "# confident match is worth; artefact: true marks bad data (worth nothing).\n"
       "# Feature names and meanings: perception/include/aeroasis/perception/"
-      "feature_extraction.hpp.\n";
+      "feature_extraction.hpp;\n"
+      "# learned_s<scale>_f<filter>_<on|off>_<centre|ring>: outputs of the tile_model\n"
+      "# (analysis/include/aeroasis/analysis/tile_model.hpp).\n";
   out += "format_version: 1\n";
   out += fmt::format("feature_channels: {}\n", set.feature_channels);
+  if (!set.tile_model.empty()) out += fmt::format("tile_model: {}\n", Quote(set.tile_model));
   out += "signatures:\n";
   for (const Signature& s : set.signatures) {
     out += fmt::format("  - name: {}\n", Quote(s.name));
@@ -323,13 +362,18 @@ std::pair<double, Eigen::VectorXd> FitLogistic(const Eigen::MatrixXd& x, const E
 }  // namespace
 
 Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& examples, int channels,
-                                     const SignatureLearningOptions& options) {
+                                     const SignatureLearningOptions& options,
+                                     const LearnedFeatureLayout& learned) {
   if (Status s = options.Validate(); !s) return tl::unexpected(s.error());
   if (channels != 1 && channels != 3) {
     return Fail(fmt::format("LearnSignatures: {} channels: expected 1 or 3", channels));
   }
   const std::vector<FeatureInfo>& catalog = FeatureCatalog(channels);
-  const std::size_t nf = catalog.size();
+  const std::size_t nf = catalog.size() + learned.names.size();
+  auto name_of = [&](int j) -> const std::string& {
+    const auto at = static_cast<std::size_t>(j);
+    return at < catalog.size() ? catalog[at].name : learned.names[at - catalog.size()];
+  };
   std::map<std::string, std::vector<std::size_t>> by_label;
   for (std::size_t i = 0; i < examples.size(); ++i) {
     if (examples[i].features.size() < nf) {
@@ -347,16 +391,19 @@ Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& example
   std::vector<int> candidates;
   if (!options.candidate_features.empty()) {
     for (const std::string& name : options.candidate_features) {
-      const std::optional<int> idx = FeatureIndex(channels, name);
+      const std::optional<int> idx = LayoutIndex(channels, learned.names, name);
       if (!idx) return Fail("SignatureLearningOptions.candidate_features: unknown '" + name + "'");
       candidates.push_back(*idx);
     }
   } else {
-    for (std::size_t j = 0; j < nf; ++j) {
+    for (std::size_t j = 0; j < catalog.size(); ++j) {
       if (catalog[j].group == FeatureGroup::kShape || IsOrientationSpecific(catalog[j].name)) {
         continue;
       }
       candidates.push_back(static_cast<int>(j));
+    }
+    if (options.use_learned_features) {
+      for (std::size_t j = catalog.size(); j < nf; ++j) candidates.push_back(static_cast<int>(j));
     }
   }
   const auto n = static_cast<Eigen::Index>(examples.size());
@@ -392,6 +439,12 @@ Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& example
 
   SignatureSet set;
   set.feature_channels = channels;
+  bool any_learned = false;
+  for (const int j : kept) any_learned |= static_cast<std::size_t>(j) >= catalog.size();
+  if (any_learned) {  // a set that names no learned output needs no model
+    set.tile_model = learned.tile_model;
+    set.learned_features = learned.names;
+  }
   const double class_count = static_cast<double>(by_label.size());
   for (const auto& [label, members] : by_label) {
     // One-vs-rest with each class weighted equally: the positives carry half the weight, the
@@ -432,8 +485,8 @@ Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& example
       return std::abs(beta(a)) > std::abs(beta(b));
     });
     for (const Eigen::Index k : order) {
-      s.features.push_back(SignatureFeature{catalog[static_cast<std::size_t>(kept[k])].name,
-                                            kept[k], centers[static_cast<std::size_t>(k)],
+      s.features.push_back(SignatureFeature{name_of(kept[k]), kept[k],
+                                            centers[static_cast<std::size_t>(k)],
                                             scales[static_cast<std::size_t>(k)], beta(k)});
     }
     if (s.features.empty()) {
@@ -441,13 +494,51 @@ Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& example
       // stays valid (its weight is then tiny, and the signature scores by its prior).
       Eigen::Index best = 0;
       beta.cwiseAbs().maxCoeff(&best);
-      s.features.push_back(SignatureFeature{catalog[static_cast<std::size_t>(kept[best])].name,
-                                            kept[best], centers[static_cast<std::size_t>(best)],
+      s.features.push_back(SignatureFeature{name_of(kept[best]), kept[best],
+                                            centers[static_cast<std::size_t>(best)],
                                             scales[static_cast<std::size_t>(best)], beta(best)});
     }
     set.signatures.push_back(std::move(s));
   }
   return set;
+}
+
+Result<FeatureSpaceComparison> CompareFeatureSpaces(const std::vector<LabelledExample>& examples,
+                                                    int channels,
+                                                    const SignatureLearningOptions& options,
+                                                    const LearnedFeatureLayout& learned, int folds,
+                                                    std::uint64_t seed) {
+  if (folds < 2) return Fail(fmt::format("CompareFeatureSpaces: {} folds: expected >= 2", folds));
+  std::vector<std::string> labels, groups;
+  for (const LabelledExample& e : examples) {
+    labels.push_back(e.label);
+    groups.push_back(e.group);
+  }
+  const std::vector<int> fold = GroupedFolds(labels, groups, folds, seed);
+  FeatureSpaceComparison c;
+  c.folds = folds;
+  for (const bool with_learned : {false, true}) {
+    SignatureLearningOptions o = options;
+    o.use_learned_features = with_learned;
+    std::vector<std::string> truth, predicted;
+    for (int f = 0; f < folds; ++f) {
+      std::vector<LabelledExample> train;
+      for (std::size_t i = 0; i < examples.size(); ++i) {
+        if (fold[i] != f) train.push_back(examples[i]);
+      }
+      Result<SignatureSet> set = LearnSignatures(train, channels, o, learned);
+      if (!set) return tl::unexpected(set.error());
+      for (std::size_t i = 0; i < examples.size(); ++i) {
+        if (fold[i] != f || examples[i].augmented || !set->Find(examples[i].label)) continue;
+        const SignatureMatches m = MatchAll(*set, examples[i].features);
+        truth.push_back(examples[i].label);
+        predicted.push_back(set->signatures[static_cast<std::size_t>(m.best)].name);
+      }
+    }
+    (with_learned ? c.with_learned : c.hand_only) = BalancedAccuracy(truth, predicted);
+  }
+  c.use_learned = c.with_learned > c.hand_only;
+  return c;
 }
 
 }  // namespace aeroasis

@@ -35,7 +35,9 @@ struct AnalyzerOptions {
 };
 
 struct ImageAnalysis {
-  std::vector<double> features;  // FeatureNames(channels) layout
+  // FeatureNames(channels) layout, then the tile model's embedding when the signature set names
+  // one (SignatureSet::tile_model): the features its signatures and novelty read.
+  std::vector<double> features;
   int channels = 1;
   SignatureMatches matches;
   DataQuality quality;

@@ -8,6 +8,8 @@
 //
 //   format_version: 1
 //   feature_channels: 1            # the FeatureCatalog layout the names come from (1 or 3)
+//   tile_model: hirise-tiles       # optional: a learned tile model (tile_model.hpp) whose
+//                                  # outputs (learned_s0_f03_on_centre ...) features may name
 //   signatures:
 //     - name: crater               # unique, non-empty
 //       description: ...           # free text for the person reading it
@@ -27,7 +29,9 @@
 //             each named feature pushes toward (+) or away from (-) the signature;
 //   gaussian: score = exp(-0.5 * mean_i (z_i^2))  -- center is the typical value, scale its
 //             spread (weight, if given, must be 1; it is not used).
-// Ranges take `min` and/or `max` (at least one).
+// Ranges take `min` and/or `max` (at least one). A feature name is one of the catalog's or, with
+// a tile_model, one of the model's outputs; the vector a set is matched against is the catalog's
+// features followed by the model's embedding of the same image (SignatureSet::FeatureCount).
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -73,7 +77,15 @@ struct Signature {
 
 struct SignatureSet {
   int feature_channels = 1;
+  // Name (embedded) or path of the tile model whose outputs follow the catalog's features; empty:
+  // the set uses hand-made features only. `learned_features` are that model's output names.
+  std::string tile_model;
+  std::vector<std::string> learned_features;
   std::vector<Signature> signatures;
+  // Lines written as comments at the top of the file (how it was made); not read back.
+  std::vector<std::string> notes;
+  // Length of the feature vectors the set is matched against.
+  std::size_t FeatureCount() const;
   // Index of a signature by name, or nullopt.
   std::optional<std::size_t> Find(const std::string& name) const;
 };
@@ -104,7 +116,16 @@ SignatureMatches MatchAll(const SignatureSet& set, const std::vector<double>& fe
 struct LabelledExample {
   std::string label;             // the class; one signature per distinct label
   std::string group;             // e.g. the source observation (informational; may be empty)
-  std::vector<double> features;  // FeatureNames(channels) layout
+  std::vector<double> features;  // FeatureNames(channels) layout, then any learned features
+  // A label-preserving copy of another example (AugmentExample), with that example's group so
+  // grouped folds keep it on its original's side: learned from, never scored.
+  bool augmented = false;
+};
+
+// Features that follow the catalog's in each example: a tile model's outputs.
+struct LearnedFeatureLayout {
+  std::string tile_model;          // name (embedded) or path, written into the set
+  std::vector<std::string> names;  // TileModel::OutputNames()
 };
 
 struct SignatureLearningOptions {
@@ -117,9 +138,13 @@ struct SignatureLearningOptions {
   double tolerance = 1e-7;    // stop when the largest weight change falls below this
   // Weights below this (in absolute value) are left out of the file.
   double min_abs_weight = 1e-4;
-  // Features considered (names of the catalog); empty = every feature except the shape group
-  // (a whole tile's shape is the same for every tile) and those with no spread in the examples.
+  // Features considered (names of the catalog or learned outputs); empty = every feature except
+  // the shape group (a whole tile's shape is the same for every tile), and every learned output;
+  // features with no spread in the examples are left out either way.
   std::vector<std::string> candidate_features;
+  // With a learned layout: false keeps the learned outputs out of the default candidates (the
+  // signatures then use the hand-made features only, and name no tile model).
+  bool use_learned_features = true;
   // science_value given to every learned signature; the scientist edits it afterwards.
   double default_science_value = 0.5;
   // A class whose examples are on average at least this much no-data fill is learned as an
@@ -132,7 +157,25 @@ struct SignatureLearningOptions {
 // One logistic signature per label (one-vs-rest, classes weighted equally whatever their
 // example counts), each keeping the features its L1 penalty did not drop. Errors: fewer than two
 // labels, a label with no examples' features of the catalog's size, invalid options.
+// With a `learned` layout every example carries the catalog's features followed by those outputs,
+// and the set names the tile model.
 Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& examples, int channels,
-                                     const SignatureLearningOptions& options = {});
+                                     const SignatureLearningOptions& options = {},
+                                     const LearnedFeatureLayout& learned = {});
+
+// Which features signatures should use, measured rather than assumed: the balanced accuracy, on
+// grouped folds (LabelledExample::group; augmented copies are learned from, never scored), of the
+// signatures learned from the hand-made features alone and from them with the learned outputs.
+struct FeatureSpaceComparison {
+  double hand_only = 0.0;
+  double with_learned = 0.0;
+  bool use_learned = false;  // with_learned > hand_only
+  int folds = 0;
+};
+Result<FeatureSpaceComparison> CompareFeatureSpaces(const std::vector<LabelledExample>& examples,
+                                                    int channels,
+                                                    const SignatureLearningOptions& options,
+                                                    const LearnedFeatureLayout& learned,
+                                                    int folds = 4, std::uint64_t seed = 1);
 
 }  // namespace aeroasis
