@@ -13,11 +13,11 @@
 // per tile on one core, and each figure beside its target with PASS/FAIL.
 //
 //   build/bench/analysis_hirise [--data DIR] [--folds K] [--seeds N] [--augment N]
-//       [--curve 0|1] [--write-model analysis/models/hirise-tiles.txt
-//        --write-signatures analysis/signatures/hirise-tiles.yaml]
+//       [--curve 0|1] [--filters N] [--side PX] [--scales N] [--threshold X] [--patch PX]
+//       [--stride PX] [--write-model analysis/models/hirise-tiles.txt]
 // --write-model retrains the shipped tile model on every tile (seed 1) and writes it, with the
-// command and data in its header; --write-signatures learns the shipped HiRISE signature set
-// (streak left out, so novelty has something to find) in the space the folds chose most often.
+// command and data in its header (analysis/models/README.md: how the shipped signatures are
+// then learned with it).
 #include <fmt/format.h>
 #include <time.h>
 
@@ -403,8 +403,9 @@ void Append(OuterResult& into, const OuterResult& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress lines as they come
   Options o;
-  std::string write_model, write_signatures;
+  std::string write_model;
   std::string command = "build/bench/analysis_hirise";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -427,14 +428,14 @@ int main(int argc, char** argv) {
       o.model.scales = std::atoi(argv[i + 1]);
     else if (a == "--threshold")
       o.model.threshold = std::atof(argv[i + 1]);
+    else if (a == "--stride")
+      o.model.stride_px = std::atoi(argv[i + 1]);
     else if (a == "--patch")
       o.model.patch_px = std::atoi(argv[i + 1]);
     else if (a == "--iterations")
       o.max_iterations = std::atoi(argv[i + 1]);
     else if (a == "--write-model")
       write_model = argv[i + 1];
-    else if (a == "--write-signatures")
-      write_signatures = argv[i + 1];
     else {
       fmt::print(stderr, "unknown option {}\n", a);
       return 2;
@@ -663,6 +664,5 @@ int main(int argc, char** argv) {
     }
     fmt::print("wrote {}\n", write_model);
   }
-  (void)write_signatures;
   return 0;
 }

@@ -93,10 +93,10 @@ Result<ImageAnalyzer> ImageAnalyzer::Create(SignatureSet signatures,
     }
     tile_model = std::move(*m);
   }
+  // Novelty stays in the hand-made features even with a tile model: there an unseen HiRISE
+  // class ranks higher than in the learned embedding (bench/analysis_hirise, analysis/README.md).
   Result<NoveltyModel> novelty =
-      tile_model
-          ? NoveltyModel::ForTileModel(signatures.feature_channels, *tile_model, options.novelty)
-          : NoveltyModel::ForCatalog(signatures.feature_channels, options.novelty);
+      NoveltyModel::ForCatalog(signatures.feature_channels, options.novelty);
   if (!novelty) return tl::unexpected(novelty.error());
   return ImageAnalyzer(std::make_unique<Impl>(options, std::move(signatures), std::move(*extractor),
                                               std::move(*novelty), std::move(tile_model)));

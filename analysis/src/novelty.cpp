@@ -9,7 +9,6 @@
 #include <numeric>
 
 #include "aeroasis/analysis/signatures.hpp"
-#include "aeroasis/analysis/tile_model.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 
 namespace aeroasis {
@@ -116,17 +115,6 @@ Result<NoveltyModel> NoveltyModel::ForCatalog(int channels, const NoveltyOptions
     indices.push_back(static_cast<int>(i));
   }
   return Create(std::move(names), std::move(indices), options);
-}
-
-Result<NoveltyModel> NoveltyModel::ForTileModel(int channels, const TileModel& model,
-                                                const NoveltyOptions& options) {
-  if (channels != 1 && channels != 3) {
-    return Fail(fmt::format("NoveltyModel: {} channels: expected 1 or 3", channels));
-  }
-  const int offset = static_cast<int>(FeatureCatalog(channels).size());
-  std::vector<int> indices;
-  for (int i = 0; i < model.dimension(); ++i) indices.push_back(offset + i);
-  return Create(model.OutputNames(), std::move(indices), options);
 }
 
 std::int64_t NoveltyModel::observations() const { return impl_->count; }

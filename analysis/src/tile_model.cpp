@@ -107,14 +107,15 @@ Status TileModelOptions::Validate() const {
     }
     return Ok();
   };
-  for (const Status& s : {check("working_side_px", working_side_px, 32, 512),
-                          check("scales", scales, 1, 4), check("patch_px", patch_px, 3, 15),
-                          check("filters", filters, 4, 256), check("threshold", threshold, 0, 5),
-                          check("patch_variance_floor", patch_variance_floor, 1e-6, 1),
-                          check("whitening_epsilon", whitening_epsilon, 1e-4, 10),
-                          check("centre_radius_fraction", centre_radius_fraction, 0.1, 0.9),
-                          check("training_patches", training_patches, 1000, 1e6),
-                          check("kmeans_iterations", kmeans_iterations, 1, 200)}) {
+  for (const Status& s :
+       {check("working_side_px", working_side_px, 32, 512), check("scales", scales, 1, 4),
+        check("patch_px", patch_px, 3, 15), check("stride_px", stride_px, 1, 4),
+        check("filters", filters, 4, 256), check("threshold", threshold, 0, 5),
+        check("patch_variance_floor", patch_variance_floor, 1e-6, 1),
+        check("whitening_epsilon", whitening_epsilon, 1e-4, 10),
+        check("centre_radius_fraction", centre_radius_fraction, 0.1, 0.9),
+        check("training_patches", training_patches, 1000, 1e6),
+        check("kmeans_iterations", kmeans_iterations, 1, 200)}) {
     if (!s) return s;
   }
   if (patch_px % 2 == 0) {
@@ -131,10 +132,10 @@ Status TileModelOptions::Validate() const {
 
 std::string TileModelOptions::Describe() const {
   return fmt::format(
-      "working_side_px={} scales={} patch_px={} filters={} threshold={} "
+      "working_side_px={} scales={} patch_px={} stride_px={} filters={} threshold={} "
       "patch_variance_floor={} whitening_epsilon={} centre_radius_fraction={} "
       "training_patches={} kmeans_iterations={}",
-      working_side_px, scales, patch_px, filters, threshold, patch_variance_floor,
+      working_side_px, scales, patch_px, stride_px, filters, threshold, patch_variance_floor,
       whitening_epsilon, centre_radius_fraction, training_patches, kmeans_iterations);
 }
 
@@ -268,13 +269,14 @@ Result<std::vector<double>> TileModel::Embed(const Image& image) const {
   std::vector<double> out(static_cast<std::size_t>(impl_->Dimension()), 0.0);
   for (int s = 0; s < o.scales; ++s) {
     const cv::Mat& level = levels[static_cast<std::size_t>(s)];
-    const int nx = level.cols - p + 1, ny = level.rows - p + 1;
+    const int st = o.stride_px;
+    const int nx = (level.cols - p) / st + 1, ny = (level.rows - p) / st + 1;
     RowMatrixF x(static_cast<Eigen::Index>(nx) * ny, d);
     for (int y = 0; y < ny; ++y) {
       for (int xx = 0; xx < nx; ++xx) {
         float* dst = x.row(static_cast<Eigen::Index>(y) * nx + xx).data();
         for (int v = 0; v < p; ++v) {
-          const float* src = level.ptr<float>(y + v) + xx;
+          const float* src = level.ptr<float>(y * st + v) + xx * st;
           std::copy(src, src + p, dst + v * p);
         }
       }
@@ -291,7 +293,8 @@ Result<std::vector<double>> TileModel::Embed(const Image& image) const {
       const float mean = row.sum() / static_cast<float>(d);
       const float var = std::max(0.0f, row.squaredNorm() / static_cast<float>(d) - mean * mean);
       const float inv = 1.0f / std::sqrt(var + floor);
-      const int px = static_cast<int>(i % nx) + p / 2, py = static_cast<int>(i / nx) + p / 2;
+      const int px = static_cast<int>(i % nx) * st + p / 2;
+      const int py = static_cast<int>(i / nx) * st + p / 2;
       const float dx = static_cast<float>(px) - cx, dy = static_cast<float>(py) - cy;
       const int region = dx * dx + dy * dy <= radius * radius ? 0 : 1;
       counts[region] += 1;
@@ -322,8 +325,8 @@ std::string TileModel::ToText(const std::vector<std::string>& provenance) const 
       "whitened filter.\n";
   for (const std::string& line : provenance) out += "# " + line + "\n";
   out += fmt::format("format_version: {}\n", kFormatVersion);
-  out += fmt::format("working_side_px: {}\nscales: {}\npatch_px: {}\nfilters: {}\n",
-                     o.working_side_px, o.scales, o.patch_px, o.filters);
+  out += fmt::format("working_side_px: {}\nscales: {}\npatch_px: {}\nstride_px: {}\nfilters: {}\n",
+                     o.working_side_px, o.scales, o.patch_px, o.stride_px, o.filters);
   out += fmt::format("threshold: {:.9g}\npatch_variance_floor: {:.9g}\n", o.threshold,
                      o.patch_variance_floor);
   out += fmt::format("centre_radius_fraction: {:.9g}\n", o.centre_radius_fraction);
@@ -389,7 +392,7 @@ Result<TileModel> TileModel::Parse(const std::string& text, const std::string& s
   for (const IntField& f :
        {IntField{"working_side_px", &o.working_side_px, 32, 512},
         IntField{"scales", &o.scales, 1, 4}, IntField{"patch_px", &o.patch_px, 3, 15},
-        IntField{"filters", &o.filters, 4, 256}}) {
+        IntField{"stride_px", &o.stride_px, 1, 4}, IntField{"filters", &o.filters, 4, 256}}) {
     Result<double> v = scalar(f.key, f.lo, f.hi);
     if (!v) return tl::unexpected(v.error());
     if (*v != std::floor(*v))
@@ -429,8 +432,9 @@ Result<TileModel> TileModel::Parse(const std::string& text, const std::string& s
     for (int i = 0; i < d; ++i) impl->filters(i, j) = static_cast<float>(v[1 + i]);
     fields.erase(it);
   }
-  for (const char* key : {"format_version", "working_side_px", "scales", "patch_px", "filters",
-                          "threshold", "patch_variance_floor", "centre_radius_fraction"}) {
+  for (const char* key :
+       {"format_version", "working_side_px", "scales", "patch_px", "stride_px", "filters",
+        "threshold", "patch_variance_floor", "centre_radius_fraction"}) {
     fields.erase(key);
   }
   if (!fields.empty()) {

@@ -135,6 +135,45 @@ TEST_F(AnalysisCliTest, ExcludedClassGetsNoSignature) {
   EXPECT_EQ(yaml.str().find("name: \"noise\""), std::string::npos);
 }
 
+TEST_F(AnalysisCliTest, LearnMeasuresWhetherTheTileModelHelpsAndAnalyzeLoadsIt) {
+  // auto: the choice between hand-made and learned features is measured on grouped folds and
+  // written into the file.
+  const std::string chosen = (dir_ / "auto.yaml").string();
+  const RunResult learn = RunCli("signatures learn --examples " + (dir_ / "labels.csv").string() +
+                                 " --images " + (dir_ / "images").string() + " --out " + chosen);
+  ASSERT_EQ(learn.exit_code, 0) << learn.output;
+  std::stringstream auto_yaml;
+  auto_yaml << std::ifstream(chosen).rdbuf();
+  EXPECT_NE(auto_yaml.str().find("features chosen on 4 grouped folds of the examples"),
+            std::string::npos)
+      << auto_yaml.str();
+
+  // both: the signatures may name the embedded model's outputs, and analyze finds the model
+  // by the name in the file, with no flag.
+  const std::string sigs = (dir_ / "both.yaml").string();
+  const RunResult both =
+      RunCli("signatures learn --features both --examples " + (dir_ / "labels.csv").string() +
+             " --images " + (dir_ / "images").string() + " --out " + sigs);
+  ASSERT_EQ(both.exit_code, 0) << both.output;
+  std::stringstream yaml;
+  yaml << std::ifstream(sigs).rdbuf();
+  EXPECT_NE(yaml.str().find("tile_model: \"hirise-tiles\""), std::string::npos) << yaml.str();
+  EXPECT_NE(yaml.str().find("{name: learned_s"), std::string::npos) << yaml.str();
+  const fs::path results = dir_ / "results.csv";
+  const RunResult analyze = RunCli("analyze --signatures " + sigs + " --images " +
+                                   (dir_ / "images").string() + " --out " + results.string());
+  ASSERT_EQ(analyze.exit_code, 0) << analyze.output;
+  EXPECT_EQ(Lines(results).size(), 19u);
+
+  const RunResult no_model =
+      RunCli("signatures learn --tile-model no-such-model --features both --examples " +
+             (dir_ / "labels.csv").string() + " --images " + (dir_ / "images").string() +
+             " --out " + (dir_ / "x.yaml").string());
+  EXPECT_EQ(no_model.exit_code, 2) << no_model.output;
+  EXPECT_NE(no_model.output.find("no-such-model"), std::string::npos) << no_model.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x.yaml"));
+}
+
 TEST_F(AnalysisCliTest, BadSignatureFileIsRejectedNamingTheField) {
   const fs::path sigs = dir_ / "bad.yaml";
   std::ofstream(sigs) << "format_version: 1\nsignatures:\n  - name: x\n    description: d\n"

@@ -16,8 +16,6 @@
 
 namespace aeroasis {
 
-class TileModel;
-
 struct NoveltyOptions {
   // Principal components kept as "what has been seen".
   int components = 10;
@@ -58,10 +56,6 @@ class NoveltyModel {
                                      const NoveltyOptions& options = {});
   // The non-shape features of FeatureCatalog(channels): a tile's or region's appearance.
   static Result<NoveltyModel> ForCatalog(int channels, const NoveltyOptions& options = {});
-  // The tile model's embedding, which follows the catalog's features in the vectors it is given:
-  // in the learned space an unseen HiRISE class stands out more (bench/analysis_hirise).
-  static Result<NoveltyModel> ForTileModel(int channels, const TileModel& model,
-                                           const NoveltyOptions& options = {});
 
   NoveltyModel(NoveltyModel&&) noexcept;
   NoveltyModel& operator=(NoveltyModel&&) noexcept;

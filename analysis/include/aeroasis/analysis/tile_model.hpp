@@ -5,14 +5,14 @@
 // and novelty can measure distances in.
 //
 // Embedding one image: the grey image is shrunk (area averaging) so its longer side is
-// `working_side_px`, and again by two for each further scale. At every position of every scale
-// the patch_px x patch_px patch is contrast-normalised (its mean removed, divided by its standard
-// deviation: brightness and contrast do not change it), whitened (ZCA, learned) and projected on
-// each learned filter; a response r gives two rectified activations, on = max(0, r - threshold)
-// and off = max(0, -r - threshold). Activations are averaged over two rotation-invariant pooling
-// regions, the centre disc (radius `centre_radius_fraction` of the half shorter side; HiRISE
-// landmarks are cropped centred) and the ring around it. The embedding has
-// scales x filters x 2 polarities x 2 regions entries, named
+// `working_side_px`, and again by two for each further scale. At every stride_px-th position of
+// every scale the patch_px x patch_px patch is contrast-normalised (its mean removed, divided by
+// its standard deviation: brightness and contrast do not change it), whitened (ZCA, learned) and
+// projected on each learned filter; a response r gives two rectified activations, on = max(0, r -
+// threshold) and off = max(0, -r - threshold). Activations are averaged over two rotation-invariant
+// pooling regions, the centre disc (radius `centre_radius_fraction` of the half shorter side;
+// HiRISE landmarks are cropped centred) and the ring around it. The embedding has scales x filters
+// x 2 polarities x 2 regions entries, named
 //   learned_s<scale>_f<filter>_<on|off>_<centre|ring>     e.g. learned_s1_f07_on_centre
 // (scale 0 the finest). Filters are learned by spherical k-means over whitened patches sampled
 // from the training images, each patch in a random one of the eight rotations and flips, so the
@@ -35,6 +35,7 @@ struct TileModelOptions {
   int working_side_px = 112;             // longer side of the finest scale, pixels [32, 512]
   int scales = 2;                        // each further scale halves the image [1, 4]
   int patch_px = 7;                      // patch side, pixels (odd) [3, 15]
+  int stride_px = 2;                     // step between patches at every scale, pixels [1, 4]
   int filters = 32;                      // learned filters [4, 256]
   double threshold = 0.25;               // activation threshold, whitened units [0, 5]
   double patch_variance_floor = 0.0015;  // added to a patch's variance ((DN/255)^2) [1e-6, 1]
