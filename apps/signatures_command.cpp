@@ -86,6 +86,7 @@ int RunLearn(const LearnArgs& args) {
     for (int a = 0; a < args.augment; ++a) {
       versions.push_back(AugmentExample(*image, Mix64(done * 64 + static_cast<std::size_t>(a))));
     }
+    const std::size_t before = examples.size();
     bool ok = true;
     for (std::size_t v = 0; v < versions.size() && ok; ++v) {
       auto features = extractor->ExtractImageFeatures(versions[v]);
@@ -104,7 +105,7 @@ int RunLearn(const LearnArgs& args) {
       examples.push_back(std::move(e));
     }
     if (!ok) {
-      while (!examples.empty() && examples.back().augmented) examples.pop_back();
+      examples.resize(before);  // none of this example's versions, not some
       ++skipped;
       continue;
     }
