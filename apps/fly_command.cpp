@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/uplink/keys.hpp"
-#include "aeroasis/core/json_text.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
 #include "mission.hpp"

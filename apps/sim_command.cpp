@@ -8,8 +8,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/core/json_text.hpp"
+#include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/core/time_format.hpp"
 #include "aeroasis/exec/executive.hpp"

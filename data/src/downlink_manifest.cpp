@@ -105,7 +105,7 @@ class ManifestReader {
                     (j.is_number_integer() && !j.is_number_unsigned());
     if (!ok || j.get<std::int64_t>() < min) {
       return Fail(fmt::format("{}: {}: expected a whole number >= {}, got {}", source_, path, min,
-                              j.dump()));
+                              JsonText(j)));
     }
     return j.get<std::int64_t>();
   }

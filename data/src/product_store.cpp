@@ -19,6 +19,7 @@
 #include <utility>
 
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/random.hpp"
 #include "payload_file.hpp"
 #include "sqlite_db.hpp"
@@ -90,7 +91,7 @@ constexpr const char* kTables[] = {"meta", "products", "passes", "pass_items", "
 std::string SkippedRecord(const std::vector<PayloadProblem>& skipped) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& bad : skipped) out.push_back({bad.id, bad.file, bad.reason});
-  return out.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return JsonText(out);
 }
 
 constexpr const char* kProductColumns =
