@@ -60,8 +60,25 @@ std::optional<double> ParseDouble(const std::string& s) {
 // that is not UTF-8 (YAML is UTF-8, and every name read here ends up in JSON and HTML outputs), a
 // key that is a list or a mapping rather than a field name, and a key written twice in one
 // mapping (yaml-cpp would keep the first silently).
+// Aliases make the document a graph: a cycle (`a: &x [*x]`) or aliases of aliases (a "billion
+// laughs" document) would make this walk endless or exponential, so it gives up past yaml-cpp's
+// own nesting limit or past this many values visited.
+constexpr int kMaxYamlDepth = 500;
+constexpr std::size_t kMaxYamlValues = 1'000'000;
+
 std::optional<std::string> StructureProblem(const YAML::Node& node, const std::string& path,
-                                            const std::string& source) {
+                                            const std::string& source, int depth,
+                                            std::size_t* values_left) {
+  if (depth > kMaxYamlDepth || *values_left == 0) {
+    return fmt::format(
+        "{}: line {}: {}: nested too deeply or too many values (more than {} levels or {} values, "
+        "aliases expanded)",
+        source, node.Mark().line + 1,
+        path.empty() ? "top level"
+                     : EscapeInvalidUtf8(path.size() > 60 ? path.substr(0, 60) + "..." : path),
+        kMaxYamlDepth, kMaxYamlValues);
+  }
+  --*values_left;
   const auto not_utf8 = [&](const std::string& field, const std::string& text,
                             const YAML::Mark& mark) -> std::optional<std::string> {
     const auto bad = FirstInvalidUtf8(text);
@@ -74,7 +91,10 @@ std::optional<std::string> StructureProblem(const YAML::Node& node, const std::s
   if (node.IsScalar()) return not_utf8(path, node.Scalar(), node.Mark());
   if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i) {
-      if (auto p = StructureProblem(node[i], fmt::format("{}[{}]", path, i), source)) return p;
+      if (auto p = StructureProblem(node[i], fmt::format("{}[{}]", path, i), source, depth + 1,
+                                    values_left)) {
+        return p;
+      }
     }
     return std::nullopt;
   }
@@ -93,7 +113,7 @@ std::optional<std::string> StructureProblem(const YAML::Node& node, const std::s
       return fmt::format("{}: line {}: {}: repeated (first at line {}); a field may appear once",
                          source, line, child, it->second);
     }
-    if (auto p = StructureProblem(kv.second, child, source)) return p;
+    if (auto p = StructureProblem(kv.second, child, source, depth + 1, values_left)) return p;
   }
   return std::nullopt;
 }
@@ -138,7 +158,10 @@ Result<ConfigDocument> ConfigDocument::Parse(std::string_view text, std::string 
     return Fail(fmt::format("{}: expected a YAML mapping at the top level, got {}", state->source,
                             KindName(state->root)));
   }
-  if (auto problem = StructureProblem(state->root, "", state->source)) return Fail(*problem);
+  std::size_t values_left = kMaxYamlValues;
+  if (auto problem = StructureProblem(state->root, "", state->source, 0, &values_left)) {
+    return Fail(*problem);
+  }
   return ConfigDocument(std::move(state));
 }
 

@@ -52,6 +52,20 @@ TEST(ConfigReader, SaysWhenNestingIsTooDeep) {
   EXPECT_EQ(e.find("bad file"), std::string::npos) << e;
 }
 
+TEST(ConfigReader, AnAliasCycleOrAnAliasBombIsAnErrorNotACrash) {
+  std::string e = ParseError("a: &x [1, *x]\n");
+  EXPECT_NE(e.find("nested too deeply or too many values"), std::string::npos) << e;
+  // Ten aliases of ten aliases, seven deep: ten million values once expanded.
+  std::string bomb = "l0: &l0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 7; ++i) {
+    bomb += "l" + std::to_string(i) + ": &l" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) bomb += (k ? ", *l" : "*l") + std::to_string(i - 1);
+    bomb += "]\n";
+  }
+  e = ParseError(bomb);
+  EXPECT_NE(e.find("nested too deeply or too many values"), std::string::npos) << e;
+}
+
 TEST(ConfigReader, RejectsTextThatIsNotUtf8NamingTheField) {
   std::string e = ParseError("name: probe-\xFF\n");
   EXPECT_NE(e.find("test.yaml: line 1: name: expected UTF-8 text, got byte 0xFF at offset 6"),
