@@ -11,6 +11,7 @@ endif()
 
 option(AEROASIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(AEROASIS_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(AEROASIS_FUZZ "Build the libFuzzer harnesses of fuzz/ (needs clang)" OFF)
 
 # Several build folders over one checkout (sanitizer, release) share compiles when ccache is there.
 find_program(AEROASIS_CCACHE ccache)
@@ -43,6 +44,18 @@ if(AEROASIS_SANITIZE)
   target_compile_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined)
 endif()
+if(AEROASIS_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "AEROASIS_FUZZ needs clang's libFuzzer: configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz.sh does)")
+  endif()
+  # Every library is instrumented for coverage, so the fuzzers are guided through the parsers;
+  # any undefined behaviour stops the run like a crash.
+  target_compile_options(aeroasis_warnings INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                     -fno-sanitize-recover=undefined
+                                                     -fno-omit-frame-pointer)
+  target_link_options(aeroasis_warnings INTERFACE -fsanitize=address,undefined)
+endif()
 
 # One library target per module: public headers in <module>/include, internals in <module>/src.
 function(aeroasis_module name)
@@ -71,6 +84,9 @@ add_subdirectory(apps)
 
 get_filename_component(AEROASIS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 add_subdirectory(bench)
+if(AEROASIS_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(AEROASIS_BUILD_TESTS)
   enable_testing()

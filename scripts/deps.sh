@@ -11,6 +11,7 @@ packages=(
   libexpected-dev nlohmann-json3-dev libexiv2-dev libsqlite3-dev
   zlib1g-dev  # crc32 of the data store's payloads
   libpcl-dev
+  clang libclang-rt-14-dev  # libFuzzer harnesses and their sanitizer runtimes (scripts/fuzz.sh)
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -58,7 +58,7 @@ void FindUnknown(const YAML::Node& node, const std::string& path, const std::set
   if (*unknown) return;
   if (node.IsMap()) {
     for (const auto& kv : node) {
-      const std::string child = JoinPath(path, kv.first.as<std::string>());
+      const std::string child = JoinPath(path, kv.first.Scalar());
       if (!read.count(child)) {
         *unknown = child;
         return;

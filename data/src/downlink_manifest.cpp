@@ -70,7 +70,7 @@ Result<DownlinkAck> ParseManifest(std::string_view json_text, const std::string&
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for 1e400
     return Fail(fmt::format("{}: not valid JSON: {}", source, e.what()));
   }
   if (!doc.is_object()) {

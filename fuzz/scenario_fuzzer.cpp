@@ -1,0 +1,14 @@
+// A scenario file as `aeroasis fly|sim --scenario FILE.yaml` reads it (LoadScenario parses the
+// file's text with ParseScenario), then its mission goals as the mission reads them
+// (apps/mission.cpp: ParseGoalFile of mission.goals).
+#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/planning/goal.hpp"
+#include "fuzz_support.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto scenario = aeroasis::ParseScenario(aeroasis::fuzz::AsText(data, size), "fuzz.yaml");
+  if (scenario && !scenario->mission.goals_yaml.empty()) {
+    (void)aeroasis::ParseGoalFile(scenario->mission.goals_yaml, scenario->source);
+  }
+  return 0;
+}

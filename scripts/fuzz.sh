@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses (fuzz/; clang, ASan + UBSan) into build-fuzz/ and runs each one
+# for SECONDS (default 60). Seeds: fuzz/corpus/<harness>/, the repo's scenarios and signature
+# sets, and ../shared/data (orienteering instances, poses.csv and JPEGs of the real flights) when
+# it is there. Prints executions and crashes per harness; non-zero exit if any harness crashed.
+#   bash scripts/fuzz.sh [SECONDS] [HARNESS...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+shift || true
+build=build-fuzz
+shared=../shared/data
+
+bash scripts/deps.sh
+# RelWithDebInfo with -O1 and no NDEBUG: asserts stay on (a failed one is a finding), line tables
+# name the crashing line, and -O1 keeps the build quick on 2 cores.
+cmake -S . -B "$build" -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DAEROASIS_FUZZ=ON -DAEROASIS_BUILD_TESTS=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" >/dev/null
+# harness -> max input length in bytes (larger seeds are cut to it) and dictionary.
+declare -A max_len=([scenario]=4096 [goals]=4096 [signatures]=4096 [orienteering]=4096
+                    [manifest]=4096 [poses_csv]=4096 [camera_yaml]=1024 [exif]=16384
+                    [image]=4096)
+declare -A dict=([scenario]=scenario [goals]=goals [signatures]=signatures [manifest]=manifest
+                 [poses_csv]=poses_csv [camera_yaml]=camera_yaml [exif]=jpeg [image]=jpeg)
+harnesses=(scenario goals signatures orienteering manifest poses_csv camera_yaml exif image)
+(($#)) && harnesses=("$@")
+cmake --build "$build" -j "$(nproc)" --target "${harnesses[@]/#/fuzz_}"
+
+# Seed folders of links (libFuzzer reads folders; it never writes into these).
+seeds="$build/seeds"
+rm -rf "$seeds"
+link_seeds() {  # harness, files...
+  local dir="$seeds/$1"
+  shift
+  mkdir -p "$dir"
+  local f
+  for f in "$@"; do
+    [[ -f $f ]] && ln -sf "$(realpath "$f")" "$dir/$(echo "$f" | tr '/' '_')"
+  done
+  return 0
+}
+link_seeds scenario core/scenarios/*.yaml
+link_seeds goals fuzz/corpus/goals/*
+link_seeds signatures analysis/signatures/*.yaml
+link_seeds image fuzz/corpus/exif/*
+if [[ -d $shared ]]; then
+  link_seeds orienteering "$shared"/orienteering/*/*.txt
+  link_seeds poses_csv "$shared"/aerial/*/poses.csv
+  for flight in "$shared"/aerial/*/; do
+    link_seeds exif $(ls "$flight"*.jpg 2>/dev/null | head -2)
+  done
+else
+  echo "fuzz: $shared not found; seeding from fuzz/corpus only"
+fi
+
+# /dev/shm keeps the harnesses' scratch files (poses.csv, frame.jpg) off the disk.
+[[ -w /dev/shm ]] && export TMPDIR=/dev/shm
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
+failed=0
+printf '%-13s %12s %10s %8s  %s\n' harness executions "exec/s" crashes "(${seconds} s each)"
+for h in "${harnesses[@]}"; do
+  corpus="$build/corpus/$h"
+  crashes="$build/crashes/$h"
+  mkdir -p "$corpus" "$crashes"
+  args=(-max_total_time="$seconds" -max_len="${max_len[$h]}" -timeout=10 -rss_limit_mb=2048
+        -print_final_stats=1 -artifact_prefix="$crashes/")
+  [[ -n ${dict[$h]:-} ]] && args+=(-dict="fuzz/dict/${dict[$h]}.dict")
+  dirs=("$corpus")
+  for d in "fuzz/corpus/$h" "$seeds/$h"; do [[ -d $d ]] && dirs+=("$d"); done
+  log="$build/fuzz-$h.log"
+  rc=0
+  "$build/fuzz/fuzz_$h" "${args[@]}" "${dirs[@]}" >"$log" 2>&1 || rc=$?
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  time_s=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log" | tail -1)
+  runs=${runs:-0}
+  rate=$((runs / (${time_s:-$seconds} > 0 ? ${time_s:-$seconds} : 1)))
+  found=0
+  ((rc == 0)) || found=1
+  printf '%-13s %12s %10s %8s\n' "$h" "$runs" "$rate" "$found"
+  if ((rc != 0)); then
+    failed=1
+    echo "fuzz: $h failed (exit $rc); input saved under $crashes/, log $log:"
+    grep -E "ERROR|SUMMARY|runtime error|terminate|==[0-9]+==" "$log" | head -20 || tail -20 "$log"
+  fi
+done
+exit "$failed"

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The whole test suite once under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/, gcc,
+# -DAEROASIS_SANITIZE=ON); any sanitizer report fails its test and so this script.
+#   bash scripts/sanitize.sh [CTEST ARGS...]     e.g. -L core, -R Scenario
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=build-asan
+bash scripts/deps.sh
+# RelWithDebInfo with -O1 and no NDEBUG: asserts stay on, -O1 keeps the Eigen/OpenCV-heavy tests
+# near Release speed under the sanitizers, and -g1's line tables name the line of a report.
+cmake -S . -B "$build" -G Ninja -DAEROASIS_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" >/dev/null
+cmake --build "$build" -j "$(nproc)"
+# halt_on_error: a UBSan report stops the test (UBSan alone would print and carry on).
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 1200 "$@"
