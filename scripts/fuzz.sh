@@ -3,7 +3,7 @@
 # for SECONDS (default 60). Seeds: fuzz/corpus/<harness>/, the repo's scenarios and signature
 # sets, and ../shared/data (orienteering instances, poses.csv and JPEGs of the real flights) when
 # it is there. Prints executions and crashes per harness; non-zero exit if any harness crashed.
-#   bash scripts/fuzz.sh [SECONDS] [HARNESS...]
+#   bash scripts/fuzz.sh [SECONDS] [HARNESS...]     (env FUZZ_RUNS, FUZZ_JOBS: see below)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -55,35 +55,51 @@ else
   echo "fuzz: $shared not found; seeding from fuzz/corpus only"
 fi
 
+# One harness: its executions, executions per second and whether it crashed, into $build/fuzz-$h.result.
+run_harness() {
+  local h=$1 corpus="$build/corpus/$1" crashes="$build/crashes/$1" log="$build/fuzz-$1.log"
+  mkdir -p "$corpus" "$crashes"
+  local args=(-max_total_time="$seconds" -max_len="${max_len[$h]}" -timeout=10 -rss_limit_mb=2048
+              -print_final_stats=1 -artifact_prefix="$crashes/")
+  ((runs_target > 0)) && args+=(-runs="$runs_target")
+  [[ -n ${dict[$h]:-} ]] && args+=(-dict="fuzz/dict/${dict[$h]}.dict")
+  local dirs=("$corpus") d
+  for d in "fuzz/corpus/$h" "$seeds/$h"; do [[ -d $d ]] && dirs+=("$d"); done
+  local rc=0
+  "$build/fuzz/fuzz_$h" "${args[@]}" "${dirs[@]}" >"$log" 2>&1 || rc=$?
+  local runs rate
+  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
+  rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log" | tail -1)
+  echo "${runs:-0} ${rate:-0} $rc" >"$build/fuzz-$h.result"
+}
+
 # /dev/shm keeps the harnesses' scratch files (poses.csv, frame.jpg) off the disk.
 [[ -w /dev/shm ]] && export TMPDIR=/dev/shm
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=0}
+# A small quarantine and no allocation stacks: several times the executions per second (freed
+# memory is reused instead of faulting in fresh pages). Every error is still caught; replay a
+# crash input without these options for the allocation and free stacks.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-quarantine_size_mb=16:malloc_context_size=0:detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
-failed=0
-printf '%-13s %12s %10s %8s  %s\n' harness executions "exec/s" crashes "(${seconds} s each)"
+# FUZZ_RUNS: stop a harness after this many executions (SECONDS still bounds it); FUZZ_JOBS:
+# harnesses run at once (default: one per core).
+runs_target=${FUZZ_RUNS:-0}
+jobs=${FUZZ_JOBS:-$(nproc)}
 for h in "${harnesses[@]}"; do
-  corpus="$build/corpus/$h"
-  crashes="$build/crashes/$h"
-  mkdir -p "$corpus" "$crashes"
-  args=(-max_total_time="$seconds" -max_len="${max_len[$h]}" -timeout=10 -rss_limit_mb=2048
-        -print_final_stats=1 -artifact_prefix="$crashes/")
-  [[ -n ${dict[$h]:-} ]] && args+=(-dict="fuzz/dict/${dict[$h]}.dict")
-  dirs=("$corpus")
-  for d in "fuzz/corpus/$h" "$seeds/$h"; do [[ -d $d ]] && dirs+=("$d"); done
-  log="$build/fuzz-$h.log"
-  rc=0
-  "$build/fuzz/fuzz_$h" "${args[@]}" "${dirs[@]}" >"$log" 2>&1 || rc=$?
-  runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  time_s=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log" | tail -1)
-  runs=${runs:-0}
-  rate=$((runs / (${time_s:-$seconds} > 0 ? ${time_s:-$seconds} : 1)))
-  found=0
-  ((rc == 0)) || found=1
-  printf '%-13s %12s %10s %8s\n' "$h" "$runs" "$rate" "$found"
+  while (($(jobs -rp | wc -l) >= jobs)); do wait -n || true; done
+  rm -f "$build/fuzz-$h.result"
+  run_harness "$h" &
+done
+wait || true
+
+failed=0
+printf '%-13s %12s %8s %8s\n' harness executions "exec/s" crashes
+for h in "${harnesses[@]}"; do
+  read -r runs rate rc <"$build/fuzz-$h.result" || { runs=0 rate=0 rc=1; }
+  printf '%-13s %12s %8s %8s\n' "$h" "$runs" "$rate" "$((rc != 0))"
   if ((rc != 0)); then
     failed=1
-    echo "fuzz: $h failed (exit $rc); input saved under $crashes/, log $log:"
-    grep -E "ERROR|SUMMARY|runtime error|terminate|==[0-9]+==" "$log" | head -20 || tail -20 "$log"
+    echo "fuzz: $h failed (exit $rc); its input is in $build/crashes/$h/, log $build/fuzz-$h.log:"
+    grep -E "ERROR|SUMMARY|runtime error|terminate called|what\(\)" "$build/fuzz-$h.log" | head -10
   fi
 done
 exit "$failed"

@@ -428,8 +428,10 @@ Result<SignatureSet> LearnSignatures(const std::vector<LabelledExample>& example
       if (std::abs(beta(k)) >= options.min_abs_weight) order.push_back(k);
     }
     // Strongest features first, so the file reads in order of importance.
-    std::sort(order.begin(), order.end(), [&beta](Eigen::Index a, Eigen::Index b) {
-      return std::abs(beta(a)) > std::abs(beta(b));
+    // (Through a reference: clang 14, which builds the fuzzers, cannot capture a binding.)
+    const Eigen::VectorXd& weights = beta;
+    std::sort(order.begin(), order.end(), [&weights](Eigen::Index a, Eigen::Index b) {
+      return std::abs(weights(a)) > std::abs(weights(b));
     });
     for (const Eigen::Index k : order) {
       s.features.push_back(SignatureFeature{catalog[static_cast<std::size_t>(kept[k])].name,
