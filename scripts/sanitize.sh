@@ -14,4 +14,7 @@ cmake --build "$build" -j "$(nproc)"
 # halt_on_error: a UBSan report stops the test (UBSan alone would print and carry on).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
-ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 1200 "$@"
+# StoreCrashTest is left out: it SIGKILLs a store writer at random moments and expects most kills
+# to land after some Puts, which the sanitizers' slowdown defeats (measured: 2 of 40 kills landed
+# mid-run); a killed process cannot report a sanitizer error anyway. The normal suite runs it.
+ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 1200 -E 'StoreCrashTest\.' "$@"

@@ -77,6 +77,16 @@ Result<Image> ReadImageFile(const std::string& file) {
       return Fail(fmt::format("{}: corrupt JPEG: {}", file, *problem));
     }
   }
+  // Only the formats aeroasis writes and flies with reach the decoder: imdecode would otherwise
+  // try every codec it was built with, and one of them (GDCM's DICOM reader, through GDAL)
+  // aborts the process on a malformed file instead of failing.
+  constexpr std::uint8_t kPngSignature[] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  const bool is_jpeg = bytes.size() >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8;
+  const bool is_png = bytes.size() >= sizeof(kPngSignature) &&
+                      std::equal(std::begin(kPngSignature), std::end(kPngSignature), bytes.begin());
+  if (!is_jpeg && !is_png) {
+    return Fail(fmt::format("{}: not a JPEG or PNG image (the formats aeroasis reads)", file));
+  }
   cv::Mat mat;
   try {
     // IMREAD_UNCHANGED keeps a grey file grey and ignores the EXIF orientation tag, so the pixels
