@@ -13,6 +13,7 @@ packages=(
   libjpeg-dev  # libjpeg directly: its corrupt-data warnings mark a damaged JPEG as corrupt
   libpcl-dev
   libsodium-dev  # Ed25519 signatures of the uplink (uplink/)
+  clang libclang-rt-14-dev  # libFuzzer harnesses and their sanitizer runtimes (scripts/fuzz.sh)
 )
 missing=()
 for p in "${packages[@]}"; do
