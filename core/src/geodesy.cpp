@@ -36,17 +36,34 @@ GeoPoint LocalFrame::ToGeo(const Eigen::Vector3d& enu_m) const {
   return p;
 }
 
+namespace {
+
+// The geodesic solver of a body. Building one computes its series coefficients, which costs
+// more than the inverse problem itself, and onboard analysis asks for thousands of distances
+// per frame: each thread keeps the last body's solver (a mission has one body).
+const GeographicLib::Geodesic& GeodesicOf(const Ellipsoid& body) {
+  thread_local Ellipsoid cached_body = Ellipsoid::Wgs84();
+  thread_local GeographicLib::Geodesic geodesic(cached_body.equatorial_radius_m,
+                                                cached_body.flattening);
+  if (body.equatorial_radius_m != cached_body.equatorial_radius_m ||
+      body.flattening != cached_body.flattening) {
+    cached_body = body;
+    geodesic = GeographicLib::Geodesic(body.equatorial_radius_m, body.flattening);
+  }
+  return geodesic;
+}
+
+}  // namespace
+
 double SurfaceDistanceM(const GeoPoint& a, const GeoPoint& b, const Ellipsoid& body) {
   double s12 = 0;
-  GeographicLib::Geodesic(body.equatorial_radius_m, body.flattening)
-      .Inverse(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg, s12);
+  GeodesicOf(body).Inverse(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg, s12);
   return s12;
 }
 
 double BearingDeg(const GeoPoint& a, const GeoPoint& b, const Ellipsoid& body) {
   double azi1 = 0, azi2 = 0;
-  GeographicLib::Geodesic(body.equatorial_radius_m, body.flattening)
-      .Inverse(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg, azi1, azi2);
+  GeodesicOf(body).Inverse(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg, azi1, azi2);
   return WrapDeg360(azi1);
 }
 
