@@ -1,6 +1,7 @@
 #include "aeroasis/vehicle/camera.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
@@ -274,6 +275,132 @@ class ElevationSampler {
   int cols_, rows_;
 };
 
+// The full-resolution surface as the renders read it: per cell its elevation, its slope (east,
+// north: the central difference one cell either side, clamped at the border like the samplers)
+// and its albedo bands, interleaved so a pixel's ray cast and shading read the same cache lines.
+// Sampled bilinearly, the cell slopes are the slope of the bilinear surface by differences one
+// cell either side of any point, so a pixel finer than a cell is shaded from one lookup instead
+// of four elevation samples. Filled tile by tile when a frame first sees a tile; the grid is
+// allocated uninitialised, so the tiles no frame sees never take memory.
+class SurfaceCells {
+ public:
+  explicit SurfaceCells(const Terrain& terrain)
+      : terrain_(terrain),
+        cols_(terrain.cols()),
+        rows_(terrain.rows()),
+        bands_(terrain.bands()),
+        stride_(kAlbedo + terrain.bands()),
+        tile_cols_((terrain.cols() + kTile - 1) / kTile),
+        tile_rows_((terrain.rows() + kTile - 1) / kTile),
+        cells_(new float[static_cast<std::size_t>(terrain.cols()) * terrain.rows() *
+                         (kAlbedo + terrain.bands())]),
+        tile_ready_(static_cast<std::size_t>(tile_cols_) * tile_rows_, false) {}
+
+  static constexpr int kElevation = 0;
+  static constexpr int kSlopeEast = 1;
+  static constexpr int kSlopeNorth = 2;
+  static constexpr int kAlbedo = 3;
+
+  // Fills the tiles covering the cells [col0, col1) x [row0, row1) that are not filled yet, and
+  // makes them the ones sampled until the next call: samples clamp to the tiles covered, so no
+  // read ever reaches a tile not filled.
+  void Prepare(int col0, int row0, int col1, int row1) {
+    assert(0 <= col0 && col0 < col1 && col1 <= cols_ && 0 <= row0 && row0 < row1 && row1 <= rows_);
+    const int tc0 = col0 / kTile, tc1 = (col1 - 1) / kTile;
+    const int tr0 = row0 / kTile, tr1 = (row1 - 1) / kTile;
+    for (int tr = tr0; tr <= tr1; ++tr) {
+      for (int tc = tc0; tc <= tc1; ++tc) {
+        const std::size_t index = static_cast<std::size_t>(tr) * tile_cols_ + tc;
+        if (!tile_ready_[index]) FillTile(tc, tr);
+        tile_ready_[index] = true;
+      }
+    }
+    lo_col_ = tc0 * kTile;
+    lo_row_ = tr0 * kTile;
+    hi_col_ = std::min(cols_, (tc1 + 1) * kTile) - 1;
+    hi_row_ = std::min(rows_, (tr1 + 1) * kTile) - 1;
+  }
+
+  int bands() const { return bands_; }
+
+  // Bilinear taps of a point in base-cell units (x = (east - west) / res), clamped like
+  // Terrain's samplers (and to the prepared tiles, which every hit lies within).
+  Taps TapsOf(double x, double y) const {
+    x = std::clamp(x - 0.5, static_cast<double>(lo_col_), static_cast<double>(hi_col_));
+    y = std::clamp(y - 0.5, static_cast<double>(lo_row_), static_cast<double>(hi_row_));
+    Taps t;
+    t.c0 = static_cast<int>(x);
+    t.r0 = static_cast<int>(y);
+    t.c1 = std::min(t.c0 + 1, hi_col_);
+    t.r1 = std::min(t.r0 + 1, hi_row_);
+    t.fc = static_cast<float>(x - t.c0);
+    t.fr = static_cast<float>(y - t.r0);
+    return t;
+  }
+
+  // Bilinear elevation at a point in base-cell units: the arithmetic of Terrain::ElevationAt in
+  // float, as the ray casts need it.
+  float ElevationAt(double x, double y) const {
+    const Taps t = TapsOf(x, y);
+    const float z00 = Cell(t.c0, t.r0)[kElevation];
+    const float z10 = Cell(t.c1, t.r0)[kElevation];
+    const float z01 = Cell(t.c0, t.r1)[kElevation];
+    const float z11 = Cell(t.c1, t.r1)[kElevation];
+    const float top = z00 + t.fc * (z10 - z00);
+    const float bottom = z01 + t.fc * (z11 - z01);
+    return top + t.fr * (bottom - top);
+  }
+
+  // Bilinear albedo (all bands) and full-resolution slope at a point in base-cell units.
+  void SampleAlbedoAndSlope(double x, double y, float* albedo, Eigen::Vector2d* slope) const {
+    const Taps t = TapsOf(x, y);
+    const float* p00 = Cell(t.c0, t.r0);
+    const float* p10 = Cell(t.c1, t.r0);
+    const float* p01 = Cell(t.c0, t.r1);
+    const float* p11 = Cell(t.c1, t.r1);
+    auto blend = [&](int channel) {
+      const float top = p00[channel] + t.fc * (p10[channel] - p00[channel]);
+      const float bottom = p01[channel] + t.fc * (p11[channel] - p01[channel]);
+      return top + t.fr * (bottom - top);
+    };
+    for (int b = 0; b < bands_; ++b) albedo[b] = blend(kAlbedo + b);
+    *slope = {blend(kSlopeEast), blend(kSlopeNorth)};
+  }
+
+ private:
+  static constexpr int kTile = 64;
+
+  const float* Cell(int col, int row) const {
+    return &cells_[(static_cast<std::size_t>(row) * cols_ + col) * stride_];
+  }
+
+  void FillTile(int tile_col, int tile_row) {
+    const double two_cells_m = 2.0 * terrain_.resolution_m();
+    const int col_end = std::min(cols_, (tile_col + 1) * kTile);
+    const int row_end = std::min(rows_, (tile_row + 1) * kTile);
+    for (int r = tile_row * kTile; r < row_end; ++r) {
+      const int north = std::max(0, r - 1), south = std::min(rows_ - 1, r + 1);
+      for (int c = tile_col * kTile; c < col_end; ++c) {
+        const int west = std::max(0, c - 1), east = std::min(cols_ - 1, c + 1);
+        float* cell = &cells_[(static_cast<std::size_t>(r) * cols_ + c) * stride_];
+        cell[kElevation] = terrain_.elevation(c, r);
+        cell[kSlopeEast] = static_cast<float>(
+            (terrain_.elevation(east, r) - terrain_.elevation(west, r)) / two_cells_m);
+        cell[kSlopeNorth] = static_cast<float>(
+            (terrain_.elevation(c, north) - terrain_.elevation(c, south)) / two_cells_m);
+        for (int b = 0; b < bands_; ++b) cell[kAlbedo + b] = terrain_.albedo(c, r, b);
+      }
+    }
+  }
+
+  const Terrain& terrain_;
+  int cols_, rows_, bands_, stride_;
+  int tile_cols_, tile_rows_;
+  std::unique_ptr<float[]> cells_;  // uninitialised until a tile is filled
+  std::vector<bool> tile_ready_;
+  int lo_col_ = 0, lo_row_ = 0, hi_col_ = 0, hi_row_ = 0;  // the prepared tiles' cells
+};
+
 void SampleBaseAlbedo(const Terrain& terrain, double x, double y, float* out) {
   const Taps t = TapsAt(x, y, terrain.cols(), terrain.rows());
   for (int b = 0; b < terrain.bands(); ++b) {
@@ -287,35 +414,57 @@ void SampleBaseAlbedo(const Terrain& terrain, double x, double y, float* out) {
   }
 }
 
-// Standard normal deviates by Marsaglia's polar method from a splitmix64 stream seeded by one draw
-// of the caller's Rng: a render needs up to a million of them, and this is several times cheaper
-// than std::normal_distribution on the Mersenne Twister while staying reproducible per seed.
+// Standard normal deviates from a splitmix64 stream seeded by one draw of the caller's Rng, five
+// per 64-bit draw: each 12-bit field picks one of 4096 equally likely quantiles of the normal
+// distribution, scaled to unit variance (so the tails stop at 3.5 sigma). Pixel noise of a few
+// grey levels cannot tell this from a continuous normal, and a science frame needs over two
+// million deviates: this is several times cheaper than Marsaglia's polar method (a logarithm
+// and a square root per pair), reproducible per seed.
 class GaussianSource {
  public:
   explicit GaussianSource(Rng& rng) : counter_(rng.engine()()) {}
-  double Next() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
+  float Next() {
+    if (fields_left_ == 0) {
+      bits_ = Mix64(counter_++);
+      fields_left_ = kFieldsPerDraw;
     }
-    double x, y, s;
-    do {
-      x = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
-      y = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
-      s = x * x + y * y;
-    } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = y * f;
-    has_spare_ = true;
-    return x * f;
+    --fields_left_;
+    const float z = Quantiles()[bits_ & (kQuantiles - 1)];
+    bits_ >>= kFieldBits;
+    return z;
   }
 
  private:
-  std::uint64_t NextBits() { return Mix64(counter_++); }
+  static constexpr int kFieldBits = 12;
+  static constexpr int kQuantiles = 1 << kFieldBits;
+  static constexpr int kFieldsPerDraw = 64 / kFieldBits;
+
+  // The quantiles at probabilities (i + 0.5) / 4096, by bisection of the normal CDF.
+  static const std::array<float, kQuantiles>& Quantiles() {
+    static const std::array<float, kQuantiles> table = [] {
+      std::array<double, kQuantiles> q{};
+      double sum_sq = 0.0;
+      for (int i = 0; i < kQuantiles; ++i) {
+        const double p = (i + 0.5) / kQuantiles;
+        double lo = -10.0, hi = 10.0;
+        for (int k = 0; k < 80; ++k) {
+          const double mid = 0.5 * (lo + hi);
+          (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+        }
+        q[i] = 0.5 * (lo + hi);
+        sum_sq += q[i] * q[i];
+      }
+      const double scale = 1.0 / std::sqrt(sum_sq / kQuantiles);
+      std::array<float, kQuantiles> out{};
+      for (int i = 0; i < kQuantiles; ++i) out[i] = static_cast<float>(q[i] * scale);
+      return out;
+    }();
+    return table;
+  }
 
   std::uint64_t counter_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
+  std::uint64_t bits_ = 0;
+  int fields_left_ = 0;
 };
 
 // Slope (east, north) of the full-resolution surface by central differences h either side.
@@ -335,8 +484,24 @@ double PixelFootprintM(double t, const Eigen::Vector3d& d, const Eigen::Vector3d
 
 }  // namespace
 
+struct TerrainRenderer::Impl {
+  explicit Impl(const Terrain& t) : terrain(t), surface(t) {}
+  const Terrain& terrain;
+  SurfaceCells surface;
+};
+
+TerrainRenderer::TerrainRenderer(const Terrain& terrain) : impl_(std::make_unique<Impl>(terrain)) {}
+TerrainRenderer::~TerrainRenderer() = default;
+TerrainRenderer::TerrainRenderer(TerrainRenderer&&) noexcept = default;
+
 Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
                  Rng* noise) {
+  return TerrainRenderer(terrain).Render(camera, vehicle_pose, noise);
+}
+
+Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pose, Rng* noise) {
+  const Terrain& terrain = impl_->terrain;
+  SurfaceCells& surface = impl_->surface;
   const CameraIntrinsics& k = camera.intrinsics;
   assert(k.width_px > 0 && k.height_px > 0 && k.fx_px > 0.0 && k.fy_px > 0.0);
   assert(camera.channels == 1 || camera.channels == 3);
@@ -438,8 +603,13 @@ Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& 
       min_footprint_m > 2.0 * res
           ? std::min(kMaxPyramidLevel - 1, static_cast<int>(std::log2(min_footprint_m / res)))
           : 1;
+  const bool add_noise = noise != nullptr && camera.noise_stddev > 0.0;
+  std::optional<GaussianSource> gauss;
+  if (add_noise) gauss.emplace(*noise);
+  if (region_c0 >= region_c1 || region_r0 >= region_r1) return image;  // the map is out of view
+  surface.Prepare(region_c0, region_r0, region_c1, region_r1);
   std::optional<GroundPyramid> pyramid;
-  if (max_level >= 1 && region_c0 < region_c1 && region_r0 < region_r1) {
+  if (max_level >= 1) {
     pyramid.emplace(terrain, region_c0, region_r0, region_c1, region_r1, first_level,
                     std::max(max_level, first_level + 1));
   }
@@ -459,9 +629,6 @@ Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& 
   const ElevationSampler elevation(terrain);
   const double east = terrain.east_m();
   const double south = terrain.south_m();
-  const bool add_noise = noise != nullptr && camera.noise_stddev > 0.0;
-  std::optional<GaussianSource> gauss;
-  if (add_noise) gauss.emplace(*noise);
 
   double row_guess_z = plane_z;
   for (int v = 0; v < height; ++v) {
@@ -472,8 +639,10 @@ Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& 
 
       // First guess: where the ray meets the level of the neighbouring pixel's hit.
       double t0 = (guess_z - origin.z()) / d.z();
-      // The footprint grows linearly with depth along a given ray.
-      const double footprint_per_depth = PixelFootprintM(1.0, d, d_du, d_dv);
+      // The footprint grows linearly with depth along a given ray. Without a pyramid every
+      // pixel is finer than a cell (the corners' footprints bound all others), and only the
+      // full resolution is read.
+      const double footprint_per_depth = pyramid ? PixelFootprintM(1.0, d, d_du, d_dv) : 0.0;
       // A pixel many cells wide meets the ground averaged to half its own scale (a pyramid
       // level): the hit moves by a small fraction of a pixel, and the samples stay in cache
       // instead of striding across the full-resolution grid.
@@ -491,10 +660,10 @@ Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& 
       auto gap = [&](double t) {
         const double e = origin.x() + t * d.x();
         const double n = origin.y() + t * d.y();
-        const double ground = surface_level > 0
-                                  ? pyramid->SampleElevation(surface_level, (e - west) * inv_res,
-                                                             (north - n) * inv_res)
-                                  : elevation.At(e, n);
+        const double x = (e - west) * inv_res;
+        const double y = (north - n) * inv_res;
+        const double ground = surface_level > 0 ? pyramid->SampleElevation(surface_level, x, y)
+                                                : surface.ElevationAt(x, y);
         return origin.z() + t * d.z() - ground;
       };
       double g0 = gap(t0);
@@ -541,11 +710,9 @@ Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& 
       // Albedo and slope at the pixel's own scale (blended between the two pyramid levels around
       // it), so relief and texture finer than a pixel average out instead of aliasing; at full
       // resolution the slope is a central difference as wide as the footprint.
-      const double h = std::max(res, footprint_m);
       Eigen::Vector2d slope;
       if (lod <= 0.0 || !pyramid) {
-        SampleBaseAlbedo(terrain, x, y, albedo);
-        slope = BaseSlope(elevation, hit, h);
+        surface.SampleAlbedoAndSlope(x, y, albedo, &slope);
       } else {
         // Finer than the pyramid's first level only the base grid itself is left to blend with.
         const double finest = pyramid->first_level() == 1 ? 0.0 : pyramid->first_level();
@@ -555,8 +722,9 @@ Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& 
         float fine[3], coarse[3];
         Eigen::Vector2d fine_slope, coarse_slope;
         if (level == 0) {
+          // Wider than a cell, the slope takes differences as wide as the footprint.
           SampleBaseAlbedo(terrain, x, y, fine);
-          fine_slope = BaseSlope(elevation, hit, h);
+          fine_slope = BaseSlope(elevation, hit, footprint_m);
         } else {
           pyramid->SampleAlbedoAndSlope(level, x, y, fine, &fine_slope);
         }

@@ -38,6 +38,7 @@ SimulatedAerobot::SimulatedAerobot(VehicleProfile profile, const Scenario& scena
     : profile_(std::move(profile)),
       frame_(terrain->frame()),
       terrain_(std::move(terrain)),
+      renderer_(*terrain_),
       options_(options),
       sensor_spec_(scenario.sensors),
       wind_(scenario.wind, Rng(scenario.seed).Fork("wind").seed(), scenario.origin.alt_m),
@@ -382,7 +383,7 @@ Result<CapturedImage> SimulatedAerobot::Capture(CameraId camera_id) {
   const CameraModel& cam = camera(camera_id);
   const Pose pose{truth_.position_enu_m, truth_.attitude};
   CapturedImage out;
-  out.image = RenderView(*terrain_, cam, pose, &camera_rng_);
+  out.image = renderer_.Render(cam, pose, &camera_rng_);
   ImageMetadata& m = out.metadata;
   m.camera = camera_id;
   m.t = truth_.t;

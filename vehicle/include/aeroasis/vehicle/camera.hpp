@@ -1,6 +1,7 @@
 #pragma once
 // Pinhole cameras fixed to the gondola, and rendering of what they see of the terrain.
 #include <Eigen/Core>
+#include <memory>
 #include <optional>
 
 #include "aeroasis/core/pose.hpp"
@@ -32,9 +33,28 @@ struct CameraModel {
   Eigen::Vector3d RayEnu(const Pose& vehicle_pose, const Eigen::Vector2d& pixel) const;
 };
 
-// Renders the terrain as seen by the camera from the vehicle's true pose: ray-cast per pixel onto
-// the elevation, albedo with slope shading, plus Gaussian pixel noise from `noise` when given.
-// Pixels whose ray misses the map are black.
+// Renders one terrain for any number of cameras, keeping what their frames share: the surface's
+// elevation, slope and albedo interleaved per cell, filled tile by tile the first time a frame
+// sees the tile (tiles no frame sees take no memory). One per simulator, used from one thread;
+// the terrain must outlive it.
+class TerrainRenderer {
+ public:
+  explicit TerrainRenderer(const Terrain& terrain);
+  ~TerrainRenderer();
+  TerrainRenderer(TerrainRenderer&&) noexcept;
+  TerrainRenderer& operator=(TerrainRenderer&&) = delete;
+
+  // The terrain as seen by the camera from the vehicle's true pose: ray-cast per pixel onto the
+  // elevation, albedo with slope shading, plus Gaussian pixel noise from `noise` when given.
+  // Pixels whose ray misses the map are black.
+  Image Render(const CameraModel& camera, const Pose& vehicle_pose, Rng* noise);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One frame without keeping anything for the next (tests, benchmarks): TerrainRenderer::Render.
 Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
                  Rng* noise);
 

@@ -88,6 +88,7 @@ class SimulatedAerobot final : public Vehicle {
   VehicleProfile profile_;
   LocalFrame frame_;
   std::shared_ptr<const Terrain> terrain_;
+  TerrainRenderer renderer_;  // both cameras' frames, sharing their terrain lookups
   SimulatedAerobotOptions options_;
   SensorSpec sensor_spec_;
   WindField wind_;
