@@ -28,6 +28,8 @@ aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS})
 # every kernel the CPU runs agrees with the portable one.
 target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
 aeroasis_test_suite(analysis aeroasis::analysis ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+# The chord bound of the pairwise distance tests is internal to the analysis library.
+target_include_directories(aeroasis_analysis_tests PRIVATE ${PROJECT_SOURCE_DIR}/analysis/src)
 aeroasis_test_suite(data aeroasis::data SQLite::SQLite3)
 aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data)
 if(TARGET aeroasis_apps_tests)

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "surface_chord.hpp"
+
 namespace aeroasis {
 
 Status PrioritizationOptions::Validate() const {
@@ -63,10 +65,15 @@ int Prioritizer::RedundantCount(const ImageAnalysis& analysis,
                                 const std::optional<GeoPoint>& location) const {
   if (!Counts(analysis)) return 0;
   int n = 0;
+  const Eigen::Vector3d on_surface =
+      location ? SurfacePointCartesianM(*location, body_) : Eigen::Vector3d::Zero();
   for (const auto& [id, q] : queued_) {
     if (q.signature != analysis.best_science) continue;
+    // The chord settles most far-apart pairs without the geodesic solver.
     if (location && q.location &&
-        SurfaceDistanceM(*location, *q.location, body_) > options_.redundancy_radius_m) {
+        (SurfaceDistanceCertainlyExceeds(on_surface, SurfacePointCartesianM(*q.location, body_),
+                                         options_.redundancy_radius_m) ||
+         SurfaceDistanceM(*location, *q.location, body_) > options_.redundancy_radius_m)) {
       continue;
     }
     ++n;

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "aeroasis/core/pose.hpp"
+#include "surface_chord.hpp"
 
 namespace aeroasis {
 
@@ -92,6 +93,10 @@ std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matc
     while (parent[a] != a) a = parent[a] = parent[parent[a]];
     return a;
   };
+  std::vector<Eigen::Vector3d> on_surface;
+  on_surface.reserve(cand.size());
+  for (const std::size_t i : cand)
+    on_surface.push_back(SurfacePointCartesianM(matches[i].location, body));
   for (std::size_t a = 0; a < cand.size(); ++a) {
     for (std::size_t b = a + 1; b < cand.size(); ++b) {
       const GroundMatch& ma = matches[cand[a]];
@@ -99,6 +104,12 @@ std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matc
       if (ma.signature != mb.signature) continue;
       // Regions are linked when their gap is within the radius: from high up one region spans
       // more ground than the radius, and the regions of one lake must still make one site.
+      // Most pairs are kilometres apart: their chord tells so without the geodesic solver.
+      if (SurfaceDistanceCertainlyExceeds(on_surface[a], on_surface[b],
+                                          options.cluster_radius_m + EquivalentRadiusM(ma.area_m2) +
+                                              EquivalentRadiusM(mb.area_m2))) {
+        continue;
+      }
       const double gap_m = SurfaceDistanceM(ma.location, mb.location, body) -
                            EquivalentRadiusM(ma.area_m2) - EquivalentRadiusM(mb.area_m2);
       if (gap_m <= options.cluster_radius_m) {
