@@ -264,5 +264,80 @@ TEST(RenderView, ColourCamerasGiveBgrAndGreyCamerasOpenCvLuminance) {
   EXPECT_NEAR(grey.at(10, 5), 255.0 * (0.114 * 0.2 + 0.587 * 0.4 + 0.299 * 0.8), 1.0);
 }
 
+// Rolling ground with cells of 2 m (relief and albedo varying over a few cells), 1 km across.
+Terrain RollingTerrain() {
+  const int cells = 500;
+  Terrain t(TestFrame(), -500.0, 500.0, 2.0, cells, cells, 3);
+  for (int r = 0; r < cells; ++r) {
+    for (int c = 0; c < cells; ++c) {
+      const Eigen::Vector2d p = t.CellCentre(c, r);
+      t.elevation(c, r) =
+          static_cast<float>(4.0 * std::sin(p.x() / 9.0) * std::cos(p.y() / 13.0) + 0.02 * p.x());
+      for (int b = 0; b < 3; ++b) {
+        t.albedo(c, r, b) =
+            static_cast<float>(0.4 + 0.25 * std::sin(p.x() / (3.0 + b)) * std::sin(p.y() / 5.0));
+      }
+    }
+  }
+  return t;
+}
+
+TEST(RenderView, PixelsFinerThanACellAreShadedByTheSlopeOneCellEitherSide) {
+  // What a pixel finer than a cell must show, computed from Terrain's own samplers: the ray's hit,
+  // the albedo there and the Lambert shading of the surface's slope by differences one cell either
+  // side, under the renderer's sun (north-west, 40 degrees up) with its ambient share of 0.35.
+  const Terrain t = RollingTerrain();
+  const CameraModel camera = TestCamera(96, 72, 50.0, 3);  // about 1.2 m per pixel at 120 m
+  const Pose pose = PoseAt({20.0, -30.0, 120.0}, 30.0, 4.0, -3.0);
+  const Image image = RenderView(t, camera, pose, nullptr);
+  const double az = DegToRad(315.0), el = DegToRad(40.0);
+  const Eigen::Vector3d sun(std::sin(az) * std::cos(el), std::cos(az) * std::cos(el), std::sin(el));
+  const double ambient = 0.35, h = t.resolution_m();
+  int compared = 0, within_one = 0, worst = 0;
+  for (int v = 0; v < image.height; ++v) {
+    for (int u = 0; u < image.width; ++u) {
+      const auto hit = t.IntersectRay(pose.position_enu_m, camera.RayEnu(pose, {u, v}));
+      ASSERT_TRUE(hit);
+      const double gx =
+          (t.ElevationAt(hit->x() + h, hit->y()) - t.ElevationAt(hit->x() - h, hit->y())) / (2 * h);
+      const double gy =
+          (t.ElevationAt(hit->x(), hit->y() + h) - t.ElevationAt(hit->x(), hit->y() - h)) / (2 * h);
+      const double lambert = std::max(
+          0.0, (-gx * sun.x() - gy * sun.y() + sun.z()) / std::sqrt(gx * gx + gy * gy + 1));
+      const double shade =
+          255.0 * (ambient + (1 - ambient) * lambert) / (ambient + (1 - ambient) * sun.z());
+      for (int b = 0; b < 3; ++b) {
+        const double expected = std::clamp(shade * t.AlbedoAt(hit->x(), hit->y(), b), 0.0, 255.0);
+        const int error = static_cast<int>(std::lround(std::abs(image.at(u, v, b) - expected)));
+        ++compared;
+        within_one += error <= 1 ? 1 : 0;
+        worst = std::max(worst, error);
+      }
+    }
+  }
+  // Rounding to grey levels gives up to half a level; the ray casts' tolerance (millimetres)
+  // moves the odd pixel by one more.
+  EXPECT_GE(within_one, 0.999 * compared);
+  EXPECT_LE(worst, 2);
+}
+
+TEST(TerrainRenderer, AFrameDoesNotDependOnTheFramesRenderedBeforeIt) {
+  // The surface it keeps is filled as frames first see it: a frame rendered after others, over
+  // ground already seen and not, is the frame a fresh renderer gives.
+  const Terrain t = RollingTerrain();
+  const CameraModel nav = TestCamera(64, 48, 50.0, 1, 2.0);
+  const CameraModel science = TestCamera(96, 72, 75.0, 3, 2.0);
+  const Pose here = PoseAt({0.0, 0.0, 150.0}, 10.0, 2.0, 1.0);
+  const Pose there = PoseAt({300.0, 250.0, 180.0}, 200.0, -3.0, 2.0);
+  TerrainRenderer renderer(t);
+  Rng earlier(5);
+  (void)renderer.Render(science, there, &earlier);
+  (void)renderer.Render(nav, here, &earlier);
+  Rng a(9), b(9);
+  const Image after_others = renderer.Render(science, here, &a);
+  const Image fresh = RenderView(t, science, here, &b);
+  EXPECT_EQ(after_others.pixels, fresh.pixels);
+}
+
 }  // namespace
 }  // namespace aeroasis
