@@ -1,7 +1,6 @@
 #include "aeroasis/vehicle/camera.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
@@ -414,57 +413,35 @@ void SampleBaseAlbedo(const Terrain& terrain, double x, double y, float* out) {
   }
 }
 
-// Standard normal deviates from a splitmix64 stream seeded by one draw of the caller's Rng, five
-// per 64-bit draw: each 12-bit field picks one of 4096 equally likely quantiles of the normal
-// distribution, scaled to unit variance (so the tails stop at 3.5 sigma). Pixel noise of a few
-// grey levels cannot tell this from a continuous normal, and a science frame needs over two
-// million deviates: this is several times cheaper than Marsaglia's polar method (a logarithm
-// and a square root per pair), reproducible per seed.
+// Standard normal deviates by Marsaglia's polar method from a splitmix64 stream seeded by one draw
+// of the caller's Rng: a render needs up to a million of them, and this is several times cheaper
+// than std::normal_distribution on the Mersenne Twister while staying reproducible per seed.
 class GaussianSource {
  public:
   explicit GaussianSource(Rng& rng) : counter_(rng.engine()()) {}
-  float Next() {
-    if (fields_left_ == 0) {
-      bits_ = Mix64(counter_++);
-      fields_left_ = kFieldsPerDraw;
+  double Next() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
     }
-    --fields_left_;
-    const float z = Quantiles()[bits_ & (kQuantiles - 1)];
-    bits_ >>= kFieldBits;
-    return z;
+    double x, y, s;
+    do {
+      x = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
+      y = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
+      s = x * x + y * y;
+    } while (s >= 1.0 || s == 0.0);
+    const double f = std::sqrt(-2.0 * std::log(s) / s);
+    spare_ = y * f;
+    has_spare_ = true;
+    return x * f;
   }
 
  private:
-  static constexpr int kFieldBits = 12;
-  static constexpr int kQuantiles = 1 << kFieldBits;
-  static constexpr int kFieldsPerDraw = 64 / kFieldBits;
-
-  // The quantiles at probabilities (i + 0.5) / 4096, by bisection of the normal CDF.
-  static const std::array<float, kQuantiles>& Quantiles() {
-    static const std::array<float, kQuantiles> table = [] {
-      std::array<double, kQuantiles> q{};
-      double sum_sq = 0.0;
-      for (int i = 0; i < kQuantiles; ++i) {
-        const double p = (i + 0.5) / kQuantiles;
-        double lo = -10.0, hi = 10.0;
-        for (int k = 0; k < 80; ++k) {
-          const double mid = 0.5 * (lo + hi);
-          (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
-        }
-        q[i] = 0.5 * (lo + hi);
-        sum_sq += q[i] * q[i];
-      }
-      const double scale = 1.0 / std::sqrt(sum_sq / kQuantiles);
-      std::array<float, kQuantiles> out{};
-      for (int i = 0; i < kQuantiles; ++i) out[i] = static_cast<float>(q[i] * scale);
-      return out;
-    }();
-    return table;
-  }
+  std::uint64_t NextBits() { return Mix64(counter_++); }
 
   std::uint64_t counter_;
-  std::uint64_t bits_ = 0;
-  int fields_left_ = 0;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
 };
 
 // Slope (east, north) of the full-resolution surface by central differences h either side.
