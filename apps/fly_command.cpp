@@ -50,7 +50,15 @@ nlohmann::json SummaryJson(const MissionResult& r) {
           {"science_value", r.science_value},
           {"energy_used_wh", r.energy_used_wh},
           {"min_battery_soc", r.min_battery_soc},
+          {"end_battery_soc", r.end_battery_soc},
           {"energy_reserve_fraction", r.energy_reserve_fraction},
+          {"reserve_violations", r.reserve_violations},
+          {"safe_mode", r.safe_mode},
+          {"end_of_mission", r.end_of_mission},
+          {"end_distance_from_home_m", r.end_distance_from_home_m},
+          {"home_tolerance_m", r.home_tolerance_m},
+          {"max_goal_replan_flips", r.max_goal_replan_flips},
+          {"idle_minutes_with_requested_goals", r.idle_minutes_with_requested_goals},
           {"distance_m", r.distance_m},
           {"downlinked_bytes", r.downlinked_bytes}};
 }

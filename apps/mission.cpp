@@ -215,6 +215,13 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   PlannerOptions planner_options;
   planner_options.mission_end_s = scenario.duration_s;
   if (spec.return_home) planner_options.home = spec.home;
+  planner_options.home_tolerance_m = spec.home_tolerance_m;
+  planner_options.forecast_wind_speed_mps = ForecastWindSpeedMps(scenario.wind);
+  // Navigation frames, and science frames once they begin, are taken whatever the plan.
+  planner_options.routine_capture_rate_hz =
+      1.0 / scenario.nav_frame_interval_s + (spec.signatures.empty() || spec.science_interval_s <= 0
+                                                 ? 0.0
+                                                 : 1.0 / spec.science_interval_s);
   planner_options.altitude_m = scenario.start_altitude_m;
   planner_options.energy_reserve_fraction = spec.energy_reserve_fraction;
   planner_options.airspeed_mps = spec.airspeed_mps;
@@ -367,6 +374,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   bool outage_injected = false;
   bool battery_loss_injected = false;
   double min_battery_soc = 1;
+  bool reserve_violated = false;
+  bool loss_took_it_below_reserve = false;
+  std::optional<GeoPoint> end_point;  // of the end-of-mission activity last committed
   long next_progress = 0;
   MissionReportData report;
   report.scenario = scenario.name;
@@ -405,6 +415,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         t >= options.battery_loss_at_s) {
       vehicle.InjectBatteryLoss(options.battery_loss_fraction);
       battery_loss_injected = true;
+      loss_took_it_below_reserve = vehicle.truth().battery_soc < spec.energy_reserve_fraction;
+      replan_now = true;
       events.Write(t, "fault",
                    {{"what", "battery loss"},
                     {"fraction_of_capacity", options.battery_loss_fraction},
@@ -412,6 +424,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
     const Telemetry tm = vehicle.GetTelemetry();
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
+    // The reserve is crossed unless safe mode has declared it cannot be kept, or an injected
+    // loss itself took the charge below it (safe mode follows at the next planner step).
+    if (vehicle.truth().battery_soc < spec.energy_reserve_fraction - 1e-9 &&
+        !planner.metrics().safe_mode && !loss_took_it_below_reserve) {
+      reserve_violated = true;
+    }
     timing.emplace(navigation_s);
 
     // Navigation: a camera frame when one is due (it carries the sensor updates of its tick),
@@ -573,6 +591,20 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       }
       PlannerOutput step = planner.Step(t);
       planned_once = true;
+      if (step.safe_mode) {
+        const SafeModeEntry& sm = *step.safe_mode;
+        events.Write(t, "fault",
+                     {{"what", "energy reserve unreachable"},
+                      {"reason", sm.reason},
+                      {"energy_wh", sm.energy_wh},
+                      {"needed_wh", sm.needed_wh}});
+        executive.AbortAll(t, "aborted: safe mode");
+        events.Write(t, "safe_mode",
+                     {{"activity", sm.activity},
+                      {"reason", sm.reason},
+                      {"energy_wh", sm.energy_wh},
+                      {"needed_wh", sm.needed_wh}});
+      }
       if (report.first_plan.empty()) report.first_plan = PlannedTrack(planner, frame);
       replan_now = false;
       for (const ObservationTransition& tr : step.transitions) {
@@ -582,6 +614,14 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                       {"to", ObservationStateName(tr.to)},
                       {"reason", tr.reason}});
         outcomes[tr.goal_id].state = ObservationStateName(tr.to);
+      }
+      for (const Unscheduled& u : step.unscheduled) {
+        events.Write(t, "not_scheduled",
+                     {{"id", u.goal_id},
+                      {"resource", u.resource},
+                      {"short_by", u.short_by},
+                      {"unit", u.unit},
+                      {"reason", u.reason}});
       }
       for (const EtaRevision& r : step.eta_revisions) {
         events.Write(r.t, "eta_revised",
@@ -598,6 +638,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
             t, "plan_updated",
             {{"score", planner.plan().score},
              {"activities", order},
+             {"ends_with", EndOfMissionName(planner.plan().end)},
+             {"end_energy_wh", planner.plan().end_energy_wh},
              {"iterations", planner.plan().iterations},
              {"planning_ms", planner.plan().iterations * kModelledPlanningMsPerIteration}});
         report.planning_wall_ms.push_back(planner.plan().planning_ms);
@@ -621,8 +663,14 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
           if (!sent) commits.push_back(*planner.ActivityFor(po.goal_id));
           outcomes[po.goal_id].state = "committed";
         }
+        // And then the end of the mission, as every plan ends.
+        const bool end_sent = std::any_of(commits.begin(), commits.end(), [](const auto& c) {
+          return c.id == ContinuousPlanner::kEndActivityId;
+        });
+        if (!end_sent) commits.push_back(*planner.ActivityFor(ContinuousPlanner::kEndActivityId));
       }
       for (const CommittedActivity& a : commits) {
+        if (a.id == ContinuousPlanner::kEndActivityId) end_point = a.target;
         executive.Commit(a);
         events.Write(t, "commit", {{"id", a.id}, {"kind", ActivityKindName(a.kind)}});
       }
@@ -653,6 +701,18 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   result.min_battery_soc = min_battery_soc;
   result.energy_reserve_fraction = spec.energy_reserve_fraction;
   result.distance_m = vehicle.truth().distance_flown_m;
+  result.end_battery_soc = vehicle.truth().battery_soc;
+  result.reserve_violations = reserve_violated ? 1 : 0;
+  result.end_of_mission = spec.return_home ? "return-home" : "hold";
+  // From home, or, where the scenario ends in a hold, from the hold's point.
+  const GeoPoint end_at = spec.return_home ? spec.home : end_point.value_or(spec.home);
+  result.end_distance_from_home_m =
+      (vehicle.truth().position_enu_m - frame.ToEnu(end_at)).head<2>().norm();
+  result.home_tolerance_m = spec.home_tolerance_m;
+  const PlannerMetrics metrics = planner.metrics();
+  result.max_goal_replan_flips = metrics.max_goal_replan_flips;
+  result.idle_minutes_with_requested_goals = metrics.idle_s_with_requested_goals / 60.0;
+  result.safe_mode = metrics.safe_mode;
   result.downlinked_bytes = downlinked_bytes;
   for (auto& [id, o] : outcomes) {
     if (!open_loop) {

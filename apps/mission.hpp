@@ -60,7 +60,19 @@ struct MissionResult {
   int goals_achieved = 0;
   double energy_used_wh = 0;
   double min_battery_soc = 1;  // the lowest true state of charge of the flight
+  double end_battery_soc = 1;  // the true state of charge at mission end
   double energy_reserve_fraction = 0;
+  // 1 when the true state of charge went below the reserve other than by an injected loss
+  // itself or after safe mode declared the reserve out of reach; else 0.
+  int reserve_violations = 0;
+  bool safe_mode = false;
+  std::string end_of_mission;  // "return-home" or "hold"
+  // At mission end: the distance from mission.home (from the end-of-mission hold's point where
+  // the scenario ends in a hold), and the tolerance it should be within.
+  double end_distance_from_home_m = 0;
+  double home_tolerance_m = 0;
+  int max_goal_replan_flips = 0;  // the most times one goal went back from the plan to requested
+  double idle_minutes_with_requested_goals = 0;  // empty plan while a goal was requested
   double distance_m = 0;
   double downlinked_bytes = 0;
   // Wall seconds by stage of the onboard loop (vehicle simulation and rendering count under the

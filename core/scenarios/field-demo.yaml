@@ -44,6 +44,7 @@ goals:
   - {id: ground-goal-2, lat_deg: 34.5935, lon_deg: -117.3935, priority: 10, tolerance_m: 30, storage_mb: 3}
 mission:
   home: {lat_deg: 34.5910, lon_deg: -117.3935}   # the recovery site, south of goal 2
+  home_tolerance_m: 60
   energy_reserve_fraction: 0.15
   airspeed_mps: 10
   planner_interval_s: 10

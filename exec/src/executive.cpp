@@ -48,6 +48,10 @@ RescindReply Executive::Rescind(const RescindRequest& request, MissionTime now) 
     queue_.erase(it);
     reply.honoured = true;
     reply.reason = "not started";
+  } else if (running_ && running_->activity.id == request.id && running_->activity.interruptible) {
+    running_.reset();
+    reply.honoured = true;
+    reply.reason = "interrupted (nothing is lost by stopping it)";
   } else if (running_ && running_->activity.id == request.id) {
     reply.reason = fmt::format("already started at t={:.1f} s", running_->started_at);
   } else {
@@ -55,6 +59,15 @@ RescindReply Executive::Rescind(const RescindRequest& request, MissionTime now) 
   }
   outbox_.emplace_back(reply);
   return reply;
+}
+
+void Executive::AbortAll(MissionTime now, const std::string& reason) {
+  if (running_) Finish(now, ActivityState::kFailed, reason, std::nullopt);
+  while (!queue_.empty()) {
+    running_ = Running{queue_.front(), now};
+    queue_.pop_front();
+    Finish(now, ActivityState::kFailed, reason, std::nullopt);
+  }
 }
 
 std::optional<ActivityId> Executive::current_activity() const {

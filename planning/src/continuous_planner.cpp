@@ -6,6 +6,7 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <tuple>
 
@@ -30,6 +31,16 @@ const char* ObservationStateName(ObservationState state) {
   return "unknown";
 }
 
+const char* EndOfMissionName(EndOfMission end) {
+  switch (end) {
+    case EndOfMission::kReturnHome:
+      return "return-home";
+    case EndOfMission::kHold:
+      return "end-of-mission hold";
+  }
+  return "unknown";
+}
+
 Status PlannerOptions::Validate() const {
   const auto bad = [](const char* field, const std::string& expected, double got) {
     return Fail(fmt::format("planner.{}: expected {}, got {}", field, expected, got));
@@ -39,6 +50,28 @@ Status PlannerOptions::Validate() const {
   if (!(energy_reserve_fraction >= 0 && energy_reserve_fraction < 1)) {
     return bad("energy_reserve_fraction", "[0, 1)", energy_reserve_fraction);
   }
+  if (!(home_tolerance_m > 0 && home_tolerance_m <= 1e5))
+    return bad("home_tolerance_m", "(0, 1e5] m", home_tolerance_m);
+  if (!(energy_margin_fraction >= 0 && energy_margin_fraction <= 1))
+    return bad("energy_margin_fraction", "[0, 1]", energy_margin_fraction);
+  if (!(add_margin_energy_fraction >= 0 && add_margin_energy_fraction <= 1))
+    return bad("add_margin_energy_fraction", "[0, 1]", add_margin_energy_fraction);
+  if (!(add_margin_s >= 0 && add_margin_s <= 3600))
+    return bad("add_margin_s", "[0, 3600] s", add_margin_s);
+  if (!(safe_mode_confirm_s >= 0 && safe_mode_confirm_s <= 600))
+    return bad("safe_mode_confirm_s", "[0, 600] s", safe_mode_confirm_s);
+  if (!(forecast_wind_speed_mps >= 0 && forecast_wind_speed_mps <= 100))
+    return bad("forecast_wind_speed_mps", "[0, 100] m/s", forecast_wind_speed_mps);
+  if (!(forecast_weight_s >= 0 && forecast_weight_s <= 1e5))
+    return bad("forecast_weight_s", "[0, 1e5] s", forecast_weight_s);
+  if (!(wind_sample_interval_s > 0 && wind_sample_interval_s <= 3600))
+    return bad("wind_sample_interval_s", "(0, 3600] s", wind_sample_interval_s);
+  if (!(wind_uncertainty_fraction >= 0 && wind_uncertainty_fraction < 1))
+    return bad("wind_uncertainty_fraction", "[0, 1)", wind_uncertainty_fraction);
+  if (!(wind_smoothing_s >= 0 && wind_smoothing_s <= 3600))
+    return bad("wind_smoothing_s", "[0, 3600] s", wind_smoothing_s);
+  if (!(routine_capture_rate_hz >= 0 && routine_capture_rate_hz <= 100))
+    return bad("routine_capture_rate_hz", "[0, 100] Hz", routine_capture_rate_hz);
   if (!(storage_capacity_bytes > 0))
     return bad("storage_capacity_bytes", "> 0", storage_capacity_bytes);
   if (!(commit_lead_s >= 0)) return bad("commit_lead_s", ">= 0", commit_lead_s);
@@ -151,13 +184,30 @@ Status ContinuousPlanner::AddGoal(ObservationGoal goal, MissionTime now) {
 void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
   if (const auto* u = std::get_if<VehicleStateUpdate>(&message)) {
     state_ = *u;
-    if (u->wind_en_mps) wind_en_mps_ = *u->wind_en_mps;
+    if (u->wind_en_mps) {
+      // The mean wind over the smoothing time: what the next legs will meet, not the last gust.
+      const double dt = last_wind_t_ ? std::max(0.0, u->t - *last_wind_t_) : 0.0;
+      const double alpha =
+          last_wind_t_
+              ? (options_.wind_smoothing_s > 0 ? dt / (options_.wind_smoothing_s + dt) : 1.0)
+              : 1.0;
+      wind_en_mps_ += alpha * (*u->wind_en_mps - wind_en_mps_);
+      last_wind_t_ = u->t;
+      wind_speed_sum_mps_ += u->wind_en_mps->norm();
+      ++wind_samples_;
+    }
     energy_.Record(u->t, u->battery_soc * profile_.battery_capacity_wh);
     storage_.Record(u->t, storage_used_bytes_);
     position_.Record(u->t, u->position);
     return;
   }
   if (const auto* s = std::get_if<ActivityStatus>(&message)) {
+    if (s->id == kEndActivityId) {
+      if (s->state == ActivityState::kStarted) return;
+      end_committed_ = false;
+      end_reached_ = s->state == ActivityState::kCompleted;
+      return;
+    }
     Tracked* g = Find(s->observation_id.empty() ? s->id : s->observation_id);
     if (!g || g->state != ObservationState::kCommitted) return;
     switch (s->state) {
@@ -183,6 +233,7 @@ void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
     if (!g || g->state != ObservationState::kCommitted) return;
     g->rescind_requested = false;
     if (r->honoured) {
+      ++flips_[g->goal.id];
       Transition(*g, ObservationState::kRequested, fmt::format("rescind honoured ({})", r->reason),
                  r->t, nullptr);
     } else {
@@ -251,7 +302,7 @@ double ContinuousPlanner::ProjectStorage(MissionTime now,
 ContinuousPlanner::ServiceCost ContinuousPlanner::CostOf(const ObservationGoal& goal) const {
   ServiceCost c;
   c.duration_s = goal.duration_s;
-  c.energy_wh = goal.energy_wh + profile_.capture_energy_j / 3600.0;
+  c.energy_wh = goal.energy_wh + profile_.CaptureEnergyWh();
   if (goal.kind == ObservationKind::kLowAltitudeSurvey) {
     const double rate = profile_.max_climb_rate_mps;
     const double each_way_s = rate > 0 ? options_.survey_descent_m / rate : 0.0;
@@ -260,8 +311,8 @@ ContinuousPlanner::ServiceCost ContinuousPlanner::CostOf(const ObservationGoal& 
                  ? static_cast<int>(goal.duration_s / options_.survey_capture_interval_s)
                  : 0);
     c.duration_s += 2 * each_way_s;
-    c.energy_wh += profile_.climb_power_w_per_mps * rate * 2 * each_way_s / 3600.0 +
-                   (images - 1) * profile_.capture_energy_j / 3600.0;
+    c.energy_wh += profile_.ClimbPowerW(rate) * 2 * each_way_s / 3600.0 +
+                   (images - 1) * profile_.CaptureEnergyWh();
   }
   return c;
 }
@@ -298,9 +349,176 @@ CommittedActivity ContinuousPlanner::ToActivity(const Tracked& g) const {
 }
 
 std::optional<CommittedActivity> ContinuousPlanner::ActivityFor(const std::string& goal_id) const {
+  if (goal_id == kEndActivityId && state_) {
+    // After the plan's last observation: home, or a hold over the last target.
+    const GeoPoint last = plan_.observations.empty()
+                              ? state_->position
+                              : goals_.at(plan_.observations.back().goal_id).goal.target;
+    return EndActivity(plan_.made_at_s, options_.home.has_value(), last);
+  }
   const auto it = goals_.find(goal_id);
   if (it == goals_.end()) return std::nullopt;
   return ToActivity(it->second);
+}
+
+CommittedActivity ContinuousPlanner::EndActivity(MissionTime now, bool home,
+                                                 const GeoPoint& here) const {
+  CommittedActivity a;
+  a.id = kEndActivityId;
+  a.interruptible = true;
+  a.airspeed_mps = options_.airspeed_mps;
+  a.deadline_s = std::numeric_limits<double>::infinity();  // it runs until the mission ends
+  if (home && options_.home) {
+    a.kind = ActivityKind::kTraverse;
+    a.target = *options_.home;
+    a.target.alt_m = 0;
+    a.tolerance_m = options_.home_tolerance_m;
+  } else {
+    a.kind = ActivityKind::kStationKeep;
+    a.target = here;
+    a.target.alt_m = 0;
+    a.radius_m = profile_.station_keep_radius_m;
+    a.tolerance_m = profile_.station_keep_radius_m;
+    a.duration_s = std::max(0.0, options_.mission_end_s - now);
+  }
+  return a;
+}
+
+PlannerMetrics ContinuousPlanner::metrics() const {
+  PlannerMetrics m;
+  for (const auto& [id, n] : flips_) {
+    if (n > m.max_goal_replan_flips) {
+      m.max_goal_replan_flips = n;
+      m.most_flipped_goal = id;
+    }
+  }
+  m.idle_s_with_requested_goals = idle_s_;
+  m.safe_mode = safe_mode_;
+  return m;
+}
+
+Unscheduled ContinuousPlanner::Explain(const RouteProblem& p, const RouteProblem& tight,
+                                       const std::vector<int>& visits, int node) const {
+  Unscheduled u;
+  u.goal_id = p.nodes[static_cast<std::size_t>(node)].id;
+  // Its cheapest insertion, measured without the limits: what it would use of each.
+  RouteProblem free = p;
+  free.energy_budget_wh = std::numeric_limits<double>::infinity();
+  free.storage_budget_bytes = std::numeric_limits<double>::infinity();
+  free.nodes[kRouteEndNode].window_close_s = std::numeric_limits<double>::infinity();
+  for (std::size_t i = kRouteFirstGoalNode; i < free.nodes.size(); ++i) {
+    free.nodes[i].window_close_s = std::numeric_limits<double>::infinity();
+  }
+  std::optional<RouteSolution> cheapest;
+  std::vector<int> cheapest_visits;
+  const std::size_t first = std::min(p.fixed_prefix.size(), visits.size());
+  for (std::size_t at = first; at <= visits.size(); ++at) {
+    std::vector<int> with = visits;
+    with.insert(with.begin() + static_cast<std::ptrdiff_t>(at), node);
+    auto r = EvaluateRoute(free, with);
+    if (r && (!cheapest || r->energy_wh < cheapest->energy_wh)) {
+      cheapest = *r;
+      cheapest_visits = with;
+    }
+  }
+  if (!cheapest) {
+    u.resource = "time";
+    u.reason = "cannot be put into the plan at any position";
+    return u;
+  }
+  const RouteSolution& c = *cheapest;
+  // The binding constraint, with how much more it would take.
+  double late_s = 0;
+  for (std::size_t k = 0; k < c.visits.size(); ++k) {
+    const RouteNode& n = p.nodes[static_cast<std::size_t>(c.visits[k])];
+    late_s = std::max(late_s, c.service_start_s[k] - n.window_close_s);
+  }
+  if (late_s > kRouteTolerance) {
+    u.resource = "window";
+    u.short_by = late_s;
+    u.unit = "s";
+    u.reason = fmt::format(
+        "does not fit: time window: the plan with it starts a visit {:.0f} s after its window "
+        "closes",
+        late_s);
+    return u;
+  }
+  const double over_s = c.end_time_s - p.deadline_s();
+  const double over_wh = c.energy_wh - p.energy_budget_wh;
+  const double over_bytes = c.storage_bytes - p.storage_budget_bytes;
+  if (over_wh > kRouteTolerance) {
+    u.resource = "energy";
+    u.short_by = over_wh;
+    u.unit = "Wh";
+    u.reason = fmt::format(
+        "does not fit: energy: the plan with it needs {:.1f} Wh above the hold until the end, "
+        "{:.1f} Wh are left above the reserve and margin (short by {:.1f} Wh)",
+        c.energy_wh, p.energy_budget_wh, over_wh);
+    return u;
+  }
+  if (over_s > kRouteTolerance) {
+    u.resource = "time";
+    u.short_by = over_s;
+    u.unit = "s";
+    u.reason = fmt::format(
+        "does not fit: time: the plan with it ends at {:.0f} s, after the mission's end at "
+        "{:.0f} s (late by {:.0f} s)",
+        c.end_time_s, p.deadline_s(), over_s);
+    return u;
+  }
+  if (over_bytes > kRouteTolerance) {
+    u.resource = "storage";
+    u.short_by = over_bytes / 1e6;
+    u.unit = "MB";
+    u.reason = fmt::format("does not fit: storage: short by {:.1f} MB", over_bytes / 1e6);
+    return u;
+  }
+  if (!EvaluateRoute(tight, cheapest_visits)) {
+    const double margin_wh = std::max(0.0, c.energy_wh - tight.energy_budget_wh);
+    const double margin_s = std::max(0.0, c.end_time_s - tight.deadline_s());
+    u.resource = "margin";
+    u.short_by = margin_wh > 0 ? margin_wh : margin_s;
+    u.unit = margin_wh > 0 ? "Wh" : "s";
+    u.reason = fmt::format(
+        "fits, but inside the margin a new goal must leave: {:.1f} Wh and {:.0f} s short of it",
+        margin_wh, margin_s);
+    return u;
+  }
+  u.resource = "value";
+  u.reason = "fits; left out for goals worth more";
+  return u;
+}
+
+void ContinuousPlanner::EnterSafeMode(MissionTime now, double energy_wh, double needed_wh,
+                                      double home_wh, double hold_w, PlannerOutput* out) {
+  safe_mode_ = true;
+  SafeModeEntry entry;
+  entry.t = now;
+  entry.energy_wh = energy_wh;
+  entry.needed_wh = needed_wh;
+  // Home when the battery still gets there and holds to the end; else the least-power hold.
+  const double remaining_s = std::max(0.0, options_.mission_end_s - now);
+  const bool go_home = options_.home && energy_wh - home_wh - hold_w * remaining_s / 3600.0 >= 0;
+  entry.activity = go_home ? "return-home" : "hold";
+  entry.reason = fmt::format(
+      "energy: {:.1f} Wh left, the plan with no goal needs {:.1f} Wh to the end with the "
+      "reserve; every goal shed, {}",
+      energy_wh, needed_wh, go_home ? "flying home" : "holding where it is (least power)");
+  for (auto& [id, g] : goals_) {
+    if (g.state == ObservationState::kPending) {
+      Transition(g, ObservationState::kRequested, "shed: safe mode (" + entry.reason + ")", now,
+                 out);
+    } else if (g.state == ObservationState::kCommitted) {
+      Transition(g, ObservationState::kFailed, "aborted: safe mode (" + entry.reason + ")", now,
+                 out);
+    }
+  }
+  plan_order_.clear();
+  out->commits.push_back(EndActivity(now, go_home, state_->position));
+  end_committed_ = true;
+  end_reached_ = false;
+  out->safe_mode = entry;
+  out->plan_changed = true;
 }
 
 PlannerOutput ContinuousPlanner::Step(MissionTime now) {
@@ -310,6 +528,14 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   pending_transitions_.clear();
   if (!state_) return out;  // nothing to plan from until the executive reports where we are
   ++step_count_;
+  // Idle time: the plan since the last Step was empty while some goal was requested.
+  if (last_step_t_ && plan_.observations.empty()) {
+    const bool requested = std::any_of(goals_.begin(), goals_.end(), [](const auto& kv) {
+      return kv.second.state == ObservationState::kRequested;
+    });
+    if (requested) idle_s_ += std::max(0.0, now - *last_step_t_);
+  }
+  last_step_t_ = now;
 
   // Routing problem: start where the vehicle is now, candidates are the goals still open.
   const TraverseModel traverse(profile_, options_.airspeed_mps, options_.altitude_m, wind_en_mps_);
@@ -318,7 +544,7 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   for (auto& [id, g] : goals_) {
     if (g.state == ObservationState::kExecuted || g.state == ObservationState::kFailed) continue;
     if (g.state == ObservationState::kCommitted && g.started) executing = &g;
-    candidates.push_back(&g);
+    if (!safe_mode_) candidates.push_back(&g);
   }
   // Sondes are counted, not metered: only as many sonde drops as the vehicle still carries take
   // part, the one under way and committed ones first, then by priority.
@@ -351,16 +577,50 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   p.nodes = {start, end};
   where.push_back(frame_.ToEnu(state_->position).head<2>());
   where.push_back(options_.home ? frame_.ToEnu(*options_.home).head<2>() : where[0]);
-  // Energy: holding station until the mission ends is the baseline every plan pays; a goal costs
-  // what flying to it and observing it draws above that baseline.
+  // Energy: holding station until the mission ends is the baseline every plan pays (with the
+  // camera frames the mission takes anyway); a goal costs what flying to it and observing it
+  // draws above that baseline. The reserve and a margin for the model's error stay untouched.
   const double rtg = profile_.rtg_power_w;
-  const double hold_w = std::max(0.0, traverse.StationKeepPowerW() - rtg);
-  const double cruise_extra_w = std::max(0.0, traverse.CruisePowerW() - rtg - hold_w);
+  const double routine_w = profile_.power.capture_energy_j * options_.routine_capture_rate_hz;
+  // Holding is most of the mission's remaining time, in winds still to come: it is costed at the
+  // mean wind speed seen so far (the best forecast onboard), not at the last estimate.
+  const double prior_samples = options_.forecast_weight_s / options_.wind_sample_interval_s;
+  const double hold_wind_mps =
+      wind_samples_ + prior_samples > 0
+          ? (wind_speed_sum_mps_ + prior_samples * options_.forecast_wind_speed_mps) /
+                (static_cast<double>(wind_samples_) + prior_samples)
+          : 0.0;
+  const double hold_w =
+      std::max(0.0, profile_.HoldPowerW(hold_wind_mps, options_.altitude_m) + routine_w - rtg);
+  const double cruise_extra_w = std::max(0.0, traverse.CruisePowerW() + routine_w - rtg - hold_w);
   const double energy_now_wh = state_->battery_soc * profile_.battery_capacity_wh;
   const double reserve_wh = energy_.limit();
-  p.energy_budget_wh =
-      std::max(0.0, energy_now_wh - reserve_wh -
-                        hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0);
+  const double remaining_s = std::max(0.0, options_.mission_end_s - now);
+  const double baseline_wh = hold_w * remaining_s / 3600.0;
+  const double margin_wh = options_.energy_margin_fraction * baseline_wh;
+  const double above_floor_wh = energy_now_wh - reserve_wh - baseline_wh;
+  p.energy_budget_wh = std::max(0.0, above_floor_wh - margin_wh);
+  // The reserve cannot be kept even by the plan with no goal (straight home, or holding where
+  // it is, until the end): a fault, or a model error beyond the margin. Safe mode.
+  double home_wh = 0;
+  if (options_.home) {
+    const TraverseEstimate leg = traverse.Leg(where[kRouteStartNode], where[kRouteEndNode]);
+    home_wh = leg.reachable ? cruise_extra_w * leg.duration_s / 3600.0
+                            : std::numeric_limits<double>::infinity();
+  }
+  // Confirmed over safe_mode_confirm_s of Steps, so one noisy estimate never sheds the mission.
+  if (!safe_mode_ && above_floor_wh - home_wh < -kRouteTolerance) {
+    if (!reserve_unreachable_since_) reserve_unreachable_since_ = now;
+    if (now - *reserve_unreachable_since_ >= options_.safe_mode_confirm_s) {
+      EnterSafeMode(now, energy_now_wh, reserve_wh + baseline_wh + home_wh, home_wh, hold_w, &out);
+    }
+  } else {
+    reserve_unreachable_since_.reset();
+  }
+  if (safe_mode_) {
+    candidates.clear();
+    executing = nullptr;
+  }
   // Storage: the budget first counts what the downlink windows ahead can drain; if the projected
   // timeline then overflows (data acquired before the pass that would drain it), the budget is cut
   // by the overflow and the plan repaired, down to the no-downlink budget that is always safe.
@@ -389,6 +649,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   const int n = p.size();
   p.travel_s.assign(static_cast<std::size_t>(n) * n, 0.0);
   p.travel_energy_wh.assign(static_cast<std::size_t>(n) * n, 0.0);
+  std::vector<double> expected_travel_wh(static_cast<std::size_t>(n) * n, 0.0);
+  const TraverseModel stronger(profile_, options_.airspeed_mps, options_.altitude_m,
+                               (1 + options_.wind_uncertainty_fraction) * wind_en_mps_);
+  const TraverseModel weaker(profile_, options_.airspeed_mps, options_.altitude_m,
+                             (1 - options_.wind_uncertainty_fraction) * wind_en_mps_);
   // A leg the wind makes impossible gets a time past the mission's end instead of infinity, so the
   // problem stays finite and the optimizer simply never uses it.
   const double unreachable_s = 10.0 * (options_.mission_end_s - now) + 1e6;
@@ -399,8 +664,17 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
         continue;  // free end: finish where the last goal is
       const TraverseEstimate leg = traverse.Leg(where[a], where[b]);
       const double s = leg.reachable ? leg.duration_s : unreachable_s;
-      p.travel_s[static_cast<std::size_t>(a) * n + b] = s;
-      p.travel_energy_wh[static_cast<std::size_t>(a) * n + b] = cruise_extra_w * s / 3600.0;
+      const auto at = static_cast<std::size_t>(a) * n + b;
+      p.travel_s[at] = s;
+      expected_travel_wh[at] = cruise_extra_w * s / 3600.0;
+      // Energy is a hard limit: it is budgeted for the slower of a stronger and a weaker wind
+      // than estimated (a headwind leg with more of it, a tailwind leg with less).
+      double budget_s = s;
+      for (const TraverseModel* m : {&stronger, &weaker}) {
+        const TraverseEstimate l = m->Leg(where[a], where[b]);
+        budget_s = std::max(budget_s, l.reachable ? l.duration_s : unreachable_s);
+      }
+      p.travel_energy_wh[at] = cruise_extra_w * budget_s / 3600.0;
     }
   }
   if (executing) p.fixed_prefix = {node_of.at(executing->goal.id)};
@@ -441,8 +715,62 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     summary.shed_by_repair.insert(summary.shed_by_repair.end(), shed_before.begin(),
                                   shed_before.end());
   }
-  const RouteSolution& best = summary.best;
   const std::set<int> shed(summary.shed_by_repair.begin(), summary.shed_by_repair.end());
+
+  // Hysteresis: a goal new to the plan stays in only if the plan keeps the addition margins
+  // (the best value first); goals already in the plan stay while they fit at all.
+  RouteProblem tight = p;
+  tight.energy_budget_wh = std::max(
+      0.0, p.energy_budget_wh - options_.add_margin_energy_fraction * profile_.battery_capacity_wh);
+  tight.nodes[kRouteEndNode].window_close_s = p.deadline_s() - options_.add_margin_s;
+  RouteSolution best = summary.best;
+  if (summary.termination_type != RouteTermination::kInfeasiblePrefix) {
+    const auto in_plan_before = [&](int v) {
+      const Tracked* g = Find(p.nodes[static_cast<std::size_t>(v)].id);
+      return g->state != ObservationState::kRequested;
+    };
+    std::vector<int> additions;
+    for (int v : best.visits) {
+      if (!in_plan_before(v)) additions.push_back(v);
+    }
+    if (!additions.empty() && !EvaluateRoute(tight, best.visits)) {
+      std::sort(additions.begin(), additions.end(), [&](int a, int b) {
+        return std::tuple(-p.nodes[a].value, p.nodes[a].id) <
+               std::tuple(-p.nodes[b].value, p.nodes[b].id);
+      });
+      std::set<int> accepted;
+      const auto route_with = [&](const std::set<int>& extra) {
+        std::vector<int> visits;
+        for (int v : best.visits) {
+          if (in_plan_before(v) || extra.count(v)) visits.push_back(v);
+        }
+        return visits;
+      };
+      for (int v : additions) {
+        std::set<int> trial = accepted;
+        trial.insert(v);
+        if (EvaluateRoute(tight, route_with(trial))) accepted = trial;
+      }
+      std::vector<int> visits = route_with(accepted);
+      // A goal the optimizer swapped out for a refused addition goes back where it was, if it
+      // still fits.
+      for (int v : warm.visits) {
+        if (std::find(visits.begin(), visits.end(), v) != visits.end()) continue;
+        for (std::size_t at = std::min(p.fixed_prefix.size(), visits.size()); at <= visits.size();
+             ++at) {
+          std::vector<int> with = visits;
+          with.insert(with.begin() + static_cast<std::ptrdiff_t>(at), v);
+          if (EvaluateRoute(p, with)) {
+            visits = std::move(with);
+            break;
+          }
+        }
+      }
+      auto evaluated = EvaluateRoute(p, visits);
+      assert(evaluated);  // pending goals of a feasible plan, less some, with the prefix first
+      if (evaluated) best = *evaluated;
+    }
+  }
 
   // The new plan: diff it against the goals' states.
   std::vector<std::string> order;
@@ -452,14 +780,27 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     const bool planned = in_plan.count(g->goal.id) > 0;
     if (g->state == ObservationState::kRequested && planned) {
       Transition(*g, ObservationState::kPending,
-                 "added to the plan: it fits in time, energy and storage", now, &out);
+                 "added to the plan: it fits in time, energy and storage, with the margins", now,
+                 &out);
+      last_unscheduled_.erase(g->goal.id);
     } else if (g->state == ObservationState::kPending && !planned) {
       const int node = node_of.at(g->goal.id);
+      ++flips_[g->goal.id];
       Transition(*g, ObservationState::kRequested,
                  shed.count(node) > 0
                      ? "deleted to repair the plan: no longer fits (lowest value per cost)"
                      : WhyLeftOut(p, best, warm, node),
                  now, &out);
+    }
+  }
+  // Every requested goal left out says why, with the numbers, when its reason changes.
+  for (Tracked* g : candidates) {
+    if (g->state != ObservationState::kRequested) continue;
+    Unscheduled u = Explain(p, tight, best.visits, node_of.at(g->goal.id));
+    std::string& last = last_unscheduled_[g->goal.id];
+    if (last != u.resource) {
+      last = u.resource;
+      out.unscheduled.push_back(std::move(u));
     }
   }
   // A committed observation that the plan dropped or no longer takes next goes back to the
@@ -474,10 +815,17 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
                                             ? "the plan now takes another goal first"
                                             : "no longer fits the plan"});
   }
+  // The end-of-mission activity gives way to a goal the plan now takes (nothing is lost by
+  // stopping it).
+  if (end_committed_ && !next_id.empty() && !safe_mode_) {
+    out.rescinds.push_back({kEndActivityId, "a goal fits before the end of the mission"});
+    end_committed_ = false;
+  }
 
   // Projected timing, ETAs and resources.
   Plan plan;
   plan.made_at_s = now;
+  plan.end = options_.home ? EndOfMission::kReturnHome : EndOfMission::kHold;
   plan.score = best.value;
   plan.end_s = best.end_time_s;
   plan.iterations = summary.iterations;
@@ -494,7 +842,8 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     po.goal_id = g.goal.id;
     po.arrival_s = best.service_start_s[i];
     po.depart_s = po.arrival_s + p.nodes[v].service_s;
-    extra_wh += p.TravelEnergyWh(prev, v) + p.nodes[v].service_energy_wh;
+    extra_wh +=
+        expected_travel_wh[static_cast<std::size_t>(prev) * n + v] + p.nodes[v].service_energy_wh;
     po.energy_after_wh = energy_now_wh - hold_w * (po.depart_s - now) / 3600.0 - extra_wh;
     energy_projection.push_back({po.arrival_s, po.energy_after_wh});
     storage_additions.emplace_back(po.arrival_s, p.nodes[v].storage_bytes);
@@ -508,37 +857,48 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     plan.observations.push_back(po);
     prev = v;
   }
-  extra_wh += p.TravelEnergyWh(prev, kRouteEndNode);
-  energy_projection.push_back(
-      {options_.mission_end_s,
-       energy_now_wh - hold_w * std::max(0.0, options_.mission_end_s - now) / 3600.0 - extra_wh});
+  extra_wh += expected_travel_wh[static_cast<std::size_t>(prev) * n + kRouteEndNode];
+  if (options_.home) {
+    // The return home, then holding there until the end.
+    const double home_s = std::min(options_.mission_end_s, best.end_time_s);
+    energy_projection.push_back(
+        {home_s, energy_now_wh - hold_w * std::max(0.0, home_s - now) / 3600.0 - extra_wh});
+  }
+  plan.end_energy_wh = energy_now_wh - baseline_wh - extra_wh;
+  energy_projection.push_back({options_.mission_end_s, plan.end_energy_wh});
   if (options_.home) track.push_back({best.end_time_s, *options_.home});
   ProjectStorage(now, std::move(storage_additions), &storage_projection, &plan.downlinks);
   energy_.SetProjection(std::move(energy_projection));
   storage_.SetProjection(std::move(storage_projection));
   position_.SetProjection(std::move(track));
 
+  // One committed observation waits in the executive at a time, and none while a rescind is
+  // still unanswered: the executive runs them in commit order.
+  bool committed_waiting = false;
+  for (Tracked* g : candidates) {
+    committed_waiting |= g->state == ObservationState::kCommitted && !g->started;
+  }
+  const bool due =
+      !executing || (executing->eta_s && *executing->eta_s - now <= options_.commit_lead_s);
   // Commit the next observation when it comes up: nothing executing, or the executing one is due.
   if (!next_id.empty()) {
     Tracked& next = *Find(next_id);
-    // One committed observation waits in the executive at a time, and none while a rescind is
-    // still unanswered: the executive runs them in commit order.
-    bool committed_waiting = false;
-    for (Tracked* g : candidates) {
-      committed_waiting |= g->state == ObservationState::kCommitted && !g->started;
-    }
-    const bool due =
-        !executing || (executing->eta_s && *executing->eta_s - now <= options_.commit_lead_s);
     if (next.state == ObservationState::kPending && due && !committed_waiting) {
       Transition(next, ObservationState::kCommitted,
                  executing ? "next in the plan; the one before it is nearly done"
                            : "first in the plan; the vehicle is free",
                  now, &out);
       out.commits.push_back(ToActivity(next));
+      end_reached_ = false;
     }
+  } else if (!safe_mode_ && !end_committed_ && !end_reached_ && due && !committed_waiting) {
+    // Nothing more to observe: every plan ends with the return home (or the end-of-mission
+    // hold), flown like any other activity.
+    out.commits.push_back(EndActivity(now, options_.home.has_value(), state_->position));
+    end_committed_ = true;
   }
 
-  out.plan_changed = order != plan_order_;
+  out.plan_changed = out.plan_changed || order != plan_order_;
   plan_order_ = std::move(order);
   last_problem_ = std::move(p);
   last_visits_ = best.visits;

@@ -14,13 +14,11 @@ TraverseModel::TraverseModel(const VehicleProfile& profile, double airspeed_mps,
       wind_en_mps_(wind_en_mps) {}
 
 double TraverseModel::CruisePowerW() const {
-  return profile_.FlightPowerW(airspeed_mps_, altitude_m_, 0.0);
+  return profile_.CruisePowerW(airspeed_mps_, altitude_m_);
 }
 
 double TraverseModel::StationKeepPowerW() const {
-  const double v =
-      std::clamp(wind_en_mps_.norm(), profile_.min_airspeed_mps, profile_.max_airspeed_mps);
-  return profile_.FlightPowerW(v, altitude_m_, 0.0);
+  return profile_.HoldPowerW(wind_en_mps_.norm(), altitude_m_);
 }
 
 TraverseEstimate TraverseModel::Leg(const Eigen::Vector2d& from_en_m,

@@ -143,6 +143,15 @@ void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir) {
   }
   EXPECT_EQ(ground_executed, 2);
   EXPECT_GT(summary["science_value"].get<double>(), 20.0);  // both ground goals and more
+  // Issue 14: the reserve held, home at the end, stable plans, idle time counted.
+  EXPECT_EQ(summary["reserve_violations"], 0) << "min soc " << summary["min_battery_soc"];
+  EXPECT_GE(summary["min_battery_soc"].get<double>(),
+            summary["energy_reserve_fraction"].get<double>());
+  EXPECT_EQ(summary["end_of_mission"], "return-home");
+  EXPECT_LE(summary["end_distance_from_home_m"].get<double>(),
+            summary["home_tolerance_m"].get<double>());
+  EXPECT_LE(summary["max_goal_replan_flips"].get<int>(), 2);
+  EXPECT_TRUE(summary.contains("idle_minutes_with_requested_goals"));
   EXPECT_GT(summary["downlinked_bytes"].get<double>(), 0.0);
 }
 
@@ -203,6 +212,8 @@ TEST(FlyCommand, SurvivesAGpsDropoutOnImageBasedNavigation) {
   const auto capture = FirstEvent(events, "capture", "ground-goal-1");
   ASSERT_TRUE(capture) << "ground-goal-1 not captured during the outage";
   EXPECT_LE((*capture)["miss_distance_m"].get<double>(), (*capture)["tolerance_m"].get<double>());
+  const auto summary = nlohmann::json::parse(ReadText(d / "summary.json"));
+  EXPECT_EQ(summary["reserve_violations"], 0) << "min soc " << summary["min_battery_soc"];
   fs::remove_all(d);
 }
 
@@ -294,6 +305,7 @@ TEST(FlyCommand, ABatteryLossShedsTheGoalsWorthLeastAndKeepsTheReserve) {
   // The reserve held in flight, not only in the plans.
   EXPECT_GE(summary["min_battery_soc"].get<double>(),
             summary["energy_reserve_fraction"].get<double>() - 0.01);
+  EXPECT_EQ(summary["reserve_violations"], 0);
   fs::remove_all(d);
 }
 

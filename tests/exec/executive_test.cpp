@@ -159,6 +159,37 @@ TEST(Executive, HonoursRescindBeforeStartAndRefusesItOnceStarted) {
   EXPECT_EQ(h.Final("first")->state, ActivityState::kCompleted);
 }
 
+TEST(Executive, InterruptsAStartedReturnHomeAndAbortsEverythingInSafeMode) {
+  Harness h(FlatWorldScenario(0.0, 0.0));
+  CommittedActivity home;
+  home.id = "end-of-mission";
+  home.kind = ActivityKind::kTraverse;
+  home.target = h.At(-3000, 0);
+  home.tolerance_m = 60;
+  home.interruptible = true;
+  h.exec.Commit(home);
+  h.RunUntil(5.0);
+  ASSERT_EQ(h.exec.current_activity(), std::optional<ActivityId>("end-of-mission"));
+  // Nothing is lost by stopping a traverse home: the rescind is honoured after it started.
+  const RescindReply reply = h.exec.Rescind({"end-of-mission", "a goal fits"}, h.t);
+  EXPECT_TRUE(reply.honoured) << reply.reason;
+  EXPECT_FALSE(h.exec.current_activity());
+  // Safe mode: the running and the queued activities fail with the reason, at once.
+  h.exec.Commit(Image("running", h.At(2000, 0), 30.0));
+  h.exec.Commit(Image("queued", h.At(3000, 0), 30.0));
+  h.RunUntil(10.0);
+  ASSERT_EQ(h.exec.current_activity(), std::optional<ActivityId>("running"));
+  h.exec.AbortAll(h.t, "aborted: safe mode");
+  h.RunUntil(11.0);
+  EXPECT_FALSE(h.exec.current_activity());
+  EXPECT_EQ(h.exec.queued_count(), 0u);
+  for (const char* id : {"running", "queued"}) {
+    ASSERT_NE(h.Final(id), nullptr) << id;
+    EXPECT_EQ(h.Final(id)->state, ActivityState::kFailed);
+    EXPECT_EQ(h.Final(id)->reason, "aborted: safe mode");
+  }
+}
+
 TEST(Executive, FailsAnActivityWhoseDeadlinePassesAndSaysHowFarOff) {
   Harness h(FlatWorldScenario(6.0, 90.0));  // a strong headwind on an eastbound leg
   CommittedActivity a = Image("late", h.At(3000, 0), 30.0);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <tuple>
 
 #include "aeroasis/planning/route_problem.hpp"
@@ -17,12 +18,14 @@ class PlannerTest : public ::testing::Test {
  protected:
   PlannerTest() : frame_(kOrigin) {}
 
-  void MakePlanner(double mission_end_s, bool return_home = true) {
+  void MakePlanner(double mission_end_s, bool return_home = true,
+                   const std::function<void(PlannerOptions&)>& tune = nullptr) {
     PlannerOptions o;
     o.mission_end_s = mission_end_s;
     if (return_home) o.home = GeoPoint{kOrigin.lat_deg, kOrigin.lon_deg, 0.0};
     o.altitude_m = 1050;
     o.seed = 11;
+    if (tune) tune(o);
     planner_.emplace(VehicleProfile::JplFieldAerobot(), frame_, o);
   }
   GeoPoint At(double east_m, double north_m) const {
@@ -164,7 +167,8 @@ TEST_F(PlannerTest, ARefusedRescindKeepsTheGoalCommittedUntilExecuted) {
 // fit before the mission ends; a 3 m/s headwind on the way out makes the trip too long for all of
 // them, and a tailwind makes room again.
 TEST_F(PlannerTest, HeadwindShedsTheLowestPriorityGoalAndTailwindAddsItBack) {
-  MakePlanner(420, false);
+  // Each state update stands for a settled estimate of a new wind: no smoothing.
+  MakePlanner(420, false, [](PlannerOptions& o) { o.wind_smoothing_s = 0; });
   AddGoal("high", 1800, 0, 5);
   AddGoal("mid", 2000, 0, 3);
   AddGoal("low", 2200, 0, 1);
@@ -390,6 +394,92 @@ TEST_F(PlannerTest, PlansNoMoreSondeDropsThanTheVehicleCarriesBestFirst) {
                 tr.reason.find("no sonde left") != std::string::npos;
   }
   EXPECT_TRUE(said_why);
+}
+
+}  // namespace
+}  // namespace aeroasis
+
+namespace aeroasis {
+namespace {
+
+TEST_F(PlannerTest, EveryPlanEndsWithTheReturnHomeWhichGivesWayToANewGoal) {
+  MakePlanner(1800);
+  AddGoal("a", 800, 0, 3);
+  State(0, 0, {0, 0});
+  PlannerOutput out = planner_->Step(now_);
+  ASSERT_EQ(out.commits.size(), 1u);
+  EXPECT_EQ(planner_->plan().end, EndOfMission::kReturnHome);
+  Status("a", ActivityState::kStarted);
+  now_ = 100;
+  State(800, 0, {0, 0});
+  Status("a", ActivityState::kCompleted);
+  out = planner_->Step(now_);
+  // Nothing left to observe: the return home is committed, a traverse to home.
+  ASSERT_EQ(out.commits.size(), 1u);
+  EXPECT_EQ(out.commits[0].id, ContinuousPlanner::kEndActivityId);
+  EXPECT_EQ(out.commits[0].kind, ActivityKind::kTraverse);
+  EXPECT_TRUE(out.commits[0].interruptible);
+  EXPECT_NEAR(out.commits[0].target.lat_deg, kOrigin.lat_deg, 1e-9);
+  // A goal that fits arrives on the way home: the return home is rescinded, the goal committed.
+  now_ = 110;
+  AddGoal("b", 400, 300, 2);
+  out = planner_->Step(now_);
+  ASSERT_EQ(out.rescinds.size(), 1u);
+  EXPECT_EQ(out.rescinds[0].id, ContinuousPlanner::kEndActivityId);
+  ASSERT_EQ(out.commits.size(), 1u);
+  EXPECT_EQ(out.commits[0].id, "b");
+  ExpectPlanFeasible();
+}
+
+TEST_F(PlannerTest, AGoalThatDoesNotFitSaysWhichResourceAndByHowMuchAndIdleTimeIsCounted) {
+  MakePlanner(900);
+  AddGoal("beyond-reach", 9000, 0, 5);  // 18 km there and back at 8 m/s: about 2250 s
+  State(0, 0, {0, 0});
+  PlannerOutput out = planner_->Step(now_);
+  ASSERT_EQ(out.unscheduled.size(), 1u);
+  const Unscheduled& u = out.unscheduled[0];
+  EXPECT_EQ(u.goal_id, "beyond-reach");
+  EXPECT_EQ(u.resource, "window");  // its window closes at the mission's end, before arrival
+  EXPECT_GT(u.short_by, 100);
+  EXPECT_NE(u.reason.find(" s "), std::string::npos) << u.reason;
+  // Reported once while the reason stays the same; the empty plan's minutes are counted.
+  now_ = 120;
+  State(0, 0, {0, 0});
+  out = planner_->Step(now_);
+  EXPECT_TRUE(out.unscheduled.empty());
+  EXPECT_DOUBLE_EQ(planner_->metrics().idle_s_with_requested_goals, 120);
+  EXPECT_EQ(planner_->metrics().max_goal_replan_flips, 0);
+}
+
+TEST_F(PlannerTest, EntersSafeModeWhenEvenGoingHomeCrossesTheReserveAndShedsEveryGoal) {
+  MakePlanner(3000, true, [](PlannerOptions& o) { o.safe_mode_confirm_s = 20; });
+  AddGoal("a", 1500, 0, 3);
+  AddGoal("b", 1500, 800, 2);
+  State(0, 0, {3, 0});
+  planner_->Step(now_);
+  const bool a_first = StateOf("a") == ObservationState::kCommitted;
+  const std::string first = a_first ? "a" : "b", second = a_first ? "b" : "a";
+  ASSERT_EQ(StateOf(first), ObservationState::kCommitted);
+  ASSERT_EQ(StateOf(second), ObservationState::kPending);
+  // A cell fails: 20 % left, holding 50 minutes needs more than that above the 15 % reserve.
+  now_ = 10;
+  State(0, 0, {3, 0}, 0.2);
+  PlannerOutput out = planner_->Step(now_);
+  EXPECT_FALSE(out.safe_mode) << "confirmed over safe_mode_confirm_s first";
+  now_ = 30;
+  State(0, 0, {3, 0}, 0.2);
+  out = planner_->Step(now_);
+  ASSERT_TRUE(out.safe_mode);
+  EXPECT_NE(out.safe_mode->reason.find("Wh"), std::string::npos) << out.safe_mode->reason;
+  EXPECT_EQ(StateOf(first), ObservationState::kFailed);  // committed: aborted
+  EXPECT_EQ(StateOf(second), ObservationState::kRequested);
+  ASSERT_EQ(out.commits.size(), 1u);
+  EXPECT_EQ(out.commits[0].id, ContinuousPlanner::kEndActivityId);
+  EXPECT_TRUE(planner_->metrics().safe_mode);
+  now_ = 40;
+  State(0, 0, {3, 0}, 0.2);
+  out = planner_->Step(now_);
+  EXPECT_TRUE(planner_->plan().observations.empty()) << "nothing is planned in safe mode";
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace aeroasis {
@@ -25,13 +26,14 @@ VehicleProfile VehicleProfile::JplFieldAerobot() {
   p.ceiling_agl_m = 1000.0;
   p.min_height_agl_m = 30.0;
   p.station_keep_radius_m = 25.0;
-  p.drag_area_m2 = 0.032 * std::pow(34.0, 2.0 / 3.0);  // ~0.34 m^2
-  p.propulsive_efficiency = 0.55;
-  p.climb_power_w_per_mps = 15.0;
-  p.hotel_power_w = 35.0;
-  p.payload_power_w = 10.0;
-  p.capture_energy_j = 5.0;
-  p.battery_capacity_wh = 215.0;  // ~60 min at 8 m/s (about 210 W all told at 1.25 km)
+  p.power.drag_area_m2 = 0.032 * std::pow(34.0, 2.0 / 3.0);  // ~0.34 m^2
+  p.power.propulsive_efficiency = 0.55;
+  p.power.climb_power_w_per_mps = 15.0;
+  p.power.avionics_power_w = 35.0;
+  p.power.payload_power_w = 10.0;
+  p.power.capture_energy_j = 5.0;
+  p.power.hold_airspeed_margin_mps = 0.3;  // measured: bench/vehicle_power_model
+  p.battery_capacity_wh = 215.0;           // ~60 min at 8 m/s (about 210 W all told at 1.25 km)
   p.rtg_power_w = 0.0;
   p.laser_altimeter_max_range_m = 1500.0;
   return p;
@@ -57,12 +59,13 @@ VehicleProfile VehicleProfile::TitanAerobot() {
   p.ceiling_agl_m = 10000.0;
   p.min_height_agl_m = 300.0;
   p.station_keep_radius_m = 150.0;
-  p.drag_area_m2 = 0.03 * std::pow(200.0, 2.0 / 3.0);  // ~1.0 m^2
-  p.propulsive_efficiency = 0.55;
-  p.climb_power_w_per_mps = 10.0;
-  p.hotel_power_w = 50.0;
-  p.payload_power_w = 20.0;
-  p.capture_energy_j = 20.0;
+  p.power.drag_area_m2 = 0.03 * std::pow(200.0, 2.0 / 3.0);  // ~1.0 m^2
+  p.power.propulsive_efficiency = 0.55;
+  p.power.climb_power_w_per_mps = 10.0;
+  p.power.avionics_power_w = 50.0;
+  p.power.payload_power_w = 20.0;
+  p.power.capture_energy_j = 20.0;
+  p.power.hold_airspeed_margin_mps = 0.1;  // measured: bench/vehicle_power_model
   p.battery_capacity_wh = 1500.0;
   p.rtg_power_w = 100.0;                    // an MMRTG-class source, electrical
   p.laser_altimeter_max_range_m = 12000.0;  // a radar altimeter at Titan
@@ -80,19 +83,76 @@ Result<VehicleProfile> VehicleProfile::Named(const std::string& name) {
       "vehicle profile '{}': unknown (expected 'jpl-field-aerobot' or 'titan-aerobot')", name));
 }
 
+Status PowerModel::Validate(const std::string& source) const {
+  const auto check = [&](const char* field, double value, double lo, double hi, bool open_lo,
+                         const char* unit) -> Status {
+    if (std::isfinite(value) && (open_lo ? value > lo : value >= lo) && value <= hi) return Ok();
+    return Fail(fmt::format("{}: power.{}: expected {}{}, {}] {}, got {}", source, field,
+                            open_lo ? "(" : "[", lo, hi, unit, value));
+  };
+  for (const Status& s :
+       {check("drag_area_m2", drag_area_m2, 0.01, 100, false, "m^2"),
+        check("propulsive_efficiency", propulsive_efficiency, 0, 1, true, ""),
+        check("climb_power_w_per_mps", climb_power_w_per_mps, 0, 1000, false, "W per m/s"),
+        check("avionics_power_w", avionics_power_w, 0, 5000, false, "W"),
+        check("payload_power_w", payload_power_w, 0, 5000, false, "W"),
+        check("capture_energy_j", capture_energy_j, 0, 10000, false, "J"),
+        check("hold_airspeed_margin_mps", hold_airspeed_margin_mps, 0, 10, false, "m/s")}) {
+    if (!s) return s;
+  }
+  return Ok();
+}
+
+Status VehicleProfile::Validate() const {
+  const std::string source = fmt::format("vehicle profile '{}'", name);
+  if (!(battery_capacity_wh > 0 && std::isfinite(battery_capacity_wh))) {
+    return Fail(fmt::format("{}: battery_capacity_wh: expected > 0 Wh, got {}", source,
+                            battery_capacity_wh));
+  }
+  if (!(rtg_power_w >= 0 && std::isfinite(rtg_power_w))) {
+    return Fail(fmt::format("{}: rtg_power_w: expected >= 0 W, got {}", source, rtg_power_w));
+  }
+  if (!(min_airspeed_mps >= 0 && min_airspeed_mps <= cruise_airspeed_mps &&
+        cruise_airspeed_mps <= max_airspeed_mps)) {
+    return Fail(
+        fmt::format("{}: airspeeds: expected 0 <= min_airspeed_mps <= cruise_airspeed_mps <= "
+                    "max_airspeed_mps, got {}, {}, {} m/s",
+                    source, min_airspeed_mps, cruise_airspeed_mps, max_airspeed_mps));
+  }
+  return power.Validate(source);
+}
+
 double VehicleProfile::AirDensityKgpm3(double altitude_m) const {
   return surface_air_density_kgpm3 * std::exp(-altitude_m / density_scale_height_m);
 }
 
 double VehicleProfile::PropulsionPowerW(double airspeed_mps, double altitude_m) const {
   const double v = std::max(0.0, airspeed_mps);
-  return 0.5 * AirDensityKgpm3(altitude_m) * v * v * v * drag_area_m2 / propulsive_efficiency;
+  return 0.5 * AirDensityKgpm3(altitude_m) * v * v * v * power.drag_area_m2 /
+         power.propulsive_efficiency;
+}
+
+double VehicleProfile::ClimbPowerW(double climb_rate_mps) const {
+  return power.climb_power_w_per_mps * std::abs(climb_rate_mps);
 }
 
 double VehicleProfile::FlightPowerW(double airspeed_mps, double altitude_m,
                                     double climb_rate_mps) const {
-  return PropulsionPowerW(airspeed_mps, altitude_m) + hotel_power_w + payload_power_w +
-         climb_power_w_per_mps * std::abs(climb_rate_mps);
+  return PropulsionPowerW(airspeed_mps, altitude_m) + power.avionics_power_w +
+         power.payload_power_w + ClimbPowerW(climb_rate_mps);
+}
+
+double VehicleProfile::CruisePowerW(double airspeed_mps, double altitude_m) const {
+  return FlightPowerW(airspeed_mps, altitude_m, 0.0);
+}
+
+double VehicleProfile::HoldAirspeedMps(double wind_speed_mps) const {
+  return std::clamp(std::abs(wind_speed_mps) + power.hold_airspeed_margin_mps, min_airspeed_mps,
+                    max_airspeed_mps);
+}
+
+double VehicleProfile::HoldPowerW(double wind_speed_mps, double altitude_m) const {
+  return FlightPowerW(HoldAirspeedMps(wind_speed_mps), altitude_m, 0.0);
 }
 
 }  // namespace aeroasis

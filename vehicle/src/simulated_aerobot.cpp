@@ -28,6 +28,8 @@ Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
   auto profile = VehicleProfile::Named(scenario.vehicle_profile);
   if (!profile)
     return Fail(fmt::format("{}: vehicle: {}", scenario.source, profile.error().message));
+  if (auto valid = profile->Validate(); !valid)
+    return Fail(fmt::format("{}: vehicle: {}", scenario.source, valid.error().message));
   assert(terrain);
   return std::make_unique<SimulatedAerobot>(*profile, scenario, std::move(terrain), options);
 }
@@ -221,7 +223,7 @@ void SimulatedAerobot::Step(double dt) {
                              -climb_rate_limit_mps_, climb_rate_limit_mps_);
   truth_.climb_rate_mps = climb;
 
-  truth_.wind_enu_mps = wind_.Wind(truth_.position_enu_m, truth_.t);
+  truth_.wind_enu_mps = wind_gain_ * wind_.Wind(truth_.position_enu_m, truth_.t);
   const Eigen::Vector2d air = UnitVectorOfHeading(truth_.attitude.yaw_deg) * truth_.airspeed_mps;
   last_velocity_enu_mps_ = truth_.velocity_enu_mps;
   truth_.velocity_enu_mps << air + truth_.wind_enu_mps.head<2>(), climb + truth_.wind_enu_mps.z();
@@ -254,6 +256,11 @@ void SimulatedAerobot::Step(double dt) {
 
 void SimulatedAerobot::InjectGpsOutage(double duration_s) {
   gps_outage_until_s_ = std::max(gps_outage_until_s_, truth_.t + duration_s);
+}
+
+void SimulatedAerobot::InjectWindGain(double gain) {
+  assert(std::isfinite(gain) && gain >= 0);
+  wind_gain_ = gain;
 }
 
 void SimulatedAerobot::InjectBatteryLoss(double fraction_of_capacity) {
@@ -394,10 +401,9 @@ Result<CapturedImage> SimulatedAerobot::Capture(CameraId camera_id) {
   m.attitude = Attitude{tm.sensors.compass_heading_deg.value_or(0.0),
                         tm.sensors.inclinometer_pitch_deg.value_or(0.0),
                         tm.sensors.inclinometer_roll_deg.value_or(0.0)};
-  truth_.energy_used_wh += profile_.capture_energy_j / 3600.0;
-  truth_.battery_soc =
-      Clamp(truth_.battery_soc - profile_.capture_energy_j / 3600.0 / profile_.battery_capacity_wh,
-            0.0, 1.0);
+  truth_.energy_used_wh += profile_.CaptureEnergyWh();
+  truth_.battery_soc = Clamp(
+      truth_.battery_soc - profile_.CaptureEnergyWh() / profile_.battery_capacity_wh, 0.0, 1.0);
   return out;
 }
 

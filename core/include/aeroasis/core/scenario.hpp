@@ -87,8 +87,10 @@ struct MissionSpec {
   std::string goals_yaml;
   // Uplink times of the ground goals by id (absent: known at the start).
   std::vector<std::pair<std::string, double>> uplink_at_s;
-  GeoPoint home;                          // where the route ends (default: the origin)
-  bool return_home = true;                // false: the route may end anywhere
+  GeoPoint home;            // where the route ends (default: the origin)
+  bool return_home = true;  // false: the route may end anywhere
+  // [1, 1e5] m: at mission end the aerobot is this close to home (or to its end-of-mission hold).
+  double home_tolerance_m = 100;
   double energy_reserve_fraction = 0.15;  // of battery capacity, never crossed by a plan
   double airspeed_mps = 0;                // commanded on traverses; 0: the vehicle's cruise
   double storage_capacity_bytes = 2e9;

@@ -32,7 +32,11 @@ class Executive {
   Executive(ExecutiveOptions options, CaptureSink on_capture, SondeSink on_sonde = {});
 
   void Commit(const CommittedActivity& activity);
+  // Honoured before the activity starts, and for an interruptible one also after.
   RescindReply Rescind(const RescindRequest& request, MissionTime now);
+  // Safe mode: the running activity and every queued one fail with `reason`, so the next commit
+  // starts at once.
+  void AbortAll(MissionTime now, const std::string& reason);
   // One pass of the control loop at mission time `now`.
   void Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);
   // Messages for the planner since the last call, in the order they arose.

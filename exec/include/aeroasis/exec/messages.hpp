@@ -51,6 +51,9 @@ struct CommittedActivity {
   // where the data will be taken, not where the previous activity ended.
   MissionTime window_open_s = 0;
   MissionTime deadline_s = std::numeric_limits<double>::infinity();
+  // A traverse home or an end-of-mission hold: no observation is lost by stopping it, so a
+  // rescind is honoured also after it started (the vehicle simply takes the next command).
+  bool interruptible = false;
 };
 
 struct RescindRequest {

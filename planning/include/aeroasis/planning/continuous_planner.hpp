@@ -29,11 +29,40 @@ struct DownlinkWindow {
 };
 
 struct PlannerOptions {
-  double mission_end_s = 3600;            // every activity done, and the vehicle home, by then
-  std::optional<GeoPoint> home;           // where the route must end; none: anywhere
+  double mission_end_s = 3600;  // every activity done, and the vehicle home, by then
+  // Where every plan ends: a return-home activity to `home`, or, with none, an end-of-mission
+  // hold where the last observation leaves the vehicle.
+  std::optional<GeoPoint> home;
+  double home_tolerance_m = 60;           // (0, 1e5] m: the return home ends this close
   double airspeed_mps = 0;                // commanded on traverses; 0: the profile's cruise
   double altitude_m = 0;                  // for air density and the power model
-  double energy_reserve_fraction = 0.15;  // of battery capacity; never crossed by a plan
+  double energy_reserve_fraction = 0.15;  // [0, 1) of battery capacity; never crossed
+  // [0, 1]: plans also keep this share of the baseline (holding until the end) above the
+  // reserve, for the power model's error; shrinks as the mission nears its end.
+  double energy_margin_fraction = 0.1;
+  // Hysteresis: a goal enters the plan only when the plan keeps this much slack beyond every
+  // constraint (energy [0, 1] of the battery capacity, time [0, 3600] s); once in, it stays
+  // while it fits at all. So one wind estimate's noise does not add and drop it in turn.
+  double add_margin_energy_fraction = 0.02;
+  double add_margin_s = 120;
+  // [0, 3600] s: the planner plans with the wind estimate averaged over this long (legs take
+  // minutes; a gust does not change their cost).
+  double wind_smoothing_s = 600;
+  // [0, 1): energy is budgeted for winds this much stronger or weaker than the estimate,
+  // whichever makes a leg longer; times and the projected timeline use the estimate itself.
+  double wind_uncertainty_fraction = 0.3;
+  // Holding station is costed at the mean wind speed: the forecast uplinked before launch
+  // ([0, 100] m/s; 0: none), weighted as forecast_weight_s ([0, 1e5] s) of estimates, blended
+  // with every estimate since (one each wind_sample_interval_s, (0, 3600] s: the executive's
+  // state reports).
+  double forecast_wind_speed_mps = 0;
+  double forecast_weight_s = 300;
+  double wind_sample_interval_s = 1;
+  // [0, 600] s: safe mode is entered once the reserve has been out of reach this long.
+  double safe_mode_confirm_s = 30;
+  // [0, 100] Hz: camera frames the mission takes whatever the plan (navigation, survey imaging);
+  // their capture energy is part of the baseline load.
+  double routine_capture_rate_hz = 0;
   double storage_capacity_bytes = 2e9;
   // A low-altitude survey descends this far below `altitude_m` over its site, holds there for
   // the goal's duration imaging every survey_capture_interval_s, and climbs back: the descent and
@@ -93,8 +122,17 @@ struct PlannedDownlink {
   double projected_bytes = 0;  // drained from storage by the plan's projection
 };
 
+// How every plan ends.
+enum class EndOfMission {
+  kReturnHome,  // a traverse to PlannerOptions::home, then holding station there
+  kHold,        // an end-of-mission hold where the vehicle is (no home to return to)
+};
+const char* EndOfMissionName(EndOfMission end);
+
 struct Plan {
   MissionTime made_at_s = 0;
+  EndOfMission end = EndOfMission::kReturnHome;
+  double end_energy_wh = 0;                      // battery energy projected at mission end
   std::vector<PlannedObservation> observations;  // in execution order
   std::vector<PlannedDownlink> downlinks;        // the windows still ahead, in time order
   double score = 0;                              // value of the goals in the plan
@@ -103,12 +141,46 @@ struct Plan {
   int iterations = 0;
 };
 
+// A requested goal the plan leaves out, and why, with the numbers of the binding constraint
+// (put in the plan where it costs least).
+struct Unscheduled {
+  std::string goal_id;
+  std::string resource;  // "energy", "time", "window", "storage", "margin", "sondes", "value"
+  double short_by = 0;   // how much more of the resource it needs, in `unit`
+  std::string unit;
+  std::string reason;  // the sentence, numbers included
+};
+
+// Entered when even the plan with no goal at all would cross the energy reserve (a fault, or a
+// model error larger than the margin): every goal is shed, the vehicle flies home when the
+// battery still reaches it, else holds where it is (the least-power hold), until the end.
+struct SafeModeEntry {
+  MissionTime t = 0;
+  std::string reason;
+  double energy_wh = 0;  // battery energy now
+  double needed_wh = 0;  // what the empty plan needs to the end, the reserve included
+  std::string activity;  // "return-home" or "hold"
+};
+
 struct PlannerOutput {
   std::vector<CommittedActivity> commits;
   std::vector<RescindRequest> rescinds;
   std::vector<ObservationTransition> transitions;
   std::vector<EtaRevision> eta_revisions;
+  // Requested goals left out whose reason changed since the last Step.
+  std::vector<Unscheduled> unscheduled;
+  std::optional<SafeModeEntry> safe_mode;  // entered in this Step: abort everything, then commit
   bool plan_changed = false;
+};
+
+// What the planner counts over a mission.
+struct PlannerMetrics {
+  // The most times any one goal went back from the plan (pending or committed) to requested.
+  int max_goal_replan_flips = 0;
+  std::string most_flipped_goal;
+  // Mission time with an empty plan while some goal was requested.
+  double idle_s_with_requested_goals = 0;
+  bool safe_mode = false;
 };
 
 class ContinuousPlanner {
@@ -126,7 +198,8 @@ class ContinuousPlanner {
   PlannerOutput Step(MissionTime now);
 
   // The activity that executes a goal, as Step would commit it (a static plan flown open-loop
-  // commits its whole route at once); nullopt for an unknown id.
+  // commits its whole route at once), or, for kEndActivityId, the end of the current plan;
+  // nullopt for an unknown id.
   std::optional<CommittedActivity> ActivityFor(const std::string& goal_id) const;
 
   const Plan& plan() const { return plan_; }
@@ -136,6 +209,9 @@ class ContinuousPlanner {
   const ResourceTimeline& storage() const { return storage_; }
   const StateTimeline& position() const { return position_; }
   const std::vector<ObservationGoal>& goals() const { return goal_list_; }
+  PlannerMetrics metrics() const;
+  // The id of the end-of-mission activity (return home or hold) in commits and statuses.
+  static constexpr const char* kEndActivityId = "end-of-mission";
   // The routing problem the last Step optimized, and its plan as route visits (for independent
   // feasibility checks).
   const RouteProblem& last_problem() const { return last_problem_; }
@@ -154,6 +230,15 @@ class ContinuousPlanner {
                   PlannerOutput* out);
   Tracked* Find(const std::string& id);
   CommittedActivity ToActivity(const Tracked& g) const;
+  // The end-of-mission activity from here: the traverse home, or a hold here until the end.
+  CommittedActivity EndActivity(MissionTime now, bool home, const GeoPoint& here) const;
+  // Why a requested goal is not in `visits`, from its cheapest insertion (problem `p`, and `tight`
+  // with the addition margins).
+  Unscheduled Explain(const RouteProblem& p, const RouteProblem& tight,
+                      const std::vector<int>& visits, int node) const;
+  // Safe mode: sheds every goal and commits the safe activity.
+  void EnterSafeMode(MissionTime now, double energy_wh, double needed_wh, double home_wh,
+                     double hold_w, PlannerOutput* out);
   // The time at the target and the energy of an observation itself (not its traverse).
   struct ServiceCost {
     double duration_s = 0;
@@ -185,6 +270,17 @@ class ContinuousPlanner {
   ResourceTimeline storage_;
   StateTimeline position_;
   int step_count_ = 0;
+  std::optional<MissionTime> last_wind_t_;
+  double wind_speed_sum_mps_ = 0;  // of every wind estimate, for the mean wind speed
+  long wind_samples_ = 0;
+  std::map<std::string, int> flips_;                     // back to requested from the plan, by goal
+  std::map<std::string, std::string> last_unscheduled_;  // the reported reason's resource, by goal
+  std::optional<MissionTime> last_step_t_;
+  double idle_s_ = 0;
+  bool safe_mode_ = false;
+  std::optional<MissionTime> reserve_unreachable_since_;
+  bool end_committed_ = false;  // the end-of-mission activity is with the executive
+  bool end_reached_ = false;    // it completed and no goal has been flown since
 };
 
 }  // namespace aeroasis

@@ -5,6 +5,25 @@
 
 namespace aeroasis {
 
+// The power and energy model of an aerobot: every load, declared once with its unit and range
+// (Validate), integrated by the simulator and projected by the planner through the same
+// VehicleProfile functions, so a plan's energy timeline and the flown battery agree.
+struct PowerModel {
+  // Propulsion = 0.5 rho v^3 drag_area / efficiency: steeply rising with airspeed.
+  double drag_area_m2 = 0;             // [0.01, 100] m^2: drag coefficient times volume^(2/3)
+  double propulsive_efficiency = 0.5;  // (0, 1]: shaft and propeller
+  double climb_power_w_per_mps = 0;    // [0, 1000] W per m/s of climb or descent
+  double avionics_power_w = 0;         // [0, 5000] W: computer, radio, sensors; always on
+  double payload_power_w = 0;          // [0, 5000] W: science instruments, on while flying
+  double capture_energy_j = 0;         // [0, 10000] J: one camera exposure and readout
+  // Holding station in gusty wind flies faster than the mean wind: the gusts, and the return to
+  // the centre after each one. The hold's airspeed is the mean wind speed plus this.
+  double hold_airspeed_margin_mps = 0;  // [0, 10] m/s
+
+  // The first field out of range, named with `source`.
+  Status Validate(const std::string& source) const;
+};
+
 // Everything that distinguishes one aerobot from another: size, performance limits, the power
 // model's coefficients and the energy sources. Declared once here with units in the names.
 struct VehicleProfile {
@@ -25,13 +44,7 @@ struct VehicleProfile {
   double min_height_agl_m = 0;       // lowest it is flown above the ground
   double station_keep_radius_m = 0;  // where go-to leaves it on arrival
 
-  // Propulsion power = 0.5 rho v^3 drag_area / efficiency: steeply rising with airspeed.
-  double drag_area_m2 = 0;  // drag coefficient times reference area (volume^(2/3))
-  double propulsive_efficiency = 0.5;
-  double climb_power_w_per_mps = 0;  // extra power per m/s of commanded climb or descent
-  double hotel_power_w = 0;          // avionics, computer, radio: always on
-  double payload_power_w = 0;        // science instruments, always on while flying
-  double capture_energy_j = 0;       // one camera exposure and readout
+  PowerModel power;
 
   double battery_capacity_wh = 0;
   double rtg_power_w = 0;  // radioisotope power (0 for the field aerobot); surplus charges
@@ -45,9 +58,21 @@ struct VehicleProfile {
   static Result<VehicleProfile> Named(const std::string& name);
 
   double AirDensityKgpm3(double altitude_m) const;
+  // Checks every field (the power model's included); errors name the profile and the field.
+  Status Validate() const;
+
+  // The power model's loads, in watts. The simulator integrates FlightPowerW; the planner projects
+  // CruisePowerW on traverses, HoldPowerW while holding station, ClimbPowerW on altitude changes.
   double PropulsionPowerW(double airspeed_mps, double altitude_m) const;
   // Total electrical load in steady flight at this airspeed and climb rate.
   double FlightPowerW(double airspeed_mps, double altitude_m, double climb_rate_mps) const;
+  double CruisePowerW(double airspeed_mps, double altitude_m) const;
+  // Station-keeping against a mean wind of this speed (the hold margin added, within the
+  // airspeed limits).
+  double HoldAirspeedMps(double wind_speed_mps) const;
+  double HoldPowerW(double wind_speed_mps, double altitude_m) const;
+  double ClimbPowerW(double climb_rate_mps) const;
+  double CaptureEnergyWh() const { return power.capture_energy_j / 3600.0; }
 };
 
 }  // namespace aeroasis

@@ -78,6 +78,9 @@ class SimulatedAerobot final : public Vehicle {
   // Loses this fraction of the battery's capacity now (a failed cell): the next telemetry reads
   // lower than any plan predicted.
   void InjectBatteryLoss(double fraction_of_capacity);
+  // From now on the wind blows `gain` times as hard as its field says (a wind stronger than
+  // any forecast): the planner meets it only through its estimate.
+  void InjectWindGain(double gain);
 
  private:
   void Step(double dt_s);
@@ -109,6 +112,7 @@ class SimulatedAerobot final : public Vehicle {
   Eigen::Vector2d wind_estimate_en_mps_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d attitude_disturbance_deg_ = Eigen::Vector2d::Zero();  // pitch, roll
   double gps_outage_until_s_ = -1;
+  double wind_gain_ = 1;
   Eigen::Vector2d gps_bias_en_m_ = Eigen::Vector2d::Zero();
   double baro_bias_m_ = 0;
   Eigen::Vector3d last_velocity_enu_mps_ = Eigen::Vector3d::Zero();

@@ -1,0 +1,149 @@
+// The planner and executive flying whole missions on the simulated aerobot (closed_loop.hpp, no
+// cameras): the planner's energy projection against the simulated battery, the reserve under
+// every injected fault, safe mode, the return home, and stable plans.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "aeroasis/core/scenario.hpp"
+#include "planning/closed_loop.hpp"
+
+namespace aeroasis {
+namespace {
+
+using testing::ClosedLoopFaults;
+using testing::ClosedLoopRun;
+using testing::FlyClosedLoop;
+
+Scenario FieldDemo(std::uint64_t seed) {
+  Scenario s = LoadScenario("field-demo").value();
+  s.seed = seed;
+  return s;
+}
+
+// Issue 14: the planner's projected end-of-mission energy agrees with the simulated battery,
+// from the last plan that changed (the plan then flown to the end: the last goals, the return
+// home and the hold). A projection made tens of minutes ahead meets winds no estimate knew; over
+// seeds that error averages out and what remains is the power model's: the mean projection is
+// within 5 % of the mean energy drawn, over the issue's 20 seeds (about a second of CPU each
+// here, without cameras; each seed's figures are printed).
+TEST(PowerModel, PlannedEndOfMissionEnergyAgreesWithTheSimulatedBatteryWithin5PercentOverSeeds) {
+  double error_sum_wh = 0, drawn_sum_wh = 0;
+  constexpr int kSeeds = 20;
+  for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
+    const ClosedLoopRun run = FlyClosedLoop(FieldDemo(seed));
+    ASSERT_GE(run.projection_made_s, 0) << run.log;
+    const double drawn_wh = run.energy_at_projection_wh - run.true_end_wh;
+    ASSERT_GT(drawn_wh, 20) << "seed " << seed;
+    error_sum_wh += run.projected_end_wh - run.true_end_wh;
+    std::printf(
+        "seed %d: projected at t=%.0f s %.1f Wh at the end, flown %.1f Wh (%.1f Wh drawn)\n",
+        static_cast<int>(seed), run.projection_made_s, run.projected_end_wh, run.true_end_wh,
+        drawn_wh);
+    drawn_sum_wh += drawn_wh;
+  }
+  EXPECT_LE(std::abs(error_sum_wh), 0.05 * drawn_sum_wh)
+      << "mean projection error " << error_sum_wh / kSeeds << " Wh of " << drawn_sum_wh / kSeeds
+      << " Wh drawn";
+}
+
+void ExpectReserveHeldAndHome(const ClosedLoopRun& run, const Scenario& s) {
+  EXPECT_FALSE(run.reserve_crossed_outside_safe_mode)
+      << "min state of charge " << run.min_soc << "\n"
+      << run.log;
+  EXPECT_LE(run.end_distance_from_home_m, s.mission.home_tolerance_m) << run.log;
+}
+
+TEST(Reserve, IsHeldAndTheAerobotIsHomeAtTheEndOfANominalMission) {
+  const Scenario s = FieldDemo(7);
+  const ClosedLoopRun run = FlyClosedLoop(s);
+  ExpectReserveHeldAndHome(run, s);
+  EXPECT_FALSE(run.safe_mode) << run.log;
+  EXPECT_EQ(run.executed, 2) << run.log;
+  EXPECT_GE(run.min_soc, s.mission.energy_reserve_fraction);
+}
+
+TEST(Reserve, IsHeldAfterABatteryLossTheMissionCanAbsorb) {
+  const Scenario s = FieldDemo(3);
+  ClosedLoopFaults f;
+  f.battery_loss_at_s = 200;
+  f.battery_loss_fraction = 0.08;
+  const ClosedLoopRun run = FlyClosedLoop(s, f);
+  ExpectReserveHeldAndHome(run, s);
+  EXPECT_GE(run.min_soc, s.mission.energy_reserve_fraction) << run.log;
+}
+
+TEST(Reserve, IsHeldThroughAGpsOutage) {
+  const Scenario s = FieldDemo(4);
+  ClosedLoopFaults f;
+  f.gps_outage_at_s = 60;
+  f.gps_outage_s = 120;  // dead reckoning on compass and anemometer (no camera here)
+  const ClosedLoopRun run = FlyClosedLoop(s, f);
+  ExpectReserveHeldAndHome(run, s);
+  EXPECT_GE(run.min_soc, s.mission.energy_reserve_fraction) << run.log;
+}
+
+TEST(Reserve, IsHeldWhenTheWindBlowsHarderThanAnyEstimateSoFar) {
+  const Scenario s = FieldDemo(5);
+  ClosedLoopFaults f;
+  f.wind_gain_at_s = 300;
+  f.wind_gain = 1.5;  // 5 m/s becomes 7.5 m/s: station-keeping costs far more
+  const ClosedLoopRun run = FlyClosedLoop(s, f);
+  EXPECT_FALSE(run.reserve_crossed_outside_safe_mode)
+      << "min state of charge " << run.min_soc << "\n"
+      << run.log;
+}
+
+TEST(SafeMode, IsEnteredWhenABatteryLossLeavesTooLittleToKeepTheReserve) {
+  const Scenario s = FieldDemo(2);
+  ClosedLoopFaults f;
+  f.battery_loss_at_s = 60;  // on the way to the first goal
+  f.battery_loss_fraction = 0.6;
+  const ClosedLoopRun run = FlyClosedLoop(s, f);
+  EXPECT_TRUE(run.safe_mode) << run.log;
+  // The goal under way is aborted and nothing else is flown.
+  EXPECT_NE(run.log.find("aborted: safe mode"), std::string::npos) << run.log;
+  EXPECT_EQ(run.executed, 0) << run.log;
+  // Entered before the reserve was crossed (the loss left it above), not after.
+  EXPECT_FALSE(run.reserve_crossed_outside_safe_mode) << run.log;
+}
+
+// A goal at the edge of the time the mission allows, waiting in the plan behind one that holds
+// for its window: every estimate of the headwind on the way to it moves its return home across
+// the deadline. Planning on the last noisy estimate without margins, it thrashes.
+Scenario ThrashingScenario() {
+  Scenario s = FieldDemo(1);
+  s.duration_s = 1400;
+  s.mission.home = s.origin;
+  s.mission.home.alt_m = 0;
+  s.mission.goals_yaml = R"(goals:
+  - {id: near-east, lat_deg: 34.5975, lon_deg: -117.37754, priority: 5, tolerance_m: 30,
+     window_open_s: 600}
+  - {id: far-west, lat_deg: 34.5975, lon_deg: -117.408104, priority: 4, tolerance_m: 30}
+)";
+  return s;
+}
+
+TEST(PlanStability, AGoalAtTheLimitFlipsAtMostTwiceWhileWithoutHysteresisItThrashes) {
+  const ClosedLoopRun without = FlyClosedLoop(ThrashingScenario(), {}, 0, [](PlannerOptions& o) {
+    o.add_margin_energy_fraction = 0;
+    o.add_margin_s = 0;
+    o.wind_smoothing_s = 0;
+  });
+  const ClosedLoopRun with = FlyClosedLoop(ThrashingScenario());
+  EXPECT_GT(without.metrics.max_goal_replan_flips, 2) << "the scenario does not thrash:\n"
+                                                      << without.log;
+  EXPECT_LE(with.metrics.max_goal_replan_flips, 2) << with.log;
+}
+
+TEST(PlanStability, SameSeedGivesTheSamePlannerOutputs) {
+  const ClosedLoopRun a = FlyClosedLoop(FieldDemo(9));
+  const ClosedLoopRun b = FlyClosedLoop(FieldDemo(9));
+  EXPECT_GT(a.log.size(), 100u);
+  EXPECT_EQ(a.log, b.log);
+}
+
+}  // namespace
+}  // namespace aeroasis
