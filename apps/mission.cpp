@@ -216,7 +216,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   planner_options.mission_end_s = scenario.duration_s;
   if (spec.return_home) planner_options.home = spec.home;
   planner_options.home_tolerance_m = spec.home_tolerance_m;
-  planner_options.forecast_wind_speed_mps = ForecastWindSpeedMps(scenario.wind);
+  planner_options.forecast_wind_speed_mps = scenario.wind.mean_speed_mps;  // the forecast
   // Navigation frames, and science frames once they begin, are taken whatever the plan.
   planner_options.routine_capture_rate_hz =
       1.0 / scenario.nav_frame_interval_s + (spec.signatures.empty() || spec.science_interval_s <= 0

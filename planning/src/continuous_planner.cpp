@@ -56,6 +56,10 @@ Status PlannerOptions::Validate() const {
     return bad("energy_margin_fraction", "[0, 1]", energy_margin_fraction);
   if (!(add_margin_energy_fraction >= 0 && add_margin_energy_fraction <= 1))
     return bad("add_margin_energy_fraction", "[0, 1]", add_margin_energy_fraction);
+  if (!(swap_margin_fraction >= 0 && swap_margin_fraction <= 10))
+    return bad("swap_margin_fraction", "[0, 10]", swap_margin_fraction);
+  if (!(add_margin_time_fraction >= 0 && add_margin_time_fraction <= 1))
+    return bad("add_margin_time_fraction", "[0, 1]", add_margin_time_fraction);
   if (!(add_margin_s >= 0 && add_margin_s <= 3600))
     return bad("add_margin_s", "[0, 3600] s", add_margin_s);
   if (!(safe_mode_confirm_s >= 0 && safe_mode_confirm_s <= 600))
@@ -429,9 +433,22 @@ Unscheduled ContinuousPlanner::Explain(const RouteProblem& p, const RouteProblem
   const RouteSolution& c = *cheapest;
   // The binding constraint, with how much more it would take.
   double late_s = 0;
+  bool own_window = false;  // else the latest start is the mission's end
   for (std::size_t k = 0; k < c.visits.size(); ++k) {
     const RouteNode& n = p.nodes[static_cast<std::size_t>(c.visits[k])];
-    late_s = std::max(late_s, c.service_start_s[k] - n.window_close_s);
+    if (c.service_start_s[k] - n.window_close_s > late_s) {
+      late_s = c.service_start_s[k] - n.window_close_s;
+      own_window = n.window_close_s < options_.mission_end_s - kRouteTolerance;
+    }
+  }
+  if (late_s > kRouteTolerance && !own_window) {
+    u.resource = "time";
+    u.short_by = late_s;
+    u.unit = "s";
+    u.reason = fmt::format(
+        "does not fit: time: the plan with it reaches a visit {:.0f} s after the mission's end",
+        late_s);
+    return u;
   }
   if (late_s > kRouteTolerance) {
     u.resource = "window";
@@ -722,7 +739,9 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   RouteProblem tight = p;
   tight.energy_budget_wh = std::max(
       0.0, p.energy_budget_wh - options_.add_margin_energy_fraction * profile_.battery_capacity_wh);
-  tight.nodes[kRouteEndNode].window_close_s = p.deadline_s() - options_.add_margin_s;
+  tight.nodes[kRouteEndNode].window_close_s =
+      p.deadline_s() - std::max(options_.add_margin_s, options_.add_margin_time_fraction *
+                                                           std::max(0.0, p.deadline_s() - now));
   RouteSolution best = summary.best;
   if (summary.termination_type != RouteTermination::kInfeasiblePrefix) {
     const auto in_plan_before = [&](int v) {
@@ -769,6 +788,31 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       auto evaluated = EvaluateRoute(p, visits);
       assert(evaluated);  // pending goals of a feasible plan, less some, with the prefix first
       if (evaluated) best = *evaluated;
+    }
+  }
+
+  // Commitment: goals still in the plan after the repair are not swapped out for others unless
+  // that gains swap_margin_fraction of value (else two alternatives trade places on each noisy
+  // estimate).
+  if (summary.termination_type != RouteTermination::kInfeasiblePrefix) {
+    std::vector<int> kept;
+    bool dropped = false;
+    for (int v : warm.visits) {
+      if (shed.count(v)) continue;
+      kept.push_back(v);
+      dropped |= std::find(best.visits.begin(), best.visits.end(), v) == best.visits.end();
+    }
+    if (dropped) {
+      if (auto stay = EvaluateRoute(p, kept)) {
+        // With what fits of the new plan's additions, with the margins.
+        for (int v : best.visits) {
+          if (std::find(kept.begin(), kept.end(), v) != kept.end()) continue;
+          std::vector<int> with = stay->visits;
+          with.push_back(v);
+          if (EvaluateRoute(tight, with)) stay = EvaluateRoute(p, with);
+        }
+        if (best.value < stay->value * (1 + options_.swap_margin_fraction)) best = *stay;
+      }
     }
   }
 

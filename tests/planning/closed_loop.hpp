@@ -75,7 +75,7 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
   o.survey_descent_m = spec.survey_descent_m;
   o.seed = s.seed;
   o.time_budget_s = 30;
-  o.forecast_wind_speed_mps = ForecastWindSpeedMps(s.wind);
+  o.forecast_wind_speed_mps = s.wind.mean_speed_mps;
   if (tune) tune(o);
   ContinuousPlanner planner(vehicle.profile(), frame, o);
   auto goals = ParseGoalFile(spec.goals_yaml, s.source);

@@ -439,7 +439,7 @@ TEST_F(PlannerTest, AGoalThatDoesNotFitSaysWhichResourceAndByHowMuchAndIdleTimeI
   ASSERT_EQ(out.unscheduled.size(), 1u);
   const Unscheduled& u = out.unscheduled[0];
   EXPECT_EQ(u.goal_id, "beyond-reach");
-  EXPECT_EQ(u.resource, "window");  // its window closes at the mission's end, before arrival
+  EXPECT_EQ(u.resource, "time");  // it would be reached after the mission's end
   EXPECT_GT(u.short_by, 100);
   EXPECT_NE(u.reason.find(" s "), std::string::npos) << u.reason;
   // Reported once while the reason stays the same; the empty plan's minutes are counted.

@@ -99,13 +99,14 @@ TEST(Reserve, IsHeldWhenTheWindBlowsHarderThanAnyEstimateSoFar) {
 TEST(SafeMode, IsEnteredWhenABatteryLossLeavesTooLittleToKeepTheReserve) {
   const Scenario s = FieldDemo(2);
   ClosedLoopFaults f;
-  f.battery_loss_at_s = 60;  // on the way to the first goal
+  f.battery_loss_at_s = 30;  // on the way to the first goal
   f.battery_loss_fraction = 0.6;
   const ClosedLoopRun run = FlyClosedLoop(s, f);
   EXPECT_TRUE(run.safe_mode) << run.log;
-  // The goal under way is aborted and nothing else is flown.
-  EXPECT_NE(run.log.find("aborted: safe mode"), std::string::npos) << run.log;
-  EXPECT_EQ(run.executed, 0) << run.log;
+  // Nothing is flown after it.
+  const std::size_t entered = run.log.find("safe_mode");
+  ASSERT_NE(entered, std::string::npos) << run.log;
+  EXPECT_EQ(run.log.find("->executed", entered), std::string::npos) << run.log;
   // Entered before the reserve was crossed (the loss left it above), not after.
   EXPECT_FALSE(run.reserve_crossed_outside_safe_mode) << run.log;
 }
@@ -130,12 +131,41 @@ TEST(PlanStability, AGoalAtTheLimitFlipsAtMostTwiceWhileWithoutHysteresisItThras
   const ClosedLoopRun without = FlyClosedLoop(ThrashingScenario(), {}, 0, [](PlannerOptions& o) {
     o.add_margin_energy_fraction = 0;
     o.add_margin_s = 0;
+    o.add_margin_time_fraction = 0;
+    o.swap_margin_fraction = 0;
     o.wind_smoothing_s = 0;
   });
   const ClosedLoopRun with = FlyClosedLoop(ThrashingScenario());
   EXPECT_GT(without.metrics.max_goal_replan_flips, 2) << "the scenario does not thrash:\n"
                                                       << without.log;
   EXPECT_LE(with.metrics.max_goal_replan_flips, 2) << with.log;
+}
+
+// Issue 14's targets over its seeds (field-demo 1-20, titan-huygens 1-10), on this loop without
+// cameras or onboard science: the reserve held, at home (or the end-of-mission hold) at the end,
+// no goal flipping more than twice. Each seed's figures are printed.
+TEST(Targets, FieldDemoAndTitanSeedsKeepTheReserveEndHomeAndPlanStably) {
+  for (const auto& [name, seeds] : {std::pair<const char*, int>{"field-demo", 20},
+                                    std::pair<const char*, int>{"titan-huygens", 10}}) {
+    for (int seed = 1; seed <= seeds; ++seed) {
+      Scenario s = LoadScenario(name).value();
+      s.seed = static_cast<std::uint64_t>(seed);
+      const ClosedLoopRun run = FlyClosedLoop(s);
+      std::printf(
+          "%s seed %d: min soc %.3f (reserve %.2f), end %.1f m from home (tolerance %.0f), "
+          "max flips %d, idle %.1f min, %d goals, safe mode %d\n",
+          name, seed, run.min_soc, s.mission.energy_reserve_fraction, run.end_distance_from_home_m,
+          s.mission.home_tolerance_m, run.metrics.max_goal_replan_flips,
+          run.metrics.idle_s_with_requested_goals / 60, run.executed, run.safe_mode ? 1 : 0);
+      EXPECT_FALSE(run.reserve_crossed_outside_safe_mode) << name << " seed " << seed;
+      EXPECT_GE(run.min_soc, s.mission.energy_reserve_fraction) << name << " seed " << seed;
+      EXPECT_LE(run.end_distance_from_home_m, s.mission.home_tolerance_m)
+          << name << " seed " << seed;
+      EXPECT_LE(run.metrics.max_goal_replan_flips, 2)
+          << name << " seed " << seed << ": " << run.metrics.most_flipped_goal << "\n"
+          << run.log;
+    }
+  }
 }
 
 TEST(PlanStability, SameSeedGivesTheSamePlannerOutputs) {

@@ -109,10 +109,4 @@ Eigen::Vector3d WindField::Wind(const Eigen::Vector3d& position_enu_m, MissionTi
   return {w.x(), w.y(), 0.0};
 }
 
-double ForecastWindSpeedMps(const WindSpec& spec) {
-  return std::sqrt(spec.mean_speed_mps * spec.mean_speed_mps +
-                   2 * spec.gust_stddev_mps * spec.gust_stddev_mps +
-                   spec.spatial_variation_mps * spec.spatial_variation_mps);
-}
-
 }  // namespace aeroasis

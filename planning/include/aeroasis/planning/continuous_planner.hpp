@@ -45,6 +45,10 @@ struct PlannerOptions {
   // while it fits at all. So one wind estimate's noise does not add and drop it in turn.
   double add_margin_energy_fraction = 0.02;
   double add_margin_s = 120;
+  // [0, 1]: and at least this share of the time left (a slow vehicle's long legs vary more).
+  double add_margin_time_fraction = 0.05;
+  // [0, 10]: a plan that drops a goal still fitting must be worth this much more (of value).
+  double swap_margin_fraction = 0.2;
   // [0, 3600] s: the planner plans with the wind estimate averaged over this long (legs take
   // minutes; a gust does not change their cost).
   double wind_smoothing_s = 600;
@@ -59,7 +63,7 @@ struct PlannerOptions {
   double forecast_weight_s = 300;
   double wind_sample_interval_s = 1;
   // [0, 600] s: safe mode is entered once the reserve has been out of reach this long.
-  double safe_mode_confirm_s = 30;
+  double safe_mode_confirm_s = 90;
   // [0, 100] Hz: camera frames the mission takes whatever the plan (navigation, survey imaging);
   // their capture energy is part of the baseline load.
   double routine_capture_rate_hz = 0;

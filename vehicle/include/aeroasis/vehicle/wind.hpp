@@ -46,9 +46,4 @@ class WindField {
   mutable Rng shift_rng_;
 };
 
-// The forecast of the wind speed a vehicle meets, from the wind's statistics: the RMS of the mean
-// flow, the gusts (both components) and the spatial variation. What the ground uplinks before
-// launch; the planner costs holding station with it until its own estimates take over.
-double ForecastWindSpeedMps(const WindSpec& spec);
-
 }  // namespace aeroasis
