@@ -19,6 +19,7 @@ aeroasis_fuzzer(poses_csv aeroasis::vehicle)
 aeroasis_fuzzer(camera_yaml aeroasis::vehicle)
 aeroasis_fuzzer(exif aeroasis::vehicle)
 aeroasis_fuzzer(image aeroasis::vehicle)
+aeroasis_fuzzer(uplink aeroasis::uplink)
 
 get_property(fuzzers GLOBAL PROPERTY AEROASIS_FUZZERS)
 add_custom_target(aeroasis_fuzzers DEPENDS ${fuzzers})

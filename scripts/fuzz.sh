@@ -21,10 +21,10 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=cl
 # harness -> max input length in bytes (larger seeds are cut to it) and dictionary.
 declare -A max_len=([scenario]=4096 [goals]=4096 [signatures]=4096 [orienteering]=4096
                     [manifest]=4096 [poses_csv]=4096 [camera_yaml]=1024 [exif]=16384
-                    [image]=4096)
+                    [image]=4096 [uplink]=4096)
 declare -A dict=([scenario]=scenario [goals]=goals [signatures]=signatures [manifest]=manifest
                  [poses_csv]=poses_csv [camera_yaml]=camera_yaml [exif]=jpeg [image]=jpeg)
-harnesses=(scenario goals signatures orienteering manifest poses_csv camera_yaml exif image)
+harnesses=(scenario goals signatures orienteering manifest poses_csv camera_yaml exif image uplink)
 (($#)) && harnesses=("$@")
 cmake --build "$build" -j "$(nproc)" --target "${harnesses[@]/#/fuzz_}"
 
