@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# The whole test suite once under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/, gcc,
+# The test suites once under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/, gcc,
 # -DAEROASIS_SANITIZE=ON); any sanitizer report fails its test and so this script.
-#   bash scripts/sanitize.sh [CTEST ARGS...]     e.g. -L core, -R Scenario
+#   bash scripts/sanitize.sh [MODULE...]     e.g. core data uplink (default: every suite)
+# CI runs the suites of the modules that read outside data or keep state (core, vehicle, exec,
+# planning, data, uplink): the perception, analysis and apps suites fly whole missions and replay
+# real flights, which under the sanitizers would take most of CI's time on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build-asan
@@ -10,11 +13,20 @@ bash scripts/deps.sh
 # near Release speed under the sanitizers, and -g1's line tables name the line of a report.
 cmake -S . -B "$build" -G Ninja -DAEROASIS_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" >/dev/null
-cmake --build "$build" -j "$(nproc)"
+ctest_args=()
+if (($#)); then
+  targets=()
+  for m in "$@"; do targets+=("aeroasis_${m}_tests"); done
+  cmake --build "$build" -j "$(nproc)" --target "${targets[@]}"
+  ctest_args+=(-L "^($(IFS='|'; echo "$*"))\$")
+else
+  cmake --build "$build" -j "$(nproc)"
+fi
 # halt_on_error: a UBSan report stops the test (UBSan alone would print and carry on).
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 # StoreCrashTest is left out: it SIGKILLs a store writer at random moments and expects most kills
 # to land after some Puts, which the sanitizers' slowdown defeats (measured: 2 of 40 kills landed
 # mid-run); a killed process cannot report a sanitizer error anyway. The normal suite runs it.
-ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 1200 -E 'StoreCrashTest\.' "$@"
+ctest --test-dir "$build" --output-on-failure -j "$(nproc)" --timeout 1200 -E 'StoreCrashTest\.' \
+  "${ctest_args[@]}"
