@@ -217,9 +217,8 @@ TEST(FlyCommand, SurvivesAGpsDropoutOnImageBasedNavigation) {
   fs::remove_all(d);
 }
 
-// Six ground goals around the field, which fit the battery; a cell fails early on. The plan must
-// shed the goals worth least for their cost and keep the reserve. No science: the nav camera and
-// the planner are what this is about.
+// Six ground goals around the field; a cell fails early on. No science: the nav camera and the
+// planner are what this is about.
 constexpr const char* kBatteryLossScenario = R"(name: battery-loss
 description: field aerobot, six goals, a battery cell fails
 vehicle: jpl-field-aerobot
@@ -248,7 +247,10 @@ mission:
   planner_interval_s: 10
 )";
 
-TEST(FlyCommand, ABatteryLossShedsTheGoalsWorthLeastAndKeepsTheReserve) {
+// A cell fails at 300 s taking 45 % of the capacity: with the return home and the hold to the
+// end, the reserve is out of reach even with no goal. The autonomy says so (a fault and a
+// safe_mode event), sheds every goal, flies home, and is home at the end.
+TEST(FlyCommand, ABatteryLossThatCannotBeMetEntersSafeModeAndFliesHome) {
   const fs::path d = fs::temp_directory_path() / "aeroasis_fly_battery_loss";
   fs::remove_all(d);
   fs::create_directories(d);
@@ -258,54 +260,31 @@ TEST(FlyCommand, ABatteryLossShedsTheGoalsWorthLeastAndKeepsTheReserve) {
                         " --battery-loss-at 300 --battery-loss 0.45 --out " + (d / "out").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto events = ReadEvents(d / "out" / "events.jsonl");
-  const auto fault = FirstEvent(events, "fault");
-  ASSERT_TRUE(fault);
-  ASSERT_EQ((*fault)["what"], "battery loss");
-  const double fault_t = (*fault)["t"].get<double>();
-
-  const auto summary = nlohmann::json::parse(ReadText(d / "out" / "summary.json"));
-  std::map<std::string, double> priority;
-  std::map<std::string, std::string> state;
-  for (const auto& g : summary["goals"]) {
-    priority[g["id"]] = g["priority"].get<double>();
-    state[g["id"]] = g["state"];
-  }
-  // Before the fault all six were in the plan; after it some were deleted to repair it.
-  std::set<std::string> pending_before, shed_after;
+  const auto loss = FirstEvent(events, "fault");
+  ASSERT_TRUE(loss);
+  ASSERT_EQ((*loss)["what"], "battery loss");
+  const auto safe = FirstEvent(events, "safe_mode");
+  ASSERT_TRUE(safe) << "no safe_mode event";
+  const double safe_t = (*safe)["t"].get<double>();
+  EXPECT_GE(safe_t, (*loss)["t"].get<double>());
+  EXPECT_NE((*safe)["reason"].get<std::string>().find("Wh"), std::string::npos) << safe->dump();
+  bool fault_said_so = false;
   for (const auto& e : events) {
-    if (e["type"] != "observation_state") continue;
-    if (e["t"].get<double>() < fault_t && e["to"] == "pending") pending_before.insert(e["id"]);
-    if (e["t"].get<double>() >= fault_t && e["from"] == "pending" && e["to"] == "requested") {
-      shed_after.insert(e["id"]);
-      // The reason says what the loss broke: the plan repaired for energy, or a goal that no
-      // longer fits its energy budget.
-      const std::string reason = e["reason"];
-      EXPECT_TRUE(reason.find("repair") != std::string::npos ||
-                  reason.find("energy") != std::string::npos)
-          << e["id"] << ": " << reason;
+    if (e["type"] == "fault" && e["what"] == "energy reserve unreachable" &&
+        e["t"].get<double>() == safe_t) {
+      fault_said_so = true;
+    }
+    // Nothing is observed after it.
+    if (e["type"] == "capture") {
+      EXPECT_LT(e["t"].get<double>(), safe_t) << e.dump();
     }
   }
-  EXPECT_EQ(pending_before.size(), 6u);
-  ASSERT_FALSE(shed_after.empty()) << "nothing shed after the battery loss";
-  double shed_sum = 0, kept_sum = 0;
-  int shed_n = 0, kept_n = 0;
-  for (const auto& [id, p] : priority) {
-    if (state[id] == "executed") {
-      kept_sum += p;
-      ++kept_n;
-    } else {
-      shed_sum += p;
-      ++shed_n;
-    }
-  }
-  ASSERT_GT(kept_n, 0);
-  ASSERT_GT(shed_n, 0);
-  EXPECT_LT(shed_sum / shed_n, kept_sum / kept_n) << summary["goals"].dump();
-  EXPECT_EQ(state["east"], "executed");  // the most valuable goal survives the cut
-  // The reserve held in flight, not only in the plans.
-  EXPECT_GE(summary["min_battery_soc"].get<double>(),
-            summary["energy_reserve_fraction"].get<double>() - 0.01);
+  EXPECT_TRUE(fault_said_so);
+  const auto summary = nlohmann::json::parse(ReadText(d / "out" / "summary.json"));
+  EXPECT_TRUE(summary["safe_mode"].get<bool>());
   EXPECT_EQ(summary["reserve_violations"], 0);
+  EXPECT_LE(summary["end_distance_from_home_m"].get<double>(),
+            summary["home_tolerance_m"].get<double>());
   fs::remove_all(d);
 }
 
