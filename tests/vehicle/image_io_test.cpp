@@ -109,3 +109,56 @@ TEST_F(ImageIoTest, GoodJpegsDecodeToOpenCvsPixels) {
 
 }  // namespace
 }  // namespace aeroasis
+
+namespace aeroasis {
+namespace {
+
+// `bytes` with the frame header's height and width set to `height` x `width`: the JPEG's first
+// start-of-frame segment, or the PNG's IHDR chunk (the pixel data stays that of the small image).
+std::vector<std::uint8_t> ClaimingSize(std::vector<std::uint8_t> bytes, std::uint32_t width,
+                                       std::uint32_t height) {
+  if (bytes.size() > 24 && bytes[0] == 0x89) {  // PNG: IHDR width and height at bytes 16-23
+    for (int k = 0; k < 4; ++k) {
+      bytes[16 + k] = static_cast<std::uint8_t>(width >> (24 - 8 * k));
+      bytes[20 + k] = static_cast<std::uint8_t>(height >> (24 - 8 * k));
+    }
+    return bytes;
+  }
+  for (std::size_t i = 2; i + 9 < bytes.size();) {
+    const std::uint8_t marker = bytes[i + 1];
+    if (marker >= 0xC0 && marker <= 0xC2) {
+      bytes[i + 5] = static_cast<std::uint8_t>(height >> 8);
+      bytes[i + 6] = static_cast<std::uint8_t>(height);
+      bytes[i + 7] = static_cast<std::uint8_t>(width >> 8);
+      bytes[i + 8] = static_cast<std::uint8_t>(width);
+      return bytes;
+    }
+    i += 2 + (std::size_t{bytes[i + 2]} << 8 | bytes[i + 3]);
+  }
+  ADD_FAILURE() << "no frame header";
+  return bytes;
+}
+
+// The image fuzzer found a 316-byte progressive JPEG claiming 16724x18756 pixels: decoding it took
+// over 2 GB before libjpeg ran out of data. A header claiming more than the accepted pixels is an
+// error naming the file and the size, before anything is allocated.
+TEST_F(ImageIoTest, AHeaderClaimingMoreThanTheAcceptedPixelsIsRefusedBeforeDecoding) {
+  Image small;
+  small.width = 16;
+  small.height = 16;
+  small.channels = 3;
+  small.pixels.assign(16 * 16 * 3, 128);
+  for (const std::string ext : {".jpg", ".png"}) {
+    auto bytes = EncodeImage(small, ext, "small");
+    ASSERT_TRUE(bytes) << bytes.error().message;
+    const std::string path = Write("huge" + ext, ClaimingSize(*bytes, 16724, 18756));
+    auto image = ReadImageFile(path);
+    ASSERT_FALSE(image) << ext;
+    EXPECT_NE(image.error().message.find(path + ": "), std::string::npos) << image.error().message;
+    EXPECT_NE(image.error().message.find("16724x18756 pixels"), std::string::npos)
+        << image.error().message;
+  }
+}
+
+}  // namespace
+}  // namespace aeroasis

@@ -32,9 +32,11 @@ std::string LowerExtension(const std::string& path) {
   return ext;
 }
 
-// OpenCV's own limit on a decoded image (CV_IO_MAX_IMAGE_PIXELS): a header claiming more is
-// refused before anything is allocated.
-constexpr std::uint64_t kMaxImagePixels = std::uint64_t{1} << 30;
+// The largest image read, in pixels: twice a 48-megapixel camera frame, the largest aerial frames
+// we know of. A header claiming more is refused before anything is allocated, so a hostile or
+// damaged file cannot make a decode take gigabytes (OpenCV's own limit, 2^30 pixels, allows ~3 GB
+// of colour pixels plus the decoder's buffers).
+constexpr std::uint64_t kMaxImagePixels = 100'000'000;
 
 bool IsRestartMarker(std::uint8_t marker) { return marker >= 0xD0 && marker <= 0xD7; }
 
@@ -193,6 +195,19 @@ Result<Image> ReadImageFile(const std::string& file) {
                       std::equal(std::begin(kPngSignature), std::end(kPngSignature), bytes.begin());
   if (!is_jpeg && !is_png) {
     return Fail(fmt::format("{}: not a JPEG or PNG image (the formats aeroasis reads)", file));
+  }
+  if (is_png) {
+    // The IHDR chunk comes first: width and height, big-endian, at bytes 16-23.
+    if (bytes.size() < 24) return Fail(fmt::format("{}: corrupt PNG: no image header", file));
+    auto be32 = [&](std::size_t at) {
+      return std::uint64_t{bytes[at]} << 24 | std::uint64_t{bytes[at + 1]} << 16 |
+             std::uint64_t{bytes[at + 2]} << 8 | std::uint64_t{bytes[at + 3]};
+    };
+    const std::uint64_t width = be32(16), height = be32(20);
+    if (width * height > kMaxImagePixels) {
+      return Fail(fmt::format("{}: {}x{} pixels, more than the {} accepted", file, width, height,
+                              kMaxImagePixels));
+    }
   }
   cv::Mat mat;
   try {
