@@ -3,7 +3,7 @@
 # for SECONDS (default 60). Seeds: fuzz/corpus/<harness>/, the repo's scenarios and signature
 # sets, and ../shared/data (orienteering instances, poses.csv and JPEGs of the real flights) when
 # it is there. Prints executions and crashes per harness; non-zero exit if any harness crashed.
-#   bash scripts/fuzz.sh [SECONDS] [HARNESS...]     (env FUZZ_RUNS, FUZZ_JOBS: see below)
+#   bash scripts/fuzz.sh [SECONDS] [HARNESS...]     (env FUZZ_RUNS, FUZZ_SEED, FUZZ_JOBS: see below)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -62,6 +62,7 @@ run_harness() {
   local args=(-max_total_time="$seconds" -max_len="${max_len[$h]}" -timeout=10 -rss_limit_mb=2048
               -print_final_stats=1 -artifact_prefix="$crashes/")
   ((runs_target > 0)) && args+=(-runs="$runs_target")
+  [[ -n $fuzz_seed ]] && args+=(-seed="$fuzz_seed")
   [[ -n ${dict[$h]:-} ]] && args+=(-dict="fuzz/dict/${dict[$h]}.dict")
   local dirs=("$corpus") d
   for d in "fuzz/corpus/$h" "$seeds/$h"; do [[ -d $d ]] && dirs+=("$d"); done
@@ -80,9 +81,12 @@ run_harness() {
 # crash input without these options for the allocation and free stacks.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-quarantine_size_mb=16:malloc_context_size=0:detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
+# FUZZ_SEED: libFuzzer's random seed; with FUZZ_RUNS and a fresh build-fuzz/corpus, a run is the
+# same sequence of inputs every time (CI uses this, so it tests what was tested before landing).
 # FUZZ_RUNS: stop a harness after this many executions (SECONDS still bounds it); FUZZ_JOBS:
 # harnesses run at once (default: one per core).
 runs_target=${FUZZ_RUNS:-0}
+fuzz_seed=${FUZZ_SEED:-}
 jobs=${FUZZ_JOBS:-$(nproc)}
 for h in "${harnesses[@]}"; do
   while (($(jobs -rp | wc -l) >= jobs)); do wait -n || true; done
