@@ -13,9 +13,9 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/json_text.hpp"
+#include "aeroasis/mission/mission.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
-#include "mission.hpp"
 
 namespace aeroasis::apps {
 namespace {

@@ -8,10 +8,10 @@
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/run_folder.hpp"
+#include "aeroasis/mission/mission.hpp"
 #include "aeroasis/uplink/keys.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
-#include "mission.hpp"
 
 namespace aeroasis::apps {
 namespace {

@@ -32,16 +32,16 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/csv.hpp"
+#include "aeroasis/core/event_log.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/core/utf8.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/report/html_report.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
-#include "event_log.hpp"
-#include "html_report.hpp"
 #include "replay_observer.hpp"
 #include "replay_products.hpp"
 

@@ -9,8 +9,8 @@
 
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/report/html_report.hpp"
 #include "aeroasis/vehicle/image.hpp"
-#include "html_report.hpp"
 
 namespace aeroasis::apps {
 

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "aeroasis/core/event_log.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/core/scenario.hpp"
@@ -18,7 +19,6 @@
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
-#include "event_log.hpp"
 
 namespace aeroasis::apps {
 namespace {

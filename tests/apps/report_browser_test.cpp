@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "aeroasis/vehicle/image_io.hpp"
-#include "apps/sample_report.hpp"
 #include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
+#include "report/sample_report.hpp"
 
 namespace aeroasis {
 namespace {
@@ -224,12 +224,12 @@ TEST_F(BrowserTest, EveryFigureKindRendersInChromium) {
   EXPECT_GT(map.grey_sigma, 10) << "map: " << Describe(map);
   EXPECT_GT(map.count, boxes["map"].width * boxes["map"].height / 4)
       << "the background raster is not drawn: " << Describe(map);
-  const Ink flown = Measure(shot, boxes["map"], apps::report_colour::kFlown);
+  const Ink flown = Measure(shot, boxes["map"], report_colour::kFlown);
   EXPECT_GT(flown.count, 300) << "the flown track is not drawn: " << Describe(flown);
 
-  const Ink plan = Measure(shot, boxes["plan"], apps::StateColour("traverse"));
+  const Ink plan = Measure(shot, boxes["plan"], StateColour("traverse"));
   EXPECT_GT(plan.count, 1000) << "the activity bars are not drawn: " << Describe(plan);
-  const Ink energy = Measure(shot, boxes["energy"], apps::report_colour::kGps);
+  const Ink energy = Measure(shot, boxes["energy"], report_colour::kGps);
   EXPECT_GT(energy.count, 300) << "the energy line is not drawn: " << Describe(energy);
   const Ink storage = Measure(shot, boxes["storage"], "#6a3d9a");
   EXPECT_GT(storage.count, 200) << "the storage steps are not drawn: " << Describe(storage);
@@ -263,11 +263,11 @@ TEST_F(BrowserTest, ReplayReportOfASimulatedFlightRendersInChromium) {
   ASSERT_TRUE(Screenshot(page, &shot));
   const Ink map = Measure(shot, boxes["map"]);
   EXPECT_GT(map.grey_sigma, 5) << "the map is blank: " << Describe(map);
-  const Ink gps = Measure(shot, boxes["map"], apps::report_colour::kGps);
+  const Ink gps = Measure(shot, boxes["map"], report_colour::kGps);
   EXPECT_GT(gps.count, 100) << "the GPS track is not drawn: " << Describe(gps);
-  const Ink tracked = Measure(shot, boxes["map"], apps::StateColour("tracked"));
+  const Ink tracked = Measure(shot, boxes["map"], StateColour("tracked"));
   EXPECT_GT(tracked.count, 50) << "no frame dots: " << Describe(tracked);
-  const Ink error = Measure(shot, boxes["error"], apps::report_colour::kGps);
+  const Ink error = Measure(shot, boxes["error"], report_colour::kGps);
   EXPECT_GT(error.count, 200) << "the error plot is blank: " << Describe(error);
 }
 
@@ -297,14 +297,14 @@ TEST_F(BrowserTest, FlyReportRendersInChromium) {
   EXPECT_GT(map.grey_sigma, 5) << "the map is blank: " << Describe(map);
   // The estimate is drawn over the flown track and follows it within metres: the flown track
   // shows at its flanks.
-  const Ink flown = Measure(shot, boxes["map"], apps::report_colour::kFlown);
+  const Ink flown = Measure(shot, boxes["map"], report_colour::kFlown);
   EXPECT_GT(flown.count, 20) << "the flown track is not drawn: " << Describe(flown);
   for (const char* id : {"plan", "energy"}) {
     ASSERT_LE(boxes[id].y + boxes[id].height, kWindowH) << id << " is below the screenshot";
   }
   const Ink plan = Measure(shot, boxes["plan"]);
   EXPECT_GT(plan.non_white, 0.02) << "the plan chart is blank: " << Describe(plan);
-  const Ink energy = Measure(shot, boxes["energy"], apps::report_colour::kFlown);
+  const Ink energy = Measure(shot, boxes["energy"], report_colour::kFlown);
   EXPECT_GT(energy.count, 50) << "the energy timeline is blank: " << Describe(energy);
 }
 

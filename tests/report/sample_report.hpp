@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "html_report.hpp"
+#include "aeroasis/report/html_report.hpp"
 
 namespace aeroasis::testing {
 
@@ -35,8 +35,7 @@ inline std::vector<std::uint8_t> SandRaster(int width, int height) {
   return pixels;
 }
 
-inline apps::MapFigure SampleMap(bool with_background = true) {
-  using namespace apps;
+inline MapFigure SampleMap(bool with_background = true) {
   MapFigure map;
   map.caption = "Planned and flown tracks over the terrain, goals coloured by state";
   if (with_background) {
@@ -59,8 +58,7 @@ inline apps::MapFigure SampleMap(bool with_background = true) {
   return map;
 }
 
-inline apps::GanttChart SampleLifecycles() {
-  using namespace apps;
+inline GanttChart SampleLifecycles() {
   GanttChart chart;
   chart.caption = "Each observation's lifecycle";
   chart.rows.push_back({"goal-a",
@@ -85,8 +83,7 @@ inline apps::GanttChart SampleLifecycles() {
   return chart;
 }
 
-inline apps::GanttChart SampleActivities() {
-  using namespace apps;
+inline GanttChart SampleActivities() {
   GanttChart chart;
   chart.caption = "The plan's activities";
   chart.rows.push_back({"traverse", {{0, 400, "traverse", ""}, {430, 1680, "traverse", ""}}, {}});
@@ -99,9 +96,8 @@ inline apps::GanttChart SampleActivities() {
 }
 
 // A timeline over the mission, in minutes.
-inline apps::LinePlot MissionTimePlot(std::string caption, std::string y_label,
-                                      std::string y_unit) {
-  apps::LinePlot plot;
+inline LinePlot MissionTimePlot(std::string caption, std::string y_label, std::string y_unit) {
+  LinePlot plot;
   plot.caption = std::move(caption);
   plot.x_label = "mission time";
   plot.x_unit = "min";
@@ -110,8 +106,7 @@ inline apps::LinePlot MissionTimePlot(std::string caption, std::string y_label,
   return plot;
 }
 
-inline apps::LinePlot SampleEnergy() {
-  using namespace apps;
+inline LinePlot SampleEnergy() {
   LinePlot plot =
       MissionTimePlot("Battery energy over the mission, with the reserve and the downlink windows",
                       "battery energy", "Wh");
@@ -130,9 +125,9 @@ inline apps::LinePlot SampleEnergy() {
   return plot;
 }
 
-inline apps::LinePlot SampleStorage() {
-  apps::LinePlot plot = MissionTimePlot("Onboard storage used", "storage", "MB");
-  apps::PlotSeries used;
+inline LinePlot SampleStorage() {
+  LinePlot plot = MissionTimePlot("Onboard storage used", "storage", "MB");
+  PlotSeries used;
   used.name = "stored products";
   used.colour = "#6a3d9a";
   used.step = true;
@@ -143,7 +138,7 @@ inline apps::LinePlot SampleStorage() {
   return plot;
 }
 
-inline apps::Table SampleManifest() {
+inline Table SampleManifest() {
   return {"Downlink manifest, by pass: product, value and size in bytes",
           {"pass", "product", "value", "bytes"},
           {{"1", "goal-a image <JPEG>", "0.90", "48213"},
@@ -151,8 +146,7 @@ inline apps::Table SampleManifest() {
            {"2", "goal-b image", "0.85", "51002"}}};
 }
 
-inline apps::HtmlReport SampleMissionReport() {
-  using namespace apps;
+inline HtmlReport SampleMissionReport() {
   HtmlReport report("aeroasis fly: sample <mission>", "A report with every kind of figure.");
   report.AddSection("summary", "Summary")
       .Summary({{"scenario", "field-demo"}, {"goals achieved", "3 of 4"}, {"science value", "2.5"}})

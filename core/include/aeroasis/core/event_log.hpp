@@ -8,7 +8,7 @@
 
 #include "aeroasis/core/result.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 class EventLog {
  public:
@@ -21,4 +21,4 @@ class EventLog {
   std::unique_ptr<std::ofstream> out_;
 };
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -13,7 +13,7 @@
 
 #include "aeroasis/core/result.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 struct TrackSample {
   double t = 0;
@@ -62,4 +62,4 @@ struct MissionReportData {
 Status WriteMissionReport(const std::string& path, const MissionReportData& data,
                           const std::vector<nlohmann::json>& events);
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

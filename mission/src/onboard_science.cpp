@@ -1,4 +1,4 @@
-#include "onboard_science.hpp"
+#include "aeroasis/mission/onboard_science.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -11,7 +11,7 @@
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 namespace {
 
 // Two requests for one signature closer than this are one site.
@@ -185,4 +185,4 @@ Result<std::optional<DownlinkPass>> OnboardScience::Downlink(MissionTime t,
   return std::optional<DownlinkPass>(std::move(*pass));
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -13,9 +13,9 @@
 
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/scenario.hpp"
-#include "uplink_inbox.hpp"
+#include "aeroasis/mission/uplink_inbox.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 // How the mission plans.
 enum class PlanningPolicy {
@@ -88,4 +88,4 @@ struct MissionResult {
 // Errors: the scenario's goals or signatures do not load, the output folder cannot be written.
 Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options);
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

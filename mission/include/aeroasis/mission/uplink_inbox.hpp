@@ -16,7 +16,7 @@
 #include "aeroasis/uplink/message.hpp"
 #include "aeroasis/uplink/receiver.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 struct UplinkSettings {
   std::string dir;             // the messages
@@ -68,4 +68,4 @@ class UplinkInbox {
   std::size_t next_ = 0;
 };
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

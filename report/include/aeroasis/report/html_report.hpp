@@ -24,7 +24,7 @@
 
 #include "aeroasis/core/result.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 // The report's palette for things that are not states.
 namespace report_colour {
@@ -246,4 +246,4 @@ class HtmlReport {
   std::deque<ReportSection> sections_;
 };
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -1,5 +1,5 @@
 // The self-contained HTML report: see html_report.hpp.
-#include "html_report.hpp"
+#include "aeroasis/report/html_report.hpp"
 
 #include <fmt/format.h>
 
@@ -17,7 +17,7 @@
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/utf8.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 namespace {
 
 // A number with a fixed count of decimals, locale-independent; never "-0.0".
@@ -918,4 +918,4 @@ Status HtmlReport::Write(const std::string& path) const {
   return WriteFileAtomically(path, html.data(), html.size());
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -20,7 +20,7 @@
 #include "aeroasis/vehicle/image.hpp"
 #include "aeroasis/vehicle/vehicle.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 struct ScienceFrameResult {
   std::string product_id;
@@ -76,4 +76,4 @@ class OnboardScience {
   int sondes_ = 0;
 };
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

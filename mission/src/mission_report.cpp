@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <map>
 
-#include "html_report.hpp"
+#include "aeroasis/report/html_report.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 namespace {
 
 std::vector<EnPoint> Points(const std::vector<TrackSample>& track) {
@@ -218,4 +218,4 @@ Status WriteMissionReport(const std::string& path, const MissionReportData& data
   return report.Write(path);
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

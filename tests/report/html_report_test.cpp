@@ -1,6 +1,6 @@
 // The report writer's output as bytes: sections, escaping, determinism, "no data" notes, and the
 // embedded background. How it looks in a browser: report_browser_test.cpp.
-#include "html_report.hpp"
+#include "aeroasis/report/html_report.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,13 +16,12 @@
 #include <vector>
 
 #include "aeroasis/vehicle/image_io.hpp"
-#include "apps/sample_report.hpp"
+#include "report/sample_report.hpp"
 
 namespace aeroasis {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace apps;
 
 std::size_t Count(const std::string& text, const std::string& what) {
   std::size_t n = 0;

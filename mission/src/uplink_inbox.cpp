@@ -1,4 +1,4 @@
-#include "uplink_inbox.hpp"
+#include "aeroasis/mission/uplink_inbox.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <tuple>
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 namespace fs = std::filesystem;
 
@@ -94,4 +94,4 @@ std::vector<UplinkDelivery> UplinkInbox::TakeDue(MissionTime now) {
   return due;
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

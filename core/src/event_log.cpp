@@ -1,10 +1,10 @@
-#include "event_log.hpp"
+#include "aeroasis/core/event_log.hpp"
 
 #include <fmt/format.h>
 
 #include "aeroasis/core/json_text.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 Result<EventLog> EventLog::Open(const std::string& path) {
   EventLog log;
@@ -21,4 +21,4 @@ void EventLog::Write(double t, const std::string& type, nlohmann::json fields) {
   out_->flush();
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

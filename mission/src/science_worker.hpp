@@ -10,9 +10,9 @@
 #include <utility>
 #include <vector>
 
-#include "onboard_science.hpp"
+#include "aeroasis/mission/onboard_science.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 struct AnalysedFrame {
   MissionTime captured_s = 0;
@@ -53,4 +53,4 @@ class ScienceWorker {
   std::thread thread_;
 };
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

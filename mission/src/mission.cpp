@@ -1,4 +1,4 @@
-#include "mission.hpp"
+#include "aeroasis/mission/mission.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -11,17 +11,17 @@
 #include <thread>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/event_log.hpp"
 #include "aeroasis/exec/executive.hpp"
+#include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
+#include "aeroasis/report/html_report.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
-#include "event_log.hpp"
-#include "html_report.hpp"
 #include "mission_report.hpp"
-#include "onboard_science.hpp"
 #include "science_worker.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 const char* PlanningPolicyName(PlanningPolicy policy) {
   switch (policy) {
@@ -821,4 +821,4 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   return result;
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -4,7 +4,7 @@
 
 #include <exception>
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 ScienceWorker::ScienceWorker(OnboardScience& science, double latency_s)
     : science_(science), latency_s_(latency_s), thread_([this] { Run(); }) {}
@@ -78,4 +78,4 @@ void ScienceWorker::Run() {
   }
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis
