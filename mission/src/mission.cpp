@@ -13,6 +13,7 @@
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/event_log.hpp"
 #include "aeroasis/exec/executive.hpp"
+#include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
@@ -92,21 +93,27 @@ class StageTimer {
 // A capture this much before (after) its first predicted arrival counts as early (late).
 constexpr double kArrivalSurpriseS = 30;
 
-// Events go to the JSONL log when there is one; the report reads the same records.
+// Every event goes to each sink: events.jsonl when there is an output folder, the caller's sink
+// when it gave one, and the records the report is drawn from.
 class MissionEvents {
  public:
-  explicit MissionEvents(std::optional<EventLog> log) : log_(std::move(log)) {}
-  void Write(double t, const std::string& type, nlohmann::json fields) {
-    if (log_) log_->Write(t, type, fields);
-    fields["t"] = t;
-    fields["type"] = type;
-    records_.push_back(std::move(fields));
+  void AddSink(EventSink* sink) { sinks_.push_back(sink); }
+  void Write(MissionTime t, MissionEvent event) {
+    EventRecord record{t, std::move(event)};
+    for (EventSink* sink : sinks_) sink->Write(record);
+    kept_.Write(record);
   }
-  const std::vector<nlohmann::json>& records() const { return records_; }
+  void Fault(MissionTime t, std::string what, std::string reason) {
+    FaultEvent f;
+    f.what = std::move(what);
+    f.reason = std::move(reason);
+    Write(t, std::move(f));
+  }
+  const std::vector<EventRecord>& records() const { return kept_.records(); }
 
  private:
-  std::optional<EventLog> log_;
-  std::vector<nlohmann::json> records_;
+  std::vector<EventSink*> sinks_;
+  MemoryEventSink kept_;
 };
 
 NavigationEstimate ToEstimate(const NavigationSolution& s) {
@@ -197,7 +204,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   if (!made) return tl::unexpected(made.error());
   SimulatedAerobot& vehicle = **made;
 
-  std::optional<EventLog> log;
+  MissionEvents events;
+  std::unique_ptr<JsonlEventSink> jsonl;
   const std::filesystem::path out(options.out_dir);
   if (!options.out_dir.empty()) {
     std::error_code ec;
@@ -205,11 +213,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (ec)
       return Fail(
           fmt::format("{}: cannot create the output folder: {}", out.string(), ec.message()));
-    auto opened = EventLog::Open((out / "events.jsonl").string());
+    auto opened = JsonlEventSink::Open((out / "events.jsonl").string());
     if (!opened) return tl::unexpected(opened.error());
-    log = std::move(*opened);
+    jsonl = std::move(*opened);
+    events.AddSink(jsonl.get());
   }
-  MissionEvents events(std::move(log));
+  if (options.event_sink) events.AddSink(options.event_sink);
   std::optional<UplinkInbox> uplink;
   if (options.uplink) {
     if (options.out_dir.empty() && options.uplink->state_path.empty()) {
@@ -290,25 +299,25 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     GoalOutcome& o = outcomes[a.observation_id];
     o.captured_at_s = sonde.released_at_s;
     o.miss_distance_m = true_miss_m(a);
-    nlohmann::json fields = {{"id", a.observation_id},
-                             {"miss_distance_m", *o.miss_distance_m},
-                             {"tolerance_m", a.tolerance_m},
-                             {"landing_lat_deg", sonde.landing_position.lat_deg},
-                             {"landing_lon_deg", sonde.landing_position.lon_deg},
-                             {"descent_s", sonde.descent_s},
-                             {"surface_elevation_m", sonde.surface_elevation_m}};
+    SondeEvent e{a.observation_id,
+                 *o.miss_distance_m,
+                 a.tolerance_m,
+                 sonde.landing_position.lat_deg,
+                 sonde.landing_position.lon_deg,
+                 sonde.descent_s,
+                 sonde.surface_elevation_m,
+                 {}};
     if (science) {
       worker->Drain();
       auto stored = science->StoreSonde(a.observation_id, sonde,
                                         std::min(1.0, o.priority / kOnboardPriorityPerValue));
       if (stored) {
-        fields["product"] = *stored;
+        e.product = *stored;
       } else {
-        events.Write(sonde.released_at_s, "fault",
-                     {{"what", "sonde product"}, {"reason", stored.error().message}});
+        events.Fault(sonde.released_at_s, "sonde product", stored.error().message);
       }
     }
-    events.Write(sonde.released_at_s, "sonde", fields);
+    events.Write(sonde.released_at_s, std::move(e));
   };
   Executive executive(
       {},
@@ -317,24 +326,22 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         const double miss = true_miss_m(a);
         GoalOutcome& o = outcomes[a.observation_id];
         if (o.captured_at_s) {  // a survey's later images
-          events.Write(image.metadata.t, "survey_image",
-                       {{"id", a.observation_id},
-                        {"miss_distance_m", miss},
-                        {"alt_m", frame.ToGeo(vehicle.truth().position_enu_m).alt_m}});
+          events.Write(image.metadata.t,
+                       SurveyImageEvent{a.observation_id, miss,
+                                        frame.ToGeo(vehicle.truth().position_enu_m).alt_m});
           return;
         }
         o.captured_at_s = image.metadata.t;
         o.miss_distance_m = miss;
-        nlohmann::json fields = {
-            {"id", a.observation_id}, {"miss_distance_m", miss}, {"tolerance_m", a.tolerance_m}};
+        CaptureEvent e{a.observation_id, miss, a.tolerance_m, std::nullopt, {}};
         // Against the first prediction the plan made for it: the wind's surprise.
         if (auto eta = first_eta.find(a.observation_id); eta != first_eta.end()) {
-          fields["first_eta"] = eta->second;
-          fields["arrival"] = image.metadata.t < eta->second - kArrivalSurpriseS   ? "early"
-                              : image.metadata.t > eta->second + kArrivalSurpriseS ? "late"
-                                                                                   : "on_time";
+          e.first_eta = eta->second;
+          e.arrival = image.metadata.t < eta->second - kArrivalSurpriseS   ? "early"
+                      : image.metadata.t > eta->second + kArrivalSurpriseS ? "late"
+                                                                           : "on_time";
         }
-        events.Write(image.metadata.t, "capture", fields);
+        events.Write(image.metadata.t, std::move(e));
       },
       on_sonde);
 
@@ -347,17 +354,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     o.signature = g.signature;
     o.priority = g.priority;
     o.state = "requested";
-    nlohmann::json fields = {{"id", g.id},
-                             {"origin", o.origin},
-                             {"kind", o.kind},
-                             {"priority", g.priority},
-                             {"lat_deg", g.target.lat_deg},
-                             {"lon_deg", g.target.lon_deg},
-                             {"tolerance_m", g.tolerance_m}};
-    if (!g.signature.empty()) fields["signature"] = g.signature;
-    events.Write(t, "goal_received", fields);
+    events.Write(t, GoalReceivedEvent{g.id, o.origin, o.kind, g.priority, g.target.lat_deg,
+                                      g.target.lon_deg, g.tolerance_m, g.signature});
     if (auto s = planner.AddGoal(std::move(g), t); !s) {
-      events.Write(t, "fault", {{"what", "goal refused"}, {"reason", s.error().message}});
+      events.Fault(t, "goal refused", s.error().message);
     }
   };
   std::vector<ObservationGoal> to_uplink;
@@ -400,10 +400,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   int frames = 0, frames_registered = 0;
 
   auto handle_status = [&](const ActivityStatus& st) {
-    nlohmann::json fields = {{"id", st.id}, {"state", ActivityStateName(st.state)}};
-    if (!st.reason.empty()) fields["reason"] = st.reason;
-    if (st.miss_distance_m) fields["estimated_miss_distance_m"] = *st.miss_distance_m;
-    events.Write(st.t, "activity_status", fields);
+    events.Write(st.t, ActivityStatusEvent{st.id, ActivityStateName(st.state), st.reason,
+                                           st.miss_distance_m});
     if (st.state != ActivityState::kStarted) replan_now = true;
     if (open_loop && !st.observation_id.empty() && st.state != ActivityState::kStarted) {
       outcomes[st.observation_id].state =
@@ -425,7 +423,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (options.gps_outage_s > 0 && !outage_injected && t >= options.gps_outage_at_s) {
       vehicle.InjectGpsOutage(options.gps_outage_s);
       outage_injected = true;
-      events.Write(t, "fault", {{"what", "gps outage"}, {"duration_s", options.gps_outage_s}});
+      FaultEvent f;
+      f.what = "gps outage";
+      f.duration_s = options.gps_outage_s;
+      events.Write(t, std::move(f));
     }
     if (options.battery_loss_fraction > 0 && !battery_loss_injected &&
         t >= options.battery_loss_at_s) {
@@ -433,10 +434,11 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       battery_loss_injected = true;
       loss_took_it_below_reserve = vehicle.truth().battery_soc < spec.energy_reserve_fraction;
       replan_now = true;
-      events.Write(t, "fault",
-                   {{"what", "battery loss"},
-                    {"fraction_of_capacity", options.battery_loss_fraction},
-                    {"battery_soc", vehicle.truth().battery_soc}});
+      FaultEvent f;
+      f.what = "battery loss";
+      f.fraction_of_capacity = options.battery_loss_fraction;
+      f.battery_soc = vehicle.truth().battery_soc;
+      events.Write(t, std::move(f));
     }
     const Telemetry tm = vehicle.GetTelemetry();
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
@@ -455,11 +457,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       auto image = vehicle.Capture(CameraId::kNavigation);
       timing.emplace(navigation_s);
       if (!image) {
-        events.Write(t, "fault",
-                     {{"what", "navigation capture"}, {"reason", image.error().message}});
+        events.Fault(t, "navigation capture", image.error().message);
       } else if (auto frame_report = navigator->ProcessFrame(*image, tm); !frame_report) {
-        events.Write(t, "fault",
-                     {{"what", "navigation frame"}, {"reason", frame_report.error().message}});
+        events.Fault(t, "navigation frame", frame_report.error().message);
       } else {
         ++frames;
         frames_registered += frame_report->registered ? 1 : 0;
@@ -492,7 +492,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       if (image) {
         goal_images.push_back(std::move(*image));
       } else {
-        events.Write(t, "fault", {{"what", "science capture"}, {"reason", image.error().message}});
+        events.Fault(t, "science capture", image.error().message);
       }
     }
     for (CapturedImage& image : goal_images) {
@@ -504,32 +504,19 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
          science ? worker->TakeDue(t) : std::vector<AnalysedFrame>{}) {
       auto& analysed = analysed_frame.result;
       if (!analysed) {
-        events.Write(t, "fault", {{"what", "analysis"}, {"reason", analysed.error().message}});
+        events.Fault(t, "analysis", analysed.error().message);
         continue;
       }
-      nlohmann::json fields = {{"id", analysed->product_id},
-                               {"captured_at", analysed_frame.captured_s},
-                               {"bad_data", analysed->bad_data},
-                               {"novelty", analysed->novelty},
-                               {"value", analysed->value},
-                               {"products", analysed->products_stored},
-                               {"located_regions", analysed->located_regions}};
-      if (!analysed->best_signature.empty()) {
-        fields["signature"] = analysed->best_signature;
-        fields["match_score"] = analysed->match_score;
-      }
-      events.Write(t, "science_frame", fields);
+      events.Write(t, ScienceFrameEvent{analysed->product_id, analysed_frame.captured_s,
+                                        analysed->bad_data, analysed->novelty, analysed->value,
+                                        analysed->products_stored, analysed->located_regions,
+                                        analysed->best_signature, analysed->match_score});
       for (const ObservationRequest& r : analysed->new_requests) {
         if (onboard_serial >= spec.max_onboard_requests) break;
         ObservationGoal g = GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0);
-        events.Write(t, "opportunistic_request",
-                     {{"id", g.id},
-                      {"signature", r.signature},
-                      {"value", r.value},
-                      {"kind", SiteRequestKindName(r.kind)},
-                      {"lat_deg", r.location.lat_deg},
-                      {"lon_deg", r.location.lon_deg},
-                      {"support", r.support}});
+        events.Write(
+            t, OpportunisticRequestEvent{g.id, r.signature, r.value, SiteRequestKindName(r.kind),
+                                         r.location.lat_deg, r.location.lon_deg, r.support});
         add_goal(std::move(g), t);
         replan_now = true;
       }
@@ -545,23 +532,19 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       worker->Drain();  // the pass reads the store: every frame captured so far is in it
       auto sent = science->Downlink(t, budget);
       if (!sent) {
-        events.Write(t, "fault", {{"what", "downlink"}, {"reason", sent.error().message}});
+        events.Fault(t, "downlink", sent.error().message);
         continue;
       }
       if (!*sent) continue;
       const aeroasis::DownlinkPass& manifest = **sent;
-      nlohmann::json fields = {{"pass", manifest.pass},
-                               {"bytes", manifest.total_bytes},
-                               {"products", manifest.selected.size()},
-                               {"budget_bytes", manifest.budget_bytes},
-                               {"deferred", manifest.deferred_count},
-                               {"end_s", pass.end_s}};
+      DownlinkEvent e{manifest.pass,         manifest.total_bytes,    manifest.selected.size(),
+                      manifest.budget_bytes, manifest.deferred_count, pass.end_s,
+                      std::nullopt};
       // What the plan's downlink activity for this window expected to send.
       for (const PlannedDownlink& planned : planner.plan().downlinks) {
-        if (planned.start_s <= t && t < planned.end_s)
-          fields["planned_bytes"] = planned.projected_bytes;
+        if (planned.start_s <= t && t < planned.end_s) e.planned_bytes = planned.projected_bytes;
       }
-      events.Write(t, "downlink", fields);
+      events.Write(t, std::move(e));
       planner.RecordDownlink(t, static_cast<double>(manifest.total_bytes));
       downlinked_bytes += static_cast<double>(manifest.total_bytes);
       report.manifests.push_back(nlohmann::json::parse(ManifestToJson(manifest)));
@@ -571,7 +554,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                 (out / "downlink" / fmt::format("pass-{}.json", manifest.pass)).string(),
                 ManifestToJson(manifest));
             !w) {
-          events.Write(t, "fault", {{"what", "manifest"}, {"reason", w.error().message}});
+          events.Fault(t, "manifest", w.error().message);
         }
       }
     }
@@ -589,22 +572,20 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     // rejected one is a fault and changes nothing.
     for (UplinkDelivery& d : uplink ? uplink->TakeDue(t) : std::vector<UplinkDelivery>{}) {
       if (d.rejected) {
-        events.Write(t, "fault",
-                     {{"what", "uplink rejected"},
-                      {"file", d.file},
-                      {"rejection", UplinkRejectionName(d.rejected->reason)},
-                      {"reason", d.rejected->message}});
+        FaultEvent f;
+        f.what = "uplink rejected";
+        f.reason = d.rejected->message;
+        f.file = d.file;
+        f.rejection = UplinkRejectionName(d.rejected->reason);
+        events.Write(t, std::move(f));
         continue;
       }
-      events.Write(t, "uplink",
-                   {{"file", d.file},
-                    {"sequence", d.sequence},
-                    {"kind", UplinkPayloadKindName(d.kind)},
-                    {"effective_at_s", d.effective_at_s}});
+      events.Write(
+          t, UplinkEvent{d.file, d.sequence, UplinkPayloadKindName(d.kind), d.effective_at_s});
       for (ObservationGoal& g : d.goals) add_goal(std::move(g), t);
       for (const GoalWithdrawal& w : d.withdrawals) {
         if (auto s = planner.WithdrawGoal(w.goal_id, t, w.reason); !s) {
-          events.Write(t, "fault", {{"what", "withdrawal refused"}, {"reason", s.error().message}});
+          events.Fault(t, "withdrawal refused", s.error().message);
         }
       }
       replan_now = true;
@@ -633,64 +614,46 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       planned_once = true;
       if (step.safe_mode) {
         const SafeModeEntry& sm = *step.safe_mode;
-        events.Write(t, "fault",
-                     {{"what", "energy reserve unreachable"},
-                      {"reason", sm.reason},
-                      {"energy_wh", sm.energy_wh},
-                      {"needed_wh", sm.needed_wh}});
+        FaultEvent f;
+        f.what = "energy reserve unreachable";
+        f.reason = sm.reason;
+        f.energy_wh = sm.energy_wh;
+        f.needed_wh = sm.needed_wh;
+        events.Write(t, std::move(f));
         executive.AbortAll(t, "aborted: safe mode");
-        events.Write(t, "safe_mode",
-                     {{"activity", sm.activity},
-                      {"reason", sm.reason},
-                      {"energy_wh", sm.energy_wh},
-                      {"needed_wh", sm.needed_wh}});
+        events.Write(t, SafeModeEvent{sm.activity, sm.reason, sm.energy_wh, sm.needed_wh});
       }
       if (report.first_plan.empty()) report.first_plan = PlannedTrack(planner, frame);
       replan_now = false;
       for (const ObservationTransition& tr : step.transitions) {
-        events.Write(tr.t, "observation_state",
-                     {{"id", tr.goal_id},
-                      {"from", ObservationStateName(tr.from)},
-                      {"to", ObservationStateName(tr.to)},
-                      {"reason", tr.reason}});
+        events.Write(tr.t, ObservationStateEvent{tr.goal_id, ObservationStateName(tr.from),
+                                                 ObservationStateName(tr.to), tr.reason});
         outcomes[tr.goal_id].state = ObservationStateName(tr.to);
       }
       for (const Unscheduled& u : step.unscheduled) {
-        events.Write(t, "not_scheduled",
-                     {{"id", u.goal_id},
-                      {"resource", u.resource},
-                      {"short_by", u.short_by},
-                      {"unit", u.unit},
-                      {"reason", u.reason}});
+        events.Write(t, NotScheduledEvent{u.goal_id, u.resource, u.short_by, u.unit, u.reason});
       }
       for (const EtaRevision& r : step.eta_revisions) {
-        events.Write(r.t, "eta_revised",
-                     {{"id", r.goal_id}, {"old_eta", r.old_eta_s}, {"new_eta", r.new_eta_s}});
+        events.Write(r.t, EtaRevisedEvent{r.goal_id, r.old_eta_s, r.new_eta_s});
       }
       for (const PlannedObservation& po : planner.plan().observations) {
         first_eta.try_emplace(po.goal_id, po.arrival_s);
       }
       if (step.plan_changed) {
-        nlohmann::json order = nlohmann::json::array();
+        PlanUpdatedEvent e;
         for (const PlannedObservation& po : planner.plan().observations)
-          order.push_back(po.goal_id);
-        events.Write(
-            t, "plan_updated",
-            {{"score", planner.plan().score},
-             {"activities", order},
-             {"ends_with", EndOfMissionName(planner.plan().end)},
-             {"end_energy_wh", planner.plan().end_energy_wh},
-             {"iterations", planner.plan().iterations},
-             {"planning_ms", planner.plan().iterations * kModelledPlanningMsPerIteration}});
+          e.activities.push_back(po.goal_id);
+        e.score = planner.plan().score;
+        e.ends_with = EndOfMissionName(planner.plan().end);
+        e.end_energy_wh = planner.plan().end_energy_wh;
+        e.iterations = planner.plan().iterations;
+        e.planning_ms = planner.plan().iterations * kModelledPlanningMsPerIteration;
+        events.Write(t, std::move(e));
         report.planning_wall_ms.push_back(planner.plan().planning_ms);
       }
       for (const RescindRequest& r : step.rescinds) {
         const RescindReply reply = executive.Rescind(r, t);
-        events.Write(t, "rescind",
-                     {{"id", r.id},
-                      {"honoured", reply.honoured},
-                      {"reason", r.reason},
-                      {"reply", reply.reason}});
+        events.Write(t, RescindEvent{r.id, reply.honoured, r.reason, reply.reason});
         planner.ProcessMessage(reply);
       }
       std::vector<CommittedActivity> commits = step.commits;
@@ -712,13 +675,13 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       for (const CommittedActivity& a : commits) {
         if (a.id == ContinuousPlanner::kEndActivityId) end_point = a.target;
         executive.Commit(a);
-        events.Write(t, "commit", {{"id", a.id}, {"kind", ActivityKindName(a.kind)}});
+        events.Write(t, CommitEvent{a.id, ActivityKindName(a.kind)});
       }
     }
 
     if (vehicle.truth().battery_depleted && !depleted_reported) {
       depleted_reported = true;
-      events.Write(t, "fault", {{"what", "battery depleted"}});
+      events.Fault(t, "battery depleted", "");
     }
     if (options.progress && k >= next_progress) {
       spdlog::info("t={:6.0f}/{:.0f} s  frames {} ({} registered)  battery {:.0f}%  flown {:.0f} m",
@@ -815,7 +778,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       {"wall time", fmt::format("{:.1f} s ({:.0f}x real time)", result.wall_s,
                                 scenario.duration_s / std::max(1e-9, result.wall_s))},
   };
-  if (auto s = WriteMissionReport((out / "report.html").string(), report, events.records()); !s) {
+  std::vector<nlohmann::json> records;
+  for (const EventRecord& r : events.records()) records.push_back(EventJson(r));
+  if (auto s = WriteMissionReport((out / "report.html").string(), report, records); !s) {
     return tl::unexpected(s.error());
   }
   return result;

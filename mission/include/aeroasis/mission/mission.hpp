@@ -13,6 +13,7 @@
 
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/scenario.hpp"
+#include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/uplink_inbox.hpp"
 
 namespace aeroasis {
@@ -41,6 +42,8 @@ struct MissionOptions {
   // The authenticated uplink (fly --uplink): signed messages arriving at their times; the sequence
   // window is kept in OUT/uplink_window.state unless the settings say where. None: no uplink.
   std::optional<UplinkSettings> uplink;
+  // Every event also goes here when set (tests: a MemoryEventSink); must outlive the call.
+  EventSink* event_sink = nullptr;
 };
 
 struct GoalOutcome {
