@@ -32,6 +32,7 @@ aeroasis_test_suite(analysis aeroasis::analysis ${OpenCV_LIBS} nlohmann_json::nl
 target_include_directories(aeroasis_analysis_tests PRIVATE ${PROJECT_SOURCE_DIR}/analysis/src)
 aeroasis_test_suite(data aeroasis::data SQLite::SQLite3 nlohmann_json::nlohmann_json)
 aeroasis_test_suite(uplink aeroasis::uplink)
+aeroasis_test_suite(mission aeroasis::mission)
 aeroasis_test_suite(report aeroasis::report aeroasis::vehicle ${OpenCV_LIBS})
 aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data aeroasis::report)
 if(TARGET aeroasis_apps_tests)

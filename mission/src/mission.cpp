@@ -12,6 +12,7 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/event_log.hpp"
+#include "aeroasis/core/pose.hpp"
 #include "aeroasis/exec/executive.hpp"
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
@@ -23,18 +24,6 @@
 #include "science_worker.hpp"
 
 namespace aeroasis {
-
-const char* PlanningPolicyName(PlanningPolicy policy) {
-  switch (policy) {
-    case PlanningPolicy::kContinuous:
-      return "continuous";
-    case PlanningPolicy::kStatic:
-      return "static";
-    case PlanningPolicy::kOracle:
-      return "oracle";
-  }
-  return "unknown";
-}
 
 namespace {
 
@@ -126,24 +115,35 @@ NavigationEstimate ToEstimate(const NavigationSolution& s) {
   return e;
 }
 
-// The mission's mean true wind over the area the goals span: what the oracle plans with.
-Eigen::Vector2d MeanTrueWind(const SimulatedAerobot& vehicle, const LocalFrame& frame,
-                             const std::vector<ObservationGoal>& goals, double duration_s) {
-  std::vector<Eigen::Vector3d> places = {vehicle.truth().position_enu_m};
-  for (const ObservationGoal& g : goals) {
-    Eigen::Vector3d p = frame.ToEnu(g.target);
-    p.z() = vehicle.truth().position_enu_m.z();
-    places.push_back(p);
-  }
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-  int n = 0;
-  for (double t = 0; t <= duration_s; t += 30) {
-    for (const Eigen::Vector3d& p : places) {
-      sum += vehicle.wind().Wind(p, t).head<2>();
-      ++n;
+// The simulator's wind, as the oracle's knowledge: sampled every 30 s over the window at the
+// aerobot's true position and the goals' places (at its altitude).
+class SimulatedWorld final : public WorldKnowledge {
+ public:
+  explicit SimulatedWorld(const SimulatedAerobot& vehicle) : vehicle_(vehicle) {}
+  Eigen::Vector2d MeanWindAhead(const std::vector<Eigen::Vector2d>& places_en_m, MissionTime from_s,
+                                MissionTime to_s) const override {
+    const Eigen::Vector3d here = vehicle_.truth().position_enu_m;
+    std::vector<Eigen::Vector3d> places = {here};
+    for (const Eigen::Vector2d& p : places_en_m) places.emplace_back(p.x(), p.y(), here.z());
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    int n = 0;
+    for (double t = from_s; t <= to_s; t += kSampleS) {
+      for (const Eigen::Vector3d& p : places) {
+        sum += vehicle_.wind().Wind(p, t).head<2>();
+        ++n;
+      }
     }
+    return sum / n;
   }
-  return sum / n;
+
+ private:
+  static constexpr double kSampleS = 30;
+  const SimulatedAerobot& vehicle_;
+};
+
+// The wind the ground forecast: the scenario's mean wind (meteorological: from the direction).
+Eigen::Vector2d ForecastWind(const WindSpec& wind) {
+  return wind.mean_speed_mps * UnitVectorOfHeading(wind.from_direction_deg + 180.0);
 }
 
 std::vector<TrackSample> PlannedTrack(const ContinuousPlanner& planner, const LocalFrame& frame) {
@@ -258,7 +258,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   planner_options.seed = scenario.seed;
   // Iterations bound each step, never the clock, so a seed replays exactly.
   planner_options.time_budget_s = 30;
-  const bool open_loop = options.policy != PlanningPolicy::kContinuous;
+  SimulatedWorld world(vehicle);
+  const std::unique_ptr<PlanningStrategy> strategy =
+      options.policy == PlanningPolicy::kContinuous ? MakeContinuousStrategy()
+      : options.policy == PlanningPolicy::kStatic ? MakeStaticStrategy(ForecastWind(scenario.wind))
+                                                  : MakeOracleStrategy(world);
+  const bool open_loop = strategy->open_loop();
   if (auto s = planner_options.Validate(); !s) {
     return Fail(fmt::format("{}: mission: {}", scenario.source, s.error().message));
   }
@@ -373,19 +378,26 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   const auto ticks = static_cast<long>(std::ceil(scenario.duration_s / dt));
   const long ticks_per_frame = std::max(1L, std::lround(scenario.nav_frame_interval_s / dt));
   const long ticks_per_plan = std::max(1L, std::lround(spec.planner_interval_s / dt));
-  std::optional<Eigen::Vector2d> oracle_wind;
-  if (options.policy == PlanningPolicy::kOracle) {
-    std::vector<ObservationGoal> all = planner.goals();
-    all.insert(all.end(), to_uplink.begin(), to_uplink.end());
-    oracle_wind = MeanTrueWind(vehicle, frame, all, scenario.duration_s);
-  }
   const long ticks_per_science =
       std::max(1L, std::lround(std::max(spec.science_interval_s, dt) / dt));
   std::vector<bool> pass_started(spec.downlink.size(), false);
   double downlinked_bytes = 0;
-  int onboard_serial = 0;
-  bool planned_once = false;
   bool replan_now = true;
+  int onboard_serial = 0;
+  std::size_t next_streamed = 0;  // in options.onboard_request_stream
+  std::vector<OnboardRequestRecord> raised;
+  // A site selection (this run's analysis, or the stream it was given) becomes an onboard goal.
+  const auto raise_request = [&](const ObservationRequest& r, MissionTime t) {
+    if (onboard_serial >= spec.max_onboard_requests) return;
+    ObservationGoal g = GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0);
+    events.Write(t,
+                 OpportunisticRequestEvent{g.id, r.signature, r.value, SiteRequestKindName(r.kind),
+                                           r.location.lat_deg, r.location.lon_deg, r.support});
+    raised.push_back({t, r});
+    add_goal(std::move(g), t);
+    replan_now = true;
+  };
+  bool planned_once = false;
   bool depleted_reported = false;
   bool outage_injected = false;
   bool battery_loss_injected = false;
@@ -511,15 +523,15 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                                         analysed->bad_data, analysed->novelty, analysed->value,
                                         analysed->products_stored, analysed->located_regions,
                                         analysed->best_signature, analysed->match_score});
-      for (const ObservationRequest& r : analysed->new_requests) {
-        if (onboard_serial >= spec.max_onboard_requests) break;
-        ObservationGoal g = GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0);
-        events.Write(
-            t, OpportunisticRequestEvent{g.id, r.signature, r.value, SiteRequestKindName(r.kind),
-                                         r.location.lat_deg, r.location.lon_deg, r.support});
-        add_goal(std::move(g), t);
-        replan_now = true;
+      // Given another run's stream, this run's own site selections raise nothing.
+      if (!options.onboard_request_stream) {
+        for (const ObservationRequest& r : analysed->new_requests) raise_request(r, t);
       }
+    }
+    if (options.onboard_request_stream) {
+      const std::vector<OnboardRequestRecord>& stream = *options.onboard_request_stream;
+      for (; next_streamed < stream.size() && stream[next_streamed].t <= t; ++next_streamed)
+        raise_request(stream[next_streamed].request, t);
     }
 
     // Downlink passes: the pass's budget drains the queue by value; the ground acknowledges.
@@ -593,19 +605,19 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
 
     // The planner: every planner interval, and at once after an update that changes the plan.
     timing.emplace(planner_s);
-    const bool planner_due = open_loop ? !planned_once : (replan_now || k % ticks_per_plan == 0);
+    const bool planner_due =
+        strategy->PlannerDue(replan_now, k % ticks_per_plan == 0, planned_once);
     if (planner_due && nav) {
-      if (open_loop) {
-        // The one plan of an open-loop policy is made with the wind it is given, not the EKF's
-        // estimate (which has not converged at the start).
+      std::vector<Eigen::Vector2d> goal_places;
+      for (const ObservationGoal& g : planner.goals())
+        goal_places.push_back(frame.ToEnu(g.target).head<2>());
+      if (auto wind = strategy->PlanningWind(t, goal_places, scenario.duration_s)) {
+        // The policy's wind, in place of the filter's estimate the executive reported.
         VehicleStateUpdate given;
         given.t = t;
         given.position = nav->position;
         given.velocity_enu_mps = nav->velocity_enu_mps;
-        given.wind_en_mps =
-            oracle_wind
-                ? *oracle_wind
-                : Eigen::Vector2d(vehicle.wind().Wind(vehicle.truth().position_enu_m, t).head<2>());
+        given.wind_en_mps = *wind;
         given.battery_soc = tm.battery_soc;
         given.energy_used_wh = tm.energy_used_wh;
         planner.ProcessMessage(given);
@@ -717,6 +729,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   result.idle_minutes_with_requested_goals = metrics.idle_s_with_requested_goals / 60.0;
   result.safe_mode = metrics.safe_mode;
   result.downlinked_bytes = downlinked_bytes;
+  result.onboard_requests = std::move(raised);
   for (auto& [id, o] : outcomes) {
     if (!open_loop) {
       if (auto state = planner.StateOf(id)) o.state = ObservationStateName(*state);

@@ -7,24 +7,26 @@
 // `aeroasis fly` runs one; `aeroasis campaign` runs many, one per seed and policy.
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "aeroasis/analysis/site_selection.hpp"
+#include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/mission/events.hpp"
+#include "aeroasis/mission/planning_policy.hpp"
 #include "aeroasis/mission/uplink_inbox.hpp"
 
 namespace aeroasis {
 
-// How the mission plans.
-enum class PlanningPolicy {
-  kContinuous,  // the continuous planner, replanning on every update (the onboard system)
-  kStatic,      // one plan at the start from the initial wind estimate, flown open-loop
-  kOracle,      // one plan at the start with the true mean wind of the mission, flown open-loop
+// A site selection raised as an onboard goal at mission time t.
+struct OnboardRequestRecord {
+  MissionTime t = 0;
+  ObservationRequest request;
 };
-const char* PlanningPolicyName(PlanningPolicy policy);
 
 struct MissionOptions {
   PlanningPolicy policy = PlanningPolicy::kContinuous;
@@ -42,6 +44,11 @@ struct MissionOptions {
   // The authenticated uplink (fly --uplink): signed messages arriving at their times; the sequence
   // window is kept in OUT/uplink_window.state unless the settings say where. None: no uplink.
   std::optional<UplinkSettings> uplink;
+  // The onboard science stream of another run of the same seed (its MissionResult's
+  // onboard_requests), raised at the same times in place of this run's own site selections: a
+  // campaign gives every policy the continuous run's stream, so policies differ only in planning.
+  // None: the mission's own analysis raises its onboard goals.
+  std::optional<std::vector<OnboardRequestRecord>> onboard_request_stream;
   // Every event also goes here when set (tests: a MemoryEventSink); must outlive the call.
   EventSink* event_sink = nullptr;
 };
@@ -86,7 +93,15 @@ struct MissionResult {
   // stage that asked for them: a camera frame under navigation or science).
   std::map<std::string, double> wall_breakdown_s;
   std::vector<GoalOutcome> goals;
+  std::vector<OnboardRequestRecord> onboard_requests;  // in the order raised
 };
+
+// summary.json: the result as `fly` writes it; onboard_requests included, so a later run can be
+// given the stream (OnboardRequestsFromSummary).
+nlohmann::json MissionSummaryJson(const MissionResult& result);
+// The onboard_requests of a summary.json; errors name `source` and the field.
+Result<std::vector<OnboardRequestRecord>> OnboardRequestsFromSummary(const nlohmann::json& summary,
+                                                                     const std::string& source);
 
 // Errors: the scenario's goals or signatures do not load, the output folder cannot be written.
 Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options);

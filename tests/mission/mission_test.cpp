@@ -1,0 +1,183 @@
+// The onboard autonomy loop (mission/): typed events through a caller's sink, the planning
+// policies as strategies, and a campaign's shared onboard science stream.
+#include "aeroasis/mission/mission.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "aeroasis/core/scenario.hpp"
+
+namespace aeroasis {
+namespace {
+
+// Counts what the oracle asks and answers a fixed wind.
+class FixedWorld final : public WorldKnowledge {
+ public:
+  Eigen::Vector2d MeanWindAhead(const std::vector<Eigen::Vector2d>& places, MissionTime from_s,
+                                MissionTime to_s) const override {
+    ++calls;
+    last_places = places.size();
+    last_from_s = from_s;
+    last_to_s = to_s;
+    return {3, -1};
+  }
+  mutable int calls = 0;
+  mutable std::size_t last_places = 0;
+  mutable double last_from_s = -1, last_to_s = -1;
+};
+
+TEST(PlanningStrategies, TheContinuousPlannerStepsOnEveryUpdateAndIntervalWithTheFiltersWind) {
+  const auto s = MakeContinuousStrategy();
+  EXPECT_EQ(s->policy(), PlanningPolicy::kContinuous);
+  EXPECT_FALSE(s->open_loop());
+  EXPECT_TRUE(s->PlannerDue(true, false, true));
+  EXPECT_TRUE(s->PlannerDue(false, true, true));
+  EXPECT_FALSE(s->PlannerDue(false, false, true));
+  EXPECT_FALSE(s->PlanningWind(100, {}, 3600).has_value());
+}
+
+TEST(PlanningStrategies, TheStaticPlanIsMadeOnceWithTheForecast) {
+  const auto s = MakeStaticStrategy({2, 5});
+  EXPECT_TRUE(s->open_loop());
+  EXPECT_TRUE(s->PlannerDue(false, false, false));
+  EXPECT_FALSE(s->PlannerDue(true, true, true));
+  const auto wind = s->PlanningWind(0, {}, 3600);
+  ASSERT_TRUE(wind);
+  EXPECT_DOUBLE_EQ(wind->x(), 2);
+  EXPECT_DOUBLE_EQ(wind->y(), 5);
+}
+
+TEST(PlanningStrategies, TheOracleReplansLikeTheContinuousPlannerWithTheTrueWindAhead) {
+  FixedWorld world;
+  const auto s = MakeOracleStrategy(world);
+  EXPECT_FALSE(s->open_loop());
+  EXPECT_TRUE(s->PlannerDue(true, false, true));
+  EXPECT_FALSE(s->PlannerDue(false, false, true));
+  const auto wind = s->PlanningWind(600, {{1, 2}, {3, 4}}, 3600);
+  ASSERT_TRUE(wind);
+  EXPECT_DOUBLE_EQ(wind->x(), 3);
+  EXPECT_EQ(world.calls, 1);
+  EXPECT_EQ(world.last_places, 2u);
+  EXPECT_DOUBLE_EQ(world.last_from_s, 600);  // the wind ahead, not the mission's past
+  EXPECT_DOUBLE_EQ(world.last_to_s, 3600);
+}
+
+Scenario ShortFieldDemo(double duration_s) {
+  auto scenario = LoadScenario("field-demo");
+  EXPECT_TRUE(scenario) << scenario.error().message;
+  scenario->duration_s = duration_s;
+  return *scenario;
+}
+
+// The stream of opportunistic requests a run's events show: (t, id, signature).
+std::vector<std::tuple<double, std::string, std::string>> Requests(const MemoryEventSink& sink) {
+  std::vector<std::tuple<double, std::string, std::string>> out;
+  for (const EventRecord& r : sink.records()) {
+    if (const auto* e = std::get_if<OpportunisticRequestEvent>(&r.event))
+      out.emplace_back(r.t, e->id, e->signature);
+  }
+  return out;
+}
+
+// One continuous run, then the static and oracle policies given its onboard stream: one test,
+// so the missions are flown once (about 25 s of CPU).
+TEST(OnboardLoop, WritesTypedEventsAndEveryPolicySeesTheContinuousRunsOnboardStream) {
+  const Scenario scenario = ShortFieldDemo(600);
+  MemoryEventSink continuous_events;
+  MissionOptions options;
+  options.progress = false;
+  options.event_sink = &continuous_events;
+  auto continuous = RunMission(scenario, options);
+  ASSERT_TRUE(continuous) << continuous.error().message;
+
+  // Typed events in the order the loop lives them: the ground goals at t = 0 before any plan,
+  // each commit after a plan, every lifecycle step with a reason.
+  const std::vector<EventRecord>& records = continuous_events.records();
+  ASSERT_FALSE(records.empty());
+  const auto first_plan = std::find_if(records.begin(), records.end(), [](const EventRecord& r) {
+    return std::holds_alternative<PlanUpdatedEvent>(r.event);
+  });
+  ASSERT_NE(first_plan, records.end());
+  int ground_goals_before_plan = 0;
+  for (auto it = records.begin(); it != first_plan; ++it) {
+    EXPECT_FALSE(std::holds_alternative<CommitEvent>(it->event));
+    if (const auto* g = std::get_if<GoalReceivedEvent>(&it->event)) {
+      EXPECT_EQ(g->origin, "ground");
+      EXPECT_DOUBLE_EQ(it->t, 0);
+      ++ground_goals_before_plan;
+    }
+  }
+  EXPECT_GE(ground_goals_before_plan, 1);
+  for (std::size_t i = 1; i < records.size(); ++i) EXPECT_GE(records[i].t, records[i - 1].t - 30);
+  for (const ObservationStateEvent& e : continuous_events.Of<ObservationStateEvent>())
+    EXPECT_FALSE(e.reason.empty()) << e.id;
+  EXPECT_FALSE(continuous_events.Of<CommitEvent>().empty());
+
+  // The stream: raised by analysis, kept in the result in the order of the events.
+  const auto raised = Requests(continuous_events);
+  ASSERT_FALSE(raised.empty()) << "no onboard request in the first 600 s";
+  ASSERT_EQ(continuous->onboard_requests.size(), raised.size());
+  for (std::size_t i = 0; i < raised.size(); ++i)
+    EXPECT_DOUBLE_EQ(continuous->onboard_requests[i].t, std::get<0>(raised[i]));
+
+  for (PlanningPolicy policy : {PlanningPolicy::kStatic, PlanningPolicy::kOracle}) {
+    SCOPED_TRACE(PlanningPolicyName(policy));
+    MemoryEventSink events;
+    MissionOptions given = options;
+    given.policy = policy;
+    given.event_sink = &events;
+    given.onboard_request_stream = continuous->onboard_requests;
+    auto run = RunMission(scenario, given);
+    ASSERT_TRUE(run) << run.error().message;
+    EXPECT_EQ(run->policy, PlanningPolicyName(policy));
+    EXPECT_EQ(Requests(events), raised);  // the same goals at the same times
+    std::set<std::string> onboard_goals;
+    for (const GoalReceivedEvent& g : events.Of<GoalReceivedEvent>())
+      if (g.origin == "onboard") onboard_goals.insert(g.id);
+    EXPECT_EQ(onboard_goals.size(), raised.size());
+  }
+}
+
+TEST(MissionSummary, TheOnboardStreamRoundTripsThroughSummaryJson) {
+  MissionResult r;
+  ObservationRequest q;
+  q.location = {34.6012345678901, -117.38123456789, 0};
+  q.value = 0.7321;
+  q.kind = SiteRequestKind::kLowAltitudeSurvey;
+  q.signature = "dunes";
+  q.support = 4;
+  q.extent_m = 81.25;
+  q.area_m2 = 1234.5;
+  r.onboard_requests = {{412.5, q}, {600, q}};
+  const nlohmann::json summary = nlohmann::json::parse(MissionSummaryJson(r).dump());
+  auto back = OnboardRequestsFromSummary(summary, "summary.json");
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_EQ(back->size(), 2u);
+  EXPECT_DOUBLE_EQ((*back)[0].t, 412.5);
+  EXPECT_EQ((*back)[0].request.kind, SiteRequestKind::kLowAltitudeSurvey);
+  EXPECT_EQ((*back)[0].request.location.lat_deg, q.location.lat_deg);  // exactly
+  EXPECT_EQ((*back)[0].request.extent_m, q.extent_m);
+  EXPECT_EQ((*back)[1].request.support, 4);
+}
+
+TEST(MissionSummary, AMalformedStreamIsRefusedNamingTheField) {
+  nlohmann::json summary = {{"onboard_requests", {{{"t", 5}, {"signature", "dunes"}}}}};
+  auto back = OnboardRequestsFromSummary(summary, "runs/1-continuous/summary.json");
+  ASSERT_FALSE(back);
+  EXPECT_NE(back.error().message.find("runs/1-continuous/summary.json: onboard_requests[0].kind"),
+            std::string::npos)
+      << back.error().message;
+  summary = {{"onboard_requests",
+              {{{"t", 5}, {"signature", "dunes"}, {"kind", "teleport"}, {"value", 1}}}}};
+  back = OnboardRequestsFromSummary(summary, "s.json");
+  ASSERT_FALSE(back);
+  EXPECT_NE(back.error().message.find("kind: unknown request kind 'teleport'"), std::string::npos);
+  EXPECT_FALSE(OnboardRequestsFromSummary(nlohmann::json::object(), "s.json"));
+}
+
+}  // namespace
+}  // namespace aeroasis
