@@ -292,7 +292,11 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   // core here, the analysis of a frame takes seconds.
   constexpr double kScienceLatencyS = 30;
   std::optional<ScienceWorker> worker;
-  if (science) worker.emplace(*science, kScienceLatencyS);
+  if (science) {
+    worker.emplace([&s = *science](const CapturedImage& image,
+                                   MissionTime t) { return s.ProcessFrame(image, t); },
+                   kScienceLatencyS);
+  }
 
   // --- The executive ---------------------------------------------------------------------------
   std::map<std::string, GoalOutcome> outcomes;
@@ -313,7 +317,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                  sonde.surface_elevation_m,
                  {}};
     if (science) {
-      worker->Drain();
+      if (auto drained = worker->Drain(); !drained)
+        events.Fault(sonde.released_at_s, "science analysis", drained.error().message);
       auto stored = science->StoreSonde(a.observation_id, sonde,
                                         std::min(1.0, o.priority / kOnboardPriorityPerValue));
       if (stored) {
@@ -509,7 +514,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
     for (CapturedImage& image : goal_images) {
       const MissionTime captured_s = image.metadata.t;
-      worker->Submit(std::move(image), captured_s);
+      if (auto queued = worker->Submit(std::move(image), captured_s); !queued)
+        events.Fault(t, "science queue", queued.error().message);
     }
     goal_images.clear();
     for (AnalysedFrame& analysed_frame :
@@ -541,7 +547,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       pass_started[i] = true;
       const auto budget =
           static_cast<std::uint64_t>(pass.rate_bytes_per_s * (pass.end_s - pass.start_s));
-      worker->Drain();  // the pass reads the store: every frame captured so far is in it
+      // The pass reads the store: every frame captured so far is in it.
+      if (auto drained = worker->Drain(); !drained)
+        events.Fault(t, "science analysis", drained.error().message);
       auto sent = science->Downlink(t, budget);
       if (!sent) {
         events.Fault(t, "downlink", sent.error().message);
@@ -706,7 +714,11 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
   }
 
-  if (worker) worker->Drain();  // frames of the last seconds: stored, though never acted on
+  // Frames of the last seconds: stored, though never acted on.
+  if (worker) {
+    if (auto drained = worker->Drain(); !drained)
+      events.Fault(scenario.duration_s, "science analysis", drained.error().message);
+  }
   MissionResult result;
   result.scenario = scenario.name;
   result.seed = scenario.seed;

@@ -2,12 +2,20 @@
 
 #include <fmt/format.h>
 
+#include <cassert>
 #include <exception>
 
 namespace aeroasis {
 
-ScienceWorker::ScienceWorker(OnboardScience& science, double latency_s)
-    : science_(science), latency_s_(latency_s), thread_([this] { Run(); }) {}
+ScienceWorker::ScienceWorker(Analysis analyse, double latency_s, std::size_t capacity,
+                             double timeout_s)
+    : analyse_(std::move(analyse)),
+      latency_s_(latency_s),
+      capacity_(capacity),
+      timeout_(timeout_s),
+      thread_([this] { Run(); }) {
+  assert(capacity > 0 && timeout_s > 0);
+}
 
 ScienceWorker::~ScienceWorker() {
   {
@@ -18,13 +26,20 @@ ScienceWorker::~ScienceWorker() {
   thread_.join();
 }
 
-void ScienceWorker::Submit(CapturedImage image, MissionTime captured_s) {
+Status ScienceWorker::Submit(CapturedImage image, MissionTime captured_s) {
   {
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
+    if (!done_.wait_for(lock, timeout_, [&] { return jobs_.size() < capacity_; })) {
+      return Fail(fmt::format(
+          "science frame captured at t={:.1f} s not analysed: the queue stayed full ({} frames) "
+          "for {:.0f} s",
+          captured_s, capacity_, timeout_.count()));
+    }
     jobs_.push_back({std::move(image), captured_s});
     unfinished_s_.push_back(captured_s);
   }
   wake_.notify_one();
+  return {};
 }
 
 std::vector<AnalysedFrame> ScienceWorker::TakeDue(MissionTime now) {
@@ -40,14 +55,26 @@ std::vector<AnalysedFrame> ScienceWorker::TakeDue(MissionTime now) {
       continue;
     }
     if (unfinished_s_.empty() || unfinished_s_.front() + latency_s_ > now) break;
-    done_.wait(lock, [&] { return !results_.empty(); });  // it is due: wait for it
+    // It is due: wait for it, but not for ever.
+    if (!done_.wait_for(lock, timeout_, [&] { return !results_.empty(); })) {
+      const MissionTime stuck = unfinished_s_.front();
+      unfinished_s_.pop_front();
+      abandoned_s_.push_back(stuck);
+      due.push_back({stuck, Fail(fmt::format("analysis of the science frame captured at t={:.1f} "
+                                             "s timed out after {:.0f} s",
+                                             stuck, timeout_.count()))});
+    }
   }
   return due;
 }
 
-void ScienceWorker::Drain() {
+Status ScienceWorker::Drain() {
   std::unique_lock lock(mutex_);
-  done_.wait(lock, [&] { return unfinished_s_.empty(); });
+  if (!done_.wait_for(lock, timeout_, [&] { return unfinished_s_.empty(); })) {
+    return Fail(fmt::format("science analysis: {} frames still unfinished after {:.0f} s",
+                            unfinished_s_.size(), timeout_.count()));
+  }
+  return {};
 }
 
 void ScienceWorker::Run() {
@@ -60,9 +87,10 @@ void ScienceWorker::Run() {
       job = std::move(jobs_.front());
       jobs_.pop_front();
     }
+    done_.notify_all();  // room in the queue
     AnalysedFrame frame{job.captured_s, Fail("")};
     try {
-      frame.result = science_.ProcessFrame(job.image, job.captured_s);
+      frame.result = analyse_(job.image, job.captured_s);
     } catch (const std::exception& e) {
       // An exception here would end the process (it cannot reach main from this thread): the
       // frame fails instead, and the flight loop reports it as it reports any failed frame.
@@ -71,8 +99,12 @@ void ScienceWorker::Run() {
     }
     {
       std::lock_guard lock(mutex_);
-      results_.push_back(std::move(frame));
-      unfinished_s_.pop_front();
+      if (!abandoned_s_.empty()) {  // the oldest frames are the abandoned ones
+        abandoned_s_.pop_front();   // handed back failed already
+      } else {
+        results_.push_back(std::move(frame));
+        unfinished_s_.pop_front();
+      }
     }
     done_.notify_all();
   }
