@@ -36,6 +36,7 @@
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/run_folder.hpp"
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/core/utf8.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/report/html_report.hpp"
@@ -78,13 +79,6 @@ std::vector<std::unique_ptr<ReplayObserver>> MakeObservers(const LocalFrame& fra
   observers.push_back(MakeMosaicObserver(frame, options));
   observers.push_back(MakeTerrainObserver(frame, options));
   return observers;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 // The recording's camera is on a gimbal when its poses.csv carries gimbal angles (DJI).

@@ -20,7 +20,7 @@ foreach(src ${bench_sources})
     aeroasis_bench(${name} aeroasis::perception ${OpenCV_LIBS} fmt::fmt)
   elseif(name MATCHES "^sim_")
     # Flies the built CLI itself (the shipped wiring of the mission loop), as a child process.
-    aeroasis_bench(${name} fmt::fmt nlohmann_json::nlohmann_json)
+    aeroasis_bench(${name} aeroasis::core fmt::fmt nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE AEROASIS_CLI_PATH="$<TARGET_FILE:aeroasis_cli>")
     add_dependencies(${name} aeroasis_cli)
   endif()

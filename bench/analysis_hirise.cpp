@@ -39,6 +39,7 @@
 #include "aeroasis/analysis/signatures.hpp"
 #include "aeroasis/analysis/tile_model.hpp"
 #include "aeroasis/core/random.hpp"
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
@@ -53,17 +54,11 @@ constexpr double kTargetEmbedMs = 5.0;
 constexpr double kTargetModelBytes = 10e6;
 constexpr double kTargetTrainingMinutes = 15.0;
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 double Mean(const std::vector<double>& v) {
   double s = 0;
   for (const double x : v) s += x;
   return v.empty() ? 0 : s / static_cast<double>(v.size());
 }
-double CpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 // This thread's CPU time: per-tile costs on a machine shared with other work.
 double ThreadCpuMs() {
   timespec ts{};
@@ -441,7 +436,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const double cpu0 = CpuSeconds();
+  const double cpu0 = ProcessCpuSeconds();
   auto rows = ReadLabelsCsv(o.dir + "/labels.csv");
   if (!rows) {
     fmt::print(stderr, "{}\n", rows.error().message);
@@ -478,7 +473,7 @@ int main(int argc, char** argv) {
       o.inner_folds, o.augment);
   fmt::print("tile model: {}\n", o.model.Describe());
   fmt::print("hand-made features: {:.1f} s CPU for {} tiles and their copies\n",
-             CpuSeconds() - cpu0, tiles.size());
+             ProcessCpuSeconds() - cpu0, tiles.size());
 
   const std::vector<double> fractions =
       o.curve ? std::vector<double>{0.25, 0.5, 0.75, 1.0} : std::vector<double>{1.0};
@@ -590,7 +585,7 @@ int main(int argc, char** argv) {
     fmt::print("seed {}: outer balanced accuracy {:.3f}, streak novelty AUROC {:.3f}\n", seed,
                bal_seeds.back(), auc_seeds.back());
   }
-  const double eval_cpu_s = CpuSeconds() - cpu0;
+  const double eval_cpu_s = ProcessCpuSeconds() - cpu0;
 
   fmt::print(
       "\ncomparison on the outer folds (every candidate, pooled, mean over seeds; chosen "
@@ -615,9 +610,9 @@ int main(int argc, char** argv) {
   // Cost of the shipped path on one core: embedding a tile, and the model file's size.
   std::vector<Image> all_images;
   for (const Tile& t : tiles) all_images.push_back(t.image);
-  const double train_cpu0 = CpuSeconds();
+  const double train_cpu0 = ProcessCpuSeconds();
   const TileModel shipped = TileModel::Train(all_images, o.model, 1).value();
-  const double train_cpu_s = CpuSeconds() - train_cpu0;
+  const double train_cpu_s = ProcessCpuSeconds() - train_cpu0;
   std::vector<double> embed_ms;
   for (int rep = 0; rep < 2; ++rep) {
     for (std::size_t i = 0; i < 64 && i < tiles.size(); ++i) {

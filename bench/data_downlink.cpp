@@ -23,18 +23,16 @@
 #include <string>
 #include <vector>
 
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/data/downlink.hpp"
 #include "aeroasis/data/product_store.hpp"
 
 namespace {
 
+using aeroasis::Median;
+
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 double MsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();

@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "aeroasis/core/pose.hpp"
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/motion_estimation.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
@@ -56,13 +57,6 @@ constexpr FlightConfig kFlights[] = {
     {"caliterra", 726.0, false, false},
     {"brighton_beach", 585.0, true, true},
 };
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 // The heading (degrees clockwise from north) of a frame whose level-frame displacement to a
 // later frame is `level` (forward, left) while the GPS recorded `gps_en` between the two.

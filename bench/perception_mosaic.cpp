@@ -52,6 +52,7 @@
 #include <thread>
 #include <vector>
 
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/frame_pose.hpp"
 #include "aeroasis/perception/mosaic.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
@@ -86,26 +87,10 @@ struct Args {
   std::string data = AEROASIS_SHARED_DATA_DIR "/aerial";
 };
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 double NowMs() {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
-}
-
-// CPU time of the whole process (every thread), ms: on a machine shared with other work, a
-// steadier figure than the wall clock.
-double ProcessCpuMs() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 +
-         (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-3;
 }
 
 struct Recorded {
@@ -178,7 +163,7 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
                                   std::vector<SeamReference>* seam_reference) {
   const bool fill_reference = seam_reference->empty();
   const double start = NowMs();
-  const double cpu_start = ProcessCpuMs();
+  const double cpu_start = (1e3 * ProcessCpuSeconds());
   auto navigator = VisualNavigator::Create(frame, options);
   auto mosaic = MosaicBuilder::Create(frame, {});
   if (!navigator || !mosaic) return std::nullopt;
@@ -244,7 +229,7 @@ std::optional<OursResult> RunOurs(const LocalFrame& frame, const VisualNavigator
   }
   OursResult r;
   r.ms = NowMs() - start;
-  r.cpu_ms = ProcessCpuMs() - cpu_start;
+  r.cpu_ms = (1e3 * ProcessCpuSeconds()) - cpu_start;
   r.navigation_ms = navigation_ms;
   r.median_ibme_ms = Median(ibme_ms);
   r.median_frame_ms = Median(frame_ms);
@@ -287,7 +272,7 @@ void RunBreakdown(const LocalFrame& frame, const VisualNavigatorOptions& options
   std::vector<FramePoseStream::Ready> ready;
   std::vector<std::pair<double, std::string>> slow;
   const double nav_start = NowMs();
-  const double nav_cpu_start = ProcessCpuMs();
+  const double nav_cpu_start = (1e3 * ProcessCpuSeconds());
   for (std::size_t i = 0; i < recorded.images.size(); ++i) {
     const double t0 = NowMs();
     auto report = navigator->ProcessFrame(recorded.images[i], recorded.telemetry[i]);
@@ -301,7 +286,7 @@ void RunBreakdown(const LocalFrame& frame, const VisualNavigatorOptions& options
   }
   stream.Finish(&dropped);
   const double nav_ms = NowMs() - nav_start;
-  const double nav_cpu_ms = ProcessCpuMs() - nav_cpu_start;
+  const double nav_cpu_ms = (1e3 * ProcessCpuSeconds()) - nav_cpu_start;
   std::sort(slow.rbegin(), slow.rend());
   fmt::print("  breakdown: navigator alone {:.0f} ms (CPU {:.0f} ms); slowest frames:", nav_ms,
              nav_cpu_ms);
@@ -312,7 +297,7 @@ void RunBreakdown(const LocalFrame& frame, const VisualNavigatorOptions& options
   auto mosaic = MosaicBuilder::Create(frame, {});
   if (!mosaic) return;
   const double add_start = NowMs();
-  const double mosaic_cpu_start = ProcessCpuMs();
+  const double mosaic_cpu_start = (1e3 * ProcessCpuSeconds());
   for (const auto& r : ready) {
     (void)mosaic->AddFrame(r.image.image, r.pose, r.PairRegistration());
   }
@@ -321,7 +306,7 @@ void RunBreakdown(const LocalFrame& frame, const VisualNavigatorOptions& options
   const double finish_start = NowMs();
   auto summary = mosaic->Finish();
   const double finish_ms = NowMs() - finish_start;
-  const double mosaic_cpu_ms = ProcessCpuMs() - mosaic_cpu_start;
+  const double mosaic_cpu_ms = (1e3 * ProcessCpuSeconds()) - mosaic_cpu_start;
   if (!summary) return;
   fmt::print(
       "  breakdown: mosaic alone {:.0f} ms (CPU {:.0f} ms): adding {} frames {:.0f} ms, finish "
@@ -342,10 +327,10 @@ StitcherResult RunStitcher(const std::vector<cv::Mat>& frames, const std::string
   cv::Ptr<cv::Stitcher> stitcher = cv::Stitcher::create(cv::Stitcher::SCANS);
   cv::Mat panorama;
   const double start = NowMs();
-  const double cpu_start = ProcessCpuMs();
+  const double cpu_start = (1e3 * ProcessCpuSeconds());
   const cv::Stitcher::Status status = stitcher->stitch(frames, panorama);
   r.ms = NowMs() - start;
-  r.cpu_ms = ProcessCpuMs() - cpu_start;
+  r.cpu_ms = (1e3 * ProcessCpuSeconds()) - cpu_start;
   r.status = static_cast<int>(status);
   r.frames_kept = status == cv::Stitcher::OK ? static_cast<int>(stitcher->component().size()) : 0;
   r.width = panorama.cols;

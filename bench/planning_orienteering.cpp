@@ -17,11 +17,14 @@
 #include <string>
 #include <vector>
 
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/planning/orienteering_instance.hpp"
 #include "aeroasis/planning/route_optimizer.hpp"
 #include "aeroasis/planning/route_problem.hpp"
 
 namespace {
+
+using aeroasis::Median;
 
 using aeroasis::EvaluateRoute;
 using aeroasis::OptimizeRoute;
@@ -62,13 +65,6 @@ bool ParseArgs(int argc, char** argv, Args& args) {
     }
   }
   return true;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 std::string FamilyOf(const std::string& instance) {

@@ -10,20 +10,18 @@
 #include <string>
 #include <vector>
 
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
 
 namespace {
+
+using aeroasis::Median;
 
 using aeroasis::ContinuousPlanner;
 using aeroasis::GeoPoint;
 using aeroasis::LocalFrame;
 using aeroasis::ObservationGoal;
 using aeroasis::VehicleStateUpdate;
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 struct Figures {
   double first_ms = 0;

@@ -22,7 +22,11 @@
 #include <string>
 #include <vector>
 
+#include "aeroasis/core/statistics.hpp"
+
 namespace {
+
+using aeroasis::Median;
 
 namespace fs = std::filesystem;
 
@@ -34,11 +38,6 @@ struct Run {
   double cpu_s = 0;         // user + system of the process, all its threads
   double render_share = 0;  // the cameras' share of the loop's stages (summary.json)
 };
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 // One `fly` in a child pinned to `core`; nullopt (with the reason printed) if it fails.
 std::optional<Run> Fly(const std::string& binary, const std::string& scenario, int core,

@@ -7,21 +7,13 @@
 #include <unordered_map>
 
 #include "aeroasis/core/pose.hpp"
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/terrain_reconstruction.hpp"
 
 namespace aeroasis {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
-double Median(std::vector<double>& v) {
-  const std::size_t n = v.size();
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
-  const double hi = v[n / 2];
-  if (n % 2) return hi;
-  const double lo = *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2));
-  return 0.5 * (lo + hi);
-}
 
 // Cells of `resolution` holding at least one point, and the mean count in them.
 double MeanPointsPerOccupiedCell(const std::vector<Eigen::Vector3d>& points, double resolution) {
@@ -104,7 +96,7 @@ ElevationGrid BuildElevationGrid(const std::vector<Eigen::Vector3d>& points, dou
     if (static_cast<int>(m.size()) < min_points_per_cell) continue;
     z.clear();
     for (int i : m) z.push_back(points[static_cast<std::size_t>(i)].z());
-    g.elevation_m[c] = static_cast<float>(Median(z));
+    g.elevation_m[c] = static_cast<float>(MedianInPlace(z));
     if (m.size() >= 3) {
       // z = a + b east + c north through the cell's points; the RMS residual is the roughness.
       Eigen::MatrixXd a(static_cast<Eigen::Index>(m.size()), 3);
