@@ -81,6 +81,7 @@ add_subdirectory(exec)
 add_subdirectory(planning)
 add_subdirectory(perception)
 add_subdirectory(analysis)
+add_subdirectory(campaign)
 add_subdirectory(apps)
 
 get_filename_component(AEROASIS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)

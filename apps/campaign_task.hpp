@@ -1,0 +1,31 @@
+#pragma once
+// One campaign task: one seed of the campaign's scenario flown by one policy, leaving
+// DIR/runs/<seed>-<policy>/summary.json (written last, atomically: the task is done when it is
+// there) and timing.json, or failed.txt saying why. Both engines run tasks through here: the local
+// one on its worker threads, the Slurm one as `aeroasis campaign run-task DIR INDEX` per array
+// task.
+#include <filesystem>
+#include <string_view>
+
+#include "aeroasis/campaign/layout.hpp"
+#include "aeroasis/core/result.hpp"
+#include "aeroasis/core/scenario.hpp"
+#include "mission.hpp"
+
+namespace aeroasis::apps {
+
+// Error: a name that is not a policy (campaign::kPolicies).
+Result<PlanningPolicy> PolicyNamed(std::string_view name);
+
+// How the task's time is accounted (campaign::TaskTiming).
+struct TaskSlot {
+  int cores = 1;             // the cores the task holds
+  bool own_process = false;  // the process is the task's alone: its CPU time is the task's
+};
+
+// Flies `task` (`scenario` is the campaign's, its seed replaced by the task's). An error (the
+// mission could not run, a file could not be written) is also recorded in failed.txt.
+Result<MissionResult> RunCampaignTask(const Scenario& scenario, const std::filesystem::path& dir,
+                                      const campaign::CampaignTask& task, const TaskSlot& slot);
+
+}  // namespace aeroasis::apps
