@@ -14,6 +14,7 @@ packages=(
   libpcl-dev
   libsodium-dev  # Ed25519 signatures of the uplink (uplink/)
   clang libclang-rt-14-dev  # libFuzzer harnesses and their sanitizer runtimes (scripts/fuzz.sh)
+  slurm-wlm munge  # campaign --engine slurm; tests/campaign/slurm_cluster_test.sh starts a one-node cluster
 )
 missing=()
 for p in "${packages[@]}"; do

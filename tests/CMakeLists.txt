@@ -37,3 +37,12 @@ if(TARGET aeroasis_apps_tests)
   add_dependencies(aeroasis_apps_tests aeroasis_cli)
   target_link_libraries(aeroasis_apps_tests PRIVATE aeroasis_html_report)
 endif()
+aeroasis_test_suite(campaign aeroasis::campaign nlohmann_json::nlohmann_json)
+# A real single-node Slurm on this machine runs a campaign through `--engine slurm` and must give
+# the local engine's campaign.json byte for byte (about a minute on 2 cores). It needs root,
+# slurm-wlm and munge (scripts/deps.sh) and fails, never skips, without them.
+add_test(NAME CampaignSlurm.EngineMatchesTheLocalEngineByteForByte
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/campaign/slurm_cluster_test.sh
+                 $<TARGET_FILE:aeroasis_cli> ${CMAKE_CURRENT_SOURCE_DIR}/campaign/short_campaign.yaml)
+set_tests_properties(CampaignSlurm.EngineMatchesTheLocalEngineByteForByte
+                     PROPERTIES LABELS "campaign;slurm" TIMEOUT 600)

@@ -1,0 +1,47 @@
+#pragma once
+// A unique temporary campaign folder per test, and summaries written as `aeroasis fly` writes them.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "aeroasis/campaign/layout.hpp"
+
+namespace aeroasis::testing {
+
+class CampaignFolderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::temp_directory_path() /
+           (std::string("aeroasis_campaign_") + info->test_suite_name() + "_" + info->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+    spec_.scenario = "field-demo";
+    spec_.scenario_name = "field-demo";
+    spec_.first_seed = 5;
+    spec_.runs = 3;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+
+  // The summary.json of `task` with the given outcome (the fields a fly summary has that the
+  // campaign reads, plus a wall time that must never reach campaign.json).
+  void WriteSummary(const campaign::CampaignTask& task, double science_value, int goals) {
+    WriteSummaryIn(dir_, task, science_value, goals);
+  }
+  void WriteSummaryIn(const std::filesystem::path& dir, const campaign::CampaignTask& task,
+                      double science_value, int goals, double wall_s = 1.5) {
+    std::filesystem::create_directories(campaign::RunDir(dir, task));
+    const nlohmann::json j = {{"scenario", spec_.scenario_name}, {"seed", task.seed},
+                              {"policy", task.policy},           {"science_value", science_value},
+                              {"goals_achieved", goals},         {"wall_s", wall_s}};
+    std::ofstream(campaign::SummaryPath(dir, task)) << j.dump(2);
+  }
+
+  std::filesystem::path dir_;
+  campaign::CampaignSpec spec_;
+};
+
+}  // namespace aeroasis::testing
