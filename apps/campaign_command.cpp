@@ -288,7 +288,8 @@ void RegisterCampaignCommand(CLI::App& app) {
           ->check(WholeNumberIn(1, 100000)),
       cmd->add_option("--sbatch-arg", args->slurm.extra_args,
                       "slurm: a further sbatch option for the job array (repeatable), e.g. "
-                      "--sbatch-arg=--qos=long"),
+                      "--sbatch-arg=--qos=long")
+          ->allow_extra_args(false),
       cmd->add_option("--poll-interval", args->slurm.poll_interval_s,
                       "slurm: seconds between looks at the queue (default 10)")
           ->check(NumberIn(1, 600, "s")),
