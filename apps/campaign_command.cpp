@@ -5,7 +5,6 @@
 // this machine's cores, or as a Slurm job array), and the collect step merges their summaries.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <atomic>
@@ -42,18 +41,11 @@ struct CampaignArgs {
   std::size_t task_index = 0;
 };
 
-double CpuSeconds() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  const auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
-  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
-}
-
 // The local engine: `workers` threads take the tasks in order.
 void RunLocally(const Scenario& scenario, const fs::path& dir,
                 const std::vector<campaign::CampaignTask>& to_run, int workers) {
   const auto start = std::chrono::steady_clock::now();
-  const double cpu_start = CpuSeconds();
+  const double cpu_start = ProcessCpuSeconds();
   const auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
@@ -87,7 +79,7 @@ void RunLocally(const Scenario& scenario, const fs::path& dir,
   for (int i = 0; i < workers; ++i) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
   const double wall_s = elapsed();
-  const double cpu_s = CpuSeconds() - cpu_start;
+  const double cpu_s = ProcessCpuSeconds() - cpu_start;
   if (counts.done > 0 && wall_s > 0 && cpu_s > 0) {
     spdlog::info(
         "{} missions in {:.1f} s on {} workers: {:.1f} missions per core-hour (elapsed x "
@@ -132,6 +124,10 @@ int Collect(const campaign::CampaignFolder& folder) {
 }
 
 int RunCampaign(const CampaignArgs& args, bool slurm_options_given) {
+  if (args.engine == "slurm" && args.jobs != 0) {
+    spdlog::error("--jobs is for --engine local (a Slurm array runs as many tasks as it is given)");
+    return 2;
+  }
   if (args.engine == "local" && slurm_options_given) {
     spdlog::error(
         "--partition, --account, --time-limit, --cpus-per-task, --mem-mb, --max-parallel, "

@@ -15,13 +15,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double ProcessCpuSeconds() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  const auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
-  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
-}
-
 Result<MissionResult> Fly(const Scenario& scenario, const fs::path& dir,
                           const campaign::CampaignTask& task, const TaskSlot& slot) {
   const auto start = std::chrono::steady_clock::now();
@@ -62,6 +55,13 @@ Result<MissionResult> Fly(const Scenario& scenario, const fs::path& dir,
 }
 
 }  // namespace
+
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) { return t.tv_sec + 1e-6 * t.tv_usec; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 Result<PlanningPolicy> PolicyNamed(std::string_view name) {
   for (PlanningPolicy p :

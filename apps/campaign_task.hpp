@@ -14,6 +14,9 @@
 
 namespace aeroasis::apps {
 
+// This process's CPU time so far (user + system, all threads), s.
+double ProcessCpuSeconds();
+
 // Error: a name that is not a policy (campaign::kPolicies).
 Result<PlanningPolicy> PolicyNamed(std::string_view name);
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/run_cli.hpp"
+#include "tiny_scenario.hpp"
 
 namespace aeroasis {
 namespace {
@@ -16,20 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::RunCli;
 
-// A 90-second mission with one goal on a small terrain: well under a second of CPU.
-constexpr const char* kScenario = R"(name: campaign-tiny
-vehicle: jpl-field-aerobot
-seed: 5
-duration_s: 90
-nav_frame_interval_s: 5
-origin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}
-start: {alt_m: 1050, heading_deg: 90, airspeed_mps: 8}
-terrain: {source: generated, style: mojave, seed: 3, extent_m: 1500, resolution_m: 3, base_elevation_m: 850}
-wind: {mean_speed_mps: 4, from_direction_deg: 270, gust_stddev_mps: 1}
-cameras:
-  navigation: {width_px: 160, height_px: 120, hfov_deg: 50, channels: 1}
-  science: {width_px: 200, height_px: 150}
-goals:
+// The tiny scenario with a ground goal: a one-minute mission, well under a second of CPU.
+const std::string kScenario = std::string(testing::kTinyScenario) + R"(goals:
   - {id: goal-a, lat_deg: 34.6005, lon_deg: -117.3750, priority: 10, tolerance_m: 30}
 mission:
   return_home: false
@@ -70,7 +59,7 @@ TEST_F(CampaignCli, EachTaskHasItsFolderAndARerunRunsOnlyTheMissingOnes) {
   for (const char* run :
        {"5-continuous", "5-static", "5-oracle", "6-continuous", "6-static", "6-oracle"}) {
     const auto summary = nlohmann::json::parse(ReadText(out / "runs" / run / "summary.json"));
-    EXPECT_EQ(summary["scenario"], "campaign-tiny") << run;
+    EXPECT_EQ(summary["scenario"], "tiny") << run;
     EXPECT_TRUE(summary.contains("wall_breakdown_s")) << "the summary fly writes";
     EXPECT_TRUE(fs::exists(out / "runs" / run / "timing.json"));
   }
