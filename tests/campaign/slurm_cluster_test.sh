@@ -24,11 +24,10 @@ fail() {
 }
 
 [[ $(id -u) -eq 0 ]] || fail "needs root (slurmd launches the jobs); run it with sudo"
+export PATH=$PATH:/usr/sbin  # the daemons
 for tool in munged slurmctld slurmd sbatch squeue sinfo scancel; do
-  command -v "$tool" >/dev/null || PATH=$PATH:/usr/sbin command -v "$tool" >/dev/null ||
-    fail "$tool not found: install slurm-wlm and munge (bash scripts/deps.sh)"
+  command -v "$tool" >/dev/null || fail "$tool not found: install slurm-wlm and munge (bash scripts/deps.sh)"
 done
-export PATH=$PATH:/usr/sbin
 
 tmp=$(mktemp -d /tmp/aeroasis-slurm-test.XXXXXX)
 pids=()
