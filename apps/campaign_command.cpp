@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -51,6 +52,7 @@ void RunLocally(const Scenario& scenario, const fs::path& dir,
   };
   std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
+  std::condition_variable task_ended;
   campaign::ProgressReporter progress;
   campaign::ProgressCounts counts{static_cast<int>(to_run.size()), 0, 0, 0};
   auto worker = [&] {
@@ -61,22 +63,32 @@ void RunLocally(const Scenario& scenario, const fs::path& dir,
         ++counts.running;
       }
       auto result = RunCampaignTask(scenario, dir, task, TaskSlot{1, false});
-      std::lock_guard lock(progress_mutex);
-      --counts.running;
+      {
+        std::lock_guard lock(progress_mutex);
+        --counts.running;
+        ++(result ? counts.done : counts.failed);
+      }
       if (result) {
-        ++counts.done;
         spdlog::debug("seed {} {}: science value {:.1f}, {} goals", task.seed, task.policy,
                       result->science_value, result->goals_achieved);
       } else {
-        ++counts.failed;
         spdlog::warn("seed {} {}: failed: {}", task.seed, task.policy, result.error().message);
       }
-      const bool last = counts.done + counts.failed == counts.to_run;
-      if (auto line = progress.Update(counts, elapsed(), last)) spdlog::info("{}", *line);
+      task_ended.notify_one();
     }
   };
   std::vector<std::thread> pool;
   for (int i = 0; i < workers; ++i) pool.emplace_back(worker);
+  // Progress from this thread: on each task's end and once a second, so a heartbeat comes
+  // through long missions too (the reporter paces the lines).
+  {
+    std::unique_lock lock(progress_mutex);
+    while (counts.done + counts.failed < counts.to_run) {
+      task_ended.wait_for(lock, std::chrono::seconds(1));
+      if (auto line = progress.Update(counts, elapsed())) spdlog::info("{}", *line);
+    }
+    if (auto line = progress.Update(counts, elapsed(), /*force=*/true)) spdlog::info("{}", *line);
+  }
   for (auto& t : pool) t.join();
   const double wall_s = elapsed();
   const double cpu_s = ProcessCpuSeconds() - cpu_start;

@@ -209,6 +209,7 @@ std::string CampaignHtml(const CampaignResults& results) {
     PlotSeries c;
     c.name = p.policy;
     c.colour = StateColour(p.policy);
+    c.dashed = p.policy == "static";  // often on the oracle's line: both fly one plan
     c.step = true;
     c.markers = true;
     std::vector<double> sorted = p.science_value;
@@ -222,6 +223,7 @@ std::string CampaignHtml(const CampaignResults& results) {
     s.name = p.policy;
     s.colour = c.colour;
     s.markers = true;
+    s.dashed = c.dashed;
     PlotSeries g = s;
     for (std::size_t i = 0; i < results.seeds.size(); ++i) {
       s.x.push_back(static_cast<double>(results.seeds[i]));
