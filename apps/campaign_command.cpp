@@ -230,7 +230,9 @@ int RunTask(const CampaignArgs& args) {
   }
   if (!scenario) {
     spdlog::error("seed {} {}: {}", task->seed, task->policy, scenario.error().message);
-    (void)campaign::WriteTaskFailure(dir, *task, scenario.error().message);
+    if (auto w = campaign::WriteTaskFailure(dir, *task, scenario.error().message); !w) {
+      spdlog::error("{}", w.error().message);
+    }
     return 2;
   }
   if (auto done = campaign::ReadTaskSummary(campaign::SummaryPath(dir, *task), *spec, *task)) {

@@ -31,6 +31,7 @@ done
 
 tmp=$(mktemp -d /tmp/aeroasis-slurm-test.XXXXXX)
 pids=()
+cluster_up=0
 cleanup() {
   local rc=$?
   set +e
@@ -39,7 +40,7 @@ cleanup() {
       [[ -f $f ]] && { echo "--- $f (last lines)"; tail -n 15 "$f"; }
     done >&2
   fi
-  [[ -n ${SLURM_CONF:-} ]] && scancel --full --quiet --user=root 2>/dev/null
+  ((cluster_up)) && scancel --full --quiet --user=root 2>/dev/null  # this test's cluster only
   # Daemons last-started first; each by the id it was started with.
   for ((i = ${#pids[@]} - 1; i >= 0; i--)); do kill -TERM "${pids[i]}" 2>/dev/null; done
   for pid in "${pids[@]}"; do
@@ -66,7 +67,9 @@ chmod 755 "$tmp" "$tmp/munge"  # clients reach munged's socket through it
 
 dd if=/dev/urandom of="$tmp/munge/munge.key" bs=1024 count=1 status=none
 chmod 400 "$tmp/munge/munge.key"
-munged --foreground --force --socket="$tmp/munge/munge.socket" --key-file="$tmp/munge/munge.key" \
+# Each daemon under `timeout`: should this script be killed outright (no cleanup), they still end.
+life_s=900
+timeout "$life_s" munged --foreground --force --socket="$tmp/munge/munge.socket" --key-file="$tmp/munge/munge.key" \
   --pid-file="$tmp/munge/munged.pid" --seed-file="$tmp/munge/munged.seed" \
   --log-file="$tmp/log/munged.log" >>"$tmp/log/munged.out.log" 2>&1 &
 pids+=($!)
@@ -108,10 +111,11 @@ ConstrainCores=no
 ConstrainRAMSpace=no
 CONF
 export SLURM_CONF=$tmp/slurm.conf
+cluster_up=1
 for _ in $(seq 50); do [[ -S $tmp/munge/munge.socket ]] && break; sleep 0.1; done
-slurmctld -D -c -f "$SLURM_CONF" >>"$tmp/log/slurmctld.out.log" 2>&1 &
+timeout "$life_s" slurmctld -D -c -f "$SLURM_CONF" >>"$tmp/log/slurmctld.out.log" 2>&1 &
 pids+=($!)
-slurmd -D -f "$SLURM_CONF" -N "$node" >>"$tmp/log/slurmd.out.log" 2>&1 &
+timeout "$life_s" slurmd -D -f "$SLURM_CONF" -N "$node" >>"$tmp/log/slurmd.out.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do
   [[ $(sinfo -h -N -o %T 2>/dev/null) == idle ]] && break
