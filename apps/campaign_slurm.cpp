@@ -214,10 +214,21 @@ int RunSlurmEngine(const campaign::CampaignFolder& folder,
     std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_interval_s));
   }
   // An array task that ended without a word (killed at its time limit, out of memory, its node
-  // lost) is marked failed here, pointing at its log.
-  for (const campaign::TaskStatus& s : campaign::ScanTasks(dir, folder.spec())) {
-    if (s.state != campaign::TaskState::kMissing) continue;
-    if (std::find(indices.begin(), indices.end(), s.task.index) == indices.end()) continue;
+  // lost) is marked failed here, pointing at its log -- after one more poll interval, as a shared
+  // filesystem may show a node's last write late.
+  const auto missing = [&] {
+    std::vector<campaign::TaskStatus> out;
+    for (campaign::TaskStatus& s : campaign::ScanTasks(dir, folder.spec())) {
+      if (s.state == campaign::TaskState::kMissing &&
+          std::find(indices.begin(), indices.end(), s.task.index) != indices.end()) {
+        out.push_back(std::move(s));
+      }
+    }
+    return out;
+  };
+  if (missing().empty()) return 0;
+  std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_interval_s));
+  for (const campaign::TaskStatus& s : missing()) {
     const std::string reason = fmt::format(
         "array task {}_{} ended without a summary (killed? its time limit?); its log: {}", *job_id,
         s.task.index, campaign::ArrayTaskLogPath(dir.string(), s.task.index));

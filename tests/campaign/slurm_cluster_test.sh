@@ -4,7 +4,8 @@
 # runs a small campaign through `aeroasis campaign --engine slurm` and checks that its
 # campaign.json (and campaign.html) equal the local engine's byte for byte; then that
 # re-submitting runs only the missing task (--no-wait, then `campaign collect`), and that a task
-# that fails is reported by seed and policy with a non-zero exit.
+# that fails, or an array task that ends without a word (cancelled), is reported by seed and
+# policy with a non-zero exit.
 #
 # Needs root (slurmd launches the jobs) and Debian's slurm-wlm and munge (scripts/deps.sh). It
 # fails, never skips, when they are missing: CI installs them. Run it alone with
@@ -162,4 +163,17 @@ for policy in continuous static oracle; do
   grep -q signatures "$tmp/broken/runs/21-$policy/failed.txt" || fail "no failed.txt for seed 21 $policy"
 done
 [[ ! -e $tmp/broken/campaign.json ]] || fail "campaign.json written with failed tasks"
+
+# 4. An array task that ends without a word (here: cancelled while held back by --begin) is
+#    marked failed by the waiting engine, pointing at its log.
+"$cli" campaign --engine slurm --scenario "$scenario" --runs 1 --out "$tmp/cancelled" \
+  --poll-interval 1 --sbatch-arg=--begin=now+600 >"$tmp/cancelled.out" 2>&1 &
+engine=$!
+for _ in $(seq 100); do [[ -s $tmp/cancelled/slurm/jobs.txt ]] && break; sleep 0.2; done
+[[ -s $tmp/cancelled/slurm/jobs.txt ]] || fail "the held-back job was not submitted: $(cat "$tmp/cancelled.out")"
+scancel "$(cat "$tmp/cancelled/slurm/jobs.txt")"
+if wait "$engine"; then fail "a campaign whose array was cancelled exited 0"; fi
+grep -q "seed 21 oracle: failed: array task .* ended without a summary" "$tmp/cancelled.out" ||
+  fail "the cancelled task was not reported: $(cat "$tmp/cancelled.out")"
+grep -q "slurm/logs/task-2.log" "$tmp/cancelled/runs/21-oracle/failed.txt" || fail "no failed.txt naming the log"
 echo "slurm_cluster_test: engines agree byte for byte; re-submission ran only the missing task; failures reported"
