@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
@@ -157,7 +158,8 @@ namespace {
 struct KeypointSet {
   bool extracted = false;
   std::vector<cv::Point2f> points;
-  cv::Mat descriptors;  // one row per point; CV_8U (binary, ORB) or CV_32F (SIFT)
+  std::vector<float> responses;  // the detector's score of each point
+  cv::Mat descriptors;           // one row per point; CV_8U (binary, ORB) or CV_32F (SIFT)
 };
 
 enum class Kind { kOrb = 0, kSift = 1, kCoarseSift = 2, kAffineSift = 3 };
@@ -284,6 +286,8 @@ void Extract(FrameKeypoints::Impl& f, Kind kind, const RegistrationOptions& opti
     detector->detectAndCompute(f.shrunk, cv::noArray(), keypoints, set.descriptors);
   }
   set.points.reserve(keypoints.size());
+  set.responses.reserve(keypoints.size());
+  for (const cv::KeyPoint& k : keypoints) set.responses.push_back(k.response);
   // Pixel centres: a shrunk pixel i covers full-resolution [i/s - 0.5, (i+1)/s - 0.5).
   const double inv = 1.0 / scale;
   for (const cv::KeyPoint& k : keypoints) {
@@ -315,6 +319,25 @@ Eigen::Matrix3d ToEigen(const cv::Mat& m) {
 }
 
 }  // namespace
+
+std::vector<std::uint64_t> StrongestBinaryDescriptors(const FrameKeypoints& frame, int max_count) {
+  const KeypointSet& set = RegistrationAccess::Of(frame).sets[static_cast<int>(Kind::kOrb)];
+  std::vector<std::uint64_t> words;
+  if (!set.extracted || set.descriptors.rows == 0 || max_count <= 0) return words;
+  assert(set.descriptors.type() == CV_8U && set.descriptors.cols == 32);
+  assert(set.responses.size() == static_cast<std::size_t>(set.descriptors.rows));
+  std::vector<int> order(static_cast<std::size_t>(set.descriptors.rows));
+  std::iota(order.begin(), order.end(), 0);
+  // Strongest first; equal scores keep the detector's order, so the choice is deterministic.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return set.responses[a] > set.responses[b]; });
+  order.resize(std::min(order.size(), static_cast<std::size_t>(max_count)));
+  words.resize(order.size() * 4);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    std::memcpy(words.data() + 4 * i, set.descriptors.ptr<std::uint8_t>(order[i]), 32);
+  }
+  return words;
+}
 
 void SetRegistrationThreads(int threads) { cv::setNumThreads(std::max(1, threads)); }
 

@@ -11,6 +11,7 @@
 // Keypoints are extracted once per frame (FrameKeypoints) and reused for every pair the frame takes
 // part in. OpenCV stays out of this header.
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -152,6 +153,11 @@ class FrameKeypoints {
 // names the frame (`name`) when the image is empty or not 8-bit 1/3-channel.
 Result<FrameKeypoints> ExtractKeypoints(const Image& image, const RegistrationOptions& options,
                                         const std::string& name = "image");
+
+// The frame's ORB descriptors (four 64-bit words each), the strongest max_count by the
+// detector's score, strongest first; empty when the frame has no ORB keypoints (a method
+// without them). For appearance indexes over keyframes (place_recognition.hpp).
+std::vector<std::uint64_t> StrongestBinaryDescriptors(const FrameKeypoints& frame, int max_count);
 
 // Why a registration was rejected; kAccepted when it passed the gate.
 enum class RegistrationStatus {
