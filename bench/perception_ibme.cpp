@@ -24,6 +24,7 @@
 // length; Brighton's 20 mm equivalent is rounded), so each flight uses its README's nominal
 // focal length, as `aeroasis replay --fx-px` would.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -42,6 +43,7 @@ namespace {
 using namespace aeroasis;  // NOLINT: a benchmark program
 
 struct FlightConfig {
+  const char* name;  // the case
   const char* folder;
   double fx_px;            // README nominal focal length at the stored width
   bool camera_stabilized;  // gimballed camera (DJI): the airframe's pitch and roll do not tilt it
@@ -49,12 +51,27 @@ struct FlightConfig {
   // course over ground (its README; equal to its gps_track_deg column), which is GPS: `replay
   // --gps-denied` detects that and drops it, and so does this benchmark. Caliterra records none.
   bool compass;
+  // Frames left out (indices, inclusive; -1: none): an imaging gap made from a real flight.
+  int drop_first = -1;
+  int drop_last = -1;
+  // Held to the mean error target (<= 2 % of the distance): every flight with trustworthy GPS.
+  // Caliterra's GPS contradicts its own images after frame 7 (perception/README.md): it must
+  // replay end to end, every frame estimated, but its figure is not a test of the navigator.
+  bool held_to_target = true;
 };
 
 constexpr FlightConfig kFlights[] = {
-    {"seneca_a", 694.0, false, false},
-    {"caliterra", 726.0, false, false},
-    {"brighton_beach", 585.0, true, true},
+    {"seneca_a", "seneca_a", 694.0, false, false},
+    // Seneca A without IMG_0499 .. IMG_0510: an 82 s gap after IMG_0498 (flying south-west at
+    // the end of the third line), and IMG_0511 .. IMG_0513 come back south-east over the first
+    // and second lines, imaged 2-3.5 minutes before. Recovery after a gap (issue 15) was tuned
+    // on this case and on the whole flight.
+    {"seneca_a_gap82s", "seneca_a", 694.0, false, false, 25, 36},
+    // 53 later frames of the same flight with seven real gaps of 11-40 s: the check of what
+    // Seneca A tuned (nothing was tuned on it).
+    {"seneca_c", "seneca_c", 694.0, false, false},
+    {"caliterra", "caliterra", 726.0, false, false, -1, -1, false},
+    {"brighton_beach", "brighton_beach", 585.0, true, true},
 };
 
 double Median(std::vector<double> v) {
@@ -86,6 +103,12 @@ struct FlightResult {
   double final_error_causal_m = 0;
   double median_ibme_ms = 0;
   double median_frame_ms = 0;
+  int expected_frames = 0;
+  bool held_to_target = true;
+  int relocalized = 0;         // frames re-anchored by place recognition
+  int place_queries = 0;       // frames that asked the place index
+  double median_place_ms = 0;  // per frame: indexing, and the query where there was one
+  double max_place_ms = 0;
 };
 
 struct Args {
@@ -93,7 +116,10 @@ struct Args {
   bool verbose = false;
   bool no_compass = false;
   bool with_gps = false;
+  bool no_place_recognition = false;
   double min_overlap = 0.2;
+  int drop_first = -1;
+  int drop_last = -1;
   std::string data = AEROASIS_SHARED_DATA_DIR "/aerial";
 };
 
@@ -107,6 +133,7 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
   const RecordedFlight& flight = vehicle->flight();
   VisualNavigatorOptions options;
   options.gps_denied = !args.with_gps;
+  options.place_recognition = !args.no_place_recognition;
   options.use_compass = config.compass && !args.no_compass;
   options.camera_stabilized = config.camera_stabilized;
   options.motion.tilt_prior_sigma_deg = config.camera_stabilized ? 1.0 : 3.0;
@@ -127,7 +154,12 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
   std::vector<Eigen::Vector2d> gps_en;
   std::vector<Eigen::Vector2d> raw_fix_en;  // the recorded fixes as they are
   std::vector<double> gps_up;
+  int expected_frames = 0;
   for (std::size_t i = 0; i < vehicle->frame_count(); ++i) {
+    const int first = args.drop_first >= 0 ? args.drop_first : config.drop_first;
+    const int last = args.drop_first >= 0 ? args.drop_last : config.drop_last;
+    if (static_cast<int>(i) >= first && static_cast<int>(i) <= last) continue;
+    ++expected_frames;
     // Frames sharing a time stamp (Caliterra's GPS repeats one) come one per capture.
     vehicle->AdvanceTo(vehicle->FrameTime(i));
     auto image = vehicle->Capture(CameraId::kNavigation);
@@ -150,7 +182,17 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
   const auto trajectory = navigator->Trajectory();
 
   FlightResult r;
-  r.flight = config.folder;
+  r.flight = config.name;
+  r.held_to_target = config.held_to_target;
+  r.expected_frames = expected_frames;
+  std::vector<double> place_ms;
+  for (const FrameReport& rep : reports) {
+    place_ms.push_back(rep.place_recognition_ms);
+    r.max_place_ms = std::max(r.max_place_ms, rep.place_recognition_ms);
+    if (rep.relocalized) ++r.relocalized;
+    if (rep.place_candidates > 0) ++r.place_queries;
+  }
+  r.median_place_ms = Median(place_ms);
   r.frames = static_cast<int>(reports.size());
   std::vector<double> ibme_ms;
   std::vector<double> frame_ms;
@@ -203,7 +245,7 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
           overlap_text, error, error_causal, rep.height_agl_m, trajectory[i].heading_deg,
           rep.ibme_ms, rep.loop_closures, rep.solution.ibme_scale, rep.solution.wind_en_mps.x(),
           rep.solution.wind_en_mps.y(), rep.registered || i == 0 ? "" : rep.registration.reason,
-          rep.notes.empty() ? "" : " | " + rep.notes.front());
+          rep.notes.empty() ? "" : " | " + fmt::format("{}", fmt::join(rep.notes, " | ")));
     }
   }
   if (args.verbose) {
@@ -338,10 +380,15 @@ int main(int argc, char** argv) {
       args.verbose = true;
     } else if (a == "--no-compass") {
       args.no_compass = true;
+    } else if (a == "--no-place-recognition") {
+      args.no_place_recognition = true;
     } else if (a == "--with-gps") {
       args.with_gps = true;
     } else if (a == "--min-overlap" && i + 1 < argc) {
       args.min_overlap = std::atof(argv[++i]);
+    } else if (a == "--drop" && i + 2 < argc) {
+      args.drop_first = std::atoi(argv[++i]);
+      args.drop_last = std::atoi(argv[++i]);
     } else if (a == "--data" && i + 1 < argc) {
       args.data = argv[++i];
     } else {
@@ -375,17 +422,24 @@ int main(int argc, char** argv) {
         r.overlapping > 0 ? 100.0 * r.overlapping_registered / r.overlapping : 0.0,
         r.overlapping_used, r.median_ibme_ms, r.median_frame_ms, r.loop_closures);
   }
-  std::vector<double> pct;
-  std::vector<double> reg;
-  std::vector<double> ms;
+  // Each flight against its targets: mean error <= 2 % of the distance (where the GPS can tell),
+  // every frame estimated.
+  fmt::print("\n{:15} {:>11} {:>8} {:>9} {:>9} {:>12} {:>11} {:>6}\n", "flight", "mean % dist",
+             "target", "estimated", "re-anchor", "place ms med", "place max", "result");
+  bool all_pass = true;
   for (const FlightResult& r : results) {
-    pct.push_back(100 * r.mean_error_m / r.distance_m);
-    reg.push_back(r.overlapping > 0 ? 100.0 * r.overlapping_registered / r.overlapping : 0.0);
-    ms.push_back(r.median_ibme_ms);
+    const double pct = 100 * r.mean_error_m / r.distance_m;
+    const bool every_frame = r.frames == r.expected_frames;
+    const bool pass = every_frame && (!r.held_to_target || pct <= 2.0);
+    all_pass = all_pass && pass;
+    fmt::print("{:15} {:>10.2f}% {:>8} {:>4}/{:<4} {:>9} {:>12.2f} {:>11.1f} {:>6}\n", r.flight,
+               pct, r.held_to_target ? "<= 2%" : "end2end", r.frames, r.expected_frames,
+               fmt::format("{}/{}", r.relocalized, r.place_queries), r.median_place_ms,
+               r.max_place_ms, pass ? "PASS" : "FAIL");
   }
   fmt::print(
-      "\nmedians over flights: mean error {:.2f}% of distance (target <= 2%), overlapping pairs "
-      "registered {:.0f}% (target >= 95%), IBME {:.1f} ms/frame (target <= 50 ms)\n",
-      Median(pct), Median(reg), Median(ms));
+      "(re-anchor: frames re-anchored by place recognition / frames that asked the index; place "
+      "ms: thread CPU time per frame of the index -- adding the keyframe, and the query and its "
+      "verifications where there was one)\n");
   return 0;
 }

@@ -57,6 +57,17 @@ Status VisualNavigatorOptions::Validate() const {
         fmt::format("visual navigator options: loop_closure_overlap: expected (0, 1.5], got {}",
                     loop_closure_overlap));
   }
+  if (auto s = places.Validate(); !s) return s;
+  if (max_place_candidates < 0 || max_place_candidates > 20) {
+    return Fail(
+        fmt::format("visual navigator options: max_place_candidates: expected [0, 20], got {}",
+                    max_place_candidates));
+  }
+  if (relocalization_min_inliers < 1 || relocalization_min_inliers > 10000) {
+    return Fail(fmt::format(
+        "visual navigator options: relocalization_min_inliers: expected [1, 10000], got {}",
+        relocalization_min_inliers));
+  }
   if (!(max_keyframe_store_mb >= 1 && max_keyframe_store_mb <= 65536)) {
     return Fail(
         fmt::format("visual navigator options: max_keyframe_store_mb: expected [1, 65536], got {}",
@@ -79,9 +90,9 @@ std::string VisualNavigatorOptions::Describe() const {
       "gps_denied={} gps_frames_when_denied={} camera_stabilized={} use_compass={} "
       "intrinsics={} max_loop_closures_per_frame={} max_loop_closures_when_coasting={} "
       "loop_closure_overlap={} loop_closure_orb_only={} loop_closure_orb_only_when_tracked={} "
-      "guided_reregistration={} max_keyframe_store_mb={} initial_height_agl_m={}\n  registration: "
-      "{}\n  motion: {}\n  "
-      "filter: {}\n  smoother: {}",
+      "guided_reregistration={} place_recognition={} max_place_candidates={} "
+      "relocalization_min_inliers={} max_keyframe_store_mb={} initial_height_agl_m={}\n  "
+      "registration: {}\n  motion: {}\n  filter: {}\n  smoother: {}\n  places: {}",
       gps_denied, gps_frames_when_denied, camera_stabilized, use_compass,
       intrinsics ? fmt::format("{}x{} fx {:.1f} fy {:.1f} cx {:.1f} cy {:.1f}",
                                intrinsics->width_px, intrinsics->height_px, intrinsics->fx_px,
@@ -89,8 +100,9 @@ std::string VisualNavigatorOptions::Describe() const {
                  : std::string("from the frames"),
       max_loop_closures_per_frame, max_loop_closures_when_coasting, loop_closure_overlap,
       loop_closure_orb_only, loop_closure_orb_only_when_tracked, guided_reregistration,
-      max_keyframe_store_mb, initial_height_agl_m, registration.Describe(), motion.Describe(),
-      filter.Describe(), smoother.Describe());
+      place_recognition, max_place_candidates, relocalization_min_inliers, max_keyframe_store_mb,
+      initial_height_agl_m, registration.Describe(), motion.Describe(), filter.Describe(),
+      smoother.Describe(), places.Describe());
 }
 
 struct VisualNavigator::Impl {
@@ -103,7 +115,11 @@ struct VisualNavigator::Impl {
   };
 
   Impl(const LocalFrame& f, VisualNavigatorOptions o)
-      : frame(f), options(std::move(o)), filter(f, options.filter), smoother(options.smoother) {}
+      : frame(f),
+        options(std::move(o)),
+        filter(f, options.filter),
+        smoother(options.smoother),
+        places(options.places) {}
 
   LocalFrame frame;
   VisualNavigatorOptions options;
@@ -111,6 +127,7 @@ struct VisualNavigator::Impl {
   TrajectorySmoother smoother;
   SmootherSummary last_summary;
   std::deque<Keyframe> keyframes;  // the ones still in the smoother's window
+  PlaceIndex places;               // the same keyframes, by appearance
   // Every registration that entered the smoother (consecutive pairs and loop closures) between
   // frames still in its window: the image evidence a guided re-registration composes its
   // prediction from.
@@ -398,6 +415,132 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   if (sensors.anemometer) m.filter.UpdateAirspeed(*sensors.anemometer);
   if (sensors.baro_altitude_m) m.filter.UpdateBaro(*sensors.baro_altitude_m);
 
+  // Closures are optional and may be many: they stop short of fine SIFT, and use ORB only
+  // when so configured (or while tracked, if closures are to stay cheap).
+  RegistrationOptions closure_registration = m.options.registration;
+  closure_registration.fine_sift_fallback = false;
+  if (closure_registration.method == KeypointMethod::kOrbThenSift &&
+      (m.options.loop_closure_orb_only ||
+       (report.registered && m.options.loop_closure_orb_only_when_tracked))) {
+    closure_registration.method = KeypointMethod::kOrb;
+  }
+
+  // --- Loop closures: older keyframes near the estimate ---------------------------------------
+  struct Candidate {
+    Impl::Keyframe* keyframe;
+    double distance_m;
+  };
+  std::vector<Candidate> candidates;
+  const int attempts = report.registered ? m.options.max_loop_closures_per_frame
+                                         : m.options.max_loop_closures_when_coasting;
+  const NavigationSolution predicted_solution = m.filter.Solution();
+  if (attempts > 0 && height_m > 0) {
+    const CameraIntrinsics& k = view.intrinsics;
+    const double widen = 2.0 * predicted_solution.position_sigma_m.head<2>().norm();
+    for (auto& kf : m.keyframes) {
+      if (previous && kf.id == previous->id) continue;
+      const auto estimate = m.smoother.Estimate(kf.id);
+      if (!estimate || !(kf.height_agl_m > 0)) continue;
+      const double side = std::min(height_m, kf.height_agl_m) *
+                          std::min(k.width_px / k.fx_px, k.height_px / k.fy_px);
+      const double distance =
+          (estimate->position_en_m - predicted_solution.position_enu_m.head<2>()).norm();
+      if (distance < m.options.loop_closure_overlap * side + widen) {
+        candidates.push_back({&kf, distance});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(),
+              [](const Candidate& a, const Candidate& b) { return a.distance_m < b.distance_m; });
+    if (static_cast<int>(candidates.size()) > attempts) {
+      candidates.resize(static_cast<std::size_t>(attempts));
+    }
+  }
+  // Registered here, entered into the smoother with the keyframe below.
+  std::vector<Impl::Closure> local_closures;
+  for (const Candidate& c : candidates) {
+    const Registration r = RegisterFrames(c.keyframe->keypoints, *keypoints, closure_registration);
+    if (!r.accepted()) continue;
+    auto motion =
+        EstimateGroundMotion(r, c.keyframe->view, view, c.keyframe->height_agl_m, m.options.motion);
+    if (!motion) continue;
+    local_closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
+    report.closures.push_back({c.keyframe->id, r.inliers, *motion});
+  }
+
+  // --- Place recognition when the track is lost --------------------------------------------------
+  std::vector<Impl::Closure> recognized;
+  bool dead_reckoning_rejected = false;
+  // Only where local matching found nothing: the frame registered neither to the previous
+  // keyframe nor to any keyframe near where the estimate puts it.
+  if (m.options.place_recognition && previous && !report.registered && local_closures.empty() &&
+      height_m > 0 && m.options.max_place_candidates > 0) {
+    const double t0 = ThreadCpuMs();
+    // The previous keyframe and the local candidates failed already: ask for enough to skip them.
+    const std::vector<PlaceCandidate> found = m.places.Query(
+        *keypoints, m.options.max_place_candidates + 1 + static_cast<int>(candidates.size()));
+    const NavigationSolution now = m.filter.Solution();
+    struct Verified {
+      std::size_t closure;  // index in `recognized`
+      int inliers;
+      Pose2D implied;
+      Eigen::Matrix2d covariance;  // of the implied position
+    };
+    std::optional<Verified> best;
+    for (const PlaceCandidate& c : found) {
+      if (c.keyframe_id == previous->id ||
+          std::any_of(candidates.begin(), candidates.end(),
+                      [&](const Candidate& l) { return l.keyframe->id == c.keyframe_id; })) {
+        continue;  // failed already
+      }
+      if (report.place_candidates >= m.options.max_place_candidates) break;
+      ++report.place_candidates;
+      auto kf = std::find_if(m.keyframes.begin(), m.keyframes.end(),
+                             [&](const Impl::Keyframe& k) { return k.id == c.keyframe_id; });
+      const auto older = m.smoother.Estimate(c.keyframe_id);
+      if (kf == m.keyframes.end() || !older || !(kf->height_agl_m > 0)) continue;
+      const Registration r = RegisterFrames(kf->keypoints, *keypoints, closure_registration);
+      if (!r.accepted()) continue;
+      auto motion = EstimateGroundMotion(r, kf->view, view, kf->height_agl_m, m.options.motion);
+      if (!motion) continue;
+      ++report.place_matches;
+      const Eigen::Matrix2d rot = EnFromLevel(older->heading_deg);
+      const Verified v{
+          recognized.size(), r.inliers,
+          Pose2D{older->position_en_m +
+                     m.smoother.scale() * motion->DisplacementEn(older->heading_deg),
+                 WrapDeg360(older->heading_deg + motion->heading_change_deg)},
+          rot * motion->covariance.topLeftCorner<2, 2>() * rot.transpose() + kf->position_cov};
+      report.closures.push_back({kf->id, r.inliers, *motion});
+      recognized.push_back({&*kf, *motion, r.homography_b_from_a});
+      if (!best || v.inliers > best->inliers) best = v;
+    }
+    const auto previous_pose = m.smoother.Estimate(previous->id);
+    if (best && best->inliers >= m.options.relocalization_min_inliers && previous_pose) {
+      // The match is where the frame is: the filter (and so the new keyframe's starting point in
+      // the smoother) moves there. The dead reckoning across the gap is gated against it like
+      // any measurement: a turn no frame saw may leave it further off than it knows.
+      const Eigen::Vector2d miss = best->implied.position_en_m - now.position_enu_m.head<2>();
+      const auto dr = m.filter.MotionSinceKeyframe();
+      const Eigen::Matrix2d level_from_en = EnFromLevel(previous_pose->heading_deg).transpose();
+      const Eigen::Vector2d implied_level =
+          level_from_en * (best->implied.position_en_m - previous_pose->position_en_m);
+      const Eigen::Vector2d residual = implied_level - dr.displacement_level_m;
+      const Eigen::Matrix2d cov = dr.covariance.topLeftCorner<2, 2>() +
+                                  level_from_en * best->covariance * level_from_en.transpose();
+      const double chi2 = residual.dot(cov.ldlt().solve(residual));
+      dead_reckoning_rejected = chi2 > m.options.filter.gate_chi2_2dof;
+      m.filter.ApplyCorrection(miss, WrapDeg180(best->implied.heading_deg - now.heading_deg));
+      report.relocalized = true;
+      report.notes.push_back(fmt::format(
+          "re-anchored by place recognition on keyframe {} ({} inliers): moved {:.1f} m, heading "
+          "{:+.1f} deg; the dead reckoning since keyframe {} {} (chi2 {:.1f})",
+          recognized[best->closure].keyframe->id, best->inliers, miss.norm(),
+          WrapDeg180(best->implied.heading_deg - now.heading_deg), previous->id,
+          dead_reckoning_rejected ? "rejected" : "kept", chi2));
+    }
+    report.place_recognition_ms += ThreadCpuMs() - t0;
+  }
+
   // --- Smoother
   // --------------------------------------------------------------------------------------
   NavigationSolution solution = m.filter.Solution();
@@ -428,63 +571,23 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                  RelativeKind::kImageMotion)) {
         m.links.push_back({previous->id, id, report.registration.homography_b_from_a});
       }
-    } else {
+    } else if (!dead_reckoning_rejected) {
       const auto dr = m.filter.MotionSinceKeyframe();
       m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
                              dr.covariance, RelativeKind::kDeadReckoning);
     }
   }
 
-  // --- Loop closures -----------------------------------------------------------------------------
-  struct Candidate {
-    Impl::Keyframe* keyframe;
-    double distance_m;
-  };
-  std::vector<Candidate> candidates;
-  const int attempts = report.registered ? m.options.max_loop_closures_per_frame
-                                         : m.options.max_loop_closures_when_coasting;
-  if (attempts > 0 && height_m > 0) {
-    const CameraIntrinsics& k = view.intrinsics;
-    const double widen = 2.0 * solution.position_sigma_m.head<2>().norm();
-    for (auto& kf : m.keyframes) {
-      if (previous && kf.id == previous->id) continue;
-      const auto estimate = m.smoother.Estimate(kf.id);
-      if (!estimate || !(kf.height_agl_m > 0)) continue;
-      const double side = std::min(height_m, kf.height_agl_m) *
-                          std::min(k.width_px / k.fx_px, k.height_px / k.fy_px);
-      const double distance = (estimate->position_en_m - solution.position_enu_m.head<2>()).norm();
-      if (distance < m.options.loop_closure_overlap * side + widen) {
-        candidates.push_back({&kf, distance});
-      }
-    }
-    std::sort(candidates.begin(), candidates.end(),
-              [](const Candidate& a, const Candidate& b) { return a.distance_m < b.distance_m; });
-    if (static_cast<int>(candidates.size()) > attempts) {
-      candidates.resize(static_cast<std::size_t>(attempts));
-    }
-  }
+  // --- Loop closures into the smoother: the place matches, then the local ones -----------------
   std::vector<Impl::Closure> closures;
-  // Closures are optional and may be many: they stop short of fine SIFT, and use ORB only
-  // when so configured (or while tracked, if closures are to stay cheap).
-  RegistrationOptions closure_registration = m.options.registration;
-  closure_registration.fine_sift_fallback = false;
-  if (closure_registration.method == KeypointMethod::kOrbThenSift &&
-      (m.options.loop_closure_orb_only ||
-       (report.registered && m.options.loop_closure_orb_only_when_tracked))) {
-    closure_registration.method = KeypointMethod::kOrb;
-  }
-  for (const Candidate& c : candidates) {
-    const Registration r = RegisterFrames(c.keyframe->keypoints, *keypoints, closure_registration);
-    if (!r.accepted()) continue;
-    auto motion =
-        EstimateGroundMotion(r, c.keyframe->view, view, c.keyframe->height_agl_m, m.options.motion);
-    if (!motion) continue;
-    if (m.smoother.AddRelative(c.keyframe->id, id, motion->displacement_level_m,
-                               motion->heading_change_deg, motion->covariance,
-                               RelativeKind::kLoopClosure)) {
-      closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
-      report.closures.push_back({c.keyframe->id, r.inliers, *motion});
-      ++report.loop_closures;
+  for (const auto* set : {&recognized, &local_closures}) {
+    for (const Impl::Closure& c : *set) {
+      if (m.smoother.AddRelative(c.keyframe->id, id, c.motion.displacement_level_m,
+                                 c.motion.heading_change_deg, c.motion.covariance,
+                                 RelativeKind::kLoopClosure)) {
+        closures.push_back(c);
+        ++report.loop_closures;
+      }
     }
   }
 
@@ -564,7 +667,13 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                     solution.position_sigma_m.y() * solution.position_sigma_m.y())
                         .asDiagonal();
   m.keyframes.push_back(std::move(kf));
+  if (m.options.place_recognition) {
+    const double t0 = ThreadCpuMs();
+    m.places.Add(id, m.keyframes.back().keypoints);
+    report.place_recognition_ms += ThreadCpuMs() - t0;
+  }
   while (!m.keyframes.empty() && !m.smoother.InWindow(m.keyframes.front().id)) {
+    m.places.Remove(m.keyframes.front().id);
     m.keyframes.pop_front();
   }
   std::erase_if(m.links, [&](const Impl::Link& l) {
@@ -577,6 +686,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   while (m.keyframes.size() > 1 &&
          bytes > static_cast<std::size_t>(m.options.max_keyframe_store_mb * 1024.0 * 1024.0)) {
     bytes -= m.keyframes.front().keypoints.memory_bytes();
+    m.places.Remove(m.keyframes.front().id);
     m.keyframes.pop_front();
   }
 

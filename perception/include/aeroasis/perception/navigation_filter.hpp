@@ -27,6 +27,7 @@
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/image_registration.hpp"
 #include "aeroasis/perception/motion_estimation.hpp"
+#include "aeroasis/perception/place_recognition.hpp"
 #include "aeroasis/perception/trajectory_smoother.hpp"
 #include "aeroasis/vehicle/image.hpp"
 #include "aeroasis/vehicle/telemetry.hpp"
@@ -213,6 +214,21 @@ struct VisualNavigatorOptions {
   // The smoothed poses are no such prediction: they put that pair hundreds of pixels off. On by
   // default: it runs only on failed pairs, so it costs nothing on a tracked frame.
   bool guided_reregistration = true;
+  // Recovery after an imaging gap or a lost track (issue 15). Loop-closure candidates come from
+  // the position estimate, which dead reckoning through a long gap (a turn unseen by any frame)
+  // can leave hundreds of metres off, with its uncertainty underestimated. So when a frame does
+  // not register to the previous keyframe, the place index (place_recognition.hpp) over every
+  // keyframe in the store proposes the ones that look like it, wherever the estimate is; the
+  // first max_place_candidates are registered as loop closures are (the quality gate verifies
+  // them). A verified match enters the smoother as a loop closure. When the position it implies
+  // (the older keyframe's smoothed pose and the registered motion) lies outside the filter's
+  // gate and the match has at least relocalization_min_inliers, the filter is re-anchored there
+  // (position and heading) before the frame becomes a keyframe, and the dead reckoning across
+  // the gap does not enter the smoother: it is what the match found wrong.
+  bool place_recognition = true;
+  PlaceRecognitionOptions places;
+  int max_place_candidates = 3;
+  int relocalization_min_inliers = 30;
   // Keypoints kept for closure candidates, at most this many MiB (the oldest go first); the
   // smoother's window bounds the count as well.
   double max_keyframe_store_mb = 128;
@@ -246,6 +262,14 @@ struct FrameReport {
   double height_agl_m = 0;   // used for scaling (altimeter, or carried)
   double processing_ms = 0;  // thread CPU time spent on this frame (IBME, filter, smoother)
   double ibme_ms = 0;        // the part spent on keypoints, registration and motion estimation
+  // Place recognition (asked when the frame did not register to the previous keyframe): the
+  // keyframes the index proposed, those whose registration verified them (they are among
+  // `closures`), whether the best one re-anchored the estimate, and the thread CPU time of the
+  // query, the verifications and the indexing of this frame.
+  int place_candidates = 0;
+  int place_matches = 0;
+  bool relocalized = false;
+  double place_recognition_ms = 0;
   std::vector<std::string> notes;  // measurements rejected, heading resets, fallbacks
 };
 
