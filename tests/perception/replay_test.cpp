@@ -55,8 +55,9 @@ VisualNavigatorOptions FastOptions(double fx_px, int width, int height, bool sta
 }
 
 // The replay loop of `aeroasis replay`: frames in time order, unusable ones reported and skipped.
+// Frames [skip_first, skip_last] are left out, as if the camera had not fired (an imaging gap).
 ReplayRun Replay(ReplayVehicle& vehicle, const VisualNavigatorOptions& options,
-                 std::size_t max_frames = 0) {
+                 std::size_t max_frames = 0, int skip_first = -1, int skip_last = -1) {
   ReplayRun run;
   auto nav = VisualNavigator::Create(vehicle.frame(), options);
   EXPECT_TRUE(nav) << nav.error().message;
@@ -64,6 +65,7 @@ ReplayRun Replay(ReplayVehicle& vehicle, const VisualNavigatorOptions& options,
   const std::size_t frames =
       max_frames > 0 ? std::min(max_frames, vehicle.frame_count()) : vehicle.frame_count();
   for (std::size_t i = 0; i < frames; ++i) {
+    if (static_cast<int>(i) >= skip_first && static_cast<int>(i) <= skip_last) continue;
     vehicle.AdvanceTo(vehicle.FrameTime(i));
     auto image = vehicle.Capture(CameraId::kNavigation);
     if (!image) {
@@ -119,6 +121,9 @@ TEST(Replay, SenecaRunsEndToEndGpsDeniedAndCoastsThroughItsTurnarounds) {
   // the line.
   options.max_loop_closures_per_frame = 2;
   options.use_compass = false;  // Seneca's "yaw" is the GPS course: GPS, so denied too
+  // The coasting itself is under test: with place recognition (the default) the first frame
+  // after the turnaround is found by appearance over IMG_0477 and tracked again at once.
+  options.place_recognition = false;
   const ReplayRun run = Replay(*vehicle, options, 10);
   EXPECT_TRUE(run.skipped.empty());
   ExpectWellFormed(run, 10);
@@ -170,6 +175,38 @@ TEST(Replay, SenecaRegistersItsFaintPairAroundTheChainOfOtherRegistrations) {
   EXPECT_NEAR(step.norm() / gps_step.norm(), 1.0, 0.15) << step.norm();
   EXPECT_NEAR(WrapDeg180(HeadingDegOf(step) - HeadingDegOf(gps_step)), 0.0, 8.0);
   EXPECT_NEAR(r.motion->heading_change_deg, 17.0, 8.0);
+}
+
+// Issue 15's recovery after an imaging gap, on real frames: Seneca A without IMG_0499 ..
+// IMG_0510 has an 82 s gap after IMG_0498 (south-west bound at the end of the third line); the
+// aircraft turned unseen and IMG_0511 .. IMG_0513 fly south-east back over the second and first
+// lines. Dead reckoning through the turn puts IMG_0511 about 1 km off (9 % mean error over the
+// flight without the recovery), far outside where loop closures are looked for; the place index
+// finds IMG_0491/IMG_0492 by appearance, the registration verifies it, and the estimate is
+// re-anchored. Requirement: mean error <= 2 % of the distance, every frame estimated (measured
+// 0.52 %, bench/perception_ibme's seneca_a_gap82s).
+TEST(Replay, SenecaRecoversAfterAnImagingGapOverGroundItHadImaged) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
+  auto vehicle = ReplayVehicle::Open(testing::SharedDataPath("aerial/seneca_a"));
+  ASSERT_TRUE(vehicle) << vehicle.error().message;
+  ASSERT_EQ(vehicle->frame_count(), 40u);
+  ASSERT_GT(vehicle->FrameTime(37) - vehicle->FrameTime(24), 60.0);
+  VisualNavigatorOptions options;  // the default pipeline, as `aeroasis replay` runs it
+  options.gps_denied = true;
+  options.use_compass = false;
+  options.intrinsics = FastOptions(694, 1000, 750, false).intrinsics;
+  ASSERT_TRUE(options.place_recognition);  // the default
+  const ReplayRun run = Replay(*vehicle, options, 0, 25, 36);
+  ExpectWellFormed(run, 28);
+  const FrameReport& after_gap = run.reports[25];
+  ASSERT_EQ(after_gap.frame_name, "IMG_0511.jpg");
+  EXPECT_TRUE(after_gap.relocalized);
+  EXPECT_GE(after_gap.place_matches, 1);
+  // Back within a few GPS sigmas of the truth right at the frame (causal), and after smoothing.
+  EXPECT_LT((after_gap.solution.position_enu_m.head<2>() - run.gps_en[25]).norm(), 25.0);
+  EXPECT_LT((run.trajectory.back().position_enu_m.head<2>() - run.gps_en.back()).norm(), 25.0);
+  EXPECT_LT(run.mean_error_m, 0.02 * run.distance_m)
+      << run.mean_error_m << " m mean over " << run.distance_m << " m";
 }
 
 TEST(Replay, CaliterraRunsEndToEndGpsDeniedWithoutAnAltimeter) {
