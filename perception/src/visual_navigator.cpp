@@ -469,7 +469,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
 
   // --- Place recognition when the track is lost --------------------------------------------------
   std::vector<Impl::Closure> recognized;
-  bool dead_reckoning_rejected = false;
+  double dead_reckoning_inflation = 1;
   // Only where local matching found nothing: the frame registered neither to the previous
   // keyframe nor to any keyframe near where the estimate puts it.
   if (m.options.place_recognition && previous && !report.registered && local_closures.empty() &&
@@ -517,8 +517,11 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
     const auto previous_pose = m.smoother.Estimate(previous->id);
     if (best && best->inliers >= m.options.relocalization_min_inliers && previous_pose) {
       // The match is where the frame is: the filter (and so the new keyframe's starting point in
-      // the smoother) moves there. The dead reckoning across the gap is gated against it like
-      // any measurement: a turn no frame saw may leave it further off than it knows.
+      // the smoother) moves there. The dead reckoning across the gap stays in the smoother, its
+      // covariance inflated until the match is within its gate: a turn no frame saw may leave it
+      // further off than it knows, but it still says roughly where the frames before the gap
+      // lie, which is all that places an island of frames over ground imaged only once (Seneca A
+      // without IMG_0481-0487: 31.5 % mean error when rejected instead, 3.5 % inflated).
       const Eigen::Vector2d miss = best->implied.position_en_m - now.position_enu_m.head<2>();
       const auto dr = m.filter.MotionSinceKeyframe();
       const Eigen::Matrix2d level_from_en = EnFromLevel(previous_pose->heading_deg).transpose();
@@ -528,15 +531,16 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
       const Eigen::Matrix2d cov = dr.covariance.topLeftCorner<2, 2>() +
                                   level_from_en * best->covariance * level_from_en.transpose();
       const double chi2 = residual.dot(cov.ldlt().solve(residual));
-      dead_reckoning_rejected = chi2 > m.options.filter.gate_chi2_2dof;
+      dead_reckoning_inflation = std::max(1.0, chi2 / m.options.filter.gate_chi2_2dof);
       m.filter.ApplyCorrection(miss, WrapDeg180(best->implied.heading_deg - now.heading_deg));
       report.relocalized = true;
       report.notes.push_back(fmt::format(
           "re-anchored by place recognition on keyframe {} ({} inliers): moved {:.1f} m, heading "
-          "{:+.1f} deg; the dead reckoning since keyframe {} {} (chi2 {:.1f})",
+          "{:+.1f} deg; the dead reckoning since keyframe {} off by chi2 {:.1f}, its covariance "
+          "x{:.1f}",
           recognized[best->closure].keyframe->id, best->inliers, miss.norm(),
-          WrapDeg180(best->implied.heading_deg - now.heading_deg), previous->id,
-          dead_reckoning_rejected ? "rejected" : "kept", chi2));
+          WrapDeg180(best->implied.heading_deg - now.heading_deg), previous->id, chi2,
+          dead_reckoning_inflation));
     }
     report.place_recognition_ms += ThreadCpuMs() - t0;
   }
@@ -571,10 +575,11 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                  RelativeKind::kImageMotion)) {
         m.links.push_back({previous->id, id, report.registration.homography_b_from_a});
       }
-    } else if (!dead_reckoning_rejected) {
+    } else {
       const auto dr = m.filter.MotionSinceKeyframe();
       m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
-                             dr.covariance, RelativeKind::kDeadReckoning);
+                             dead_reckoning_inflation * dr.covariance,
+                             RelativeKind::kDeadReckoning);
     }
   }
 

@@ -215,16 +215,16 @@ struct VisualNavigatorOptions {
   // default: it runs only on failed pairs, so it costs nothing on a tracked frame.
   bool guided_reregistration = true;
   // Recovery after an imaging gap or a lost track (issue 15). Loop-closure candidates come from
-  // the position estimate, which dead reckoning through a long gap (a turn unseen by any frame)
-  // can leave hundreds of metres off, with its uncertainty underestimated. So when a frame does
-  // not register to the previous keyframe, the place index (place_recognition.hpp) over every
-  // keyframe in the store proposes the ones that look like it, wherever the estimate is; the
-  // first max_place_candidates are registered as loop closures are (the quality gate verifies
-  // them). A verified match enters the smoother as a loop closure. When the position it implies
-  // (the older keyframe's smoothed pose and the registered motion) lies outside the filter's
-  // gate and the match has at least relocalization_min_inliers, the filter is re-anchored there
-  // (position and heading) before the frame becomes a keyframe, and the dead reckoning across
-  // the gap does not enter the smoother: it is what the match found wrong.
+  // the position estimate, which dead reckoning through a long gap (a turn no frame saw) can
+  // leave hundreds of metres off, further than its uncertainty says. So when a frame registers
+  // neither to the previous keyframe nor to any keyframe near the estimate, the place index
+  // (place_recognition.hpp) over every keyframe in the store proposes those that look like it,
+  // wherever they are; the first max_place_candidates (not tried already) are registered as loop
+  // closures are, and the quality gate verifies them. Verified matches enter the smoother as loop
+  // closures. When the best has at least relocalization_min_inliers, the filter is re-anchored
+  // at the pose it implies (the older keyframe's smoothed pose and the registered motion) before
+  // the frame becomes a keyframe, and the dead reckoning across the gap enters the smoother with
+  // its covariance inflated until the match lies within its gate.
   bool place_recognition = true;
   PlaceRecognitionOptions places;
   int max_place_candidates = 3;
