@@ -7,10 +7,18 @@
 //     below) that were registered (accepted by the quality gate): target >= 95 %; and of those,
 //     how many the filter used (its innovation gate may still refuse one);
 //   - the median IBME time per frame (keypoints, registration, motion estimation; thread CPU
-//     time with OpenCV held to one thread): target <= 50 ms for a 1000x750 frame.
+//     time with OpenCV held to one thread): target <= 50 ms for a 1000x750 frame;
+//   - then one line per case against its targets, PASS/FAIL: mean error <= 2 % of the distance
+//     (every flight with trustworthy GPS, imaging gaps included; caliterra only end to end),
+//     every frame estimated; and how often place recognition re-anchored the estimate, with its
+//     thread CPU time per frame (issue 15).
+// The cases are the recorded flights, and seneca_a_gap82s: Seneca A with a stretch of frames left
+// out, so that it comes back over ground it imaged after an 82 s gap.
 //
 // Usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps]
-//                        [--min-overlap F] [--data DIR]
+//                        [--no-place-recognition] [--drop FIRST LAST] [--min-overlap F]
+//                        [--data DIR]
+// --drop leaves out frames FIRST..LAST (indices) of every case, in place of the case's own.
 // --verbose adds, per frame and pair, what the navigator did and how each step and loop closure
 // compares with the GPS, the two tracks for plotting, and the GPS's consistency with the images
 // by thirds of the flight (path length ratio, GPS climb against the height used).
@@ -394,7 +402,7 @@ int main(int argc, char** argv) {
     } else {
       fmt::print(stderr,
                  "usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps] "
-                 "[--min-overlap F] [--data DIR]\n");
+                 "[--no-place-recognition] [--drop FIRST LAST] [--min-overlap F] [--data DIR]\n");
       return 2;
     }
   }
@@ -404,8 +412,8 @@ int main(int argc, char** argv) {
              args.no_compass ? "off" : "where the recorded heading is not GPS (Brighton Beach)");
   std::vector<FlightResult> results;
   for (const FlightConfig& config : kFlights) {
-    if (!args.only.empty() && args.only != config.folder) continue;
-    if (args.verbose) fmt::print("{}:\n", config.folder);
+    if (!args.only.empty() && args.only != config.name) continue;
+    if (args.verbose) fmt::print("{}:\n", config.name);
     if (auto r = RunFlight(config, args)) results.push_back(*r);
   }
   fmt::print(
@@ -438,7 +446,8 @@ int main(int argc, char** argv) {
                r.max_place_ms, pass ? "PASS" : "FAIL");
   }
   fmt::print(
-      "(re-anchor: frames re-anchored by place recognition / frames that asked the index; place "
+      "(re-anchor: frames re-anchored by place recognition / frames it proposed keyframes for; "
+      "place "
       "ms: thread CPU time per frame of the index -- adding the keyframe, and the query and its "
       "verifications where there was one)\n");
   return 0;
