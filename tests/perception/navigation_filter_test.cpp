@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "aeroasis/core/pose.hpp"
@@ -197,6 +199,20 @@ TEST(NavigationFilter, OptionsValidationNamesTheField) {
   const auto nv = n.Validate();
   ASSERT_FALSE(nv);
   EXPECT_NE(nv.error().message.find("gps_frames_when_denied"), std::string::npos);
+  // The recovery's own and its index's (issue 15).
+  for (const auto& [set, field] :
+       std::vector<std::pair<std::function<void(VisualNavigatorOptions&)>, std::string>>{
+           {[](VisualNavigatorOptions& x) { x.max_place_candidates = 21; }, "max_place_candidates"},
+           {[](VisualNavigatorOptions& x) { x.relocalization_min_inliers = 0; },
+            "relocalization_min_inliers"},
+           {[](VisualNavigatorOptions& x) { x.places.max_match_distance_bits = 0; },
+            "max_match_distance_bits"}}) {
+    VisualNavigatorOptions bad;
+    set(bad);
+    const auto r = bad.Validate();
+    ASSERT_FALSE(r) << field;
+    EXPECT_NE(r.error().message.find(field), std::string::npos) << r.error().message;
+  }
 }
 
 // A square flown with a small heading bias in the odometry drifts; one loop closure (the last
