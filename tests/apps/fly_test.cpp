@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -156,8 +157,8 @@ void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir) {
 }
 
 TEST(FieldDemoMission, FliesThePapersFieldDemonstration) {
-  const fs::path dir = fs::temp_directory_path() / "aeroasis_fly_field_demo";
-  fs::remove_all(dir);
+  const testing::UniqueTempDir tmp("fly_field_demo");
+  const fs::path dir = tmp / "out";
   const testing::CliRun run = RunCli("fly --out " + dir.string());
   CheckRunsAndSaysWhereTheReportIs(dir, run);
   if (::testing::Test::HasFatalFailure()) return;
@@ -182,27 +183,24 @@ TEST(FieldDemoMission, FliesThePapersFieldDemonstration) {
     SCOPED_TRACE("SummaryReportsEveryGoalAndTheFigures");
     CheckSummaryReportsEveryGoalAndTheFigures(dir);
   }
-  fs::remove_all(dir);
 }
 
 TEST(FlyCommand, SameSeedGivesTheSameEventsByteForByte) {
-  const fs::path a = fs::temp_directory_path() / "aeroasis_fly_same_seed_a";
-  const fs::path b = fs::temp_directory_path() / "aeroasis_fly_same_seed_b";
+  const testing::UniqueTempDir tmp("fly_same_seed");
+  const fs::path a = tmp / "a";
+  const fs::path b = tmp / "b";
   for (const fs::path& d : {a, b}) {
-    fs::remove_all(d);
     const auto r = RunCli("fly --duration 240 --seed 3 --out " + d.string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   const std::string first = ReadText(a / "events.jsonl");
   EXPECT_GT(first.size(), 1000u);
   EXPECT_EQ(first, ReadText(b / "events.jsonl"));
-  fs::remove_all(a);
-  fs::remove_all(b);
 }
 
 TEST(FlyCommand, SurvivesAGpsDropoutOnImageBasedNavigation) {
-  const fs::path d = fs::temp_directory_path() / "aeroasis_fly_gps_dropout";
-  fs::remove_all(d);
+  const testing::UniqueTempDir tmp("fly_gps_dropout");
+  const fs::path d = tmp / "out";
   // GPS lost from t=30 s for ten minutes: the first goal is flown to and imaged on IBME.
   const auto r =
       RunCli("fly --duration 600 --gps-outage-at 30 --gps-outage 600 --out " + d.string());
@@ -214,7 +212,6 @@ TEST(FlyCommand, SurvivesAGpsDropoutOnImageBasedNavigation) {
   EXPECT_LE((*capture)["miss_distance_m"].get<double>(), (*capture)["tolerance_m"].get<double>());
   const auto summary = nlohmann::json::parse(ReadText(d / "summary.json"));
   EXPECT_EQ(summary["reserve_violations"], 0) << "min soc " << summary["min_battery_soc"];
-  fs::remove_all(d);
 }
 
 // Six ground goals around the field; a cell fails early on. No science: the nav camera and the
@@ -251,8 +248,8 @@ mission:
 // end, the reserve is out of reach even with no goal. The autonomy says so (a fault and a
 // safe_mode event), sheds every goal, flies home, and is home at the end.
 TEST(FlyCommand, ABatteryLossThatCannotBeMetEntersSafeModeAndFliesHome) {
-  const fs::path d = fs::temp_directory_path() / "aeroasis_fly_battery_loss";
-  fs::remove_all(d);
+  const testing::UniqueTempDir tmp("fly_battery_loss");
+  const fs::path d = tmp / "out";
   fs::create_directories(d);
   const fs::path scenario = d / "battery-loss.yaml";
   std::ofstream(scenario) << kBatteryLossScenario;
@@ -285,7 +282,6 @@ TEST(FlyCommand, ABatteryLossThatCannotBeMetEntersSafeModeAndFliesHome) {
   EXPECT_EQ(summary["reserve_violations"], 0);
   EXPECT_LE(summary["end_distance_from_home_m"].get<double>(),
             summary["home_tolerance_m"].get<double>());
-  fs::remove_all(d);
 }
 
 TEST(FlyCommand, RejectsAnUnknownScenarioNamingIt) {

@@ -15,6 +15,7 @@
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/vehicle/terrain.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -39,8 +40,8 @@ double UnitFractionAround(const Terrain& t, const Eigen::Vector2d& centre, Terra
 }
 
 TEST(TitanHuygensMission, OnboardAnalysisFindsAtLeastTwoOfTheThreeSites) {
-  const fs::path dir = fs::temp_directory_path() / "aeroasis_fly_titan";
-  fs::remove_all(dir);
+  const testing::UniqueTempDir tmp("fly_titan");
+  const fs::path dir = tmp / "out";
   const testing::CliRun run = testing::RunCli("fly --scenario titan-huygens --out " + dir.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
 
@@ -94,7 +95,6 @@ TEST(TitanHuygensMission, OnboardAnalysisFindsAtLeastTwoOfTheThreeSites) {
   EXPECT_EQ(ground, 8);
   EXPECT_LT(ground_executed, ground);
   EXPECT_GE(onboard_executed, 1);
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "aeroasis/core/config_reader.hpp"
 #include "aeroasis/core/read_file.hpp"
 #include "aeroasis/core/scenario.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -79,8 +80,8 @@ TEST(ConfigReader, RejectsTextThatIsNotUtf8NamingTheField) {
 }
 
 TEST(ConfigReader, NamesAFolderGivenWhereAFileIsExpected) {
-  const fs::path dir = fs::temp_directory_path() / "aeroasis_config_folder_as_file";
-  fs::create_directories(dir);
+  const testing::UniqueTempDir tmp("config_folder_as_file");
+  const fs::path& dir = tmp.path();
   auto doc = ConfigDocument::LoadFile(dir.string());
   ASSERT_FALSE(doc);
   EXPECT_NE(doc.error().message.find(dir.string() + ": is a folder, expected a file"),
@@ -90,7 +91,6 @@ TEST(ConfigReader, NamesAFolderGivenWhereAFileIsExpected) {
   ASSERT_FALSE(scenario);
   EXPECT_NE(scenario.error().message.find("is a folder, expected a file"), std::string::npos)
       << scenario.error().message;
-  fs::remove_all(dir);
 }
 
 TEST(ReadWholeFile, SaysWhyAFileCannotBeOpened) {
@@ -102,8 +102,8 @@ TEST(ReadWholeFile, SaysWhyAFileCannotBeOpened) {
 }
 
 TEST(WriteFileAtomically, AFailedRenameGivesTheSystemsReasonNotSuccess) {
-  const fs::path dir = fs::temp_directory_path() / "aeroasis_atomic_rename_fails";
-  fs::remove_all(dir);
+  const testing::UniqueTempDir tmp("atomic_rename_fails");
+  const fs::path& dir = tmp.path();
   // The target is a folder that is not empty: the rename over it fails.
   fs::create_directories(dir / "target" / "inside");
   auto s = WriteFileAtomically((dir / "target").string(), "text");
@@ -112,7 +112,6 @@ TEST(WriteFileAtomically, AFailedRenameGivesTheSystemsReasonNotSuccess) {
   EXPECT_EQ(s.error().message.find("Success"), std::string::npos) << s.error().message;
   EXPECT_NE(s.error().message.find("directory"), std::string::npos) << s.error().message;
   EXPECT_FALSE(fs::exists(dir / "target.tmp"));
-  fs::remove_all(dir);
 }
 
 }  // namespace

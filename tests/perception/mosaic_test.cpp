@@ -16,6 +16,7 @@
 #include <string>
 
 #include "aeroasis/core/geodesy.hpp"
+#include "common/temp_dir.hpp"
 #include "perception/mapping_test_world.hpp"
 
 namespace aeroasis {
@@ -49,8 +50,10 @@ const MappingRun& Survey() {
   return run;
 }
 
+// A fresh folder under this process's own temporary folder (removed when the tests end).
 fs::path FreshDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("aeroasis_mosaic_test_" + name);
+  static const testing::UniqueTempDir base("mosaic_test");
+  const fs::path dir = base / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

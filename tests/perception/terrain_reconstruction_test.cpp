@@ -19,6 +19,7 @@
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 #include "perception/mapping_test_world.hpp"
 
 namespace aeroasis {
@@ -190,9 +191,8 @@ TEST(TerrainReconstruction, ProductsParseAndAgree) {
   TerrainOptions options;
   options.max_side_px = 300;  // quicker; the products are what is checked here
   TerrainReconstructor terrain = Reconstruct(run, options);
-  const fs::path dir = fs::temp_directory_path() / "aeroasis_terrain_test_products";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const testing::UniqueTempDir tmp("terrain_products");
+  const fs::path& dir = tmp.path();
   ASSERT_TRUE(terrain.WriteProducts(dir.string()));
   const TerrainSummary& s = terrain.summary();
   ASSERT_GT(s.points, 100);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "aeroasis/vehicle/image_io.hpp"
+#include "common/temp_dir.hpp"
 #include "report/sample_report.hpp"
 
 namespace aeroasis {
@@ -124,7 +125,8 @@ TEST(HtmlReport, SameInputGivesTheSameBytes) {
   const std::string second = testing::SampleMissionReport().Render();
   EXPECT_EQ(first, second);
 
-  const fs::path path = fs::temp_directory_path() / "aeroasis_html_report_determinism.html";
+  const testing::UniqueTempDir tmp("html_report");
+  const fs::path path = tmp / "determinism.html";
   ASSERT_TRUE(testing::SampleMissionReport().Write(path.string()));
   std::ifstream in(path, std::ios::binary);
   const std::string written((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -191,7 +193,8 @@ TEST(HtmlReport, TheBackgroundIsEmbeddedAndDecodesToTheSamePixels) {
   EXPECT_NE(html.find("Background: test raster."), std::string::npos);
 
   // And the PNG holds the pixels (PNG is lossless).
-  const fs::path path = fs::temp_directory_path() / "aeroasis_html_report_background.png";
+  const testing::UniqueTempDir tmp("html_report");
+  const fs::path path = tmp / "background.png";
   std::ofstream(path, std::ios::binary)
       .write(reinterpret_cast<const char*>(embedded.data()),
              static_cast<std::streamsize>(embedded.size()));
@@ -218,7 +221,8 @@ TEST(HtmlReport, EncodeRasterShrinksLargeImagesAndRefusesBadOnes) {
   const std::vector<std::uint8_t> raster = testing::SandRaster(400, 100);
   auto small = EncodeRaster(400, 100, 3, raster.data(), 100);
   ASSERT_TRUE(small);
-  const fs::path path = fs::temp_directory_path() / "aeroasis_html_report_small.png";
+  const testing::UniqueTempDir tmp("html_report");
+  const fs::path path = tmp / "small.png";
   std::ofstream(path, std::ios::binary)
       .write(reinterpret_cast<const char*>(small->data()),
              static_cast<std::streamsize>(small->size()));
