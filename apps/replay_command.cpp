@@ -45,6 +45,7 @@
 #include "commands.hpp"
 #include "replay_observer.hpp"
 #include "replay_products.hpp"
+#include "replay_science.hpp"
 
 namespace aeroasis::apps {
 namespace {
@@ -57,11 +58,13 @@ struct ReplayArgs {
   bool overwrite = false;
   bool gps_denied = false;
   bool no_compass = false;
-  double fx_px = 0;                 // 0: the recording's intrinsics
-  std::string stabilized = "auto";  // auto|yes|no
-  double tilt_sigma_deg = 0;        // 0: 1 deg for a gimbal, 3 deg otherwise
-  double compass_sigma_deg = 0;     // 0: the filter's default
-  int max_frames = 0;               // 0: all
+  double fx_px = 0;                         // 0: the recording's intrinsics
+  std::string stabilized = "auto";          // auto|yes|no
+  double tilt_sigma_deg = 0;                // 0: 1 deg for a gimbal, 3 deg otherwise
+  double compass_sigma_deg = 0;             // 0: the filter's default
+  int max_frames = 0;                       // 0: all
+  std::string signatures = "mojave-units";  // the onboard science's signature set
+  double science_interval_s = 10;           // flight seconds between analysed frames
   bool quiet = false;
 };
 
@@ -418,6 +421,13 @@ int RunReplay(const ReplayArgs& args) {
   }
 
   auto observers = MakeObservers(vehicle->frame(), options);
+  auto science = MakeScienceObserver(vehicle->frame(), args.signatures, args.science_interval_s,
+                                     (out / "store").string());
+  if (!science) {
+    spdlog::error("{}", science.error().message);
+    return 2;
+  }
+  observers.push_back(std::move(*science));
   std::vector<FrameRecord> records;
   const std::size_t total = args.max_frames > 0
                                 ? std::min<std::size_t>(args.max_frames, vehicle->frame_count())
@@ -599,6 +609,15 @@ void RegisterReplayCommand(CLI::App& app) {
       ->check(NumberIn(0.01, 180, "deg"));
   cmd->add_option("--max-frames", args->max_frames, "process only the first N frames")
       ->check(WholeNumberIn(1, std::numeric_limits<int>::max()));
+  cmd->add_option("--signatures", args->signatures,
+                  "the onboard science's signature set: an embedded set (mojave-units, "
+                  "titan-units) or a signature YAML file")
+      ->capture_default_str();
+  cmd->add_option("--science-interval", args->science_interval_s,
+                  "flight seconds from one frame the onboard science analyses to the next (0: "
+                  "every frame; survey frames a few seconds apart overlap)")
+      ->capture_default_str()
+      ->check(NumberIn(0, 3600, "s"));
   cmd->add_flag("--quiet", args->quiet, "no progress display");
   cmd->callback([args] { SetExitCode(RunReplay(*args)); });
 }
