@@ -60,8 +60,10 @@ int RunInspect(const InspectArgs& args) {
     out["intrinsics"] = {{"width_px", flight.intrinsics->width_px},
                          {"height_px", flight.intrinsics->height_px},
                          {"fx_px", flight.intrinsics->fx_px},
-                         {"fy_px", flight.intrinsics->fy_px}};
+                         {"fy_px", flight.intrinsics->fy_px},
+                         {"source", IntrinsicsSourceName(*flight.intrinsics_source)}};
   }
+  out["intrinsics_note"] = flight.intrinsics_note;
   if (args.decode_images) {
     out["images_decoded"] = decoded;
     out["bad_images"] = bad_images;
@@ -72,8 +74,10 @@ int RunInspect(const InspectArgs& args) {
     fmt::print("{}: {} frames from {}, {:.0f} s, track {:.0f} m{}\n",
                EscapeInvalidUtf8(flight.directory), flight.frames.size(), flight.pose_source,
                span_s, track_m,
-               flight.intrinsics ? fmt::format(", fx {:.1f} px", flight.intrinsics->fx_px)
+               flight.intrinsics ? fmt::format(", fx {:.1f} px ({})", flight.intrinsics->fx_px,
+                                               IntrinsicsSourceName(*flight.intrinsics_source))
                                  : std::string(", intrinsics unknown"));
+    fmt::print("  intrinsics: {}\n", flight.intrinsics_note);
     for (const auto& msg : bad_images) fmt::print("  bad image: {}\n", EscapeInvalidUtf8(msg));
   }
   return bad_images.empty() ? 0 : 1;

@@ -322,7 +322,9 @@ HtmlReport ReplayReport(const std::string& title, const nlohmann::json& summary,
 }
 
 int RunReplay(const ReplayArgs& args) {
-  auto vehicle = ReplayVehicle::Open(args.directory);
+  RecordedFlightOptions flight_options;
+  if (args.fx_px > 0) flight_options.focal_length_px = args.fx_px;
+  auto vehicle = ReplayVehicle::Open(args.directory, flight_options);
   if (!vehicle) {
     spdlog::error("refusing the flight: {}", vehicle.error().message);
     return 2;
@@ -374,33 +376,21 @@ int RunReplay(const ReplayArgs& args) {
   options.camera_stabilized = args.stabilized == "yes" || (args.stabilized == "auto" && gimbal);
   options.motion.tilt_prior_sigma_deg =
       args.tilt_sigma_deg > 0 ? args.tilt_sigma_deg : (options.camera_stabilized ? 1.0 : 3.0);
-  if (args.fx_px > 0) {
-    const RecordedFrame& first = flight.frames.front();
-    CameraIntrinsics k;
-    k.width_px =
-        first.width_px > 0 ? first.width_px : (flight.intrinsics ? flight.intrinsics->width_px : 0);
-    k.height_px = first.height_px > 0 ? first.height_px
-                                      : (flight.intrinsics ? flight.intrinsics->height_px : 0);
-    if (k.width_px <= 0 || k.height_px <= 0) {
-      // Learn the size from the first image that decodes.
-      vehicle->AdvanceTo(vehicle->FrameTime(0));
-      auto image = vehicle->Capture(CameraId::kNavigation);
-      if (image) {
-        k.width_px = image->image.width;
-        k.height_px = image->image.height;
-      }
-    }
-    k.fx_px = k.fy_px = args.fx_px;
-    k.cx_px = (k.width_px - 1) / 2.0;
-    k.cy_px = (k.height_px - 1) / 2.0;
-    options.intrinsics = k;
-  } else if (!flight.intrinsics) {
-    spdlog::error(
-        "{}: no camera intrinsics (no camera.yaml and no EXIF 35 mm focal length): pass --fx-px "
-        "(focal length in pixels of the stored images)",
-        args.directory);
+  // The intrinsics come from the first source of recorded_flight.hpp's IntrinsicsSource order.
+  if (args.fx_px > 0 && flight.intrinsics_source == IntrinsicsSource::kCameraYaml) {
+    spdlog::error("--fx-px: {} has camera.yaml, which comes first; remove one of them",
+                  args.directory);
     return 2;
   }
+  if (!flight.intrinsics) {
+    spdlog::error(
+        "{}: no camera intrinsics ({}): pass --fx-px (focal length in pixels of the stored "
+        "images) or add camera.yaml",
+        args.directory, flight.intrinsics_note);
+    return 2;
+  }
+  spdlog::info("camera intrinsics from {}: {}", IntrinsicsSourceName(*flight.intrinsics_source),
+               flight.intrinsics_note);
   auto navigator = VisualNavigator::Create(vehicle->frame(), options);
   if (!navigator) {
     spdlog::error("{}", navigator.error().message);
@@ -512,6 +502,15 @@ int RunReplay(const ReplayArgs& args) {
       {"median_processing_ms", Median(ms)},
       {"median_ibme_ms", Median(ibme_ms)},
       {"camera_stabilized", options.camera_stabilized},
+      {"intrinsics",
+       {{"source", IntrinsicsSourceName(*flight.intrinsics_source)},
+        {"how", flight.intrinsics_note},
+        {"width_px", flight.intrinsics->width_px},
+        {"height_px", flight.intrinsics->height_px},
+        {"fx_px", flight.intrinsics->fx_px},
+        {"fy_px", flight.intrinsics->fy_px},
+        {"cx_px", flight.intrinsics->cx_px},
+        {"cy_px", flight.intrinsics->cy_px}}},
       {"compass_used", options.use_compass},
       {"recorded_yaw_is_gps_course", yaw_is_course},
       {"timing", "thread CPU time per frame, OpenCV on one thread"},
@@ -589,7 +588,9 @@ void RegisterReplayCommand(CLI::App& app) {
   cmd->add_option("--out", args->out_dir, "output folder (default: out/replay/<folder name>)");
   AddOverwriteFlag(cmd, &args->overwrite);
   cmd->add_option("--fx-px", args->fx_px,
-                  "focal length in pixels of the stored images, overriding the recording's")
+                  "focal length in pixels of the stored images, for a flight without camera.yaml "
+                  "(else EXIF: 35 mm equivalent, focal plane resolution, the camera's crop "
+                  "factor)")
       ->check(NumberIn(1, 1e6, "px"));
   cmd->add_option("--stabilized-camera", args->stabilized,
                   "camera on a stabilising gimbal: auto (poses.csv has gimbal angles), yes, no")

@@ -12,6 +12,8 @@ packages=(
   zlib1g-dev  # crc32 of the data store's payloads
   libjpeg-dev  # libjpeg directly: its corrupt-data warnings mark a damaged JPEG as corrupt
   libpcl-dev
+  liblensfun-dev  # camera crop factors by EXIF make/model: intrinsics of flights without camera.yaml
+  libgdal-dev  # GeoTIFF mosaic and DEM of replay (perception/geotiff.hpp)
   libsodium-dev  # Ed25519 signatures of the uplink (uplink/)
   clang libclang-rt-14-dev  # libFuzzer harnesses and their sanitizer runtimes (scripts/fuzz.sh)
 )

@@ -20,7 +20,8 @@ function(aeroasis_test_suite module)
 endfunction()
 
 aeroasis_test_suite(core aeroasis::core)
-aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS})
+# exiv2: the intrinsics tests write EXIF focal-length tags into their test images.
+aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS} exiv2lib)
 aeroasis_test_suite(exec aeroasis::exec)
 aeroasis_test_suite(planning aeroasis::planning)
 aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS})

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -89,6 +90,7 @@ TEST(RecordedFlight, ReadsBrightonBeachInTimeOrderWithItsGps) {
   ASSERT_TRUE(flight->intrinsics);
   EXPECT_EQ(flight->intrinsics->width_px, 1000);
   EXPECT_EQ(flight->intrinsics->height_px, 562);
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kExif35mmEquivalent);
   EXPECT_NEAR(flight->intrinsics->fx_px, 577.8, 0.1);
   EXPECT_NEAR(flight->intrinsics->fx_px, 585.0, 0.02 * 585.0);
   EXPECT_DOUBLE_EQ(flight->intrinsics->fy_px, flight->intrinsics->fx_px);
@@ -112,7 +114,8 @@ TEST(RecordedFlight, ReadsSenecaWithAutopilotTelemetry) {
   EXPECT_DOUBLE_EQ(*first.roll_deg, 0.078608766);
   EXPECT_DOUBLE_EQ(*first.groundspeed_mps, 5.25);
   EXPECT_DOUBLE_EQ(*first.airspeed_mps, 8.310544014);
-  EXPECT_FALSE(flight->intrinsics);  // neither camera.yaml nor a 35 mm-equivalent focal length
+  // No camera.yaml, no 35 mm equivalent, no focal plane resolution: the crop factor (below).
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kCameraCropFactor);
 }
 
 TEST(RecordedFlight, ReadsCaliterraWithEmptyYawAndNoAltimeter) {
@@ -415,6 +418,7 @@ TEST(FlightRecorder, RoundTripReproducesPositionsTimesAndIntrinsics) {
     EXPECT_EQ(decoded.channels(), i == 1 ? 1 : 3);
   }
   ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kCameraYaml);
   EXPECT_EQ(flight->intrinsics->width_px, k.width_px);
   EXPECT_EQ(flight->intrinsics->height_px, k.height_px);
   EXPECT_DOUBLE_EQ(flight->intrinsics->fx_px, k.fx_px);
@@ -508,6 +512,258 @@ TEST(RecordedFlight, JpegWithoutGpsAndWithoutCsvRowNamesTheFile) {
   EXPECT_NE(flight.error().message.find(dir.File("no_gps.jpg")), std::string::npos)
       << flight.error().message;
   EXPECT_NE(flight.error().message.find("GPS"), std::string::npos) << flight.error().message;
+}
+
+// --- Camera intrinsics, in IntrinsicsSource order ----------------------------------------------
+
+// The focal lengths each flight's README gives at the stored 1000 px width (fx/W from the lens's
+// focal length and the sensor's width), which EXIF must reproduce within 2 %.
+TEST(RecordedFlightIntrinsics, EachFlightsExifFocalLengthIsWithinTwoPercentOfItsReadme) {
+  struct Case {
+    const char* folder;
+    IntrinsicsSource source;
+    double readme_fx_px;
+  };
+  for (const Case& c : {Case{"seneca_a", IntrinsicsSource::kCameraCropFactor, 694},
+                        Case{"seneca_c", IntrinsicsSource::kCameraCropFactor, 694},
+                        Case{"caliterra", IntrinsicsSource::kCameraCropFactor, 726},
+                        Case{"brighton_beach", IntrinsicsSource::kExif35mmEquivalent, 585}}) {
+    AEROASIS_REQUIRE_SHARED_DATA(std::string("aerial/") + c.folder);
+    const std::string dir = kAerialDir + "/" + c.folder;
+    ASSERT_FALSE(fs::exists(dir + "/camera.yaml")) << dir;
+    const auto flight = ReadRecordedFlight(dir);
+    ASSERT_TRUE(flight) << flight.error().message;
+    ASSERT_TRUE(flight->intrinsics) << c.folder << ": " << flight->intrinsics_note;
+    EXPECT_EQ(flight->intrinsics_source, c.source) << c.folder;
+    EXPECT_EQ(flight->intrinsics->width_px, 1000) << c.folder;
+    EXPECT_NEAR(flight->intrinsics->fx_px, c.readme_fx_px, 0.02 * c.readme_fx_px)
+        << c.folder << ": " << flight->intrinsics_note;
+  }
+}
+
+// Seneca's untouched originals are 3600 px wide, but their EXIF (PixelXDimension 4000,
+// FocalPlaneXResolution 4000 px per 0.244 in) is the camera's 4000 px frame: scaled from there,
+// 4.3 mm gives the README's 694 px at 1000 px (from the 3600 px it would be 771 px).
+TEST(RecordedFlightIntrinsics, FocalPlaneResolutionOfSenecasOriginalsIsScaledFromTheCamerasWidth) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a/fullres");
+  const auto flight = ReadRecordedFlight(kAerialDir + "/seneca_a/fullres");
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_TRUE(flight->intrinsics) << flight->intrinsics_note;
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kExifFocalPlane);
+  EXPECT_EQ(flight->intrinsics->width_px, 3600);
+  EXPECT_NEAR(flight->intrinsics->fx_px * 1000 / 3600, 694, 0.02 * 694) << flight->intrinsics_note;
+  EXPECT_NE(flight->intrinsics_note.find("EXIF PixelXDimension"), std::string::npos)
+      << flight->intrinsics_note;
+}
+
+// EXIF tags of a test image, written with exiv2 as a camera would.
+struct CameraTags {
+  std::string make;
+  std::string model;
+  std::string focal_length;       // rational, e.g. "43/10"
+  std::string focal_length_35mm;  // short
+  std::string focal_plane_x_resolution;
+  std::string focal_plane_unit;  // short
+  std::string pixel_x_dimension;
+};
+
+void WriteJpegWithTags(const std::string& path, const CameraTags& tags, int width = 100,
+                       int height = 75) {
+  WriteTinyJpeg(path, width, height);
+  auto image = Exiv2::ImageFactory::open(path);
+  ASSERT_TRUE(image.get() != nullptr);
+  image->readMetadata();
+  Exiv2::ExifData& exif = image->exifData();
+  if (!tags.make.empty()) exif["Exif.Image.Make"] = tags.make;
+  if (!tags.model.empty()) exif["Exif.Image.Model"] = tags.model;
+  const auto rational = [&](const char* key, const std::string& value) {
+    if (value.empty()) return;
+    Exiv2::URationalValue v;
+    v.read(value);
+    exif[key] = v;
+  };
+  const auto number = [&](const char* key, const std::string& value) {
+    if (value.empty()) return;
+    Exiv2::UShortValue v;
+    v.read(value);
+    exif[key] = v;
+  };
+  rational("Exif.Photo.FocalLength", tags.focal_length);
+  number("Exif.Photo.FocalLengthIn35mmFilm", tags.focal_length_35mm);
+  rational("Exif.Photo.FocalPlaneXResolution", tags.focal_plane_x_resolution);
+  number("Exif.Photo.FocalPlaneResolutionUnit", tags.focal_plane_unit);
+  number("Exif.Photo.PixelXDimension", tags.pixel_x_dimension);
+  image->writeMetadata();
+}
+
+// One frame, with a poses.csv that gives its stored size and, when not 0, the original width.
+void WriteOneFrameFlight(const TempDir& dir, const CameraTags& tags, int original_width = 0) {
+  WriteJpegWithTags(dir.File("a.jpg"), tags);
+  WriteText(dir.File("poses.csv"), std::string("filename,lat,lon,alt,timestamp,yaw,orig_w,w,h\n") +
+                                       "a.jpg,46.1,-91.9,250,2020-01-01T00:00:00Z,0," +
+                                       (original_width > 0 ? std::to_string(original_width) : "") +
+                                       ",100,75\n");
+}
+
+// Tags for every EXIF source at once, each giving a different focal length.
+CameraTags EveryExifSource() {
+  return {"Canon", "Canon PowerShot SX260 HS", "45/10", "50", "16393/1", "2", "4000"};
+}
+
+TEST(RecordedFlightIntrinsics, CameraYamlComesBeforeAGivenFocalLengthAndEveryExifSource) {
+  TempDir dir;
+  WriteOneFrameFlight(dir, EveryExifSource());
+  WriteText(dir.File("camera.yaml"),
+            "width_px: 100\nheight_px: 75\nfx_px: 123\nfy_px: 124\ncx_px: 49.5\ncy_px: 37\n");
+  const auto flight = ReadRecordedFlight(dir.str(), RecordedFlightOptions{88.0});
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kCameraYaml);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fx_px, 123);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fy_px, 124);
+}
+
+TEST(RecordedFlightIntrinsics, AGivenFocalLengthComesBeforeEveryExifSource) {
+  TempDir dir;
+  WriteOneFrameFlight(dir, EveryExifSource());
+  const auto flight = ReadRecordedFlight(dir.str(), RecordedFlightOptions{88.0});
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kGivenFocalLength);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fx_px, 88);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->fy_px, 88);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->cx_px, 49.5);
+  EXPECT_DOUBLE_EQ(flight->intrinsics->cy_px, 37);
+}
+
+TEST(RecordedFlightIntrinsics, TheSizeForAGivenFocalLengthComesFromTheImageWithoutPosesCsvSizes) {
+  TempDir dir;
+  WriteJpegWithTags(dir.File("a.jpg"), {}, 64, 48);
+  WriteText(dir.File("poses.csv"),
+            std::string(kHeader) + "a.jpg,46.1,-91.9,250,2020-01-01T00:00:00Z,0\n");
+  const auto flight = ReadRecordedFlight(dir.str(), RecordedFlightOptions{50.0});
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_TRUE(flight->intrinsics) << flight->intrinsics_note;
+  EXPECT_EQ(flight->intrinsics->width_px, 64);
+  EXPECT_EQ(flight->intrinsics->height_px, 48);
+}
+
+TEST(RecordedFlightIntrinsics, The35mmEquivalentComesBeforeTheFocalPlaneAndTheCropFactor) {
+  TempDir dir;
+  WriteOneFrameFlight(dir, EveryExifSource());
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kExif35mmEquivalent);
+  // 50 mm on the 43.27 mm diagonal of a 100 x 75 frame (125 px).
+  EXPECT_NEAR(flight->intrinsics->fx_px, 50 * 125 / std::hypot(36, 24), 1e-9);
+}
+
+TEST(RecordedFlightIntrinsics, TheFocalPlaneResolutionComesBeforeTheCropFactor) {
+  TempDir dir;
+  CameraTags tags = EveryExifSource();
+  tags.focal_length_35mm.clear();
+  WriteOneFrameFlight(dir, tags);
+  const auto flight = ReadRecordedFlight(dir.str());
+  ASSERT_TRUE(flight) << flight.error().message;
+  ASSERT_TRUE(flight->intrinsics);
+  EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kExifFocalPlane);
+  // 4.5 mm x 16393 px/inch at the camera's 4000 px (PixelXDimension), at the stored 100 px.
+  EXPECT_NEAR(flight->intrinsics->fx_px, 4.5 * 16393 / 25.4 * 100 / 4000, 1e-9);
+  EXPECT_NE(flight->intrinsics_note.find("PixelXDimension"), std::string::npos);
+}
+
+// Without PixelXDimension, the camera's width is poses.csv's orig_w; without either, the stored
+// image is taken as the camera's frame; a centimetre unit is read as one.
+TEST(RecordedFlightIntrinsics, TheFocalPlaneResolutionIsAtTheOriginalWidthElseTheStoredOne) {
+  struct Case {
+    std::string unit;
+    double per_unit;
+    int original_width;
+    double expected_fx_px;
+  };
+  for (const Case& c : {Case{"2", 16393, 3600, 4.3 * 16393 / 25.4 * 100 / 3600},
+                        Case{"3", 6454, 0, 4.3 * 6454 / 10}}) {
+    TempDir dir;
+    WriteOneFrameFlight(dir,
+                        {"Canon", "Canon PowerShot SX260 HS", "43/10", "",
+                         std::to_string(static_cast<int>(c.per_unit)) + "/1", c.unit, ""},
+                        c.original_width);
+    const auto flight = ReadRecordedFlight(dir.str());
+    ASSERT_TRUE(flight) << flight.error().message;
+    ASSERT_TRUE(flight->intrinsics) << flight->intrinsics_note;
+    EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kExifFocalPlane) << c.unit;
+    EXPECT_NEAR(flight->intrinsics->fx_px, c.expected_fx_px, 1e-9) << flight->intrinsics_note;
+    EXPECT_NE(flight->intrinsics_note.find(c.original_width > 0 ? "orig_w" : "the stored width"),
+              std::string::npos)
+        << flight->intrinsics_note;
+  }
+}
+
+// The crop factor comes from lensfun's database (the SX260 HS, 5.56) or, for a camera it lacks,
+// from vehicle/cameras/ (the ELPH 300 HS, lensfun's IXUS 220 HS, 5.58).
+TEST(RecordedFlightIntrinsics, TheCropFactorComesFromLensfunElseFromOurCameraAdditions) {
+  struct Case {
+    const char* model;
+    double crop_factor;
+    const char* database;
+  };
+  for (const Case& c :
+       {Case{"Canon PowerShot SX260 HS", 5.56, "(lensfun)"},
+        Case{"Canon PowerShot ELPH 300 HS", 5.58, "(vehicle/cameras/lensfun_additions.xml)"}}) {
+    TempDir dir;
+    WriteOneFrameFlight(dir, {"Canon", c.model, "43/10", "", "", "", ""});
+    const auto flight = ReadRecordedFlight(dir.str());
+    ASSERT_TRUE(flight) << flight.error().message;
+    ASSERT_TRUE(flight->intrinsics) << flight->intrinsics_note;
+    EXPECT_EQ(flight->intrinsics_source, IntrinsicsSource::kCameraCropFactor) << c.model;
+    EXPECT_NEAR(flight->intrinsics->fx_px, 4.3 * c.crop_factor * 125 / std::hypot(36, 24), 1e-3)
+        << flight->intrinsics_note;
+    EXPECT_NE(flight->intrinsics_note.find(c.database), std::string::npos)
+        << flight->intrinsics_note;
+  }
+}
+
+TEST(RecordedFlightIntrinsics, WithNoSourceTheNoteNamesWhatEachSourceLacked) {
+  {
+    TempDir dir;
+    WriteOneFrameFlight(dir, {"Nobody", "Camera 1", "43/10", "", "", "", ""});
+    const auto flight = ReadRecordedFlight(dir.str());
+    ASSERT_TRUE(flight) << flight.error().message;
+    EXPECT_FALSE(flight->intrinsics);
+    EXPECT_FALSE(flight->intrinsics_source);
+    for (const char* missing : {"a.jpg: no camera.yaml", "no focal length given",
+                                "no EXIF FocalLengthIn35mmFilm", "no EXIF FocalPlaneXResolution",
+                                "camera 'Nobody' 'Camera 1' is in none of: lensfun's database, "
+                                "vehicle/cameras/lensfun_additions.xml"}) {
+      EXPECT_NE(flight->intrinsics_note.find(missing), std::string::npos)
+          << missing << " in: " << flight->intrinsics_note;
+    }
+  }
+  {
+    TempDir dir;
+    WriteOneFrameFlight(dir, {});
+    const auto flight = ReadRecordedFlight(dir.str());
+    ASSERT_TRUE(flight) << flight.error().message;
+    EXPECT_FALSE(flight->intrinsics);
+    EXPECT_NE(flight->intrinsics_note.find("no EXIF FocalLength"), std::string::npos)
+        << flight->intrinsics_note;
+  }
+}
+
+// A focal plane resolution that makes no sense (fx below a pixel, a unit that is no length) is
+// said and passed over for the next source.
+TEST(RecordedFlightIntrinsics, AnImplausibleFocalPlaneResolutionIsPassedOverAndSaid) {
+  for (const auto& [resolution, unit, why] :
+       {std::tuple<std::string, std::string, std::string>{"1/1000000", "2", "outside [1, 1e6]"},
+        {"16393/1", "1", "FocalPlaneResolutionUnit 1 is not a length"}}) {
+    TempDir dir;
+    WriteOneFrameFlight(dir, {"Nobody", "Camera 1", "43/10", "", resolution, unit, ""});
+    const auto flight = ReadRecordedFlight(dir.str());
+    ASSERT_TRUE(flight) << flight.error().message;
+    EXPECT_FALSE(flight->intrinsics);
+    EXPECT_NE(flight->intrinsics_note.find(why), std::string::npos) << flight->intrinsics_note;
+  }
 }
 
 }  // namespace

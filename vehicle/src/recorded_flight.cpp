@@ -1,6 +1,7 @@
 #include "aeroasis/vehicle/recorded_flight.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <array>
@@ -21,7 +22,9 @@
 #include "aeroasis/core/csv.hpp"
 #include "aeroasis/core/read_file.hpp"
 #include "aeroasis/core/time_format.hpp"
+#include "aeroasis/core/utf8.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
+#include "camera_database.hpp"
 
 namespace aeroasis {
 namespace {
@@ -174,7 +177,7 @@ class CsvRow {
 struct PoseColumns {
   std::size_t filename = 0, lat = 0, lon = 0, alt = 0, timestamp = 0, yaw = 0;
   std::optional<std::size_t> height_agl, pitch, roll, groundspeed, airspeed, width, height;
-  std::optional<std::size_t> camera_time;
+  std::optional<std::size_t> camera_time, original_width;
 };
 
 Result<PoseColumns> FindPoseColumns(const std::string& path,
@@ -228,6 +231,7 @@ Result<PoseColumns> FindPoseColumns(const std::string& path,
   columns.camera_time = find("camera_time_local");
   columns.width = find("w");
   columns.height = find("h");
+  columns.original_width = find("orig_w");
   return columns;
 }
 
@@ -346,8 +350,11 @@ Result<PosesTable> ReadPosesCsv(const fs::path& directory) {
     if (!width) return tl::unexpected(width.error());
     const auto height = row.ImageSide(col.height);
     if (!height) return tl::unexpected(height.error());
+    const auto original_width = row.ImageSide(col.original_width);
+    if (!original_width) return tl::unexpected(original_width.error());
     frame.width_px = *width;
     frame.height_px = *height;
+    frame.original_width_px = *original_width;
     table.frames.push_back(std::move(frame));
   }
   if (table.frames.empty()) {
@@ -365,6 +372,13 @@ struct ExifInfo {
   std::optional<Timestamp> time;
   std::optional<double> exposure_s;  // DateTimeOriginal + SubSecTimeOriginal
   std::optional<double> focal_length_35mm;
+  // For the focal length in pixels when there is no 35 mm equivalent (ResolveIntrinsics).
+  std::optional<double> focal_length_mm;
+  std::optional<double> focal_plane_x_resolution;  // pixels per FocalPlaneResolutionUnit
+  std::optional<long> focal_plane_resolution_unit;
+  int pixel_x_dimension = 0;  // EXIF PixelXDimension: the width the camera wrote; 0: none
+  std::string make;
+  std::string model;
   int width_px = 0;  // from the JPEG frame header, not the (often stale) EXIF PixelXDimension
   int height_px = 0;
 };
@@ -531,6 +545,32 @@ Result<ExifInfo> ReadExif(const fs::path& path) {
       // 0 is EXIF's "unknown".
       if (f35->value().ok() && value > 0) info.focal_length_35mm = static_cast<double>(value);
     }
+    if (const auto* f = FindTag(exif, "Exif.Photo.FocalLength")) {
+      info.focal_length_mm = RationalAt(*f, 0);
+    }
+    if (const auto* r = FindTag(exif, "Exif.Photo.FocalPlaneXResolution")) {
+      info.focal_plane_x_resolution = RationalAt(*r, 0);
+    }
+    if (const auto* u = FindTag(exif, "Exif.Photo.FocalPlaneResolutionUnit")) {
+      const long unit = u->toLong(0);
+      if (u->value().ok()) info.focal_plane_resolution_unit = unit;
+    }
+    if (const auto* w = FindTag(exif, "Exif.Photo.PixelXDimension")) {
+      const long width = w->toLong(0);
+      if (w->value().ok() && width > 0 && width <= kMaxImageSidePx) {
+        info.pixel_x_dimension = static_cast<int>(width);
+      }
+    }
+    // ASCII tags, padded with spaces or NULs by some cameras.
+    const auto text = [&](const char* key) {
+      const auto* tag = FindTag(exif, key);
+      if (tag == nullptr) return std::string();
+      std::string value = tag->toString();
+      value = value.substr(0, value.find('\0'));
+      return std::string(TrimWhitespace(value));
+    };
+    info.make = text("Exif.Image.Make");
+    info.model = text("Exif.Image.Model");
     return info;
   } catch (const std::exception& e) {
     return Fail(fmt::format("{}: cannot read the image metadata: {}", file, e.what()));
@@ -688,26 +728,176 @@ std::string FormatCameraYaml(const CameraIntrinsics& k) {
       k.width_px, k.height_px, k.fx_px, k.fy_px, k.cx_px, k.cy_px);
 }
 
-// The first frame's EXIF 35 mm-equivalent focal length at the stored size. nullopt when the image
-// does not say.
-Result<std::optional<CameraIntrinsics>> IntrinsicsFromExif(const fs::path& directory,
-                                                           const RecordedFrame& first) {
-  const auto info = ReadExif(directory / first.filename);
-  if (!info) return tl::unexpected(info.error());
-  const int width = first.width_px > 0 ? first.width_px : info->width_px;
-  const int height = first.height_px > 0 ? first.height_px : info->height_px;
-  if (!info->focal_length_35mm || width <= 0 || height <= 0) {
-    return std::optional<CameraIntrinsics>();
-  }
+// Pinhole intrinsics with square pixels and the principal point at the image centre: what a
+// focal length alone gives. Pixel centres are at integer coordinates, so the centre is (w-1)/2.
+CameraIntrinsics CentredIntrinsics(int width, int height, double fx_px) {
   CameraIntrinsics k;
   k.width_px = width;
   k.height_px = height;
-  k.fx_px = FocalLengthPxFrom35mmEquivalent(*info->focal_length_35mm, width, height);
-  k.fy_px = k.fx_px;
-  // Pixel centres are at integer coordinates, so the image centre is at (w-1)/2.
+  k.fx_px = fx_px;
+  k.fy_px = fx_px;
   k.cx_px = (width - 1) / 2.0;
   k.cy_px = (height - 1) / 2.0;
-  return std::optional<CameraIntrinsics>(k);
+  return k;
+}
+
+struct ResolvedIntrinsics {
+  std::optional<CameraIntrinsics> intrinsics;
+  std::optional<IntrinsicsSource> source;
+  std::string note;  // RecordedFlight::intrinsics_note
+};
+
+// Millimetres per EXIF/TIFF FocalPlaneResolutionUnit: 2 inch, 3 cm (EXIF); 4 mm, 5 um (TIFF/EP).
+std::optional<double> FocalPlaneUnitMm(long unit) {
+  switch (unit) {
+    case 2:
+      return 25.4;
+    case 3:
+      return 10.0;
+    case 4:
+      return 1.0;
+    case 5:
+      return 1e-3;
+    default:
+      return std::nullopt;
+  }
+}
+
+// The first source of IntrinsicsSource's order that gives a focal length. EXIF comes from the
+// first frame. An EXIF figure that gives a focal length outside [1, 1e6] px (a corrupt tag) is
+// reported as missing, not used.
+Result<ResolvedIntrinsics> ResolveIntrinsics(const fs::path& directory, const RecordedFrame& first,
+                                             const RecordedFlightOptions& options) {
+  ResolvedIntrinsics r;
+  std::error_code ec;
+  const fs::path camera_path = directory / kCameraFile;
+  if (fs::exists(camera_path, ec)) {
+    auto k = ReadCameraYaml(camera_path);
+    if (!k) return tl::unexpected(k.error());
+    r.intrinsics = *k;
+    r.source = IntrinsicsSource::kCameraYaml;
+    r.note =
+        fmt::format("{}: fx {:.1f} px at {}x{}", kCameraFile, k->fx_px, k->width_px, k->height_px);
+    return r;
+  }
+  std::vector<std::string> missing = {fmt::format("no {}", kCameraFile)};
+  const fs::path image_path = directory / first.filename;
+  const auto info = ReadExif(image_path);
+  if (!info) return tl::unexpected(info.error());
+  const int width = first.width_px > 0 ? first.width_px : info->width_px;
+  const int height = first.height_px > 0 ? first.height_px : info->height_px;
+  const bool size_known = width > 0 && height > 0;
+  const auto found = [&](IntrinsicsSource source, double fx_px, std::string how) {
+    r.intrinsics = CentredIntrinsics(width, height, fx_px);
+    r.source = source;
+    r.note = fmt::format("{}: fx {:.1f} px at {}x{}", how, fx_px, width, height);
+    return r;
+  };
+  const auto plausible = [](double fx_px) {
+    return std::isfinite(fx_px) && fx_px >= 1 && fx_px <= 1e6;
+  };
+  const std::string name = EscapeInvalidUtf8(first.filename);
+  const auto refuse = [&]() {
+    r.note =
+        fmt::format("{}: {}", EscapeInvalidUtf8(image_path.string()), fmt::join(missing, "; "));
+    return r;
+  };
+
+  if (options.focal_length_px) {
+    assert(plausible(*options.focal_length_px));
+    if (size_known) {
+      return found(IntrinsicsSource::kGivenFocalLength, *options.focal_length_px,
+                   "focal length given");
+    }
+  } else {
+    missing.push_back("no focal length given");
+  }
+  if (!size_known) {
+    missing.push_back(
+        fmt::format("the size of the stored images (poses.csv w,h or {}'s header)", name));
+    return refuse();
+  }
+
+  if (info->focal_length_35mm) {
+    const double fx = FocalLengthPxFrom35mmEquivalent(*info->focal_length_35mm, width, height);
+    return found(IntrinsicsSource::kExif35mmEquivalent, fx,
+                 fmt::format("EXIF FocalLengthIn35mmFilm {:g} mm on the 43.27 mm diagonal",
+                             *info->focal_length_35mm));
+  }
+  missing.push_back("no EXIF FocalLengthIn35mmFilm");
+
+  const std::optional<double> f_mm = info->focal_length_mm;
+  if (!f_mm || !(*f_mm > 0) || !std::isfinite(*f_mm)) {
+    missing.push_back(f_mm ? fmt::format("EXIF FocalLength {} is not a positive length", *f_mm)
+                           : std::string("no EXIF FocalLength"));
+    return refuse();
+  }
+
+  // The focal plane resolution is the camera's, for the frame it wrote (PixelXDimension): a
+  // resized copy keeps the camera's tags (seneca's 3600 px originals say 4000 px, as the camera
+  // wrote them), so the camera's width is taken from there first.
+  const double unit_mm =  // 0: none
+      info->focal_plane_resolution_unit
+          ? FocalPlaneUnitMm(*info->focal_plane_resolution_unit).value_or(0.0)
+          : 0.0;
+  const std::optional<double> resolution = info->focal_plane_x_resolution;
+  if (resolution && *resolution > 0 && std::isfinite(*resolution) && unit_mm > 0) {
+    const auto [camera_width, from] =
+        info->pixel_x_dimension > 0
+            ? std::pair<int, const char*>(info->pixel_x_dimension, "EXIF PixelXDimension")
+        : first.original_width_px > 0
+            ? std::pair<int, const char*>(first.original_width_px, "poses.csv orig_w")
+            : std::pair<int, const char*>(width, "the stored width");
+    const double fx_camera = *f_mm * *resolution / unit_mm;
+    const double fx = fx_camera * width / camera_width;
+    if (plausible(fx)) {
+      return found(IntrinsicsSource::kExifFocalPlane, fx,
+                   fmt::format("EXIF FocalLength {:g} mm x FocalPlaneXResolution {:g} px per "
+                               "{:g} mm = {:.1f} px at the camera's {} px width ({}), scaled",
+                               *f_mm, *resolution, unit_mm, fx_camera, camera_width, from));
+    }
+    missing.push_back(fmt::format(
+        "EXIF FocalLength {:g} mm with FocalPlaneXResolution {:g} gives fx {:g} px, outside "
+        "[1, 1e6]",
+        *f_mm, *resolution, fx));
+  } else if (!resolution) {
+    missing.push_back("no EXIF FocalPlaneXResolution");
+  } else if (unit_mm <= 0) {
+    missing.push_back(
+        info->focal_plane_resolution_unit
+            ? fmt::format("EXIF FocalPlaneResolutionUnit {} is not a length (2 inch, 3 cm, 4 mm, "
+                          "5 um)",
+                          *info->focal_plane_resolution_unit)
+            : std::string("no EXIF FocalPlaneResolutionUnit"));
+  } else {
+    missing.push_back(
+        fmt::format("EXIF FocalPlaneXResolution {} is not a positive number", *resolution));
+  }
+
+  if (info->make.empty() || info->model.empty()) {
+    missing.push_back("no EXIF Make and Model to look the camera's crop factor up by");
+    return refuse();
+  }
+  std::string why;
+  const auto crop = camera_database::FindCropFactor(info->make, info->model, &why);
+  if (!crop) {
+    missing.push_back(EscapeInvalidUtf8(why));
+    return refuse();
+  }
+  const double f35 = *f_mm * crop->value;
+  const double fx = FocalLengthPxFrom35mmEquivalent(f35, width, height);
+  if (!plausible(fx)) {
+    missing.push_back(
+        fmt::format("EXIF FocalLength {:g} mm with crop factor {:g} gives fx {:g} px, "
+                    "outside [1, 1e6]",
+                    *f_mm, crop->value, fx));
+    return refuse();
+  }
+  return found(IntrinsicsSource::kCameraCropFactor, fx,
+               fmt::format("EXIF FocalLength {:g} mm x crop factor {:g} of '{}' '{}' ({}) = "
+                           "{:.1f} mm equivalent on the 43.27 mm diagonal",
+                           *f_mm, crop->value, EscapeInvalidUtf8(info->make),
+                           EscapeInvalidUtf8(info->model), crop->source, f35));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -795,7 +985,25 @@ double FocalLengthPxFrom35mmEquivalent(double focal_length_35mm, int width_px, i
   return focal_length_35mm * std::hypot(longer, quoted_shorter) / kFullFrameDiagonalMm;
 }
 
-Result<RecordedFlight> ReadRecordedFlight(const std::string& directory) {
+const char* IntrinsicsSourceName(IntrinsicsSource source) {
+  switch (source) {
+    case IntrinsicsSource::kCameraYaml:
+      return "camera.yaml";
+    case IntrinsicsSource::kGivenFocalLength:
+      return "given focal length";
+    case IntrinsicsSource::kExif35mmEquivalent:
+      return "EXIF 35 mm equivalent";
+    case IntrinsicsSource::kExifFocalPlane:
+      return "EXIF focal plane resolution";
+    case IntrinsicsSource::kCameraCropFactor:
+      return "camera crop factor";
+  }
+  assert(false && "IntrinsicsSource");
+  return "?";
+}
+
+Result<RecordedFlight> ReadRecordedFlight(const std::string& directory,
+                                          const RecordedFlightOptions& options) {
   const fs::path dir(directory);
   std::error_code ec;
   if (!fs::exists(dir, ec)) {
@@ -823,16 +1031,11 @@ Result<RecordedFlight> ReadRecordedFlight(const std::string& directory) {
                                                      : a.timestamp_s < b.timestamp_s;
                    });
 
-  const fs::path camera_path = dir / kCameraFile;
-  if (fs::exists(camera_path, ec)) {
-    auto intrinsics = ReadCameraYaml(camera_path);
-    if (!intrinsics) return tl::unexpected(intrinsics.error());
-    flight.intrinsics = *intrinsics;
-  } else {
-    auto intrinsics = IntrinsicsFromExif(dir, flight.frames.front());
-    if (!intrinsics) return tl::unexpected(intrinsics.error());
-    flight.intrinsics = *intrinsics;
-  }
+  auto intrinsics = ResolveIntrinsics(dir, flight.frames.front(), options);
+  if (!intrinsics) return tl::unexpected(intrinsics.error());
+  flight.intrinsics = intrinsics->intrinsics;
+  flight.intrinsics_source = intrinsics->source;
+  flight.intrinsics_note = std::move(intrinsics->note);
   return flight;
 }
 

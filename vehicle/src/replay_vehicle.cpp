@@ -69,8 +69,9 @@ std::vector<GeoPoint> PositionsAtExposures(const RecordedFlight& flight) {
 ReplayVehicle::ReplayVehicle(RecordedFlight flight, std::vector<GeoPoint> positions)
     : flight_(std::move(flight)), positions_(std::move(positions)), frame_(positions_.front()) {}
 
-Result<ReplayVehicle> ReplayVehicle::Open(const std::string& directory) {
-  auto flight = ReadRecordedFlight(directory);
+Result<ReplayVehicle> ReplayVehicle::Open(const std::string& directory,
+                                          const RecordedFlightOptions& options) {
+  auto flight = ReadRecordedFlight(directory, options);
   if (!flight) return tl::unexpected(flight.error());
   assert(!flight->frames.empty());  // ReadRecordedFlight rejects a flight without frames
   std::vector<GeoPoint> positions = PositionsAtExposures(*flight);

@@ -33,6 +33,29 @@ struct RecordedFrame {
   std::optional<double> airspeed_mps;
   int width_px = 0;  // stored image size when the CSV gives it; 0 when unknown
   int height_px = 0;
+  int original_width_px = 0;  // the camera's width before resizing (poses.csv orig_w); 0: unknown
+};
+
+// Where a flight's camera intrinsics come from. They are tried in this order and the first that
+// gives a focal length is used; EXIF is read from the first frame.
+enum class IntrinsicsSource {
+  kCameraYaml,          // camera.yaml in the folder
+  kGivenFocalLength,    // a focal length in pixels of the stored images given by the user
+  kExif35mmEquivalent,  // EXIF FocalLengthIn35mmFilm (FocalLengthPxFrom35mmEquivalent)
+  // EXIF FocalLength with FocalPlaneXResolution and FocalPlaneResolutionUnit, at the camera's
+  // width (EXIF PixelXDimension, else poses.csv orig_w, else the stored width) scaled to the
+  // stored width.
+  kExifFocalPlane,
+  // EXIF FocalLength times the crop factor of EXIF Make/Model in lensfun's camera database, or
+  // in vehicle/cameras/*.xml for cameras lensfun lacks, as a 35 mm equivalent.
+  kCameraCropFactor,
+};
+const char* IntrinsicsSourceName(IntrinsicsSource source);
+
+struct RecordedFlightOptions {
+  // The user's focal length in pixels of the stored images (`replay --fx-px`); second in the
+  // order, after camera.yaml.
+  std::optional<double> focal_length_px;
 };
 
 struct RecordedFlight {
@@ -46,8 +69,11 @@ struct RecordedFlight {
   // median of timestamp_s - exposure_time_s, maps an exposure onto the clock of the positions.
   bool timed_by_exposure = false;
   double exposure_offset_s = 0;
-  std::optional<CameraIntrinsics>
-      intrinsics;           // camera.yaml, else EXIF 35 mm-equivalent focal length (see below)
+  std::optional<CameraIntrinsics> intrinsics;  // from the first source that has them, if any
+  std::optional<IntrinsicsSource> intrinsics_source;
+  // With intrinsics: the source and the figures it gave (for the log); without: what each
+  // source lacked, so the refusal can name it.
+  std::string intrinsics_note;
   std::string pose_source;  // "poses.csv" or "exif"
 };
 
@@ -61,7 +87,11 @@ double FocalLengthPxFrom35mmEquivalent(double focal_length_35mm, int width_px, i
 
 // Reads a flight folder: poses.csv when present, else the EXIF GPS block of each JPEG. Errors name
 // the file, the row/field and what was expected (missing column, NaN, unparsable time, no images).
-Result<RecordedFlight> ReadRecordedFlight(const std::string& directory);
+// The camera intrinsics are resolved in IntrinsicsSource order; a flight none of them covers is
+// read without intrinsics (intrinsics_note says what was missing). Malformed camera.yaml is an
+// error; a given focal length outside [1, 1e6] px is a bug of the caller (asserted).
+Result<RecordedFlight> ReadRecordedFlight(const std::string& directory,
+                                          const RecordedFlightOptions& options = {});
 
 // The true state at one recorded frame (simulated flights only).
 struct TruthRecord {

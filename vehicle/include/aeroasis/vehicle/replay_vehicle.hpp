@@ -19,7 +19,8 @@ namespace aeroasis {
 // rejected with a reason, and the science camera does not exist in a recording.
 class ReplayVehicle final : public Vehicle {
  public:
-  static Result<ReplayVehicle> Open(const std::string& directory);
+  static Result<ReplayVehicle> Open(const std::string& directory,
+                                    const RecordedFlightOptions& options = {});
 
   CommandAck GoTo(const GoToCommand& command) override;
   CommandAck StationKeep(const StationKeepCommand& command) override;
