@@ -32,6 +32,7 @@ find_package(tl-expected REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(exiv2 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(GDAL CONFIG REQUIRED)  # GeoTIFF exports (perception) and their tests
 find_package(Threads REQUIRED)
 
 add_library(aeroasis_warnings INTERFACE)

@@ -5,8 +5,8 @@
 //   OUT/summary.json    frames, registrations, timing, and the error against the recorded GPS
 //   OUT/report.html     the estimated and GPS tracks and the error per frame (self-contained)
 //   OUT/events.jsonl    what happened frame by frame (rejections, resets, closures, skips)
-//   OUT/mosaic.png, mosaic.json, mosaic.geojson, mosaic.kml   the georeferenced mosaic
-//   OUT/terrain.ply, terrain_grid.csv, terrain_elevation.png, terrain.json   terrain structure
+//   OUT/mosaic.png, mosaic.json, mosaic.geojson, mosaic.kml, mosaic.tif   the georeferenced mosaic
+//   OUT/terrain.ply, terrain_grid.csv, terrain_elevation.png, terrain.json, dem.tif   terrain
 // Frames that cannot be used (a corrupt JPEG, wrong size) are reported by name and skipped; a
 // folder that cannot be read as a flight (truncated or malformed poses.csv, missing image) is
 // refused with the reader's message. Products that watch the frames go by (mosaic, terrain) plug

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "aeroasis/perception/frame_pose.hpp"
+#include "aeroasis/perception/geotiff.hpp"
 #include "aeroasis/perception/mosaic.hpp"
 #include "aeroasis/perception/terrain_reconstruction.hpp"
 
@@ -105,7 +106,7 @@ std::vector<std::uint8_t> OnWhite(const Image& bgra) {
 class MosaicObserver final : public FrameProduct {
  public:
   MosaicObserver(const LocalFrame& frame, const VisualNavigatorOptions& options)
-      : FrameProduct(options) {
+      : FrameProduct(options), frame_(frame) {
     auto mosaic = MosaicBuilder::Create(frame, MosaicOptions{});
     if (mosaic) {
       mosaic_ = std::move(*mosaic);
@@ -144,7 +145,8 @@ class MosaicObserver final : public FrameProduct {
         .Paragraph(
             "Every frame projected on the ground plane at its refined pose and blended. Files: "
             "mosaic.png (transparent where no frame reaches), mosaic.json (georeference), "
-            "mosaic.geojson (outline, footprints, track), mosaic.kml (ground overlay).")
+            "mosaic.geojson (outline, footprints, track), mosaic.kml (ground overlay), "
+            "mosaic.tif (GeoTIFF, RGBA).")
         .Map(mosaic_map)
         .Summary({
             {"frames", fmt::format("{} rendered of {}", s.frames_rendered, s.frames)},
@@ -179,7 +181,12 @@ class MosaicObserver final : public FrameProduct {
     *entry = nlohmann::json::parse(MosaicSummaryJson(*s));
     if (auto w = mosaic_->WriteProducts(out_dir.string()); !w) return w;
     overview_ = mosaic_->Overview(&georeference_);
-    (*entry)["files"] = {"mosaic.png", "mosaic.json", "mosaic.geojson", "mosaic.kml"};
+    if (auto w = WriteOrthophotoGeoTiff((out_dir / "mosaic.tif").string(), frame_, overview_,
+                                        georeference_);
+        !w) {
+      return w;
+    }
+    (*entry)["files"] = {"mosaic.png", "mosaic.json", "mosaic.geojson", "mosaic.kml", "mosaic.tif"};
     spdlog::info(
         "mosaic: {} of {} frames, {} + {} registered pairs, pair RMS {:.2f} -> {:.2f} m, "
         "{:.3f} m/px",
@@ -188,6 +195,7 @@ class MosaicObserver final : public FrameProduct {
     return Ok();
   }
 
+  LocalFrame frame_;
   std::optional<MosaicBuilder> mosaic_;
   Image overview_;  // for the report
   MosaicGeoreference georeference_;
@@ -196,7 +204,7 @@ class MosaicObserver final : public FrameProduct {
 class TerrainObserver final : public FrameProduct {
  public:
   TerrainObserver(const LocalFrame& frame, const VisualNavigatorOptions& options)
-      : FrameProduct(options) {
+      : FrameProduct(options), frame_(frame) {
     auto terrain = TerrainReconstructor::Create(frame, TerrainOptions{});
     if (terrain) {
       terrain_ = std::move(*terrain);
@@ -227,7 +235,8 @@ class TerrainObserver final : public FrameProduct {
             "Corners tracked from frame to frame, triangulated with the estimated motion and "
             "bundle-adjusted; isolated points removed; the median height per cell. Files: "
             "terrain.ply (point cloud, ENU metres), terrain_grid.csv (elevation, slope, "
-            "roughness per cell), terrain_elevation.png, terrain.json.")
+            "roughness per cell), terrain_elevation.png, terrain.json, dem.tif (GeoTIFF of the "
+            "altitude per cell).")
         .Summary({
             {"points", fmt::format("{} ({} tracks; {} statistical outliers removed)", s.points,
                                    s.tracks, s.outliers_removed)},
@@ -264,8 +273,13 @@ class TerrainObserver final : public FrameProduct {
     if (!s) return tl::unexpected(s.error());
     *entry = nlohmann::json::parse(TerrainSummaryJson(*s));
     if (auto w = terrain_->WriteProducts(out_dir.string()); !w) return w;
-    (*entry)["files"] = {"terrain.ply", "terrain_grid.csv", "terrain_elevation.png",
-                         "terrain.json"};
+    if (auto w =
+            WriteElevationGeoTiff((out_dir / "dem.tif").string(), frame_, terrain_->elevation());
+        !w) {
+      return w;
+    }
+    (*entry)["files"] = {"terrain.ply", "terrain_grid.csv", "terrain_elevation.png", "terrain.json",
+                         "dem.tif"};
     std::ifstream png(out_dir / "terrain_elevation.png", std::ios::binary);
     elevation_png_.assign(std::istreambuf_iterator<char>(png), std::istreambuf_iterator<char>());
     spdlog::info(
@@ -276,6 +290,7 @@ class TerrainObserver final : public FrameProduct {
     return Ok();
   }
 
+  LocalFrame frame_;
   std::optional<TerrainReconstructor> terrain_;
   std::vector<std::uint8_t> elevation_png_;
 };

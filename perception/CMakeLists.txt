@@ -5,4 +5,5 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common io filters)
 aeroasis_module(perception
   PUBLIC_DEPS aeroasis::vehicle
   PRIVATE_DEPS ${OpenCV_LIBS} Ceres::ceres fmt::fmt nlohmann_json::nlohmann_json
-               pcl_common pcl_io pcl_filters)
+               pcl_common pcl_io pcl_filters
+               GDAL::GDAL)  # GeoTIFF exports (geotiff.hpp)

@@ -24,7 +24,8 @@ aeroasis_test_suite(core aeroasis::core)
 aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS} exiv2lib)
 aeroasis_test_suite(exec aeroasis::exec)
 aeroasis_test_suite(planning aeroasis::planning)
-aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS})
+# GDAL: the GeoTIFF tests read the files back.
+aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS} GDAL::GDAL)
 # The descriptor-matching kernels are internal to the perception library; their test checks that
 # every kernel the CPU runs agrees with the portable one.
 target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
@@ -33,7 +34,7 @@ aeroasis_test_suite(analysis aeroasis::analysis ${OpenCV_LIBS} nlohmann_json::nl
 target_include_directories(aeroasis_analysis_tests PRIVATE ${PROJECT_SOURCE_DIR}/analysis/src)
 aeroasis_test_suite(data aeroasis::data SQLite::SQLite3 nlohmann_json::nlohmann_json)
 aeroasis_test_suite(uplink aeroasis::uplink)
-aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data)
+aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data GDAL::GDAL)
 if(TARGET aeroasis_apps_tests)
   add_dependencies(aeroasis_apps_tests aeroasis_cli)
   target_link_libraries(aeroasis_apps_tests PRIVATE aeroasis_html_report)
