@@ -61,19 +61,18 @@ namespace {
 
 using namespace aeroasis;  // NOLINT: a benchmark program
 
-// The same per-flight settings as bench/perception_ibme.cpp: the README's nominal focal length,
-// the gimbal, whether the recorded yaw may serve as a compass.
+// The same per-flight settings as bench/perception_ibme.cpp: the gimbal, whether the recorded
+// yaw may serve as a compass. The intrinsics are the flight's own, as `aeroasis replay` finds them.
 struct FlightConfig {
   const char* folder;
-  double fx_px;
   bool camera_stabilized;
   bool compass;
 };
 
 constexpr FlightConfig kFlights[] = {
-    {"seneca_a", 694.0, false, false},
-    {"caliterra", 726.0, false, false},
-    {"brighton_beach", 585.0, true, true},
+    {"seneca_a", false, false},
+    {"caliterra", false, false},
+    {"brighton_beach", true, true},
 };
 
 struct Args {
@@ -146,13 +145,7 @@ VisualNavigatorOptions NavigatorOptions(const FlightConfig& config, const Record
   // its own registrations between overlapping frames: they are off here.
   options.max_loop_closures_per_frame = 0;
   options.max_loop_closures_when_coasting = 0;
-  CameraIntrinsics k;
-  k.width_px = flight.frames.front().width_px;
-  k.height_px = flight.frames.front().height_px;
-  k.fx_px = k.fy_px = config.fx_px;
-  k.cx_px = (k.width_px - 1) / 2.0;
-  k.cy_px = (k.height_px - 1) / 2.0;
-  options.intrinsics = k;
+  options.intrinsics = flight.intrinsics;
   return options;
 }
 
@@ -376,6 +369,10 @@ int RunFlight(const FlightConfig& config, const Args& args) {
     return 1;
   }
   const RecordedFlight& flight = vehicle->flight();
+  if (!flight.intrinsics) {
+    fmt::print(stderr, "{}: no camera intrinsics: {}\n", config.folder, flight.intrinsics_note);
+    return 1;
+  }
   Recorded recorded;
   std::vector<cv::Mat> mats;
   const std::size_t n = std::min<std::size_t>(vehicle->frame_count(), args.frames);
@@ -479,6 +476,21 @@ int RunFlight(const FlightConfig& config, const Args& args) {
           v.name, Median(stitcher_ms) / Median(v.ms), Median(stitcher_cpu_ms) / Median(v.cpu_ms));
     }
   }
+  // The targets, for ours as the replay runs it: every frame kept, and faster than the Stitcher.
+  bool pass = true;
+  const auto verdict = [&](const char* what, const std::string& value, const char* target,
+                           bool ok) {
+    pass = pass && ok;
+    fmt::print("  {:<15} {:42} {:>8}   target {:<6} {}\n", config.folder, what, value, target,
+               ok ? "PASS" : "FAIL");
+  };
+  verdict("frames kept by ours", fmt::format("{}/{}", variants[0].last->frames_kept, frames), "all",
+          variants[0].last->frames_kept == frames);
+  if (stitched) {
+    const double ratio = Median(stitcher_ms) / Median(variants[0].ms);
+    verdict("cv::Stitcher / ours, wall-clock medians", fmt::format("{:.2f}x", ratio), "> 1x",
+            ratio > 1);
+  }
   if (!args.out.empty()) {
     const std::string out = args.out + "/" + config.folder;
     std::filesystem::create_directories(out);
@@ -486,7 +498,7 @@ int RunFlight(const FlightConfig& config, const Args& args) {
     if (args.stitcher) RunStitcher(mats, out + "/stitcher.jpg");
     fmt::print("  wrote {}\n", out);
   }
-  return 0;
+  return pass ? 0 : 1;
 }
 
 }  // namespace
