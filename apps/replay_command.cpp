@@ -36,6 +36,7 @@
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/core/utf8.hpp"
+#include "aeroasis/perception/focal_self_calibration.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "cli_checks.hpp"
@@ -376,21 +377,35 @@ int RunReplay(const ReplayArgs& args) {
   options.camera_stabilized = args.stabilized == "yes" || (args.stabilized == "auto" && gimbal);
   options.motion.tilt_prior_sigma_deg =
       args.tilt_sigma_deg > 0 ? args.tilt_sigma_deg : (options.camera_stabilized ? 1.0 : 3.0);
-  // The intrinsics come from the first source of recorded_flight.hpp's IntrinsicsSource order.
+  // The intrinsics come from the first source of recorded_flight.hpp's IntrinsicsSource order,
+  // else from the first frames' motion (focal_self_calibration.hpp).
   if (args.fx_px > 0 && flight.intrinsics_source == IntrinsicsSource::kCameraYaml) {
     spdlog::error("--fx-px: {} has camera.yaml, which comes first; remove one of them",
                   args.directory);
     return 2;
   }
-  if (!flight.intrinsics) {
-    spdlog::error(
-        "{}: no camera intrinsics ({}): pass --fx-px (focal length in pixels of the stored "
-        "images) or add camera.yaml",
-        args.directory, flight.intrinsics_note);
-    return 2;
+  CameraIntrinsics intrinsics;
+  std::string intrinsics_source;
+  std::string intrinsics_how;
+  if (flight.intrinsics) {
+    intrinsics = *flight.intrinsics;
+    intrinsics_source = IntrinsicsSourceName(*flight.intrinsics_source);
+    intrinsics_how = flight.intrinsics_note;
+  } else {
+    auto calibrated = SelfCalibrateFocalLength(*vehicle, FocalSelfCalibrationOptions{});
+    if (!calibrated) {
+      spdlog::error(
+          "{}: no camera intrinsics ({}; {}): pass --fx-px (focal length in pixels of the stored "
+          "images) or add camera.yaml",
+          args.directory, flight.intrinsics_note, calibrated.error().message);
+      return 2;
+    }
+    intrinsics = calibrated->intrinsics;
+    intrinsics_source = "self-calibration";
+    intrinsics_how = calibrated->note;
+    options.intrinsics = intrinsics;
   }
-  spdlog::info("camera intrinsics from {}: {}", IntrinsicsSourceName(*flight.intrinsics_source),
-               flight.intrinsics_note);
+  spdlog::info("camera intrinsics from {}: {}", intrinsics_source, intrinsics_how);
   auto navigator = VisualNavigator::Create(vehicle->frame(), options);
   if (!navigator) {
     spdlog::error("{}", navigator.error().message);
@@ -503,14 +518,14 @@ int RunReplay(const ReplayArgs& args) {
       {"median_ibme_ms", Median(ibme_ms)},
       {"camera_stabilized", options.camera_stabilized},
       {"intrinsics",
-       {{"source", IntrinsicsSourceName(*flight.intrinsics_source)},
-        {"how", flight.intrinsics_note},
-        {"width_px", flight.intrinsics->width_px},
-        {"height_px", flight.intrinsics->height_px},
-        {"fx_px", flight.intrinsics->fx_px},
-        {"fy_px", flight.intrinsics->fy_px},
-        {"cx_px", flight.intrinsics->cx_px},
-        {"cy_px", flight.intrinsics->cy_px}}},
+       {{"source", intrinsics_source},
+        {"how", intrinsics_how},
+        {"width_px", intrinsics.width_px},
+        {"height_px", intrinsics.height_px},
+        {"fx_px", intrinsics.fx_px},
+        {"fy_px", intrinsics.fy_px},
+        {"cx_px", intrinsics.cx_px},
+        {"cy_px", intrinsics.cy_px}}},
       {"compass_used", options.use_compass},
       {"recorded_yaw_is_gps_course", yaw_is_course},
       {"timing", "thread CPU time per frame, OpenCV on one thread"},
@@ -590,7 +605,7 @@ void RegisterReplayCommand(CLI::App& app) {
   cmd->add_option("--fx-px", args->fx_px,
                   "focal length in pixels of the stored images, for a flight without camera.yaml "
                   "(else EXIF: 35 mm equivalent, focal plane resolution, the camera's crop "
-                  "factor)")
+                  "factor; else a self-calibration from the first frames)")
       ->check(NumberIn(1, 1e6, "px"));
   cmd->add_option("--stabilized-camera", args->stabilized,
                   "camera on a stabilising gimbal: auto (poses.csv has gimbal angles), yes, no")

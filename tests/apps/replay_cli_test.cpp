@@ -108,13 +108,39 @@ TEST_F(ReplayCliTest, ACopyOfASenecaFolderReplaysWithNoFlagsAndItsFocalLengthFro
   EXPECT_EQ(summary["frames_processed"], 4);
 }
 
+// The same frames with their EXIF gone (decoded and written again): the last resort, the focal
+// length from the first frames' motion against the GPS and the altimeter, lets them replay.
+TEST_F(ReplayCliTest, ASenecaCopyWithoutExifReplaysWithASelfCalibratedFocalLength) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
+  const fs::path flight = CopyOfFlight("seneca_a", 12);
+  for (const auto& entry : fs::directory_iterator(flight)) {
+    if (entry.path().extension() != ".jpg") continue;
+    auto image = ReadImageFile(entry.path().string());
+    ASSERT_TRUE(image) << image.error().message;
+    ASSERT_TRUE(WriteImageFile(*image, entry.path().string(), 90));
+  }
+  const fs::path out = dir_ / "out";
+  const auto r = RunCli("replay " + flight.string() + " --quiet --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("camera intrinsics from self-calibration: self-calibration from the "
+                          "first 12 frames"),
+            std::string::npos)
+      << r.output;
+  const nlohmann::json summary = ReadJson(out / "summary.json");
+  ASSERT_TRUE(summary.is_object());
+  EXPECT_EQ(summary["intrinsics"]["source"], "self-calibration");
+  EXPECT_EQ(summary["frames_processed"], 12);
+}
+
 TEST_F(ReplayCliTest, AFolderWithNoIntrinsicsIsRefusedNamingWhatIsMissing) {
   const fs::path flight = FlightWithoutExif();
   const auto r = RunCli("replay " + flight.string() + " --quiet --out " + (dir_ / "o").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   for (const char* missing :
        {"no camera intrinsics", "f0.jpg: no camera.yaml", "no focal length given",
-        "no EXIF FocalLengthIn35mmFilm", "no EXIF FocalLength", "pass --fx-px"}) {
+        "no EXIF FocalLengthIn35mmFilm", "no EXIF FocalLength",
+        "no focal self-calibration from the first 3 frames: no height above ground",
+        "pass --fx-px"}) {
     EXPECT_NE(r.output.find(missing), std::string::npos) << missing << " in:\n" << r.output;
   }
   // With a focal length every frame is navigated, the size from the images themselves (noise

@@ -728,19 +728,6 @@ std::string FormatCameraYaml(const CameraIntrinsics& k) {
       k.width_px, k.height_px, k.fx_px, k.fy_px, k.cx_px, k.cy_px);
 }
 
-// Pinhole intrinsics with square pixels and the principal point at the image centre: what a
-// focal length alone gives. Pixel centres are at integer coordinates, so the centre is (w-1)/2.
-CameraIntrinsics CentredIntrinsics(int width, int height, double fx_px) {
-  CameraIntrinsics k;
-  k.width_px = width;
-  k.height_px = height;
-  k.fx_px = fx_px;
-  k.fy_px = fx_px;
-  k.cx_px = (width - 1) / 2.0;
-  k.cy_px = (height - 1) / 2.0;
-  return k;
-}
-
 struct ResolvedIntrinsics {
   std::optional<CameraIntrinsics> intrinsics;
   std::optional<IntrinsicsSource> source;
@@ -788,7 +775,7 @@ Result<ResolvedIntrinsics> ResolveIntrinsics(const fs::path& directory, const Re
   const int height = first.height_px > 0 ? first.height_px : info->height_px;
   const bool size_known = width > 0 && height > 0;
   const auto found = [&](IntrinsicsSource source, double fx_px, std::string how) {
-    r.intrinsics = CentredIntrinsics(width, height, fx_px);
+    r.intrinsics = CameraIntrinsics::Centred(width, height, fx_px);
     r.source = source;
     r.note = fmt::format("{}: fx {:.1f} px at {}x{}", how, fx_px, width, height);
     return r;

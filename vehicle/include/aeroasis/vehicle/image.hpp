@@ -25,6 +25,12 @@ struct CameraIntrinsics {
   double fy_px = 0;
   double cx_px = 0;
   double cy_px = 0;
+
+  // What a focal length alone gives: square pixels, the principal point at the image centre,
+  // (w-1)/2 and (h-1)/2 since pixel centres are at integer coordinates.
+  static CameraIntrinsics Centred(int width, int height, double focal_length_px) {
+    return {width, height, focal_length_px, focal_length_px, (width - 1) / 2.0, (height - 1) / 2.0};
+  }
 };
 
 // Row-major interleaved 8-bit pixels; 3-channel images are in OpenCV's BGR order so perception can
