@@ -31,10 +31,10 @@ const Databases& Loaded() {
   static const Databases databases = [] {
     Databases d;
     d.lensfun.name = "lensfun";
-    // lensfun's own search: the system database (liblensfun-data-v1) and any update of it.
-    if (const lfError e = d.lensfun.db->Load(); e != LF_NO_ERROR) {
+    // The system database (liblensfun-data-v1) from the folder found at build time.
+    if (!d.lensfun.db->LoadDirectory(AEROASIS_LENSFUN_DATA_DIR)) {
       d.lensfun.load_error =
-          fmt::format("lensfun's database could not be loaded (error {})", static_cast<int>(e));
+          fmt::format("lensfun's database could not be loaded from {}", AEROASIS_LENSFUN_DATA_DIR);
     }
     for (const auto& [file, xml] : EmbeddedCameraDatabaseTexts()) {
       Database ours;
