@@ -20,10 +20,12 @@ function(aeroasis_test_suite module)
 endfunction()
 
 aeroasis_test_suite(core aeroasis::core)
-aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS})
+# exiv2: the intrinsics tests write EXIF focal-length tags into their test images.
+aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS} exiv2lib)
 aeroasis_test_suite(exec aeroasis::exec)
 aeroasis_test_suite(planning aeroasis::planning)
-aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS})
+# GDAL: the GeoTIFF tests read the files back.
+aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS} GDAL::GDAL)
 # The descriptor-matching kernels are internal to the perception library; their test checks that
 # every kernel the CPU runs agrees with the portable one.
 target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
@@ -36,7 +38,7 @@ aeroasis_test_suite(mission aeroasis::mission)
 # The science worker is internal to the mission library; its test drives it directly.
 target_include_directories(aeroasis_mission_tests PRIVATE ${PROJECT_SOURCE_DIR}/mission/src)
 aeroasis_test_suite(report aeroasis::report aeroasis::vehicle ${OpenCV_LIBS})
-aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data aeroasis::report)
+aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data aeroasis::report GDAL::GDAL)
 if(TARGET aeroasis_apps_tests)
   add_dependencies(aeroasis_apps_tests aeroasis_cli)
 endif()
