@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "test_world.hpp"
 
@@ -195,6 +196,67 @@ TEST(SimulatedAerobot, CapturesFromBothCamerasWithIntrinsicsAndSensorMetadata) {
   int lo = 255, hi = 0;
   for (auto p : sci->image.pixels) lo = std::min<int>(lo, p), hi = std::max<int>(hi, p);
   EXPECT_GT(hi - lo, 10);
+}
+
+// Fault injection (issue 17): a failed camera gives errors, never frames, for its time only.
+TEST(SimulatedAerobot, AFailedCameraReturnsErrorsForItsDurationWhileTheOtherCameraAndSensorsGoOn) {
+  auto v = MakeAerobot(FlatWorldScenario(2.0, 0.0));
+  v->AdvanceTo(10.0);
+  ASSERT_TRUE(v->Capture(CameraId::kNavigation));
+  v->InjectCameraFailure(CameraId::kNavigation, 30.0);
+  v->AdvanceTo(20.0);
+  EXPECT_TRUE(v->CameraFailed(CameraId::kNavigation));
+  EXPECT_FALSE(v->CameraFailed(CameraId::kScience));
+  const double energy_before_wh = v->truth().energy_used_wh;
+  auto failed = v->Capture(CameraId::kNavigation);
+  ASSERT_FALSE(failed);
+  EXPECT_NE(failed.error().message.find("navigation camera"), std::string::npos)
+      << failed.error().message;
+  EXPECT_NE(failed.error().message.find("t=10.0"), std::string::npos) << failed.error().message;
+  EXPECT_NE(failed.error().message.find("until t=40.0"), std::string::npos)
+      << failed.error().message;
+  EXPECT_EQ(v->truth().energy_used_wh, energy_before_wh);  // nothing exposed, nothing drawn
+  EXPECT_TRUE(v->Capture(CameraId::kScience));
+  const Telemetry tm = v->GetTelemetry();
+  EXPECT_TRUE(tm.sensors.gps && tm.sensors.imu && tm.sensors.compass_heading_deg &&
+              tm.sensors.laser_height_agl_m && tm.sensors.anemometer);
+  v->AdvanceTo(40.5);
+  EXPECT_FALSE(v->CameraFailed(CameraId::kNavigation));
+  EXPECT_TRUE(v->Capture(CameraId::kNavigation));
+}
+
+TEST(SimulatedAerobot, ACameraFailedForGoodNeverComesBack) {
+  auto v = MakeAerobot(FlatWorldScenario(0.0, 0.0));
+  v->InjectCameraFailure(CameraId::kScience, std::numeric_limits<double>::infinity());
+  v->AdvanceTo(3000.0);
+  auto failed = v->Capture(CameraId::kScience);
+  ASSERT_FALSE(failed);
+  EXPECT_NE(failed.error().message.find("for good"), std::string::npos) << failed.error().message;
+  EXPECT_TRUE(v->Capture(CameraId::kNavigation));
+}
+
+TEST(SimulatedAerobot, AGustAboveTheMaximumAirspeedBlowsItOffStationUntilTheGustEnds) {
+  auto v = MakeAerobot(FlatWorldScenario(0.0, 0.0), 20000);
+  const GeoPoint centre = v->frame().ToGeo({0, 0, 0});
+  ASSERT_TRUE(v->StationKeep({centre, 50.0}).accepted);
+  v->AdvanceTo(60.0);
+  const double max_airspeed_mps = v->profile().max_airspeed_mps;
+  const double gust_mps = max_airspeed_mps + 7.0;
+  v->InjectGust(gust_mps, 270.0, 120.0);  // from the west: blown east
+  v->AdvanceTo(100.0);
+  EXPECT_NEAR(v->truth().wind_enu_mps.x(), gust_mps, 1e-6);
+  EXPECT_NEAR(v->truth().wind_enu_mps.y(), 0.0, 1e-6);
+  v->AdvanceTo(180.0);
+  // Flying flat out into it, it still goes downwind at least the excess over the gust's last
+  // 100 s (the first seconds turn it into the wind).
+  const double blown_east_m = v->truth().position_enu_m.x();
+  EXPECT_GT(blown_east_m, 0.8 * (gust_mps - max_airspeed_mps) * 100.0);
+  EXPECT_LE(v->truth().airspeed_mps, max_airspeed_mps);
+  v->AdvanceTo(181.0);
+  EXPECT_NEAR(v->truth().wind_enu_mps.norm(), 0.0, 1e-6);
+  // The gust over, station keeping brings it back.
+  v->AdvanceTo(900.0);
+  EXPECT_LT(v->truth().position_enu_m.head<2>().norm(), 100.0);
 }
 
 }  // namespace

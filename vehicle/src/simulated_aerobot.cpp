@@ -20,6 +20,9 @@ constexpr double kOverPointM = 2.0;
 
 double Clamp(double v, double lo, double hi) { return std::min(hi, std::max(lo, v)); }
 
+// Where a camera's failure times are kept.
+std::size_t CameraIndex(CameraId id) { return id == CameraId::kScience ? 1 : 0; }
+
 }  // namespace
 
 Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
@@ -225,6 +228,7 @@ void SimulatedAerobot::Step(double dt) {
   truth_.climb_rate_mps = climb;
 
   truth_.wind_enu_mps = wind_gain_ * wind_.Wind(truth_.position_enu_m, truth_.t);
+  if (truth_.t < gust_until_s_) truth_.wind_enu_mps += gust_enu_mps_;
   const Eigen::Vector2d air = UnitVectorOfHeading(truth_.attitude.yaw_deg) * truth_.airspeed_mps;
   last_velocity_enu_mps_ = truth_.velocity_enu_mps;
   truth_.velocity_enu_mps << air + truth_.wind_enu_mps.head<2>(), climb + truth_.wind_enu_mps.z();
@@ -262,6 +266,25 @@ void SimulatedAerobot::InjectGpsOutage(double duration_s) {
 void SimulatedAerobot::InjectWindGain(double gain) {
   assert(std::isfinite(gain) && gain >= 0);
   wind_gain_ = gain;
+}
+
+void SimulatedAerobot::InjectGust(double speed_mps, double from_direction_deg, double duration_s) {
+  assert(std::isfinite(speed_mps) && speed_mps >= 0 && std::isfinite(from_direction_deg));
+  assert(duration_s >= 0);
+  // Blowing FROM a direction moves the air toward the opposite heading (as WindField).
+  gust_enu_mps_ << UnitVectorOfHeading(from_direction_deg + 180.0) * speed_mps, 0.0;
+  gust_until_s_ = truth_.t + duration_s;
+}
+
+void SimulatedAerobot::InjectCameraFailure(CameraId camera, double duration_s) {
+  assert(duration_s >= 0);  // infinity: for good
+  const auto i = CameraIndex(camera);
+  if (!CameraFailed(camera)) camera_failed_since_s_[i] = truth_.t;
+  camera_failed_until_s_[i] = std::max(camera_failed_until_s_[i], truth_.t + duration_s);
+}
+
+bool SimulatedAerobot::CameraFailed(CameraId camera) const {
+  return truth_.t < camera_failed_until_s_[CameraIndex(camera)];
 }
 
 void SimulatedAerobot::InjectBatteryLoss(double fraction_of_capacity) {
@@ -387,6 +410,14 @@ Result<SondeDescent> SimulatedAerobot::ReleaseSonde() {
 }
 
 Result<CapturedImage> SimulatedAerobot::Capture(CameraId camera_id) {
+  if (CameraFailed(camera_id)) {
+    const auto i = CameraIndex(camera_id);
+    return Fail(fmt::format("{} camera: no frame: failed at t={:.1f} s{}", CameraIdName(camera_id),
+                            camera_failed_since_s_[i],
+                            std::isinf(camera_failed_until_s_[i])
+                                ? " (for good)"
+                                : fmt::format(" until t={:.1f} s", camera_failed_until_s_[i])));
+  }
   const CameraModel& cam = camera(camera_id);
   const Pose pose{truth_.position_enu_m, truth_.attitude};
   CapturedImage out;

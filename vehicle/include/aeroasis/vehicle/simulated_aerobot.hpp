@@ -4,6 +4,7 @@
 // + wind), an energy model, noisy and faulty sensors, and two cameras that render the terrain
 // under the true pose. Its guidance flies on the true state (it stands for the autopilot's inner
 // loops); everything it reports goes through its sensors.
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -81,6 +82,16 @@ class SimulatedAerobot final : public Vehicle {
   // From now on the wind blows `gain` times as hard as its field says (a wind stronger than
   // any forecast): the planner meets it only through its estimate.
   void InjectWindGain(double gain);
+  // `camera` fails now (a dead sensor head or its link) for duration_s seconds; an infinite
+  // duration fails it for good. While failed, Capture(camera) returns an error naming the camera
+  // and when it failed, renders nothing and draws no capture energy; the other camera and every
+  // other sensor go on. Deterministic: no random draw.
+  void InjectCameraFailure(CameraId camera, double duration_s);
+  bool CameraFailed(CameraId camera) const;
+  // A gust: for duration_s from now, a uniform wind of speed_mps blowing from from_direction_deg
+  // (compass, where it comes from) adds to the field's wind. Above the profile's maximum airspeed
+  // no guidance can hold the aerobot: it is blown downwind until the gust ends.
+  void InjectGust(double speed_mps, double from_direction_deg, double duration_s);
 
  private:
   void Step(double dt_s);
@@ -114,6 +125,11 @@ class SimulatedAerobot final : public Vehicle {
   Eigen::Vector2d attitude_disturbance_deg_ = Eigen::Vector2d::Zero();  // pitch, roll
   double gps_outage_until_s_ = -1;
   double wind_gain_ = 1;
+  Eigen::Vector3d gust_enu_mps_ = Eigen::Vector3d::Zero();
+  double gust_until_s_ = -1;
+  // Per camera (CameraId as the index): failed from, until (-1: working).
+  std::array<double, 2> camera_failed_since_s_ = {-1, -1};
+  std::array<double, 2> camera_failed_until_s_ = {-1, -1};
   Eigen::Vector2d gps_bias_en_m_ = Eigen::Vector2d::Zero();
   double baro_bias_m_ = 0;
   Eigen::Vector3d last_velocity_enu_mps_ = Eigen::Vector3d::Zero();
