@@ -50,4 +50,19 @@ Status WriteFileAtomically(const std::string& path_name, const void* data, std::
   return Ok();
 }
 
+Status SyncDirectory(const std::string& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) {
+    return Fail(
+        fmt::format("{}: cannot open the folder to sync it: {}", dir, std::strerror(errno)));
+  }
+  const int rc = ::fsync(fd);
+  const int error = errno;
+  ::close(fd);
+  if (rc != 0) {
+    return Fail(fmt::format("{}: cannot sync the folder: {}", dir, std::strerror(error)));
+  }
+  return Ok();
+}
+
 }  // namespace aeroasis

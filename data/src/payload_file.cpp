@@ -23,21 +23,6 @@ std::uint32_t Crc32(std::span<const std::uint8_t> bytes) {
       crc32_z(crc32_z(0L, Z_NULL, 0), bytes.data(), static_cast<z_size_t>(bytes.size())));
 }
 
-Status SyncDirectory(const fs::path& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) {
-    return Fail(fmt::format("{}: cannot open the folder to sync it: {}", dir.string(),
-                            std::strerror(errno)));
-  }
-  const int rc = ::fsync(fd);
-  const int error = errno;
-  ::close(fd);
-  if (rc != 0) {
-    return Fail(fmt::format("{}: cannot sync the folder: {}", dir.string(), std::strerror(error)));
-  }
-  return Ok();
-}
-
 Status WritePayloadFile(const fs::path& dir, const std::string& name,
                         std::span<const std::uint8_t> bytes, bool sync) {
   const fs::path path = dir / name;

@@ -14,9 +14,6 @@ namespace aeroasis::data_internal {
 // CRC-32 (zlib's, the polynomial of gzip and PNG) of `bytes`.
 std::uint32_t Crc32(std::span<const std::uint8_t> bytes);
 
-// Makes the directory entries of `dir` (a created, renamed or removed file) durable.
-Status SyncDirectory(const std::filesystem::path& dir);
-
 // Writes `bytes` to dir/name so that the name appears only with the whole content: a temporary
 // file beside it, then a rename. With `sync`, the temporary file is fsynced before the rename and
 // the directory after it, so the file also survives a power cut once this returns.

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "aeroasis/core/atomic_file.hpp"
 #include "sodium.hpp"
 #include "text_fields.hpp"
 

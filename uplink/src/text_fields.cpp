@@ -1,11 +1,8 @@
 #include "text_fields.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <cassert>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -206,20 +203,6 @@ Result<std::string> ReadBoundedFile(const std::string& path, std::size_t max_byt
     return Fail(fmt::format("{}: cannot read", path));
   }
   return text;
-}
-
-Status SyncDirectory(const std::string& dir) {
-  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (fd < 0) {
-    return Fail(
-        fmt::format("{}: cannot open the folder to sync it: {}", dir, std::strerror(errno)));
-  }
-  const int rc = ::fsync(fd);
-  const int error = errno;
-  ::close(fd);
-  if (rc != 0)
-    return Fail(fmt::format("{}: cannot sync the folder: {}", dir, std::strerror(error)));
-  return Ok();
 }
 
 }  // namespace aeroasis::uplink_internal

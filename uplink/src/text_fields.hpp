@@ -70,7 +70,5 @@ namespace aeroasis::uplink_internal {
 
 // A regular file of at most max_bytes, read whole; errors name the path.
 Result<std::string> ReadBoundedFile(const std::string& path, std::size_t max_bytes);
-// fsync of a folder, so that a rename in it survives a power cut.
-Status SyncDirectory(const std::string& dir);
 
 }  // namespace aeroasis::uplink_internal

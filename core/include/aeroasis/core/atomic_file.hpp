@@ -14,4 +14,8 @@ inline Status WriteFileAtomically(const std::string& path, std::string_view text
   return WriteFileAtomically(path, text.data(), text.size());
 }
 
+// fsyncs the folder `dir`, so that the entries created, renamed or removed in it (a file written
+// atomically above, say) survive a power cut. Errors name the folder.
+Status SyncDirectory(const std::string& dir);
+
 }  // namespace aeroasis
