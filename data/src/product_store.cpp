@@ -18,6 +18,7 @@
 #include <unordered_set>
 #include <utility>
 
+#include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/random.hpp"
@@ -189,6 +190,10 @@ Status ProductStoreOptions::Validate() const {
     return Fail(fmt::format("ProductStoreOptions: busy_timeout_ms: expected >= 0, got {}",
                             busy_timeout_ms));
   }
+  if (capacity_bytes && *capacity_bytes == 0) {
+    return Fail(
+        "ProductStoreOptions: capacity_bytes: expected >= 1 byte (or none: no limit), got 0");
+  }
   return Ok();
 }
 
@@ -338,6 +343,12 @@ struct ProductStore::Impl {
     return out;
   }
 
+  Result<std::uint64_t> StoredBytes() {
+    auto text = db.QueryText("SELECT coalesce(sum(bytes), 0) FROM products");
+    if (!text) return Forward(text);
+    return std::stoull(*text);
+  }
+
   Result<std::int64_t> CountWhere(const char* where) {
     auto text = db.QueryText(fmt::format("SELECT count(*) FROM products{}", where));
     if (!text) return Forward(text);
@@ -378,7 +389,7 @@ struct ProductStore::Impl {
     }
     interrupted_puts_cleaned = static_cast<std::int64_t>(pending->size());
     if (!pending->empty() && options.sync_payloads) {
-      if (auto s = data_internal::SyncDirectory(payload_dir); !s) return s;
+      if (auto s = SyncDirectory(payload_dir); !s) return s;
     }
     // Only once the files are gone: a kill before this leaves the names for the next Open.
     if (auto s = db.Exec("DELETE FROM pending_payloads"); !s) return s;
@@ -394,15 +405,15 @@ struct ProductStore::Impl {
                               ec.message()));
     }
     if (made) {
-      if (auto s = data_internal::SyncDirectory(dir); !s) return s;
+      if (auto s = SyncDirectory(dir); !s) return s;
     }
     for (const auto& from : *orphans) {
       auto to = data_internal::MoveWithoutReplacing(from, quarantine_dir);
       if (!to) return Forward(to);
       quarantined.push_back({from.string(), to->string()});
     }
-    if (auto s = data_internal::SyncDirectory(quarantine_dir); !s) return s;
-    return data_internal::SyncDirectory(payload_dir);
+    if (auto s = SyncDirectory(quarantine_dir); !s) return s;
+    return SyncDirectory(payload_dir);
   }
 };
 
@@ -445,7 +456,7 @@ Status CreateCatalog(const fs::path& root, int busy_timeout_ms) {
     return Fail(fmt::format("{}: cannot rename {} to it: {}", catalog.string(), temp.string(),
                             std::strerror(errno)));
   }
-  return data_internal::SyncDirectory(root);
+  return SyncDirectory(root);
 }
 
 // Checks that an existing catalog is a product store's: its format, version and tables.
@@ -518,7 +529,7 @@ Result<ProductStore> ProductStore::Open(const std::string& dir,
     fs::create_directories(root, ec);
     if (ec) return Fail(fmt::format("{}: cannot make the store folder: {}", dir, ec.message()));
     if (options.sync_payloads) {
-      if (auto s = data_internal::SyncDirectory(fs::absolute(root).parent_path()); !s) {
+      if (auto s = SyncDirectory(fs::absolute(root).parent_path()); !s) {
         return Forward(s);
       }
     }
@@ -611,7 +622,7 @@ Result<ProductStore> ProductStore::Open(const std::string& dir,
   auto impl = std::make_unique<Impl>(dir, options, std::move(lock), std::move(*db));
   if (auto s = CheckCatalog(impl->db, &impl->store_id); !s) return Forward(s);
   if (fs::create_directory(impl->payload_dir, ec) && options.sync_payloads) {
-    if (auto s = data_internal::SyncDirectory(root); !s) return Forward(s);
+    if (auto s = SyncDirectory(root); !s) return Forward(s);
   }
   if (ec) {
     return Fail(fmt::format("{}: cannot make the payload folder: {}", impl->payload_dir.string(),
@@ -676,6 +687,26 @@ Status ProductStore::PutBatch(std::span<const ProductToPut> products) {
                       m.dir, p.product.id));
     }
   }
+  // The capacity, before anything is written: a refused batch changes nothing. Checked here, not
+  // in the rows' transaction, so another process's Put at the same moment may go past it by
+  // its own size; the mission is the store's only writer.
+  if (m.options.capacity_bytes && !products.empty()) {
+    auto held = m.StoredBytes();
+    if (!held) return Forward(held);
+    std::uint64_t incoming = 0;
+    for (const auto& p : products) incoming += p.payload.size();
+    if (*held + incoming > *m.options.capacity_bytes) {
+      const std::string what =
+          products.size() == 1
+              ? fmt::format("product \"{}\" ({} bytes)", products[0].product.id, incoming)
+              : fmt::format("a batch of {} products from \"{}\" ({} bytes)", products.size(),
+                            products[0].product.id, incoming);
+      return Fail(fmt::format(
+          "{}: store full: {} does not fit: {} of its capacity of {} bytes are held; nothing "
+          "was stored, nothing held was changed",
+          m.dir, what, *held, *m.options.capacity_bytes));
+    }
+  }
 
   // 1. The payload names, pending: whatever a kill leaves under them is provably the store's.
   std::vector<std::string> names;
@@ -717,7 +748,7 @@ Status ProductStore::PutBatch(std::span<const ProductToPut> products) {
     ++written_count;
   }
   if (m.options.sync_payloads) {
-    if (auto s = data_internal::SyncDirectory(m.payload_dir); !s) {
+    if (auto s = SyncDirectory(m.payload_dir); !s) {
       undo();
       return s;
     }
@@ -781,6 +812,21 @@ Result<std::vector<std::string>> ProductStore::Ids() const {
 }
 
 Result<std::int64_t> ProductStore::Count() const { return impl_->CountWhere(""); }
+
+Result<std::uint64_t> ProductStore::StoredBytes() const { return impl_->StoredBytes(); }
+
+std::optional<std::uint64_t> ProductStore::capacity_bytes() const {
+  return impl_->options.capacity_bytes;
+}
+
+Status ProductStore::SetCapacityBytes(std::optional<std::uint64_t> capacity_bytes) {
+  ProductStoreOptions changed = impl_->options;
+  changed.capacity_bytes = capacity_bytes;
+  if (auto s = changed.Validate(); !s)
+    return Fail(fmt::format("{}: {}", impl_->dir, s.error().message));
+  impl_->options = changed;
+  return Ok();
+}
 
 Result<std::int64_t> ProductStore::UnsentCount() const {
   return impl_->CountWhere(" WHERE sent_pass = 0");

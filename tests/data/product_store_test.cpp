@@ -439,5 +439,85 @@ TEST_F(ProductStoreTest, ValueUpdatesAreOneTransaction) {
   EXPECT_EQ(store->Get("b")->product.value, 0.5);
 }
 
+// Storage full (issue 17): a product that would go past the capacity is refused, naming it;
+// what the store holds is untouched and still reads back and downlinks.
+TEST_F(ProductStoreTest, AFullStoreRefusesANewProductNamingItAndKeepsEverythingItHolds) {
+  ProductStoreOptions options;
+  options.capacity_bytes = 1000;
+  auto store = ProductStore::Open(store_dir(), options);
+  ASSERT_TRUE(store) << store.error().message;
+  const std::string first = MakePayload(600, 1), second = MakePayload(400, 2);
+  ASSERT_TRUE(store->Put(MakeProduct("img-1", 5, 10), first));
+  auto refused = store->Put(MakeProduct("img-2", 5, 20), MakePayload(401, 3));
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("store full"), std::string::npos)
+      << refused.error().message;
+  EXPECT_NE(refused.error().message.find("\"img-2\""), std::string::npos);
+  EXPECT_NE(refused.error().message.find("600 of its capacity of 1000 bytes"), std::string::npos)
+      << refused.error().message;
+  ASSERT_TRUE(store->Put(MakeProduct("img-3", 5, 30), second)) << "exactly full still fits";
+  EXPECT_EQ(store->StoredBytes().value(), 1000u);
+  EXPECT_FALSE(store->Put(MakeProduct("tiny", 5, 40), "x"));
+  EXPECT_EQ(store->Count().value(), 2);
+  EXPECT_EQ(AsString(store->ReadPayload("img-1").value()), first);
+  EXPECT_EQ(AsString(store->ReadPayload("img-3").value()), second);
+  const auto check = store->Check();
+  ASSERT_TRUE(check);
+  EXPECT_TRUE(check->ok());
+  EXPECT_TRUE(check->orphan_files.empty()) << "nothing written for a refused Put";
+}
+
+TEST_F(ProductStoreTest, ABatchThatDoesNotFitIsRefusedWhole) {
+  ProductStoreOptions options;
+  options.capacity_bytes = 10;
+  auto store = ProductStore::Open(store_dir(), options);
+  ASSERT_TRUE(store) << store.error().message;
+  const std::string a = "aaaaaa", b = "bbbbbb";
+  auto span = [](const std::string& s) {
+    return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size());
+  };
+  const std::vector<ProductToPut> batch = {{MakeProduct("a", 1, 1), span(a)},
+                                           {MakeProduct("b", 1, 2), span(b)}};
+  auto refused = store->PutBatch(batch);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("a batch of 2 products"), std::string::npos)
+      << refused.error().message;
+  EXPECT_EQ(store->Count().value(), 0);
+  EXPECT_TRUE(store->Check()->orphan_files.empty());
+}
+
+TEST_F(ProductStoreTest, ACapacityCutBelowWhatIsHeldRemovesNothingAndTheQueueStillDownlinks) {
+  auto store = ProductStore::Open(store_dir());
+  ASSERT_TRUE(store) << store.error().message;
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(store->Put(MakeProduct("img-" + std::to_string(i), i, i), MakePayload(100, i)));
+  }
+  EXPECT_FALSE(store->capacity_bytes());
+  // A memory bank fails: the capacity becomes less than what is held.
+  ASSERT_TRUE(store->SetCapacityBytes(250));
+  EXPECT_EQ(store->capacity_bytes(), 250u);
+  auto refused = store->Put(MakeProduct("img-new", 9, 9), "x");
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("store full"), std::string::npos);
+  EXPECT_EQ(store->Count().value(), 4);
+  EXPECT_EQ(store->StoredBytes().value(), 400u);
+  // The downlink goes on over what is held, and its ack is recorded.
+  auto pass = store->PlanPass(250);
+  ASSERT_TRUE(pass) << pass.error().message;
+  EXPECT_EQ(pass->selected.size(), 2u);
+  auto acked = store->Acknowledge({"test ground", *pass});
+  ASSERT_TRUE(acked) << acked.error().message;
+  EXPECT_EQ(store->UnsentCount().value(), 2);
+  for (int i = 0; i < 4; ++i) {
+    const auto payload = store->ReadPayload("img-" + std::to_string(i));
+    ASSERT_TRUE(payload) << payload.error().message;
+    EXPECT_EQ(AsString(*payload), MakePayload(100, i));
+  }
+  EXPECT_TRUE(store->Check()->ok());
+  EXPECT_FALSE(store->SetCapacityBytes(0)) << "a capacity of 0 bytes is not a store";
+  ASSERT_TRUE(store->SetCapacityBytes(std::nullopt));
+  EXPECT_TRUE(store->Put(MakeProduct("img-new", 9, 9), "x"));
+}
+
 }  // namespace
 }  // namespace aeroasis

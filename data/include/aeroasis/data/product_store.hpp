@@ -23,6 +23,7 @@
 // serializes the writes; a writer waits up to busy_timeout_ms for another).
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -49,6 +50,10 @@ struct ProductStoreOptions {
   // A downlink pass reads back each product it would select and checks its CRC-32; a bad one is
   // skipped and reported (DownlinkPass::skipped_corrupt) and the pass goes on.
   bool verify_payloads_in_pass = true;
+  // The payload bytes the store may hold (bytes, >= 1; none: no limit but the disk's), sent
+  // products included: the store never deletes. A Put that would go past it is refused (see
+  // Put). ProductStore::SetCapacityBytes changes it while open.
+  std::optional<std::uint64_t> capacity_bytes;
 
   Status Validate() const;
 };
@@ -115,7 +120,10 @@ class ProductStore {
 
   // Stores one product; its payload's size is product.bytes (0 means "take it from the payload";
   // any other mismatch is an error). Returns Ok only once product and payload are durable. An id
-  // already in the store is an error and changes nothing. Errors name the product id.
+  // already in the store is an error and changes nothing; so is a product that does not fit in
+  // the capacity (its message says "store full" and names the product, the bytes held and the
+  // capacity): a full store refuses what is new and keeps everything it holds. Errors name the
+  // product id.
   Status Put(const DataProduct& product, std::span<const std::uint8_t> payload);
   Status Put(const DataProduct& product, std::string_view payload);
   // Stores several products in one catalog transaction (all or none); the payloads are written
@@ -130,6 +138,13 @@ class ProductStore {
   // Every product id, in the order they were stored.
   Result<std::vector<std::string>> Ids() const;
   Result<std::int64_t> Count() const;
+  // The payload bytes of every product held, sent or not: what counts against the capacity.
+  Result<std::uint64_t> StoredBytes() const;
+  std::optional<std::uint64_t> capacity_bytes() const;
+  // A new capacity from now (none: no limit): a failed memory bank, an operator's limit, or a
+  // test filling the store. Below what is held already, nothing is removed: the store is full and
+  // refuses every new product. 0 is an error.
+  Status SetCapacityBytes(std::optional<std::uint64_t> capacity_bytes);
   Result<std::int64_t> UnsentCount() const;
 
   // Re-prioritization: new information (analysis, redundancy with what is queued) changes a
