@@ -1,7 +1,9 @@
 #include "cli_checks.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -67,6 +69,16 @@ CLI::Validator SeedNumber() {
         return "";
       },
       "SEED in [0, 2^64-1]");
+}
+
+CLI::Validator OneOf(std::vector<std::string> words) {
+  const std::string listed = fmt::format("{}", fmt::join(words, ", "));
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        if (std::find(words.begin(), words.end(), text) != words.end()) return "";
+        return fmt::format("expected one of {}, got {}", listed, Quoted(text));
+      },
+      fmt::format("one of {}", listed));
 }
 
 }  // namespace aeroasis::apps

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace aeroasis::apps {
 
@@ -15,5 +16,7 @@ CLI::Validator NumberIn(double min, double max, const std::string& unit = "");
 CLI::Validator WholeNumberIn(std::int64_t min, std::int64_t max);
 // A random seed: decimal digits only, 0 to 2^64-1.
 CLI::Validator SeedNumber();
+// One of these words, exactly.
+CLI::Validator OneOf(std::vector<std::string> words);
 
 }  // namespace aeroasis::apps

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
@@ -27,6 +28,14 @@ struct FlyArgs {
   double gps_outage_s = 0;
   double battery_loss_at_s = 0;
   double battery_loss_fraction = 0;
+  double camera_failure_at_s = 0;
+  double camera_failure_s = 0;
+  std::string failed_camera = "both";
+  double gust_at_s = 0;
+  double gust_s = 0;
+  double gust_speed_mps = MissionOptions{}.gust_speed_mps;
+  std::optional<double> gust_from_deg;
+  std::optional<double> storage_full_at_s;
   std::string uplink_dir;
   std::string uplink_key;
   std::string uplink_state;
@@ -79,8 +88,12 @@ int RunFly(const FlyArgs& args) {
   }
   if (args.seed) scenario->seed = *args.seed;
   if (args.duration_s > 0) scenario->duration_s = args.duration_s;
-  for (const auto& [flag, at_s] : {std::pair{"--gps-outage-at", args.gps_outage_at_s},
-                                   std::pair{"--battery-loss-at", args.battery_loss_at_s}}) {
+  for (const auto& [flag, at_s] :
+       {std::pair{"--gps-outage-at", args.gps_outage_at_s},
+        std::pair{"--battery-loss-at", args.battery_loss_at_s},
+        std::pair{"--camera-failure-at", args.camera_failure_at_s},
+        std::pair{"--gust-at", args.gust_at_s},
+        std::pair{"--storage-full-at", args.storage_full_at_s.value_or(0)}}) {
     if (at_s > scenario->duration_s) {
       spdlog::error(
           "{}: {:g} s is after the end of the mission ({:g} s): the fault would never happen", flag,
@@ -95,6 +108,21 @@ int RunFly(const FlyArgs& args) {
   options.gps_outage_s = args.gps_outage_s;
   options.battery_loss_at_s = args.battery_loss_at_s;
   options.battery_loss_fraction = args.battery_loss_fraction;
+  options.camera_failure_at_s = args.camera_failure_at_s;
+  // A failure that lasts to the mission's end is one for good.
+  options.camera_failure_s = args.camera_failure_s;
+  if (args.camera_failure_s > 0 &&
+      args.camera_failure_at_s + args.camera_failure_s >= scenario->duration_s) {
+    options.camera_failure_s = std::numeric_limits<double>::infinity();
+  }
+  options.failed_cameras.clear();
+  if (args.failed_camera != "science") options.failed_cameras.push_back(CameraId::kNavigation);
+  if (args.failed_camera != "navigation") options.failed_cameras.push_back(CameraId::kScience);
+  options.gust_at_s = args.gust_at_s;
+  options.gust_s = args.gust_s;
+  options.gust_speed_mps = args.gust_speed_mps;
+  options.gust_from_deg = args.gust_from_deg;
+  options.storage_full_at_s = args.storage_full_at_s;
   if (!args.uplink_dir.empty()) {
     auto key = LoadPublicKey(args.uplink_key);
     if (!key) {
@@ -172,9 +200,45 @@ void RegisterFlyCommand(CLI::App& app) {
       cmd->add_option("--battery-loss", args->battery_loss_fraction,
                       "fault injection: the fraction of the battery's capacity lost (0..1)")
           ->check(NumberIn(0, 1));
+  CLI::Option* camera_at =
+      cmd->add_option("--camera-failure-at", args->camera_failure_at_s,
+                      "fault injection: the cameras stop giving frames at this mission time (s)")
+          ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  CLI::Option* camera =
+      cmd->add_option("--camera-failure", args->camera_failure_s,
+                      "fault injection: how long the cameras give no frames (s); to the "
+                      "mission's end or past it: for good")
+          ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  cmd->add_option("--camera-failure-camera", args->failed_camera,
+                  "fault injection: which camera fails (navigation, science, both)")
+      ->check(OneOf({"navigation", "science", "both"}))
+      ->capture_default_str()
+      ->needs(camera);
+  CLI::Option* gust_at = cmd->add_option("--gust-at", args->gust_at_s,
+                                         "fault injection: a gust starts at this mission time (s)")
+                             ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  CLI::Option* gust = cmd->add_option("--gust", args->gust_s, "fault injection: gust length (s)")
+                          ->check(NumberIn(0, kMaxMissionDurationS, "s"));
+  cmd->add_option("--gust-speed", args->gust_speed_mps,
+                  "fault injection: the gust's speed, added to the wind (m/s; the field "
+                  "aerobot's maximum airspeed is 13)")
+      ->check(NumberIn(0, 100, "m/s"))
+      ->capture_default_str()
+      ->needs(gust);
+  cmd->add_option("--gust-from", args->gust_from_deg,
+                  "fault injection: where the gust blows from (compass deg; default: the "
+                  "scenario wind's direction)")
+      ->check(NumberIn(0, 360, "deg"))
+      ->needs(gust);
+  cmd->add_option("--storage-full-at", args->storage_full_at_s,
+                  "fault injection: the product store is full from this mission time (s): its "
+                  "capacity becomes what it holds then")
+      ->check(NumberIn(0, kMaxMissionDurationS, "s"));
   // A fault time without its size would inject nothing, silently.
   outage_at->needs(outage);
   loss_at->needs(loss);
+  camera_at->needs(camera);
+  gust_at->needs(gust);
   CLI::Option* uplink_key = cmd->add_option(
       "--uplink-key", args->uplink_key,
       "the ground's public key (aeroasis uplink keygen's uplink.pub) that verifies --uplink");

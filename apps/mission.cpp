@@ -265,7 +265,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   std::unique_ptr<OnboardScience> science;
   if (!spec.signatures.empty()) {
     auto made_science = OnboardScience::Create(
-        spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string());
+        spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string(),
+        static_cast<std::uint64_t>(spec.storage_capacity_bytes));
     if (!made_science) {
       return Fail(
           fmt::format("{}: mission.signatures: {}", scenario.source, made_science.error().message));
@@ -389,6 +390,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   bool depleted_reported = false;
   bool outage_injected = false;
   bool battery_loss_injected = false;
+  bool camera_failure_injected = false;
+  bool gust_injected = false;
+  bool storage_full_injected = false;
   double min_battery_soc = 1;
   bool reserve_violated = false;
   bool loss_took_it_below_reserve = false;
@@ -408,6 +412,20 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (open_loop && !st.observation_id.empty() && st.state != ActivityState::kStarted) {
       outcomes[st.observation_id].state =
           st.state == ActivityState::kCompleted ? "executed" : "failed";
+    }
+  };
+
+  // A camera that keeps failing is one fault, from its first failed capture to its next frame
+  // (then a fault_cleared), not one every frame interval.
+  std::map<std::string, int> failed_captures;
+  const auto capture_outcome = [&](MissionTime t, const char* what,
+                                   const Result<CapturedImage>& image) {
+    int& failed = failed_captures[what];
+    if (!image && failed++ == 0) {
+      events.Write(t, "fault", {{"what", what}, {"reason", image.error().message}});
+    } else if (image && failed > 0) {
+      events.Write(t, "fault_cleared", {{"what", what}, {"failed_captures", failed}});
+      failed = 0;
     }
   };
 
@@ -438,6 +456,48 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                     {"fraction_of_capacity", options.battery_loss_fraction},
                     {"battery_soc", vehicle.truth().battery_soc}});
     }
+    if (options.camera_failure_s > 0 && !camera_failure_injected &&
+        t >= options.camera_failure_at_s) {
+      nlohmann::json cameras = nlohmann::json::array();
+      for (CameraId c : options.failed_cameras) {
+        vehicle.InjectCameraFailure(c, options.camera_failure_s);
+        cameras.push_back(CameraIdName(c));
+      }
+      camera_failure_injected = true;
+      nlohmann::json fields = {{"what", "camera failure"}, {"cameras", cameras}};
+      if (std::isinf(options.camera_failure_s)) {
+        fields["for_good"] = true;
+      } else {
+        fields["duration_s"] = options.camera_failure_s;
+      }
+      events.Write(t, "fault", fields);
+    }
+    if (options.gust_s > 0 && !gust_injected && t >= options.gust_at_s) {
+      const double from_deg = options.gust_from_deg.value_or(scenario.wind.from_direction_deg);
+      vehicle.InjectGust(options.gust_speed_mps, from_deg, options.gust_s);
+      gust_injected = true;
+      replan_now = true;
+      events.Write(t, "fault",
+                   {{"what", "gust"},
+                    {"speed_mps", options.gust_speed_mps},
+                    {"from_deg", from_deg},
+                    {"duration_s", options.gust_s},
+                    {"max_airspeed_mps", vehicle.profile().max_airspeed_mps}});
+    }
+    if (options.storage_full_at_s && !storage_full_injected && t >= *options.storage_full_at_s) {
+      storage_full_injected = true;
+      if (worker) worker->Drain();  // the store is the main loop's while it is filled
+      auto held = science ? science->FillStore() : Result<std::optional<std::uint64_t>>();
+      nlohmann::json fields = {{"what", "storage full"}};
+      if (!held) {
+        fields["reason"] = held.error().message;
+      } else if (*held) {
+        fields["stored_bytes"] = **held;
+      } else {
+        fields["reason"] = "no product store in this run";
+      }
+      events.Write(t, "fault", fields);
+    }
     const Telemetry tm = vehicle.GetTelemetry();
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
     // The reserve is crossed unless safe mode has declared it cannot be kept, or an injected
@@ -454,9 +514,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       timing.emplace(stage_s["navigation camera"]);
       auto image = vehicle.Capture(CameraId::kNavigation);
       timing.emplace(navigation_s);
+      capture_outcome(t, "navigation capture", image);
       if (!image) {
-        events.Write(t, "fault",
-                     {{"what", "navigation capture"}, {"reason", image.error().message}});
+        navigator->ProcessTelemetry(tm);  // no frame: the sensors alone
       } else if (auto frame_report = navigator->ProcessFrame(*image, tm); !frame_report) {
         events.Write(t, "fault",
                      {{"what", "navigation frame"}, {"reason", frame_report.error().message}});
@@ -489,11 +549,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       timing.emplace(stage_s["science camera"]);
       auto image = vehicle.Capture(CameraId::kScience);
       timing.emplace(science_s);
-      if (image) {
-        goal_images.push_back(std::move(*image));
-      } else {
-        events.Write(t, "fault", {{"what", "science capture"}, {"reason", image.error().message}});
-      }
+      capture_outcome(t, "science capture", image);
+      if (image) goal_images.push_back(std::move(*image));
     }
     for (CapturedImage& image : goal_images) {
       const MissionTime captured_s = image.metadata.t;
@@ -519,6 +576,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         fields["match_score"] = analysed->match_score;
       }
       events.Write(t, "science_frame", fields);
+      if (analysed->store_refused) {
+        events.Write(t, "fault",
+                     {{"what", "science products refused"},
+                      {"id", analysed->product_id},
+                      {"reason", *analysed->store_refused}});
+      }
       for (const ObservationRequest& r : analysed->new_requests) {
         if (onboard_serial >= spec.max_onboard_requests) break;
         ObservationGoal g = GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0);
@@ -549,7 +612,11 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         continue;
       }
       if (!*sent) continue;
-      const aeroasis::DownlinkPass& manifest = **sent;
+      if ((*sent)->summary_refused) {
+        events.Write(t, "fault",
+                     {{"what", "summary product refused"}, {"reason", *(*sent)->summary_refused}});
+      }
+      const aeroasis::DownlinkPass& manifest = (*sent)->pass;
       nlohmann::json fields = {{"pass", manifest.pass},
                                {"bytes", manifest.total_bytes},
                                {"products", manifest.selected.size()},

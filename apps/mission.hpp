@@ -13,6 +13,7 @@
 
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/scenario.hpp"
+#include "aeroasis/vehicle/image.hpp"
 #include "uplink_inbox.hpp"
 
 namespace aeroasis::apps {
@@ -38,6 +39,20 @@ struct MissionOptions {
   // Fault injection: the battery loses battery_loss_fraction of its capacity at battery_loss_at_s.
   double battery_loss_at_s = 0;
   double battery_loss_fraction = 0;
+  // Fault injection: the cameras in failed_cameras give no frames from camera_failure_at_s for
+  // camera_failure_s (infinity: for good; 0: none).
+  double camera_failure_at_s = 0;
+  double camera_failure_s = 0;
+  std::vector<CameraId> failed_cameras = {CameraId::kNavigation, CameraId::kScience};
+  // Fault injection: a gust of gust_speed_mps from gust_from_deg (none: the scenario wind's
+  // direction) added to the wind from gust_at_s for gust_s (0: none).
+  double gust_at_s = 0;
+  double gust_s = 0;
+  double gust_speed_mps = 20;
+  std::optional<double> gust_from_deg;
+  // Fault injection: from this mission time the product store is full (its capacity becomes
+  // what it holds then). None: never.
+  std::optional<double> storage_full_at_s;
   // The authenticated uplink (fly --uplink): signed messages arriving at their times; the sequence
   // window is kept in OUT/uplink_window.state unless the settings say where. None: no uplink.
   std::optional<UplinkSettings> uplink;

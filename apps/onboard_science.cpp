@@ -23,9 +23,9 @@ constexpr int kJpegQuality = 90;
 
 }  // namespace
 
-Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(const std::string& signatures,
-                                                               const LocalFrame& frame,
-                                                               const std::string& store_dir) {
+Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(
+    const std::string& signatures, const LocalFrame& frame, const std::string& store_dir,
+    std::optional<std::uint64_t> store_capacity_bytes) {
   auto set = LoadSignatureSet(signatures);
   if (!set) return tl::unexpected(set.error());
   std::unique_ptr<OnboardScience> s(new OnboardScience());
@@ -37,7 +37,9 @@ Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(const std::string
   s->summary_.emplace(*s->signatures_);
   s->frame_ = frame;
   if (!store_dir.empty()) {
-    auto store = ProductStore::Open(store_dir);
+    ProductStoreOptions store_options;
+    store_options.capacity_bytes = store_capacity_bytes;
+    auto store = ProductStore::Open(store_dir, store_options);
     if (!store) return tl::unexpected(store.error());
     for (const QuarantinedFile& file : store->quarantined()) {
       spdlog::warn("{}: not in the catalog; moved to {}", file.from, file.to);
@@ -127,7 +129,13 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
   for (std::size_t i = 0; i < products.size(); ++i) {
     batch.push_back({products[i].product, payloads[i]});
   }
-  if (auto s = store_->PutBatch(batch); !s) return tl::unexpected(s.error());
+  if (auto s = store_->PutBatch(batch); !s) {
+    std::uint64_t bytes = 0;
+    for (const ProductToPut& p : batch) bytes += p.payload.size();
+    if (!Refused(bytes)) return tl::unexpected(s.error());
+    out.store_refused = s.error().message;
+    return out;
+  }
   out.products_stored = static_cast<int>(batch.size());
   return out;
 }
@@ -165,9 +173,26 @@ Result<std::string> OnboardScience::StoreSonde(const std::string& observation_id
   return p.id;
 }
 
-Result<std::optional<DownlinkPass>> OnboardScience::Downlink(MissionTime t,
-                                                             std::uint64_t budget_bytes) {
-  if (!store_) return std::optional<DownlinkPass>();
+Result<std::optional<std::uint64_t>> OnboardScience::FillStore() {
+  if (!store_) return std::optional<std::uint64_t>();
+  auto held = store_->StoredBytes();
+  if (!held) return tl::unexpected(held.error());
+  // A store holding nothing keeps one byte: a capacity of 0 is no store.
+  if (auto s = store_->SetCapacityBytes(std::max<std::uint64_t>(*held, 1)); !s) {
+    return tl::unexpected(s.error());
+  }
+  return std::optional<std::uint64_t>(*held);
+}
+
+bool OnboardScience::Refused(std::uint64_t bytes) const {
+  auto fits = store_->Fits(bytes);
+  return fits && !*fits;
+}
+
+Result<std::optional<SciencePass>> OnboardScience::Downlink(MissionTime t,
+                                                            std::uint64_t budget_bytes) {
+  if (!store_) return std::optional<SciencePass>();
+  SciencePass out;
   // The summary so far goes first: the ground sees everything in outline before anything in full.
   DataProduct summary;
   summary.id = fmt::format("summary-{:03d}", ++summaries_);
@@ -175,14 +200,19 @@ Result<std::optional<DownlinkPass>> OnboardScience::Downlink(MissionTime t,
   summary.value = kSummaryValueBase + 1.0;
   summary.created_s = t;
   summary.provenance = fmt::format("onboard analysis summary of {} science frames", frames_);
-  if (auto s = store_->Put(summary, summary_->Json()); !s) return tl::unexpected(s.error());
+  const std::string summary_json = summary_->Json();
+  if (auto s = store_->Put(summary, summary_json); !s) {
+    if (!Refused(summary_json.size())) return tl::unexpected(s.error());
+    out.summary_refused = s.error().message;
+  }
   auto pass = store_->PlanPass(budget_bytes);
   if (!pass) return tl::unexpected(pass.error());
   // The simulated ground receives everything the pass selected and acknowledges its manifest.
   const DownlinkAck ack{fmt::format("simulated ground, pass {}", pass->pass), *pass};
   for (const ManifestItem& item : pass->selected) prioritizer_->Forget(item.id);
   if (auto acked = store_->Acknowledge(ack); !acked) return tl::unexpected(acked.error());
-  return std::optional<DownlinkPass>(std::move(*pass));
+  out.pass = std::move(*pass);
+  return std::optional<SciencePass>(std::move(out));
 }
 
 }  // namespace aeroasis::apps

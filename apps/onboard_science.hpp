@@ -33,18 +33,29 @@ struct ScienceFrameResult {
   // Located regions per best signature (science signatures, not bad data): what the frame saw.
   std::map<std::string, int> located_regions;
   std::vector<ObservationRequest> new_requests;  // sites not requested before
+  // Why the store refused the frame's products (a full store); the analysis still counts.
+  std::optional<std::string> store_refused;
+};
+
+// A downlink pass as the mission makes it.
+struct SciencePass {
+  DownlinkPass pass;
+  // Why the pass's summary product could not be stored (a full store): the pass went on over
+  // what the store holds, without it.
+  std::optional<std::string> summary_refused;
 };
 
 class OnboardScience {
  public:
   // `signatures`: an embedded signature set name or a file; `store_dir` empty: products are
-  // valued but not stored (campaign runs).
-  static Result<std::unique_ptr<OnboardScience>> Create(const std::string& signatures,
-                                                        const LocalFrame& frame,
-                                                        const std::string& store_dir);
+  // valued but not stored (campaign runs); `store_capacity_bytes`: what the store may hold.
+  static Result<std::unique_ptr<OnboardScience>> Create(
+      const std::string& signatures, const LocalFrame& frame, const std::string& store_dir,
+      std::optional<std::uint64_t> store_capacity_bytes = std::nullopt);
 
-  // Analyses one science frame taken at mission time t. Errors: the store refused a product (the
-  // frame's analysis still counts for site selection).
+  // Analyses one science frame taken at mission time t. A store that refuses the frame's
+  // products (full) is said in store_refused, not an error: the analysis and its site requests
+  // still count. Errors: the frame cannot be analysed or encoded, the store fails otherwise.
   Result<ScienceFrameResult> ProcessFrame(const CapturedImage& image, MissionTime t);
 
   // Stores a sonde's descent as a product in the summary band: a few kilobytes of in-situ data
@@ -53,8 +64,13 @@ class OnboardScience {
                                  double site_value);
 
   // A downlink pass with `budget_bytes`: stores the current summary, plans the pass, and -- the
-  // simulated ground receiving everything -- acknowledges it. Nullopt without a store.
-  Result<std::optional<DownlinkPass>> Downlink(MissionTime t, std::uint64_t budget_bytes);
+  // simulated ground receiving everything -- acknowledges it. A summary the store refuses does
+  // not stop the pass (SciencePass::summary_refused). Nullopt without a store.
+  Result<std::optional<SciencePass>> Downlink(MissionTime t, std::uint64_t budget_bytes);
+
+  // Storage full (fault injection): the store's capacity becomes what it holds now, so it
+  // refuses every new product. Returns the bytes held; nullopt without a store.
+  Result<std::optional<std::uint64_t>> FillStore();
 
   const SignatureSet& signatures() const { return *signatures_; }
   int frames() const { return frames_; }
@@ -62,6 +78,8 @@ class OnboardScience {
  private:
   OnboardScience() = default;
   bool AlreadyRequested(const ObservationRequest& request) const;
+  // Whether a Put of `bytes` that failed was refused for the capacity (store full).
+  bool Refused(std::uint64_t bytes) const;
 
   std::unique_ptr<SignatureSet> signatures_;  // the analyzer's and prioritizer's, by reference
   std::optional<ImageAnalyzer> analyzer_;

@@ -12,20 +12,15 @@
 #include <string>
 #include <vector>
 
+#include "common/mission_events.hpp"
 #include "common/run_cli.hpp"
 
 namespace aeroasis {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ReadEvents;
 using testing::RunCli;
-
-std::vector<nlohmann::json> ReadEvents(const fs::path& file) {
-  std::vector<nlohmann::json> events;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) events.push_back(nlohmann::json::parse(line));
-  return events;
-}
 
 std::string ReadText(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);

@@ -12,12 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "common/mission_events.hpp"
 #include "common/run_cli.hpp"
 
 namespace aeroasis {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ReadEvents;
 using testing::RunCli;
 
 std::string ReadText(const fs::path& file) {
@@ -29,13 +31,6 @@ std::string ReadText(const fs::path& file) {
 
 void WriteText(const fs::path& file, const std::string& text) {
   std::ofstream(file, std::ios::binary | std::ios::trunc) << text;
-}
-
-std::vector<nlohmann::json> ReadEvents(const fs::path& file) {
-  std::vector<nlohmann::json> events;
-  std::ifstream in(file);
-  for (std::string line; std::getline(in, line);) events.push_back(nlohmann::json::parse(line));
-  return events;
 }
 
 class UplinkCliTest : public ::testing::Test {
