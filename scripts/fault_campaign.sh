@@ -6,9 +6,10 @@
 # reserve, the reserve violations and safe mode (summary.json), the goals achieved and the fault
 # events logged (events.jsonl); a run is kept when it exited 0 and the charge never went below the
 # reserve (summary.json: min_battery_soc >= energy_reserve_fraction).
-# Usage: scripts/fault_campaign.sh [SEED...]   (default seeds 1 2 3; needs build/aeroasis)
-# Each run is a full field-demo mission (about a minute of CPU); outputs in out/fault-campaign/.
-# Exit status 0 only when every run was kept.
+# Usage: [FAULT_KINDS="gust all"] scripts/fault_campaign.sh [SEED...]   (default seeds 1 2 3, every
+# kind; needs build/aeroasis). Each run is a full field-demo mission (about a minute of CPU);
+# outputs in out/fault-campaign/KIND-seedS/. Invocations with different seeds or kinds may run side
+# by side. Exit status 0 only when every run was kept.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cli=build/aeroasis
@@ -22,6 +23,9 @@ camera="--camera-failure-at 600 --camera-failure 600"
 gust="--gust-at 1500 --gust 180 --gust-speed 20"
 storage="--storage-full-at 1200"
 kinds=(none gps-outage battery-loss gps-and-battery camera-failure gust storage-full all)
+if [[ -n ${FAULT_KINDS:-} ]]; then
+  read -r -a kinds <<<"$FAULT_KINDS"
+fi
 declare -A faults=(
   [none]=""
   [gps-outage]="$gps"
@@ -42,6 +46,7 @@ format='%-16s %5s %5s %16s %8s %10s %6s %6s %7s %s\n'
 # shellcheck disable=SC2059  # the format is the table's
 printf "$format" fault seed exit min_battery_soc reserve violations safe goals faults kept
 for fault in "${kinds[@]}"; do
+  [[ -n ${faults[$fault]+set} ]] || { echo "fault_campaign: unknown fault kind '$fault'" >&2; exit 2; }
   for seed in "${seeds[@]}"; do
     out=out/fault-campaign/$fault-seed$seed
     set +e
