@@ -115,5 +115,21 @@ TEST(WriteFileAtomically, AFailedRenameGivesTheSystemsReasonNotSuccess) {
   fs::remove_all(dir);
 }
 
+TEST(SyncDirectory, SyncsAFolderAndNamesOneThatCannotBeOpened) {
+  const fs::path dir = fs::temp_directory_path() / "aeroasis_sync_directory";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  EXPECT_TRUE(SyncDirectory(dir.string()));
+  auto missing = SyncDirectory((dir / "missing").string());
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find((dir / "missing").string()), std::string::npos)
+      << missing.error().message;
+  EXPECT_NE(missing.error().message.find("No such file"), std::string::npos)
+      << missing.error().message;
+  std::ofstream(dir / "file") << "x";
+  EXPECT_FALSE(SyncDirectory((dir / "file").string())) << "a file is not a folder";
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace aeroasis
