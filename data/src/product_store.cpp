@@ -349,6 +349,13 @@ struct ProductStore::Impl {
     return std::stoull(*text);
   }
 
+  Result<bool> Fits(std::uint64_t bytes) {
+    if (!options.capacity_bytes) return true;
+    auto held = StoredBytes();
+    if (!held) return Forward(held);
+    return *held + bytes <= *options.capacity_bytes;
+  }
+
   Result<std::int64_t> CountWhere(const char* where) {
     auto text = db.QueryText(fmt::format("SELECT count(*) FROM products{}", where));
     if (!text) return Forward(text);
@@ -690,12 +697,12 @@ Status ProductStore::PutBatch(std::span<const ProductToPut> products) {
   // The capacity, before anything is written: a refused batch changes nothing. Checked here, not
   // in the rows' transaction, so another process's Put at the same moment may go past it by
   // its own size; the mission is the store's only writer.
-  if (m.options.capacity_bytes && !products.empty()) {
-    auto held = m.StoredBytes();
-    if (!held) return Forward(held);
+  if (!products.empty()) {
     std::uint64_t incoming = 0;
     for (const auto& p : products) incoming += p.payload.size();
-    if (*held + incoming > *m.options.capacity_bytes) {
+    auto fits = m.Fits(incoming);
+    if (!fits) return Forward(fits);
+    if (!*fits) {
       const std::string what =
           products.size() == 1
               ? fmt::format("product \"{}\" ({} bytes)", products[0].product.id, incoming)
@@ -704,7 +711,7 @@ Status ProductStore::PutBatch(std::span<const ProductToPut> products) {
       return Fail(fmt::format(
           "{}: store full: {} does not fit: {} of its capacity of {} bytes are held; nothing "
           "was stored, nothing held was changed",
-          m.dir, what, *held, *m.options.capacity_bytes));
+          m.dir, what, m.StoredBytes().value_or(0), *m.options.capacity_bytes));
     }
   }
 
@@ -818,6 +825,8 @@ Result<std::uint64_t> ProductStore::StoredBytes() const { return impl_->StoredBy
 std::optional<std::uint64_t> ProductStore::capacity_bytes() const {
   return impl_->options.capacity_bytes;
 }
+
+Result<bool> ProductStore::Fits(std::uint64_t bytes) const { return impl_->Fits(bytes); }
 
 Status ProductStore::SetCapacityBytes(std::optional<std::uint64_t> capacity_bytes) {
   ProductStoreOptions changed = impl_->options;

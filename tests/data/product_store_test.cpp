@@ -455,6 +455,8 @@ TEST_F(ProductStoreTest, AFullStoreRefusesANewProductNamingItAndKeepsEverythingI
   EXPECT_NE(refused.error().message.find("\"img-2\""), std::string::npos);
   EXPECT_NE(refused.error().message.find("600 of its capacity of 1000 bytes"), std::string::npos)
       << refused.error().message;
+  EXPECT_FALSE(store->Fits(401).value());
+  EXPECT_TRUE(store->Fits(400).value());
   ASSERT_TRUE(store->Put(MakeProduct("img-3", 5, 30), second)) << "exactly full still fits";
   EXPECT_EQ(store->StoredBytes().value(), 1000u);
   EXPECT_FALSE(store->Put(MakeProduct("tiny", 5, 40), "x"));

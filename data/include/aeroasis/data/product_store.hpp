@@ -141,6 +141,9 @@ class ProductStore {
   // The payload bytes of every product held, sent or not: what counts against the capacity.
   Result<std::uint64_t> StoredBytes() const;
   std::optional<std::uint64_t> capacity_bytes() const;
+  // Whether `bytes` more would fit in the capacity now: false is what a Put of them is refused
+  // for as "store full".
+  Result<bool> Fits(std::uint64_t bytes) const;
   // A new capacity from now (none: no limit): a failed memory bank, an operator's limit, or a
   // test filling the store. Below what is held already, nothing is removed: the store is full and
   // refuses every new product. 0 is an error.
