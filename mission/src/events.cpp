@@ -51,6 +51,8 @@ const char* EventTypeName(const MissionEvent& event) {
           return "uplink";
         else if constexpr (std::is_same_v<T, FaultEvent>)
           return "fault";
+        else if constexpr (std::is_same_v<T, FaultClearedEvent>)
+          return "fault_cleared";
         else if constexpr (std::is_same_v<T, NotScheduledEvent>)
           return "not_scheduled";
         else if constexpr (std::is_same_v<T, SafeModeEvent>)
@@ -143,6 +145,15 @@ nlohmann::json EventFields(const MissionEvent& event) {
           PutIf(j, "needed_wh", e.needed_wh);
           PutIf(j, "file", e.file);
           PutIf(j, "rejection", e.rejection);
+          PutIf(j, "id", e.id);
+          if (!e.cameras.empty()) j["cameras"] = e.cameras;
+          if (e.for_good) j["for_good"] = *e.for_good;
+          PutIf(j, "speed_mps", e.speed_mps);
+          PutIf(j, "from_deg", e.from_deg);
+          PutIf(j, "max_airspeed_mps", e.max_airspeed_mps);
+          if (e.stored_bytes) j["stored_bytes"] = *e.stored_bytes;
+        } else if constexpr (std::is_same_v<T, FaultClearedEvent>) {
+          j = {{"what", e.what}, {"failed_captures", e.failed_captures}};
         } else if constexpr (std::is_same_v<T, NotScheduledEvent>) {
           j = {{"id", e.id},
                {"resource", e.resource},

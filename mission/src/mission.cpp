@@ -279,7 +279,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   std::unique_ptr<OnboardScience> science;
   if (!spec.signatures.empty()) {
     auto made_science = OnboardScience::Create(
-        spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string());
+        spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string(),
+        static_cast<std::uint64_t>(spec.storage_capacity_bytes));
     if (!made_science) {
       return Fail(
           fmt::format("{}: mission.signatures: {}", scenario.source, made_science.error().message));
@@ -406,6 +407,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   bool depleted_reported = false;
   bool outage_injected = false;
   bool battery_loss_injected = false;
+  bool camera_failure_injected = false;
+  bool gust_injected = false;
+  bool storage_full_injected = false;
   double min_battery_soc = 1;
   bool reserve_violated = false;
   bool loss_took_it_below_reserve = false;
@@ -423,6 +427,20 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (open_loop && !st.observation_id.empty() && st.state != ActivityState::kStarted) {
       outcomes[st.observation_id].state =
           st.state == ActivityState::kCompleted ? "executed" : "failed";
+    }
+  };
+
+  // A camera that keeps failing is one fault, from its first failed capture to its next frame
+  // (then a fault_cleared), not one every frame interval.
+  std::map<std::string, int> failed_captures;
+  const auto capture_outcome = [&](MissionTime t, const char* what,
+                                   const Result<CapturedImage>& image) {
+    int& failed = failed_captures[what];
+    if (!image && failed++ == 0) {
+      events.Fault(t, what, image.error().message);
+    } else if (image && failed > 0) {
+      events.Write(t, FaultClearedEvent{what, failed});
+      failed = 0;
     }
   };
 
@@ -457,6 +475,53 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       f.battery_soc = vehicle.truth().battery_soc;
       events.Write(t, std::move(f));
     }
+    if (options.camera_failure_s > 0 && !camera_failure_injected &&
+        t >= options.camera_failure_at_s) {
+      FaultEvent f;
+      f.what = "camera failure";
+      for (CameraId c : options.failed_cameras) {
+        vehicle.InjectCameraFailure(c, options.camera_failure_s);
+        f.cameras.push_back(CameraIdName(c));
+      }
+      camera_failure_injected = true;
+      if (std::isinf(options.camera_failure_s)) {
+        f.for_good = true;
+      } else {
+        f.duration_s = options.camera_failure_s;
+      }
+      events.Write(t, std::move(f));
+    }
+    if (options.gust_s > 0 && !gust_injected && t >= options.gust_at_s) {
+      const double from_deg = options.gust_from_deg.value_or(scenario.wind.from_direction_deg);
+      vehicle.InjectGust(options.gust_speed_mps, from_deg, options.gust_s);
+      gust_injected = true;
+      replan_now = true;
+      FaultEvent f;
+      f.what = "gust";
+      f.speed_mps = options.gust_speed_mps;
+      f.from_deg = from_deg;
+      f.duration_s = options.gust_s;
+      f.max_airspeed_mps = vehicle.profile().max_airspeed_mps;
+      events.Write(t, std::move(f));
+    }
+    if (options.storage_full_at_s && !storage_full_injected && t >= *options.storage_full_at_s) {
+      storage_full_injected = true;
+      if (worker) {  // the store is the main loop's while it is filled
+        if (auto drained = worker->Drain(); !drained)
+          events.Fault(t, "science analysis", drained.error().message);
+      }
+      auto held = science ? science->FillStore() : Result<std::optional<std::uint64_t>>();
+      FaultEvent f;
+      f.what = "storage full";
+      if (!held) {
+        f.reason = held.error().message;
+      } else if (*held) {
+        f.stored_bytes = **held;
+      } else {
+        f.reason = "no product store in this run";
+      }
+      events.Write(t, std::move(f));
+    }
     const Telemetry tm = vehicle.GetTelemetry();
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
     // The reserve is crossed unless safe mode has declared it cannot be kept, or an injected
@@ -473,8 +538,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       timing.emplace(stage_s["navigation camera"]);
       auto image = vehicle.Capture(CameraId::kNavigation);
       timing.emplace(navigation_s);
+      capture_outcome(t, "navigation capture", image);
       if (!image) {
-        events.Fault(t, "navigation capture", image.error().message);
+        navigator->ProcessTelemetry(tm);  // no frame: the sensors alone
       } else if (auto frame_report = navigator->ProcessFrame(*image, tm); !frame_report) {
         events.Fault(t, "navigation frame", frame_report.error().message);
       } else {
@@ -506,11 +572,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       timing.emplace(stage_s["science camera"]);
       auto image = vehicle.Capture(CameraId::kScience);
       timing.emplace(science_s);
-      if (image) {
-        goal_images.push_back(std::move(*image));
-      } else {
-        events.Fault(t, "science capture", image.error().message);
-      }
+      capture_outcome(t, "science capture", image);
+      if (image) goal_images.push_back(std::move(*image));
     }
     for (CapturedImage& image : goal_images) {
       const MissionTime captured_s = image.metadata.t;
@@ -529,6 +592,13 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                                         analysed->bad_data, analysed->novelty, analysed->value,
                                         analysed->products_stored, analysed->located_regions,
                                         analysed->best_signature, analysed->match_score});
+      if (analysed->store_refused) {
+        FaultEvent f;
+        f.what = "science products refused";
+        f.reason = *analysed->store_refused;
+        f.id = analysed->product_id;
+        events.Write(t, std::move(f));
+      }
       // Given another run's stream, this run's own site selections raise nothing.
       if (!options.onboard_request_stream) {
         for (const ObservationRequest& r : analysed->new_requests) raise_request(r, t);
@@ -556,7 +626,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         continue;
       }
       if (!*sent) continue;
-      const aeroasis::DownlinkPass& manifest = **sent;
+      if ((*sent)->summary_refused)
+        events.Fault(t, "summary product refused", *(*sent)->summary_refused);
+      const aeroasis::DownlinkPass& manifest = (*sent)->pass;
       DownlinkEvent e{manifest.pass,         manifest.total_bytes,    manifest.selected.size(),
                       manifest.budget_bytes, manifest.deferred_count, pass.end_s,
                       std::nullopt};

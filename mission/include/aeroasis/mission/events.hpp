@@ -150,8 +150,21 @@ struct FaultEvent {
   std::optional<double> battery_soc;
   std::optional<double> energy_wh;
   std::optional<double> needed_wh;
-  std::string file;       // uplink rejections: the message
-  std::string rejection;  // uplink rejections: why, by name
+  std::string file;                           // uplink rejections: the message
+  std::string rejection;                      // uplink rejections: why, by name
+  std::string id;                             // refused science products: the frame's product id
+  std::vector<std::string> cameras;           // camera failures: which
+  std::optional<bool> for_good;               // camera failures: never to come back
+  std::optional<double> speed_mps;            // gusts
+  std::optional<double> from_deg;             // gusts: meteorological, the direction it blows from
+  std::optional<double> max_airspeed_mps;     // gusts: the vehicle's, for comparison
+  std::optional<std::uint64_t> stored_bytes;  // storage full: what the store holds
+};
+
+// A fault that ended: a camera giving frames again after `failed_captures` failed ones.
+struct FaultClearedEvent {
+  std::string what;
+  int failed_captures = 0;
 };
 
 // A requested goal the plan leaves out: which resource, short by how much.
@@ -175,7 +188,7 @@ using MissionEvent =
     std::variant<GoalReceivedEvent, ObservationStateEvent, PlanUpdatedEvent, EtaRevisedEvent,
                  CommitEvent, RescindEvent, ActivityStatusEvent, CaptureEvent, SurveyImageEvent,
                  SondeEvent, ScienceFrameEvent, OpportunisticRequestEvent, DownlinkEvent,
-                 UplinkEvent, FaultEvent, NotScheduledEvent, SafeModeEvent>;
+                 UplinkEvent, FaultEvent, FaultClearedEvent, NotScheduledEvent, SafeModeEvent>;
 
 // The `type` of an event in events.jsonl ("goal_received", "fault", ...).
 const char* EventTypeName(const MissionEvent& event);
