@@ -1,5 +1,5 @@
 #pragma once
-// The mosaic and the terrain of `aeroasis replay` (issue 4) as ReplayObservers:
+// The mosaic and the terrain of `aeroasis replay` as ReplayObservers:
 //   OUT/mosaic.png, mosaic.json, mosaic.geojson, mosaic.kml  (perception/mosaic.hpp)
 //   OUT/terrain.ply, terrain_grid.csv, terrain_elevation.png, terrain.json
 //                                                  (perception/terrain_reconstruction.hpp)

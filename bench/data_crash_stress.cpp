@@ -1,4 +1,4 @@
-// 1,000 SIGKILLs of a product-store writer, 0 products lost or duplicated (issue 17's target).
+// 1,000 SIGKILLs of a product-store writer, 0 products lost or duplicated (the target).
 // Each kill: fork a writer that stores products (and re-prioritizes, draws passes, acknowledges),
 // report each product Put said was stored through a pipe, SIGKILL it at a seeded random moment,
 // reopen the store as a restarted process would and check it (tests/data/store_crash_harness.hpp,

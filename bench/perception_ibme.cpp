@@ -1,4 +1,4 @@
-// Image-based motion estimation on the real flights (issue 4 targets), GPS-denied: GPS only for
+// Image-based motion estimation on the real flights, GPS-denied: GPS only for
 // the first two frames, then the VisualNavigator (registration, IBME, filter, loop closures,
 // smoother) on its own. For each flight it prints
 //   - the mean and final horizontal position error against the recorded GPS, in metres and as
@@ -11,7 +11,7 @@
 //   - then one line per case against its targets, PASS/FAIL: mean error <= 2 % of the distance
 //     (every flight with trustworthy GPS, imaging gaps included; caliterra only end to end),
 //     every frame estimated; and how often place recognition re-anchored the estimate, with its
-//     thread CPU time per frame (issue 15).
+//     thread CPU time per frame.
 // The cases are the recorded flights, and seneca_a_gap82s: Seneca A with a stretch of frames left
 // out, so that it comes back over ground it imaged after an 82 s gap.
 //
@@ -73,7 +73,7 @@ constexpr FlightConfig kFlights[] = {
     {"seneca_a", "seneca_a", 694.0, false, false},
     // Seneca A without IMG_0499 .. IMG_0510: an 82 s gap after IMG_0498 (flying south-west at
     // the end of the third line), and IMG_0511 .. IMG_0513 come back south-east over the first
-    // and second lines, imaged 2-3.5 minutes before. Recovery after a gap (issue 15) was tuned
+    // and second lines, imaged 2-3.5 minutes before. Recovery after a gap was tuned
     // on this case and on the whole flight.
     {"seneca_a_gap82s", "seneca_a", 694.0, false, false, 25, 36},
     // 53 later frames of the same flight with seven real gaps of 11-40 s: the check of what

@@ -1,4 +1,4 @@
-// Mosaicking speed and completeness against OpenCV's cv::Stitcher (issue 4 target: faster than
+// Mosaicking speed and completeness against OpenCV's cv::Stitcher (target: faster than
 // cv::Stitcher in SCANS mode on the same frames, measured side by side in one run, while keeping
 // every frame).
 //

@@ -4,7 +4,7 @@
 // reliable one on a shared machine) beside the target, with the simulated cameras' share of the
 // loop from its summary.json. `--baseline PATH` flies another build (say main's) in the same
 // runs, alternating with this one, so both see the same machine.
-// Target (issue 18): field-demo >= 120x real time on one core, median of 3.
+// Target: field-demo >= 120x real time on one core, median of 3.
 #include <fmt/format.h>
 #include <sched.h>
 #include <sys/resource.h>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Fault campaign (issue 17): flies field-demo with every fault `aeroasis fly` can inject -- a GPS
+# Fault campaign: flies field-demo with every fault `aeroasis fly` can inject -- a GPS
 # outage, a battery capacity loss, both, a camera failure (both cameras), a gust above the maximum
 # airspeed, a full product store, and all of them in one flight -- and without, over a few seeds.
 # It reports, per run, the exit status, the lowest true state of charge against the energy

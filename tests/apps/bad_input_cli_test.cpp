@@ -1,4 +1,4 @@
-// Issue 17, "no input aborts the process": every case found becomes a run of the `aeroasis`
+// "no input aborts the process": every case found becomes a run of the `aeroasis`
 // command, asserted on its exit code, its message and what it wrote.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// `aeroasis fly` under the injected faults of issue 17 -- a camera failure, a gust above the
+// `aeroasis fly` under the injected faults -- a camera failure, a gust above the
 // maximum airspeed, a full product store -- asserted from what the mission wrote: it flies on and
 // exits 0, the fault is logged, nothing is lost or acknowledged that did not happen, and the
 // energy reserve holds. Each is a short flight of field-demo (a few seconds of CPU).

@@ -139,7 +139,7 @@ void CheckSummaryReportsEveryGoalAndTheFigures(const fs::path& dir) {
   }
   EXPECT_EQ(ground_executed, 2);
   EXPECT_GT(summary["science_value"].get<double>(), 20.0);  // both ground goals and more
-  // Issue 14: the reserve held, home at the end, stable plans, idle time counted.
+  // The reserve held, home at the end, stable plans, idle time counted.
   EXPECT_EQ(summary["reserve_violations"], 0) << "min soc " << summary["min_battery_soc"];
   EXPECT_GE(summary["min_battery_soc"].get<double>(),
             summary["energy_reserve_fraction"].get<double>());

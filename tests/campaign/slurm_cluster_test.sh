@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A real Slurm cluster in a test (issue 18): starts a single-node Slurm on this machine (munged,
+# A real Slurm cluster in a test: starts a single-node Slurm on this machine (munged,
 # slurmctld and slurmd, with a generated slurm.conf and cgroup.conf in a fresh temporary folder),
 # runs a small campaign through `aeroasis campaign --engine slurm` and checks that its
 # campaign.json (and campaign.html) equal the local engine's byte for byte; then that

@@ -1,5 +1,5 @@
 // Configuration and files from outside that yaml-cpp or the C++ library would take silently or
-// abort on (issue 17): each is an error naming the file and the field.
+// abort on: each is an error naming the file and the field.
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-// Text the program writes is valid UTF-8 whatever it read (issue 17): the escaping helpers, the
+// Text the program writes is valid UTF-8 whatever it read: the escaping helpers, the
 // JSON writer every module uses, and the CSV cell writer.
 #include <gtest/gtest.h>
 
@@ -37,7 +37,7 @@ TEST(Utf8, EscapesEachBadByteAndKeepsTheRest) {
 TEST(JsonText, WritesNamesThatAreNotUtf8InsteadOfThrowing) {
   const nlohmann::json j = {
       {"flight", "out/\xFF-run"}, {"frames", {"a.jpg", "b\xFE.jpg"}}, {"key-\xFF", 3}};
-  // What nlohmann::json does on its own: the abort of issue 17.
+  // What nlohmann::json does on its own: the abort.
   EXPECT_THROW((void)j.dump(), nlohmann::json::type_error);
   const std::string text = JsonText(j, 2);
   EXPECT_FALSE(FirstInvalidUtf8(text));

@@ -439,7 +439,7 @@ TEST_F(ProductStoreTest, ValueUpdatesAreOneTransaction) {
   EXPECT_EQ(store->Get("b")->product.value, 0.5);
 }
 
-// Storage full (issue 17): a product that would go past the capacity is refused, naming it;
+// Storage full: a product that would go past the capacity is refused, naming it;
 // what the store holds is untouched and still reads back and downlinks.
 TEST_F(ProductStoreTest, AFullStoreRefusesANewProductNamingItAndKeepsEverythingItHolds) {
   ProductStoreOptions options;

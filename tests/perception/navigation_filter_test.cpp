@@ -199,7 +199,7 @@ TEST(NavigationFilter, OptionsValidationNamesTheField) {
   const auto nv = n.Validate();
   ASSERT_FALSE(nv);
   EXPECT_NE(nv.error().message.find("gps_frames_when_denied"), std::string::npos);
-  // The recovery's own and its index's (issue 15).
+  // The recovery's own and its index's.
   for (const auto& [set, field] :
        std::vector<std::pair<std::function<void(VisualNavigatorOptions&)>, std::string>>{
            {[](VisualNavigatorOptions& x) { x.max_place_candidates = 21; }, "max_place_candidates"},

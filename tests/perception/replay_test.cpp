@@ -177,7 +177,7 @@ TEST(Replay, SenecaRegistersItsFaintPairAroundTheChainOfOtherRegistrations) {
   EXPECT_NEAR(r.motion->heading_change_deg, 17.0, 8.0);
 }
 
-// Issue 15's recovery after an imaging gap, on real frames: Seneca A without IMG_0499 ..
+// The recovery after an imaging gap, on real frames: Seneca A without IMG_0499 ..
 // IMG_0510 has an 82 s gap after IMG_0498 (south-west bound at the end of the third line); the
 // aircraft turned unseen and IMG_0511 .. IMG_0513 fly south-east back over the second and first
 // lines. Dead reckoning through the turn puts IMG_0511 about 1 km off (9 % mean error over the

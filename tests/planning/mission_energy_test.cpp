@@ -23,7 +23,7 @@ Scenario FieldDemo(std::uint64_t seed) {
   return s;
 }
 
-// Issue 14: the planner's projected end-of-mission energy agrees with the simulated battery,
+// The planner's projected end-of-mission energy agrees with the simulated battery,
 // from the last plan that changed (the plan then flown to the end: the last goals, the return
 // home and the hold). A projection made tens of minutes ahead meets winds no estimate knew; over
 // seeds that error averages out and what remains is the power model's: the mean projection is
@@ -141,7 +141,7 @@ TEST(PlanStability, AGoalAtTheLimitFlipsAtMostTwiceWhileWithoutHysteresisItThras
   EXPECT_LE(with.metrics.max_goal_replan_flips, 2) << with.log;
 }
 
-// Issue 14's targets over its seeds (field-demo 1-20, titan-huygens 1-10), on this loop without
+// The mission targets over the seeds (field-demo 1-20, titan-huygens 1-10), on this loop without
 // cameras or onboard science: the reserve held, at home (or the end-of-mission hold) at the end,
 // no goal flipping more than twice. Each seed's figures are printed.
 TEST(Targets, FieldDemoAndTitanSeedsKeepTheReserveEndHomeAndPlanStably) {

@@ -1,4 +1,4 @@
-// The optimizer's time limit covers the construction of the first plan too (issue 17: a 5,000-goal
+// The optimizer's time limit covers the construction of the first plan too (a 5,000-goal
 // `plan --time-limit 2` took 40 s, all of it building the initial route).
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Reading images from outside: a damaged JPEG is an error naming the file, never pixels that
-// libjpeg made up (issue 17); good files decode to exactly what OpenCV gives.
+// libjpeg made up; good files decode to exactly what OpenCV gives.
 #include "aeroasis/vehicle/image_io.hpp"
 
 #include <gtest/gtest.h>
@@ -68,7 +68,7 @@ class ImageIoTest : public ::testing::Test {
 
 TEST_F(ImageIoTest, AJpegCutShortWithItsEndMarkerPutBackIsCorrupt) {
   const std::string path = Write("cut.jpg", CutWithEndMarker(TexturedJpeg(3), 0.6));
-  // OpenCV alone decodes it, grey where the data stopped: the silent wrong input of issue 17.
+  // OpenCV alone decodes it, grey where the data stopped: the silent wrong input.
   ASSERT_FALSE(cv::imread(path, cv::IMREAD_UNCHANGED).empty());
   auto image = ReadImageFile(path);
   ASSERT_FALSE(image);

@@ -198,7 +198,7 @@ TEST(SimulatedAerobot, CapturesFromBothCamerasWithIntrinsicsAndSensorMetadata) {
   EXPECT_GT(hi - lo, 10);
 }
 
-// Fault injection (issue 17): a failed camera gives errors, never frames, for its time only.
+// Fault injection: a failed camera gives errors, never frames, for its time only.
 TEST(SimulatedAerobot, AFailedCameraReturnsErrorsForItsDurationWhileTheOtherCameraAndSensorsGoOn) {
   auto v = MakeAerobot(FlatWorldScenario(2.0, 0.0));
   v->AdvanceTo(10.0);

@@ -1,6 +1,6 @@
 #pragma once
-// Feature extraction for science analysis (issue 4, consumed by the signatures, novelty and
-// bad-data detection of issue 5): segments a science-camera image into regions that follow the
+// Feature extraction for science analysis (consumed by the signatures, novelty and
+// bad-data detection): segments a science-camera image into regions that follow the
 // terrain units, and describes each region -- and the whole frame -- by a vector of NAMED
 // features (brightness per band, texture, gradient sharpness, data quality, shape), plus where the
 // region lies on the ground when the camera model and pose are known.

@@ -1,6 +1,6 @@
 #pragma once
-// The camera pose of one navigation frame as the mosaic and the terrain reconstruction use it
-// (issue 4): where the camera was (ENU), which way it looked (heading, and the tilt relative to
+// The camera pose of one navigation frame as the mosaic and the terrain reconstruction use it:
+// where the camera was (ENU), which way it looked (heading, and the tilt relative to
 // the ground plane), how high above the ground it was, and how well each is known. These are
 // ESTIMATES -- the navigator's solution or the recorded telemetry -- and the sigmas are the
 // priors the global refinements weigh them with.

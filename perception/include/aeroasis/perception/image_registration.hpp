@@ -1,5 +1,5 @@
 #pragma once
-// Registration of two overlapping images by a homography (issue 4): keypoints on a shrunk,
+// Registration of two overlapping images by a homography: keypoints on a shrunk,
 // contrast-equalised copy of each frame, nearest-neighbour matching with Lowe's ratio test, a
 // robust homography (USAC MAGSAC++) refined on its inliers, and a QUALITY GATE that rejects a
 // registration -- with a reason -- instead of letting a wrong one into navigation.

@@ -1,5 +1,5 @@
 #pragma once
-// Georeferenced mosaicking on the ground plane (issue 4).
+// Georeferenced mosaicking on the ground plane.
 //
 // As frames arrive, each is projected onto the ground with its pose estimate (camera model,
 // attitude, height above ground, position: frame_pose.hpp) and feather-blended into a north-up

@@ -1,5 +1,5 @@
 #pragma once
-// Image-based motion estimation (IBME, issue 4): the vehicle's metric ground displacement and
+// Image-based motion estimation (IBME): the vehicle's metric ground displacement and
 // heading change between two registered down-looking frames.
 //
 // Each inlier correspondence is a ray from each camera to the same point of the ground plane. The

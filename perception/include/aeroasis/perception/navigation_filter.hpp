@@ -1,5 +1,5 @@
 #pragma once
-// Onboard navigation (issue 4).
+// Onboard navigation.
 //
 // NavigationFilter: an extended Kalman filter over position, velocity, the horizontal wind, the
 // heading, and the scale error of image-based motion estimation, fusing the gyro (or a process
@@ -214,7 +214,7 @@ struct VisualNavigatorOptions {
   // The smoothed poses are no such prediction: they put that pair hundreds of pixels off. On by
   // default: it runs only on failed pairs, so it costs nothing on a tracked frame.
   bool guided_reregistration = true;
-  // Recovery after an imaging gap or a lost track (issue 15). Loop-closure candidates come from
+  // Recovery after an imaging gap or a lost track. Loop-closure candidates come from
   // the position estimate, which dead reckoning through a long gap (a turn no frame saw) can
   // leave hundreds of metres off, further than its uncertainty says. So when a frame registers
   // neither to the previous keyframe nor to any keyframe near the estimate, the place index

@@ -1,5 +1,5 @@
 #pragma once
-// Place recognition over keyframes by appearance (issue 15): which earlier keyframes show the
+// Place recognition over keyframes by appearance: which earlier keyframes show the
 // ground a new frame shows, whatever the navigation estimate says about where the frame is.
 //
 // Each keyframe is indexed by its strongest ORB descriptors (rotation-invariant binary

@@ -1,5 +1,5 @@
 #pragma once
-// Terrain structure from motion (issue 4): a point cloud of the ground and what stands on it,
+// Terrain structure from motion: a point cloud of the ground and what stands on it,
 // and a gridded elevation map with slope and roughness, from the navigation frames and their
 // estimated motion.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Drift reduction over a sliding window of keyframes (issue 4): a 2-D pose graph (east, north,
+// Drift reduction over a sliding window of keyframes: a 2-D pose graph (east, north,
 // heading per keyframe) solved with Ceres over
 //   - IBME relative motions between successive keyframes, scaled by one shared IBME scale
 //     parameter (with the navigation filter's estimate as its prior),
