@@ -524,10 +524,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
     const Telemetry tm = vehicle.GetTelemetry();
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
-    // The reserve is crossed unless safe mode has declared it cannot be kept, or an injected
-    // loss itself took the charge below it (safe mode follows at the next planner step).
+    // The reserve is crossed whenever the true charge goes below it, safe mode or not, unless an
+    // injected loss itself took the charge there.
     if (vehicle.truth().battery_soc < spec.energy_reserve_fraction - 1e-9 &&
-        !planner.metrics().safe_mode && !loss_took_it_below_reserve) {
+        !loss_took_it_below_reserve) {
       reserve_violated = true;
     }
     timing.emplace(navigation_s);

@@ -274,7 +274,13 @@ TEST(FlyCommand, ABatteryLossThatCannotBeMetEntersSafeModeAndFliesHome) {
   EXPECT_TRUE(fault_said_so);
   const auto summary = nlohmann::json::parse(ReadText(d / "out" / "summary.json"));
   EXPECT_TRUE(summary["safe_mode"].get<bool>());
-  EXPECT_EQ(summary["reserve_violations"], 0);
+  // The loss leaves less than even the plan with no goal needs: safe mode sheds everything and
+  // flies home, but this aerobot cannot end its mission early, so the true charge does go below
+  // the reserve later, and the summary says so (only a loss that itself takes the charge below
+  // the reserve is not counted).
+  EXPECT_LT(summary["min_battery_soc"].get<double>(),
+            summary["energy_reserve_fraction"].get<double>());
+  EXPECT_EQ(summary["reserve_violations"], 1);
   EXPECT_LE(summary["end_distance_from_home_m"].get<double>(),
             summary["home_tolerance_m"].get<double>());
 }

@@ -91,8 +91,8 @@ struct MissionResult {
   double min_battery_soc = 1;  // the lowest true state of charge of the flight
   double end_battery_soc = 1;  // the true state of charge at mission end
   double energy_reserve_fraction = 0;
-  // 1 when the true state of charge went below the reserve other than by an injected loss
-  // itself or after safe mode declared the reserve out of reach; else 0.
+  // 1 when the true state of charge went below the reserve, in safe mode or not, other than by
+  // an injected loss itself; else 0.
   int reserve_violations = 0;
   bool safe_mode = false;
   std::string end_of_mission;  // "return-home" or "hold"
