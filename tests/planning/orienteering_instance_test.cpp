@@ -10,6 +10,7 @@
 
 #include "aeroasis/planning/route_optimizer.hpp"
 #include "aeroasis/planning/route_problem.hpp"
+#include "common/shared_data.hpp"
 
 namespace aeroasis {
 namespace {
@@ -18,10 +19,8 @@ namespace fs = std::filesystem;
 
 const std::string kDataDir = std::string(AEROASIS_SHARED_DATA_DIR) + "/orienteering/";
 
-#define SKIP_WITHOUT_DATA()                                                 \
-  do {                                                                      \
-    if (!fs::exists(kDataDir)) GTEST_SKIP() << kDataDir << " is not there"; \
-  } while (0)
+// Skips without the shared data; fails instead in CI, like every shared-data test.
+#define SKIP_WITHOUT_DATA() AEROASIS_REQUIRE_SHARED_DATA("orienteering")
 
 // Node index of the OPTW vertex `id` (vertices 1..N follow the two depot nodes).
 int OptwNode(int id) { return id + 1; }
@@ -115,12 +114,12 @@ TEST(OrienteeringInstance, OptimizerReachesTheProvenOptimumOfASmallOpInstance) {
   ASSERT_TRUE(inst) << inst.error().message;
   RouteOptimizerOptions o;
   o.max_iterations = 3000;
-  o.time_limit_s = 1.0;
+  o.time_limit_s = 60;  // the iterations, not the clock, end the run: the same result anywhere
   const RouteOptimizerSummary s = OptimizeRoute(inst->problem, o);
+  EXPECT_EQ(s.termination_type, RouteTermination::kIterationLimit) << s.termination;
   const auto checked = EvaluateRoute(inst->problem, s.best.visits);
   ASSERT_TRUE(checked) << checked.error().message;
   EXPECT_DOUBLE_EQ(checked->value + inst->depot_score, 120);
-  EXPECT_LE(s.elapsed_s, 1.0);
 }
 
 class MalformedInstance : public ::testing::Test {

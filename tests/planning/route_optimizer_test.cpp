@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -137,10 +138,35 @@ TEST(OptimizeRoute, EveryPlanPassesTheIndependentFeasibilityCheck) {
     const RouteOptimizerSummary s = OptimizeRoute(p, Budgeted(150, seed));
     if (s.termination_type == RouteTermination::kInfeasiblePrefix) continue;
     ASSERT_NE(s.termination_type, RouteTermination::kInvalidInput) << s.termination;
-    const auto checked = EvaluateRoute(p, s.best.visits);
-    ASSERT_TRUE(checked) << "seed " << seed << ": " << checked.error().message;
-    EXPECT_DOUBLE_EQ(checked->value, s.best.value);
-    EXPECT_EQ(checked->service_start_s, s.best.service_start_s);
+    ASSERT_TRUE(EvaluateRoute(p, s.best.visits)) << "seed " << seed;
+    // The returned plan checked here from the problem's numbers alone (the optimizer's summary
+    // already went through EvaluateRoute, so comparing the two would compare it with itself):
+    // each goal once, the fixed prefix first, service inside each window after the travel, the
+    // end depot by its deadline, the value the sum of the goals served.
+    ASSERT_EQ(s.best.service_start_s.size(), s.best.visits.size());
+    std::set<int> seen;
+    double value = 0;
+    double t = p.start_time_s;
+    int at = kRouteStartNode;
+    for (std::size_t i = 0; i < s.best.visits.size(); ++i) {
+      const int v = s.best.visits[i];
+      ASSERT_GE(v, kRouteFirstGoalNode);
+      ASSERT_LT(v, p.size());
+      EXPECT_TRUE(seen.insert(v).second) << "seed " << seed << ": goal " << v << " twice";
+      if (i < p.fixed_prefix.size()) {
+        EXPECT_EQ(v, p.fixed_prefix[i]) << "seed " << seed;
+      }
+      const RouteNode& n = p.nodes[static_cast<std::size_t>(v)];
+      t = std::max(t + p.TravelS(at, v), n.window_open_s);
+      EXPECT_NEAR(s.best.service_start_s[i], t, 1e-6) << "seed " << seed << " visit " << i;
+      EXPECT_LE(t, n.window_close_s + kRouteTolerance) << "seed " << seed << " visit " << i;
+      t += n.service_s;
+      value += n.value;
+      at = v;
+    }
+    EXPECT_LE(t + p.TravelS(at, kRouteEndNode), p.deadline_s() + kRouteTolerance)
+        << "seed " << seed;
+    EXPECT_NEAR(s.best.value, value, 1e-9) << "seed " << seed;
     EXPECT_GT(s.best.value, 0) << "seed " << seed;
   }
 }
