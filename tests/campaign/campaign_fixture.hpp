@@ -36,9 +36,12 @@ class CampaignFolderTest : public ::testing::Test {
                       double science_value, int goals, double wall_s = 1.5,
                       int reserve_violations = 0) {
     std::filesystem::create_directories(campaign::RunDir(dir, task));
-    const nlohmann::json j = {{"scenario", spec_.scenario_name}, {"seed", task.seed},
-                              {"policy", task.policy},           {"science_value", science_value},
-                              {"goals_achieved", goals},         {"wall_s", wall_s},
+    const nlohmann::json j = {{"scenario", spec_.scenario_name},
+                              {"seed", task.seed},
+                              {"policy", task.policy},
+                              {"science_value", science_value},
+                              {"goals_achieved", goals},
+                              {"wall_s", wall_s},
                               {"reserve_violations", reserve_violations}};
     std::ofstream(campaign::SummaryPath(dir, task)) << j.dump(2);
   }
