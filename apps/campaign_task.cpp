@@ -6,10 +6,9 @@
 
 #include <chrono>
 #include <exception>
-#include <fstream>
-#include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_fields.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/mission/mission.hpp"
 
@@ -37,10 +36,9 @@ Result<std::vector<OnboardRequestRecord>> ContinuousStream(const Scenario& scena
     if (!flown) return tl::unexpected(flown.error());
     return flown->onboard_requests;
   }
-  std::ifstream in(path);
-  const nlohmann::json summary = nlohmann::json::parse(in, nullptr, false);
-  if (summary.is_discarded()) return Fail(fmt::format("{}: not valid JSON", path.string()));
-  return OnboardRequestsFromSummary(summary, path.string());
+  auto summary = ReadJsonObjectFile(path);
+  if (!summary) return tl::unexpected(summary.error());
+  return OnboardRequestsFromSummary(*summary, path.string());
 }
 
 Result<MissionResult> Fly(const Scenario& scenario, const fs::path& dir,

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/core/atomic_file.hpp"
+#include "aeroasis/core/json_fields.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/read_file.hpp"
 
@@ -21,39 +22,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A field of a campaign file, as its errors name it: "<file>: <key>".
+std::string Named(const fs::path& path, const char* key) {
+  return fmt::format("{}: {}", path.string(), key);
+}
+
 constexpr int kMaxRuns = 100000;
 constexpr const char* kLockName = "campaign.lock";
-
-Result<nlohmann::json> ReadJsonObject(const fs::path& path) {
-  auto text = ReadWholeFile(path.string());
-  if (!text) return tl::unexpected(text.error());
-  nlohmann::json j = nlohmann::json::parse(*text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return Fail(fmt::format("{}: not valid JSON", path.string()));
-  if (!j.is_object()) return Fail(fmt::format("{}: expected a JSON object", path.string()));
-  return j;
-}
-
-Result<std::string> StringField(const nlohmann::json& j, const fs::path& path, const char* key) {
-  if (!j.contains(key) || !j[key].is_string()) {
-    return Fail(fmt::format("{}: {}: expected a string", path.string(), key));
-  }
-  return j[key].get<std::string>();
-}
-
-Result<std::uint64_t> UnsignedField(const nlohmann::json& j, const fs::path& path,
-                                    const char* key) {
-  if (!j.contains(key) || !j[key].is_number_unsigned()) {
-    return Fail(fmt::format("{}: {}: expected a whole number >= 0", path.string(), key));
-  }
-  return j[key].get<std::uint64_t>();
-}
-
-Result<double> FiniteField(const nlohmann::json& j, const fs::path& path, const char* key) {
-  if (!j.contains(key) || !j[key].is_number() || !std::isfinite(j[key].get<double>())) {
-    return Fail(fmt::format("{}: {}: expected a finite number", path.string(), key));
-  }
-  return j[key].get<double>();
-}
 
 }  // namespace
 
@@ -111,13 +86,13 @@ fs::path FailurePath(const fs::path& dir, const CampaignTask& task) {
 
 Result<CampaignSpec> ReadSpec(const fs::path& dir) {
   const fs::path path = SpecPath(dir);
-  auto j = ReadJsonObject(path);
+  auto j = ReadJsonObjectFile(path);
   if (!j) return tl::unexpected(j.error());
   CampaignSpec spec;
-  auto scenario = StringField(*j, path, "scenario");
-  auto name = StringField(*j, path, "scenario_name");
-  auto first_seed = UnsignedField(*j, path, "first_seed");
-  auto runs = UnsignedField(*j, path, "runs");
+  auto scenario = JsonStringField(*j, "scenario", Named(path, "scenario"));
+  auto name = JsonStringField(*j, "scenario_name", Named(path, "scenario_name"));
+  auto first_seed = JsonUnsignedField(*j, "first_seed", Named(path, "first_seed"));
+  auto runs = JsonUnsignedField(*j, "runs", Named(path, "runs"));
   for (const Error* e :
        {scenario ? nullptr : &scenario.error(), name ? nullptr : &name.error(),
         first_seed ? nullptr : &first_seed.error(), runs ? nullptr : &runs.error()}) {
@@ -135,30 +110,30 @@ Result<CampaignSpec> ReadSpec(const fs::path& dir) {
 
 Result<TaskSummary> ReadTaskSummary(const fs::path& path, const CampaignSpec& spec,
                                     const CampaignTask& task) {
-  auto j = ReadJsonObject(path);
+  auto j = ReadJsonObjectFile(path);
   if (!j) return tl::unexpected(j.error());
-  auto scenario = StringField(*j, path, "scenario");
+  auto scenario = JsonStringField(*j, "scenario", Named(path, "scenario"));
   if (!scenario) return tl::unexpected(scenario.error());
   if (*scenario != spec.scenario_name) {
     return Fail(fmt::format("{}: scenario: expected {} (the campaign's), got {}", path.string(),
                             spec.scenario_name, *scenario));
   }
-  auto seed = UnsignedField(*j, path, "seed");
+  auto seed = JsonUnsignedField(*j, "seed", Named(path, "seed"));
   if (!seed) return tl::unexpected(seed.error());
   if (*seed != task.seed) {
     return Fail(fmt::format("{}: seed: expected {}, got {}", path.string(), task.seed, *seed));
   }
-  auto policy = StringField(*j, path, "policy");
+  auto policy = JsonStringField(*j, "policy", Named(path, "policy"));
   if (!policy) return tl::unexpected(policy.error());
   if (*policy != task.policy) {
     return Fail(
         fmt::format("{}: policy: expected {}, got {}", path.string(), task.policy, *policy));
   }
-  auto value = FiniteField(*j, path, "science_value");
+  auto value = JsonFiniteField(*j, "science_value", Named(path, "science_value"));
   if (!value) return tl::unexpected(value.error());
-  auto goals = UnsignedField(*j, path, "goals_achieved");
+  auto goals = JsonUnsignedField(*j, "goals_achieved", Named(path, "goals_achieved"));
   if (!goals) return tl::unexpected(goals.error());
-  auto violations = UnsignedField(*j, path, "reserve_violations");
+  auto violations = JsonUnsignedField(*j, "reserve_violations", Named(path, "reserve_violations"));
   if (!violations) return tl::unexpected(violations.error());
   if (*violations > 1) {
     return Fail(
@@ -175,15 +150,15 @@ Status WriteTaskTiming(const fs::path& dir, const CampaignTask& task, const Task
 }
 
 Result<TaskTiming> ReadTaskTiming(const fs::path& path) {
-  auto j = ReadJsonObject(path);
+  auto j = ReadJsonObjectFile(path);
   if (!j) return tl::unexpected(j.error());
-  auto wall = FiniteField(*j, path, "wall_s");
+  auto wall = JsonFiniteField(*j, "wall_s", Named(path, "wall_s"));
   if (!wall) return tl::unexpected(wall.error());
-  auto cores = UnsignedField(*j, path, "cores");
+  auto cores = JsonUnsignedField(*j, "cores", Named(path, "cores"));
   if (!cores) return tl::unexpected(cores.error());
   TaskTiming t{*wall, static_cast<int>(std::min<std::uint64_t>(*cores, 1 << 20)), std::nullopt};
   if (j->contains("cpu_s") && !(*j)["cpu_s"].is_null()) {
-    auto cpu = FiniteField(*j, path, "cpu_s");
+    auto cpu = JsonFiniteField(*j, "cpu_s", Named(path, "cpu_s"));
     if (!cpu) return tl::unexpected(cpu.error());
     t.cpu_s = *cpu;
   }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "aeroasis/core/json_fields.hpp"
 #include "aeroasis/mission/mission.hpp"
 
 namespace aeroasis {
@@ -60,22 +61,6 @@ nlohmann::json MissionSummaryJson(const MissionResult& r) {
           {"onboard_requests", requests}};
 }
 
-namespace {
-
-Result<double> NumberField(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.contains(key) || !j[key].is_number() || !std::isfinite(j[key].get<double>()))
-    return Fail(fmt::format("{}.{}: expected a finite number", where, key));
-  return j[key].get<double>();
-}
-
-Result<std::string> TextField(const nlohmann::json& j, const char* key, const std::string& where) {
-  if (!j.contains(key) || !j[key].is_string())
-    return Fail(fmt::format("{}.{}: expected a string", where, key));
-  return j[key].get<std::string>();
-}
-
-}  // namespace
-
 Result<std::vector<OnboardRequestRecord>> OnboardRequestsFromSummary(const nlohmann::json& summary,
                                                                      const std::string& source) {
   if (!summary.is_object() || !summary.contains("onboard_requests") ||
@@ -89,14 +74,14 @@ Result<std::vector<OnboardRequestRecord>> OnboardRequestsFromSummary(const nlohm
     const nlohmann::json& j = list[i];
     if (!j.is_object()) return Fail(fmt::format("{}: expected an object", where));
     OnboardRequestRecord o;
-    auto t = NumberField(j, "t", where);
+    auto t = JsonFiniteField(j, "t", where + ".t");
     if (!t) return tl::unexpected(t.error());
     o.t = *t;
     if (!out.empty() && o.t < out.back().t)
       return Fail(fmt::format("{}.t: {} is before the request above it", where, o.t));
     ObservationRequest& q = o.request;
-    auto signature = TextField(j, "signature", where);
-    auto kind = TextField(j, "kind", where);
+    auto signature = JsonStringField(j, "signature", where + ".signature");
+    auto kind = JsonStringField(j, "kind", where + ".kind");
     if (!signature) return tl::unexpected(signature.error());
     if (!kind) return tl::unexpected(kind.error());
     q.signature = *signature;
@@ -113,11 +98,11 @@ Result<std::vector<OnboardRequestRecord>> OnboardRequestsFromSummary(const nlohm
                          &q.location.alt_m, &q.extent_m,         &q.area_m2};
     const char* keys[] = {"value", "lat_deg", "lon_deg", "alt_m", "extent_m", "area_m2"};
     for (std::size_t k = 0; k < std::size(keys); ++k) {
-      auto v = NumberField(j, keys[k], where);
+      auto v = JsonFiniteField(j, keys[k], where + "." + keys[k]);
       if (!v) return tl::unexpected(v.error());
       *numbers[k] = *v;
     }
-    auto support = NumberField(j, "support", where);
+    auto support = JsonFiniteField(j, "support", where + ".support");
     if (!support) return tl::unexpected(support.error());
     if (*support < 0 || *support != std::floor(*support) || *support > 1e9)
       return Fail(fmt::format("{}.support: expected a count, got {}", where, *support));
