@@ -46,6 +46,7 @@ mission:
   home: {lat_deg: 34.5910, lon_deg: -117.3935}   # the recovery site, south of goal 2
   home_tolerance_m: 60
   energy_reserve_fraction: 0.15
+  land_on_reserve: true  # lands at the reserve rather than cross it (the recovery site, after the return)
   airspeed_mps: 10
   planner_interval_s: 10
   science_interval_s: 30

@@ -118,6 +118,7 @@ MissionSpec ReadMission(const ConfigNode& root, const Scenario& s) {
   if (!n) return m;
   if (auto home = n->OptionalChild("home")) m.home = ReadGeoPoint(*home, 0.0);
   m.return_home = n->Bool("return_home", true);
+  m.land_on_reserve = n->Bool("land_on_reserve", false);
   m.home_tolerance_m = n->Number("home_tolerance_m", 1, 1e5, m.home_tolerance_m);
   m.energy_reserve_fraction =
       n->Number("energy_reserve_fraction", 0, 0.9, m.energy_reserve_fraction);

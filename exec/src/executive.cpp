@@ -70,6 +70,26 @@ void Executive::AbortAll(MissionTime now, const std::string& reason) {
   }
 }
 
+bool Executive::Abort(const AbortRequest& request, MissionTime now) {
+  const std::string reason = "aborted: " + request.reason;
+  if (running_ && running_->activity.id == request.id) {
+    Finish(now, ActivityState::kFailed, reason, std::nullopt);
+    return true;
+  }
+  const auto it = std::find_if(queue_.begin(), queue_.end(),
+                               [&](const CommittedActivity& a) { return a.id == request.id; });
+  if (it == queue_.end()) return false;
+  ActivityStatus status;
+  status.t = now;
+  status.id = it->id;
+  status.observation_id = it->observation_id;
+  status.state = ActivityState::kFailed;
+  status.reason = reason;
+  outbox_.emplace_back(std::move(status));
+  queue_.erase(it);
+  return true;
+}
+
 std::optional<ActivityId> Executive::current_activity() const {
   if (running_) return running_->activity.id;
   return std::nullopt;
@@ -112,6 +132,9 @@ void Executive::Start(MissionTime now, Vehicle& vehicle) {
       break;
     case ActivityKind::kAltitudeChange:
       ack = vehicle.ChangeAltitude({a.target.alt_m, 0.0});
+      break;
+    case ActivityKind::kLand:
+      ack = vehicle.Land();
       break;
   }
   ActivityStatus started;
@@ -185,6 +208,9 @@ void Executive::Progress(MissionTime now, Vehicle& vehicle, const NavigationEsti
         return;
       }
       break;
+    case ActivityKind::kLand:
+      Finish(now, ActivityState::kCompleted, "landed", d);
+      return;
   }
   if (now > a.deadline_s) {
     Finish(now, ActivityState::kFailed,

@@ -16,6 +16,8 @@ const char* ActivityKindName(ActivityKind kind) {
       return "survey";
     case ActivityKind::kSondeRelease:
       return "sonde_release";
+    case ActivityKind::kLand:
+      return "land";
   }
   return "unknown";
 }

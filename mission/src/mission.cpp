@@ -242,6 +242,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   if (spec.return_home) planner_options.home = spec.home;
   planner_options.home_tolerance_m = spec.home_tolerance_m;
   planner_options.forecast_wind_speed_mps = scenario.wind.mean_speed_mps;  // the forecast
+  planner_options.forecast_wind_stddev_mps = scenario.wind.SpeedStddevMps();
+  planner_options.land_on_reserve = spec.land_on_reserve;
   // Navigation frames, and science frames once they begin, are taken whatever the plan.
   planner_options.routine_capture_rate_hz =
       1.0 / scenario.nav_frame_interval_s + (spec.signatures.empty() || spec.science_interval_s <= 0
@@ -523,6 +525,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       events.Write(t, std::move(f));
     }
     const Telemetry tm = vehicle.GetTelemetry();
+    if (tm.mode == GuidanceMode::kLanded) {
+      spdlog::info("t={:.0f} s: landed, the mission is over", t);
+      break;
+    }
     min_battery_soc = std::min(min_battery_soc, vehicle.truth().battery_soc);
     // The reserve is crossed whenever the true charge goes below it, safe mode or not, unless an
     // injected loss itself took the charge there.
@@ -707,7 +713,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       if (step.safe_mode) {
         const SafeModeEntry& sm = *step.safe_mode;
         FaultEvent f;
-        f.what = "energy reserve unreachable";
+        f.what = sm.fault;
         f.reason = sm.reason;
         f.energy_wh = sm.energy_wh;
         f.needed_wh = sm.needed_wh;
@@ -748,6 +754,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         events.Write(t, RescindEvent{r.id, reply.honoured, r.reason, reply.reason});
         planner.ProcessMessage(reply);
       }
+      // Its failure, "aborted: <reason>", reaches the event log and the planner as a status.
+      for (const AbortRequest& a : step.aborts) (void)executive.Abort(a, t);
       std::vector<CommittedActivity> commits = step.commits;
       if (open_loop) {
         // Flown open-loop: the whole route goes to the executive now, in the plan's order.

@@ -65,10 +65,14 @@ Status PlannerOptions::Validate() const {
     return bad("add_margin_time_fraction", "[0, 1]", add_margin_time_fraction);
   if (!(add_margin_s >= 0 && add_margin_s <= 3600))
     return bad("add_margin_s", "[0, 3600] s", add_margin_s);
+  if (!(land_margin_fraction >= 0 && land_margin_fraction <= 0.2))
+    return bad("land_margin_fraction", "[0, 0.2]", land_margin_fraction);
   if (!(safe_mode_confirm_s >= 0 && safe_mode_confirm_s <= 600))
     return bad("safe_mode_confirm_s", "[0, 600] s", safe_mode_confirm_s);
   if (!(forecast_wind_speed_mps >= 0 && forecast_wind_speed_mps <= 100))
     return bad("forecast_wind_speed_mps", "[0, 100] m/s", forecast_wind_speed_mps);
+  if (!(forecast_wind_stddev_mps >= 0 && forecast_wind_stddev_mps <= 50))
+    return bad("forecast_wind_stddev_mps", "[0, 50] m/s", forecast_wind_stddev_mps);
   if (!(forecast_weight_s >= 0 && forecast_weight_s <= 1e5))
     return bad("forecast_weight_s", "[0, 1e5] s", forecast_weight_s);
   if (!(wind_sample_interval_s > 0 && wind_sample_interval_s <= 3600))
@@ -223,7 +227,7 @@ void ContinuousPlanner::ProcessMessage(const ExecutiveMessage& message) {
               : 1.0;
       wind_en_mps_ += alpha * (*u->wind_en_mps - wind_en_mps_);
       last_wind_t_ = u->t;
-      wind_speed_sum_mps_ += u->wind_en_mps->norm();
+      hold_power_sum_w_ += profile_.HoldPowerW(u->wind_en_mps->norm(), options_.altitude_m);
       ++wind_samples_;
     }
     energy_.Record(u->t, u->battery_soc * profile_.battery_capacity_wh);
@@ -542,6 +546,59 @@ Unscheduled ContinuousPlanner::Explain(const RouteProblem& p, const RouteProblem
   return u;
 }
 
+double ContinuousPlanner::ForecastHoldPowerW() const {
+  // The mean over a normal spread of wind speeds about the forecast, by three-point Gauss-Hermite
+  // quadrature: exact for the cubic of the propulsion power (away from the airspeed limits).
+  const double mu = options_.forecast_wind_speed_mps;
+  const double d = std::sqrt(3.0) * options_.forecast_wind_stddev_mps;
+  const auto at = [&](double w) {
+    return profile_.HoldPowerW(std::max(0.0, w), options_.altitude_m);
+  };
+  return (4 * at(mu) + at(mu - d) + at(mu + d)) / 6;
+}
+
+void ContinuousPlanner::ShedEveryGoal(const std::string& why, MissionTime now, PlannerOutput* out) {
+  for (auto& [id, g] : goals_) {
+    if (g.state == ObservationState::kPending) {
+      Transition(g, ObservationState::kRequested, "shed: " + why, now, out);
+    } else if (g.state == ObservationState::kCommitted) {
+      Transition(g, ObservationState::kFailed, "aborted: " + why, now, out);
+    }
+  }
+}
+
+void ContinuousPlanner::Land(MissionTime now, PlannerOutput* out) {
+  landed_ = true;
+  safe_mode_ = true;
+  SafeModeEntry entry;
+  entry.t = now;
+  entry.energy_wh = state_->battery_soc * profile_.battery_capacity_wh;
+  entry.needed_wh = energy_.limit();
+  entry.activity = "land";
+  entry.fault = "energy at the reserve";
+  const double from_home_m =
+      options_.home
+          ? (frame_.ToEnu(state_->position) - frame_.ToEnu(*options_.home)).head<2>().norm()
+          : 0.0;
+  entry.reason = fmt::format(
+      "energy: {:.1f} Wh left, the reserve ({:.1f} Wh) and the landing margin reached; every goal "
+      "shed, landed {:.0f} m from home, {:.0f} min before the end",
+      entry.energy_wh, entry.needed_wh, from_home_m,
+      std::max(0.0, options_.mission_end_s - now) / 60.0);
+  ShedEveryGoal("landed (" + entry.reason + ")", now, out);
+  plan_order_.clear();
+  CommittedActivity a;
+  a.id = kEndActivityId;
+  a.kind = ActivityKind::kLand;
+  a.target = state_->position;
+  a.deadline_s = std::numeric_limits<double>::infinity();
+  out->commits.push_back(a);
+  end_committed_ = true;
+  end_reached_ = false;
+  out->safe_mode = entry;
+  out->plan_changed = true;
+}
+
 void ContinuousPlanner::EnterSafeMode(MissionTime now, double energy_wh, double needed_wh,
                                       double home_wh, double hold_w, PlannerOutput* out) {
   safe_mode_ = true;
@@ -553,19 +610,12 @@ void ContinuousPlanner::EnterSafeMode(MissionTime now, double energy_wh, double 
   const double remaining_s = std::max(0.0, options_.mission_end_s - now);
   const bool go_home = options_.home && energy_wh - home_wh - hold_w * remaining_s / 3600.0 >= 0;
   entry.activity = go_home ? "return-home" : "hold";
+  entry.fault = "energy reserve unreachable";
   entry.reason = fmt::format(
       "energy: {:.1f} Wh left, the plan with no goal needs {:.1f} Wh to the end with the "
       "reserve; every goal shed, {}",
       energy_wh, needed_wh, go_home ? "flying home" : "holding where it is (least power)");
-  for (auto& [id, g] : goals_) {
-    if (g.state == ObservationState::kPending) {
-      Transition(g, ObservationState::kRequested, "shed: safe mode (" + entry.reason + ")", now,
-                 out);
-    } else if (g.state == ObservationState::kCommitted) {
-      Transition(g, ObservationState::kFailed, "aborted: safe mode (" + entry.reason + ")", now,
-                 out);
-    }
-  }
+  ShedEveryGoal("safe mode (" + entry.reason + ")", now, out);
   plan_order_.clear();
   out->commits.push_back(EndActivity(now, go_home, state_->position));
   end_committed_ = true;
@@ -580,6 +630,12 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   out.transitions = std::move(pending_transitions_);
   pending_transitions_.clear();
   if (!state_) return out;  // nothing to plan from until the executive reports where we are
+  if (landed_) return out;  // the mission is over
+  if (options_.land_on_reserve &&
+      state_->battery_soc <= options_.energy_reserve_fraction + options_.land_margin_fraction) {
+    Land(now, &out);
+    return out;
+  }
   ++step_count_;
   // Idle time: the plan since the last Step was empty while some goal was requested.
   if (last_step_t_ && plan_.observations.empty()) {
@@ -653,13 +709,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   // Holding is most of the mission's remaining time, in winds still to come: it is costed at the
   // mean wind speed seen so far (the best forecast onboard), not at the last estimate.
   const double prior_samples = options_.forecast_weight_s / options_.wind_sample_interval_s;
-  const double hold_wind_mps =
-      wind_samples_ + prior_samples > 0
-          ? (wind_speed_sum_mps_ + prior_samples * options_.forecast_wind_speed_mps) /
-                (static_cast<double>(wind_samples_) + prior_samples)
-          : 0.0;
-  const double hold_w =
-      std::max(0.0, profile_.HoldPowerW(hold_wind_mps, options_.altitude_m) + routine_w - rtg);
+  const double hold_mean_w = wind_samples_ + prior_samples > 0
+                                 ? (hold_power_sum_w_ + prior_samples * ForecastHoldPowerW()) /
+                                       (static_cast<double>(wind_samples_) + prior_samples)
+                                 : profile_.HoldPowerW(0, options_.altitude_m);
+  const double hold_w = std::max(0.0, hold_mean_w + routine_w - rtg);
   const double cruise_extra_w = std::max(0.0, traverse.CruisePowerW() + routine_w - rtg - hold_w);
   const double energy_now_wh = state_->battery_soc * profile_.battery_capacity_wh;
   const double reserve_wh = energy_.limit();
@@ -784,6 +838,31 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
                                   shed_before.end());
   }
   const std::set<int> shed(summary.shed_by_repair.begin(), summary.shed_by_repair.end());
+
+  // A goal being flown to that can no longer be achieved even alone, with the expected winds and
+  // no margin (reached after the mission's end or its window, or the reserve crossed with it),
+  // confirmed over safe_mode_confirm_s: aborted, so the vehicle stops chasing it and the plan
+  // goes on without it.
+  if (executing && !executing->abort_requested) {
+    RouteProblem loose = p;
+    loose.energy_budget_wh = std::max(0.0, above_floor_wh);
+    loose.travel_energy_wh = expected_travel_wh;
+    loose.fixed_prefix.clear();
+    const auto alone = EvaluateRoute(loose, {node_of.at(executing->goal.id)});
+    if (alone) {
+      executing_unachievable_since_.reset();
+    } else {
+      if (!executing_unachievable_since_) executing_unachievable_since_ = now;
+      if (now - *executing_unachievable_since_ >= options_.safe_mode_confirm_s) {
+        executing->abort_requested = true;
+        executing_unachievable_since_.reset();
+        out.aborts.push_back(
+            {executing->goal.id, "no longer achievable: " + alone.error().message});
+      }
+    }
+  } else if (!executing) {
+    executing_unachievable_since_.reset();
+  }
 
   // Hysteresis: a goal new to the plan stays in only if the plan keeps the addition margins
   // (the best value first); goals already in the plan stay while they fit at all.

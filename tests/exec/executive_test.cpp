@@ -190,6 +190,41 @@ TEST(Executive, InterruptsAStartedReturnHomeAndAbortsEverythingInSafeMode) {
   }
 }
 
+TEST(Executive, AbortsOneStartedActivityOnThePlannersRequestAndKeepsTheRest) {
+  Harness h(FlatWorldScenario(0.0, 0.0));
+  h.exec.Commit(Image("running", h.At(2000, 0), 30.0));
+  h.exec.Commit(Image("queued", h.At(3000, 0), 30.0));
+  h.exec.Commit(Image("later", h.At(4000, 0), 30.0));
+  h.RunUntil(5.0);
+  ASSERT_EQ(h.exec.current_activity(), std::optional<ActivityId>("running"));
+  EXPECT_TRUE(h.exec.Abort({"running", "reached after the mission's end"}, h.t));
+  EXPECT_TRUE(h.exec.Abort({"later", "no longer fits"}, h.t));
+  EXPECT_FALSE(h.exec.Abort({"never-committed", "test"}, h.t));
+  h.RunUntil(600);
+  ASSERT_NE(h.Final("running"), nullptr);
+  EXPECT_EQ(h.Final("running")->state, ActivityState::kFailed);
+  EXPECT_EQ(h.Final("running")->reason, "aborted: reached after the mission's end");
+  ASSERT_NE(h.Final("later"), nullptr);
+  EXPECT_EQ(h.Final("later")->reason, "aborted: no longer fits");
+  // The one left in the queue is flown next.
+  ASSERT_NE(h.Final("queued"), nullptr);
+  EXPECT_EQ(h.Final("queued")->state, ActivityState::kCompleted);
+}
+
+TEST(Executive, LandsTheVehicleAndTheLandingEndsIt) {
+  Harness h(FlatWorldScenario(4.0, 270.0));
+  CommittedActivity land;
+  land.id = "end-of-mission";
+  land.kind = ActivityKind::kLand;
+  land.target = h.At(0, 0);
+  h.exec.Commit(land);
+  h.RunUntil(30.0);
+  ASSERT_NE(h.Final("end-of-mission"), nullptr);
+  EXPECT_EQ(h.Final("end-of-mission")->state, ActivityState::kCompleted);
+  EXPECT_EQ(h.vehicle->GetTelemetry().mode, GuidanceMode::kLanded);
+  EXPECT_EQ(h.vehicle->truth().power_w, 0.0);
+}
+
 TEST(Executive, FailsAnActivityWhoseDeadlinePassesAndSaysHowFarOff) {
   Harness h(FlatWorldScenario(6.0, 90.0));  // a strong headwind on an eastbound leg
   CommittedActivity a = Image("late", h.At(3000, 0), 30.0);

@@ -28,6 +28,9 @@ struct ClosedLoopFaults {
   double gps_outage_s = 0;
   double wind_gain_at_s = -1;  // the wind blows this many times harder from then on
   double wind_gain = 1;
+  // Goals raised during the flight (as onboard science raises them), each given to the planner
+  // at its received_at_s.
+  std::vector<ObservationGoal> goals_during_flight;
 };
 
 struct ClosedLoopRun {
@@ -76,6 +79,8 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
   o.seed = s.seed;
   o.time_budget_s = 30;
   o.forecast_wind_speed_mps = s.wind.mean_speed_mps;
+  o.forecast_wind_stddev_mps = s.wind.SpeedStddevMps();
+  o.land_on_reserve = spec.land_on_reserve;
   if (tune) tune(o);
   ContinuousPlanner planner(vehicle.profile(), frame, o);
   auto goals = ParseGoalFile(spec.goals_yaml, s.source);
@@ -97,6 +102,7 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
   for (long k = 0; k <= ticks; ++k) {
     const MissionTime t = k * dt;
     vehicle.AdvanceTo(t);
+    if (vehicle.GetTelemetry().mode == GuidanceMode::kLanded) break;  // the mission is over
     if (faults.battery_loss_at_s >= 0 && t >= faults.battery_loss_at_s) {
       vehicle.InjectBatteryLoss(faults.battery_loss_fraction);
       loss_below = vehicle.truth().battery_soc < spec.energy_reserve_fraction;
@@ -110,6 +116,12 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
     if (faults.wind_gain_at_s >= 0 && t >= faults.wind_gain_at_s &&
         t < faults.wind_gain_at_s + dt) {
       vehicle.InjectWindGain(faults.wind_gain);
+    }
+    for (ObservationGoal& g : faults.goals_during_flight) {
+      if (g.id.empty() || t < g.received_at_s) continue;
+      (void)planner.AddGoal(g, t);
+      g.id.clear();  // given
+      replan = true;
     }
     const double soc = vehicle.truth().battery_soc;
     run.min_soc = std::min(run.min_soc, soc);
@@ -139,10 +151,18 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
       log << "t=" << tr.t << " " << tr.goal_id << " " << ObservationStateName(tr.from) << "->"
           << ObservationStateName(tr.to) << " " << tr.reason << "\n";
     }
+    if (std::getenv("AEROASIS_CLOSED_LOOP_TRACE")) {
+      for (const auto& e : out.eta_revisions)
+        log << "t=" << t << " eta " << e.goal_id << " " << e.new_eta_s << "\n";
+    }
     for (const Unscheduled& u : out.unscheduled) {
       log << "t=" << t << " not_scheduled " << u.goal_id << " " << u.reason << "\n";
     }
     for (const RescindRequest& r : out.rescinds) planner.ProcessMessage(exec.Rescind(r, t));
+    for (const AbortRequest& a : out.aborts) {
+      log << "t=" << t << " abort " << a.id << " " << a.reason << "\n";
+      (void)exec.Abort(a, t);
+    }
     for (const CommittedActivity& a : out.commits) {
       if (a.id == ContinuousPlanner::kEndActivityId) end_point = a.target;
       log << "t=" << t << " commit " << a.id << "\n";

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "aeroasis/core/random.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "planning/closed_loop.hpp"
 
@@ -96,6 +97,25 @@ TEST(Reserve, IsHeldWhenTheWindBlowsHarderThanAnyEstimateSoFar) {
       << run.log;
 }
 
+// Half again the wind from ten minutes in: holding station at home until the end would drain
+// the battery below the reserve. The field aerobot lands there at the reserve instead.
+TEST(Reserve, IsKeptByLandingAtHomeWhenHoldingToTheEndWouldCrossIt) {
+  const Scenario s = FieldDemo(5);
+  ASSERT_TRUE(s.mission.land_on_reserve);
+  ClosedLoopFaults f;
+  f.wind_gain_at_s = 600;
+  f.wind_gain = 1.5;
+  const ClosedLoopRun run = FlyClosedLoop(s, f);
+  EXPECT_GE(run.min_soc, s.mission.energy_reserve_fraction) << run.log;
+  EXPECT_LE(run.min_soc, s.mission.energy_reserve_fraction + 0.02) << "it never had to land";
+  EXPECT_NE(run.log.find("safe_mode land"), std::string::npos) << run.log;
+  EXPECT_LE(run.end_distance_from_home_m, s.mission.home_tolerance_m) << run.log;
+  // Without landing the same flight crosses the reserve: the test flies the case it claims.
+  Scenario no_landing = s;
+  no_landing.mission.land_on_reserve = false;
+  EXPECT_LT(FlyClosedLoop(no_landing, f).min_soc, s.mission.energy_reserve_fraction);
+}
+
 TEST(SafeMode, IsEnteredWhenABatteryLossLeavesTooLittleToKeepTheReserve) {
   const Scenario s = FieldDemo(2);
   ClosedLoopFaults f;
@@ -164,6 +184,60 @@ TEST(Targets, FieldDemoAndTitanSeedsKeepTheReserveEndHomeAndPlanStably) {
       EXPECT_LE(run.metrics.max_goal_replan_flips, 2)
           << name << " seed " << seed << ": " << run.metrics.most_flipped_goal << "\n"
           << run.log;
+    }
+  }
+}
+
+// Opportunistic goals as onboard science raises them: one every few minutes of the mission's
+// first third, anywhere over the ground the ground goals span (and a margin around it), each a
+// detour that may take the aerobot far upwind of home. Seeded.
+std::vector<ObservationGoal> OnboardGoalStream(const Scenario& s, std::uint64_t seed) {
+  const LocalFrame frame(s.origin, s.body);
+  const auto ground = ParseGoalFile(s.mission.goals_yaml, s.source).value();
+  Eigen::Vector2d lo = frame.ToEnu(s.mission.home).head<2>(), hi = lo;
+  for (const ObservationGoal& g : ground) {
+    lo = lo.cwiseMin(frame.ToEnu(g.target).head<2>());
+    hi = hi.cwiseMax(frame.ToEnu(g.target).head<2>());
+  }
+  const Eigen::Vector2d pad = 0.3 * (hi - lo) + Eigen::Vector2d(300, 300);
+  lo -= pad;
+  hi += pad;
+  Rng rng(seed * 7919 + 17);
+  std::vector<ObservationGoal> goals;
+  for (int i = 0; i < 6; ++i) {
+    ObservationGoal g;
+    g.id = "onboard-" + std::to_string(i + 1);
+    g.origin = GoalOrigin::kOnboard;
+    g.priority = rng.Uniform(3, 6);
+    g.tolerance_m = rng.Uniform(40, 110);
+    const Eigen::Vector3d at(rng.Uniform(lo.x(), hi.x()), rng.Uniform(lo.y(), hi.y()), 0);
+    g.target = frame.ToGeo(at);
+    g.target.alt_m = 0;
+    g.received_at_s = rng.Uniform(0.05, 0.35) * s.duration_s;
+    g.storage_bytes = 4e6;
+    goals.push_back(g);
+  }
+  return goals;
+}
+
+TEST(Reserve, IsHeldWhileOnboardGoalsLureTheAerobotAway) {
+  for (const auto& [name, seeds] : {std::pair<const char*, int>{"field-demo", 20},
+                                    std::pair<const char*, int>{"titan-huygens", 10}}) {
+    for (int seed = 1; seed <= seeds; ++seed) {
+      Scenario s = LoadScenario(name).value();
+      s.seed = static_cast<std::uint64_t>(seed);
+      ClosedLoopFaults f;
+      f.goals_during_flight = OnboardGoalStream(s, s.seed);
+      const ClosedLoopRun run = FlyClosedLoop(s, f);
+      std::printf(
+          "%s seed %d: min soc %.3f (reserve %.2f), end %.1f m from home, %d goals, safe mode %d, "
+          "projected %.1f Wh at t=%.0f, flown %.1f Wh\n",
+          name, seed, run.min_soc, s.mission.energy_reserve_fraction, run.end_distance_from_home_m,
+          run.executed, run.safe_mode ? 1 : 0, run.projected_end_wh, run.projection_made_s,
+          run.true_end_wh);
+      EXPECT_GE(run.min_soc, s.mission.energy_reserve_fraction) << name << " seed " << seed;
+      EXPECT_LE(run.end_distance_from_home_m, s.mission.home_tolerance_m)
+          << name << " seed " << seed;
     }
   }
 }

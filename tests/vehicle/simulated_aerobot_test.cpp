@@ -52,6 +52,24 @@ TEST(SimulatedAerobot, CrabsIntoACrosswindAndStillArrives) {
   EXPECT_LT(std::abs(v->truth().position_enu_m.y()), 30.0);
 }
 
+TEST(SimulatedAerobot, LandedItStaysWhereItLandedDrawsNothingAndRefusesCommands) {
+  Scenario s = FlatWorldScenario(5.0, 270.0);
+  auto v = MakeAerobot(s, 6000);
+  ASSERT_TRUE(v->Hold().accepted);
+  v->AdvanceTo(60.0);
+  ASSERT_TRUE(v->Land().accepted);
+  const Eigen::Vector3d at = v->truth().position_enu_m;
+  const double soc = v->truth().battery_soc;
+  v->AdvanceTo(1200.0);
+  EXPECT_EQ(v->GetTelemetry().mode, GuidanceMode::kLanded);
+  EXPECT_LT((v->truth().position_enu_m - at).norm(), 1e-9) << "the wind moved a landed aerobot";
+  EXPECT_EQ(v->truth().battery_soc, soc);
+  EXPECT_FALSE(v->GoTo({v->frame().origin(), 8.0}).accepted);
+  EXPECT_FALSE(v->StationKeep({v->frame().origin(), 50.0}).accepted);
+  EXPECT_FALSE(v->Hold().accepted);
+  EXPECT_FALSE(v->Land().accepted);
+}
+
 TEST(SimulatedAerobot, EnergyDrawnMatchesThePowerModel) {
   Scenario s = FlatWorldScenario(0.0, 0.0);
   auto v = MakeAerobot(s, 20000);

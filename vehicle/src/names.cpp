@@ -23,6 +23,8 @@ const char* GuidanceModeName(GuidanceMode mode) {
       return "station_keep";
     case GuidanceMode::kHold:
       return "hold";
+    case GuidanceMode::kLanded:
+      return "landed";
   }
   return "unknown";
 }

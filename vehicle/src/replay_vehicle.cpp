@@ -89,6 +89,7 @@ CommandAck ReplayVehicle::ChangeAltitude(const AltitudeCommand& /*command*/) {
 }
 
 CommandAck ReplayVehicle::Hold() { return {false, kNotCommandable}; }
+CommandAck ReplayVehicle::Land() { return {false, kNotCommandable}; }
 
 MissionTime ReplayVehicle::FrameTime(std::size_t i) const {
   assert(i < flight_.frames.size());

@@ -90,6 +90,7 @@ std::optional<std::string> SimulatedAerobot::CheckTarget(const GeoPoint& p,
 }
 
 CommandAck SimulatedAerobot::GoTo(const GoToCommand& command) {
+  if (mode_ == GuidanceMode::kLanded) return {false, "go-to: landed, the mission is over"};
   if (auto bad = CheckTarget(command.target, "go-to")) return {false, *bad};
   if (!std::isfinite(command.airspeed_mps) || command.airspeed_mps < 0 ||
       command.airspeed_mps > profile_.max_airspeed_mps) {
@@ -111,6 +112,7 @@ CommandAck SimulatedAerobot::GoTo(const GoToCommand& command) {
 }
 
 CommandAck SimulatedAerobot::StationKeep(const StationKeepCommand& command) {
+  if (mode_ == GuidanceMode::kLanded) return {false, "station-keep: landed, the mission is over"};
   if (auto bad = CheckTarget(command.center, "station-keep")) return {false, *bad};
   if (!std::isfinite(command.radius_m) || command.radius_m <= 0) {
     return {false, fmt::format("station-keep: radius {} m must be positive", command.radius_m)};
@@ -122,6 +124,8 @@ CommandAck SimulatedAerobot::StationKeep(const StationKeepCommand& command) {
 }
 
 CommandAck SimulatedAerobot::ChangeAltitude(const AltitudeCommand& command) {
+  if (mode_ == GuidanceMode::kLanded)
+    return {false, "altitude change: landed, the mission is over"};
   if (!std::isfinite(command.altitude_m)) return {false, "altitude change: altitude is not finite"};
   // Limits are above the ground under the vehicle now; the guidance keeps clear of rising ground.
   const GeoPoint here = frame_.ToGeo(truth_.position_enu_m);
@@ -146,10 +150,17 @@ CommandAck SimulatedAerobot::ChangeAltitude(const AltitudeCommand& command) {
 }
 
 CommandAck SimulatedAerobot::Hold() {
+  if (mode_ == GuidanceMode::kLanded) return {false, "hold: landed, the mission is over"};
   mode_ = GuidanceMode::kHold;
   commanded_heading_deg_ = truth_.attitude.yaw_deg;
   commanded_airspeed_mps_ = truth_.airspeed_mps;
   target_altitude_m_ = truth_.position_enu_m.z();
+  return {true, ""};
+}
+
+CommandAck SimulatedAerobot::Land() {
+  if (mode_ == GuidanceMode::kLanded) return {false, "land: already landed"};
+  mode_ = GuidanceMode::kLanded;
   return {true, ""};
 }
 
@@ -160,6 +171,16 @@ void SimulatedAerobot::AdvanceTo(MissionTime t) {
 }
 
 void SimulatedAerobot::Step(double dt) {
+  if (mode_ == GuidanceMode::kLanded) {
+    // On the ground and powered down: nothing moves, nothing draws.
+    truth_.airspeed_mps = 0;
+    truth_.velocity_enu_mps.setZero();
+    truth_.climb_rate_mps = 0;
+    truth_.turn_rate_dps = 0;
+    truth_.power_w = 0;
+    truth_.t += dt;
+    return;
+  }
   const double v_max = profile_.max_airspeed_mps;
   const Eigen::Vector2d p = truth_.position_enu_m.head<2>();
   const double alpha = dt / (options_.wind_estimate_timescale_s + dt);

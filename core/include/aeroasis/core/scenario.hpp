@@ -1,4 +1,5 @@
 #pragma once
+#include <cmath>
 // A mission scenario: the world (terrain, wind), the vehicle, its cameras and sensors, and what is
 // asked of it. Plain data, validated at load; the vehicle layer and the apps interpret it.
 #include <cstdint>
@@ -38,6 +39,13 @@ struct WindSpec {
   double shift_interval_s = 0.0;       // mean time between direction shifts; 0: none
   double shift_stddev_deg = 0.0;       // size of a direction shift
   double shear_per_km = 0.0;           // fractional speed increase per km of altitude above base
+
+  // The spread of the wind speed about the mean, along the wind: the gusts (per axis) and the
+  // spatial component (its RMS over both axes), what a forecast says of the winds to expect.
+  double SpeedStddevMps() const {
+    return std::sqrt(gust_stddev_mps * gust_stddev_mps +
+                     0.5 * spatial_variation_mps * spatial_variation_mps);
+  }
 };
 
 struct CameraSpec {
@@ -89,6 +97,9 @@ struct MissionSpec {
   std::vector<std::pair<std::string, double>> uplink_at_s;
   GeoPoint home;            // where the route ends (default: the origin)
   bool return_home = true;  // false: the route may end anywhere
+  // The vehicle can land and power down when its charge reaches the reserve (a field aerobot;
+  // not a Titan balloon): the last resort that keeps the reserve in winds stronger than planned.
+  bool land_on_reserve = false;
   // [1, 1e5] m: at mission end the aerobot is this close to home (or to its end-of-mission hold).
   double home_tolerance_m = 100;
   double energy_reserve_fraction = 0.15;  // of battery capacity, never crossed by a plan

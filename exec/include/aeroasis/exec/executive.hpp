@@ -37,6 +37,9 @@ class Executive {
   // Safe mode: the running activity and every queued one fail with `reason`, so the next commit
   // starts at once.
   void AbortAll(MissionTime now, const std::string& reason);
+  // Stops one activity, started or queued: it fails with "aborted: <reason>". Unknown or
+  // finished: nothing to do (false).
+  bool Abort(const AbortRequest& request, MissionTime now);
   // One pass of the control loop at mission time `now`.
   void Tick(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);
   // Messages for the planner since the last call, in the order they arose.

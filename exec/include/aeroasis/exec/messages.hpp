@@ -27,6 +27,8 @@ enum class ActivityKind {
   kSurvey,
   // Fly to target; release a sonde when within tolerance_m, at the closest approach.
   kSondeRelease,
+  // Land where the vehicle is and power down: the end of the mission, in its least-power state.
+  kLand,
 };
 const char* ActivityKindName(ActivityKind kind);
 
@@ -59,6 +61,14 @@ struct CommittedActivity {
 struct RescindRequest {
   ActivityId id;
   std::string reason;  // why the planner wants it back (for the event log)
+};
+
+// The planner stopping an activity the executive has started: it can no longer be achieved
+// (reached after the mission's end, or not within the energy above the reserve). The activity
+// fails with "aborted: <reason>".
+struct AbortRequest {
+  ActivityId id;
+  std::string reason;
 };
 
 enum class ActivityState {

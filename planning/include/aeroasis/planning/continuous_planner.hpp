@@ -39,7 +39,7 @@ struct PlannerOptions {
   double energy_reserve_fraction = 0.15;  // [0, 1) of battery capacity; never crossed
   // [0, 1]: plans also keep this share of the baseline (holding until the end) above the
   // reserve, for the power model's error; shrinks as the mission nears its end.
-  double energy_margin_fraction = 0.1;
+  double energy_margin_fraction = 0.25;
   // Hysteresis: a goal enters the plan only when the plan keeps this much slack beyond every
   // constraint (energy [0, 1] of the battery capacity, time [0, 3600] s); once in, it stays
   // while it fits at all. So one wind estimate's noise does not add and drop it in turn.
@@ -55,15 +55,24 @@ struct PlannerOptions {
   // [0, 1): energy is budgeted for winds this much stronger or weaker than the estimate,
   // whichever makes a leg longer; times and the projected timeline use the estimate itself.
   double wind_uncertainty_fraction = 0.3;
-  // Holding station is costed at the mean wind speed: the forecast uplinked before launch
-  // ([0, 100] m/s; 0: none), weighted as forecast_weight_s ([0, 1e5] s) of estimates, blended
-  // with every estimate since (one each wind_sample_interval_s, (0, 3600] s: the executive's
-  // state reports).
+  // Holding station is costed at its mean power over the winds met: propulsion grows with the
+  // cube of the airspeed, so gusts cost more than the mean wind's power. Before any estimate the
+  // forecast uplinked before launch stands in: its mean speed ([0, 100] m/s; 0: none) and its
+  // spread about that mean (gusts and the spatial variation, [0, 50] m/s), weighted as
+  // forecast_weight_s ([0, 1e5] s) of estimates, blended with every estimate since (one each
+  // wind_sample_interval_s, (0, 3600] s: the executive's state reports).
   double forecast_wind_speed_mps = 0;
+  double forecast_wind_stddev_mps = 0;
   double forecast_weight_s = 300;
   double wind_sample_interval_s = 1;
   // [0, 600] s: safe mode is entered once the reserve has been out of reach this long.
   double safe_mode_confirm_s = 90;
+  // A vehicle that can land and power down (the field aerobot, not a Titan balloon) lands where
+  // it is once its charge falls to the reserve plus land_margin_fraction ([0, 0.2] of the battery
+  // capacity): holding station in winds stronger than any estimate must not cross the reserve.
+  // The mission ends there; after the return home, at home.
+  bool land_on_reserve = false;
+  double land_margin_fraction = 0.01;
   // [0, 100] Hz: camera frames the mission takes whatever the plan (navigation, survey imaging);
   // their capture energy is part of the baseline load.
   double routine_capture_rate_hz = 0;
@@ -164,12 +173,15 @@ struct SafeModeEntry {
   std::string reason;
   double energy_wh = 0;  // battery energy now
   double needed_wh = 0;  // what the empty plan needs to the end, the reserve included
-  std::string activity;  // "return-home" or "hold"
+  std::string activity;  // "return-home", "hold" or "land"
+  std::string fault;     // what went wrong, for the fault event
 };
 
 struct PlannerOutput {
   std::vector<CommittedActivity> commits;
   std::vector<RescindRequest> rescinds;
+  // Started observations that can no longer be achieved: the executive stops them.
+  std::vector<AbortRequest> aborts;
   std::vector<ObservationTransition> transitions;
   std::vector<EtaRevision> eta_revisions;
   // Requested goals left out whose reason changed since the last Step.
@@ -234,6 +246,7 @@ class ContinuousPlanner {
     ObservationState state = ObservationState::kRequested;
     bool started = false;  // the executive began it: it cannot be rescinded any more
     bool rescind_requested = false;
+    bool abort_requested = false;
     std::optional<std::string> withdraw_reason;  // the ground asked for it back
     std::optional<double> eta_s;
   };
@@ -248,6 +261,11 @@ class ContinuousPlanner {
   Unscheduled Explain(const RouteProblem& p, const RouteProblem& tight,
                       const std::vector<int>& visits, int node) const;
   // Safe mode: sheds every goal and commits the safe activity.
+  // Holding station's mean power over the forecast's winds (before any estimate).
+  double ForecastHoldPowerW() const;
+  // Every pending goal back to requested, every committed one failed, with `why`.
+  void ShedEveryGoal(const std::string& why, MissionTime now, PlannerOutput* out);
+  void Land(MissionTime now, PlannerOutput* out);
   void EnterSafeMode(MissionTime now, double energy_wh, double needed_wh, double home_wh,
                      double hold_w, PlannerOutput* out);
   // The time at the target and the energy of an observation itself (not its traverse).
@@ -282,7 +300,7 @@ class ContinuousPlanner {
   StateTimeline position_;
   int step_count_ = 0;
   std::optional<MissionTime> last_wind_t_;
-  double wind_speed_sum_mps_ = 0;  // of every wind estimate, for the mean wind speed
+  double hold_power_sum_w_ = 0;  // holding station in every wind estimate, for its mean power
   long wind_samples_ = 0;
   std::map<std::string, int> flips_;                     // back to requested from the plan, by goal
   std::map<std::string, std::string> last_unscheduled_;  // the reported reason's resource, by goal
@@ -290,6 +308,8 @@ class ContinuousPlanner {
   double idle_s_ = 0;
   bool safe_mode_ = false;
   std::optional<MissionTime> reserve_unreachable_since_;
+  bool landed_ = false;                                      // the mission is over
+  std::optional<MissionTime> executing_unachievable_since_;  // the goal being flown to
   bool end_committed_ = false;  // the end-of-mission activity is with the executive
   bool end_reached_ = false;    // it completed and no goal has been flown since
 };

@@ -26,6 +26,7 @@ class ReplayVehicle final : public Vehicle {
   CommandAck StationKeep(const StationKeepCommand& command) override;
   CommandAck ChangeAltitude(const AltitudeCommand& command) override;
   CommandAck Hold() override;
+  CommandAck Land() override;
   // The current frame (see above), decoded; an error names the file when it is missing or
   // corrupt (the frame still counts as delivered, so the next capture moves on).
   Result<CapturedImage> Capture(CameraId camera) override;

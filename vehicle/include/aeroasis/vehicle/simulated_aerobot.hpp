@@ -60,6 +60,8 @@ class SimulatedAerobot final : public Vehicle {
   CommandAck StationKeep(const StationKeepCommand& command) override;
   CommandAck ChangeAltitude(const AltitudeCommand& command) override;
   CommandAck Hold() override;
+  // In place (the descent is not modelled); from then on nothing moves and nothing draws power.
+  CommandAck Land() override;
   Result<CapturedImage> Capture(CameraId camera) override;
   // The sonde falls through the simulated wind at the profile's descent rate until it meets the
   // terrain; its whole descent is computed at release.

@@ -43,6 +43,7 @@ enum class GuidanceMode {
   kGoTo,         // flying to a point
   kStationKeep,  // holding within a radius of a point
   kHold,         // holding the current heading, airspeed and altitude
+  kLanded,       // on the ground, powered down: the mission is over
 };
 const char* GuidanceModeName(GuidanceMode mode);
 

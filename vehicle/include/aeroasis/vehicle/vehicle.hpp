@@ -62,6 +62,9 @@ class Vehicle {
   virtual CommandAck ChangeAltitude(const AltitudeCommand& command) = 0;
   // Keeps the current heading, airspeed and altitude, dropping any navigation target.
   virtual CommandAck Hold() = 0;
+  // Lands where it is and powers down (propulsion, payload and avionics): the least-power state,
+  // which ends the mission. Every later command is refused.
+  virtual CommandAck Land() = 0;
   virtual Result<CapturedImage> Capture(CameraId camera) = 0;
   // Drops one sonde where the vehicle is now. Errors: none left, or a vehicle that carries none.
   virtual Result<SondeDescent> ReleaseSonde() = 0;
