@@ -235,6 +235,7 @@ goals:
   - {id: south-east, lat_deg: 34.5819, lon_deg: -117.3721, priority: 4, tolerance_m: 40}
 mission:
   energy_reserve_fraction: 0.15
+  land_on_reserve: true
   airspeed_mps: 10
   planner_interval_s: 10
 )";
@@ -275,12 +276,11 @@ TEST(FlyCommand, ABatteryLossThatCannotBeMetEntersSafeModeAndFliesHome) {
   const auto summary = nlohmann::json::parse(ReadText(d / "out" / "summary.json"));
   EXPECT_TRUE(summary["safe_mode"].get<bool>());
   // The loss leaves less than even the plan with no goal needs: safe mode sheds everything and
-  // flies home, but this aerobot cannot end its mission early, so the true charge does go below
-  // the reserve later, and the summary says so (only a loss that itself takes the charge below
-  // the reserve is not counted).
-  EXPECT_LT(summary["min_battery_soc"].get<double>(),
+  // flies home, and where holding there to the end would still cross the reserve the aerobot
+  // lands at it: the true charge never goes below the reserve.
+  EXPECT_GE(summary["min_battery_soc"].get<double>(),
             summary["energy_reserve_fraction"].get<double>());
-  EXPECT_EQ(summary["reserve_violations"], 1);
+  EXPECT_EQ(summary["reserve_violations"], 0);
   EXPECT_LE(summary["end_distance_from_home_m"].get<double>(),
             summary["home_tolerance_m"].get<double>());
 }
