@@ -866,12 +866,29 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
 
   // Hysteresis: a goal new to the plan stays in only if the plan keeps the addition margins
   // (the best value first); goals already in the plan stay while they fit at all.
-  RouteProblem tight = p;
-  tight.energy_budget_wh = std::max(
-      0.0, p.energy_budget_wh - options_.add_margin_energy_fraction * profile_.battery_capacity_wh);
-  tight.nodes[kRouteEndNode].window_close_s =
-      p.deadline_s() - std::max(options_.add_margin_s, options_.add_margin_time_fraction *
-                                                           std::max(0.0, p.deadline_s() - now));
+  // A goal that already left the plan n >= 2 times needs n times the margins to come back: over
+  // a long mission the estimates drift back and forth, and each return would be one more flip.
+  const auto tightened = [&](int times) {
+    RouteProblem t = p;
+    t.energy_budget_wh =
+        std::max(0.0, p.energy_budget_wh - times * options_.add_margin_energy_fraction *
+                                               profile_.battery_capacity_wh);
+    t.nodes[kRouteEndNode].window_close_s =
+        p.deadline_s() -
+        times * std::max(options_.add_margin_s,
+                         options_.add_margin_time_fraction * std::max(0.0, p.deadline_s() - now));
+    return t;
+  };
+  const RouteProblem tight = tightened(1);
+  std::map<int, RouteProblem> tighter;  // by the times a margin is taken
+  const auto tight_for = [&](int v) -> const RouteProblem& {
+    const auto f = flips_.find(p.nodes[static_cast<std::size_t>(v)].id);
+    const int times = std::max(1, f == flips_.end() ? 0 : f->second);
+    if (times == 1) return tight;
+    auto [it, added] = tighter.try_emplace(times);
+    if (added) it->second = tightened(times);
+    return it->second;
+  };
   RouteSolution best = summary.best;
   if (summary.termination_type != RouteTermination::kInfeasiblePrefix) {
     const auto in_plan_before = [&](int v) {
@@ -882,7 +899,9 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     for (int v : best.visits) {
       if (!in_plan_before(v)) additions.push_back(v);
     }
-    if (!additions.empty() && !EvaluateRoute(tight, best.visits)) {
+    const bool returning = std::any_of(additions.begin(), additions.end(),
+                                       [&](int v) { return &tight_for(v) != &tight; });
+    if (!additions.empty() && (returning || !EvaluateRoute(tight, best.visits))) {
       std::sort(additions.begin(), additions.end(), [&](int a, int b) {
         return std::tuple(-p.nodes[a].value, p.nodes[a].id) <
                std::tuple(-p.nodes[b].value, p.nodes[b].id);
@@ -898,7 +917,7 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       for (int v : additions) {
         std::set<int> trial = accepted;
         trial.insert(v);
-        if (EvaluateRoute(tight, route_with(trial))) accepted = trial;
+        if (EvaluateRoute(tight_for(v), route_with(trial))) accepted = trial;
       }
       std::vector<int> visits = route_with(accepted);
       // A goal the optimizer swapped out for a refused addition goes back where it was, if it
@@ -970,7 +989,8 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   // Every requested goal left out says why, with the numbers, when its reason changes.
   for (Tracked* g : candidates) {
     if (g->state != ObservationState::kRequested) continue;
-    Unscheduled u = Explain(p, tight, best.visits, node_of.at(g->goal.id));
+    const int node = node_of.at(g->goal.id);
+    Unscheduled u = Explain(p, tight_for(node), best.visits, node);
     std::string& last = last_unscheduled_[g->goal.id];
     if (last != u.resource) {
       last = u.resource;
