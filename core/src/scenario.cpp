@@ -134,7 +134,7 @@ MissionSpec ReadMission(const ConfigNode& root, const Scenario& s) {
     m.uplink_at_s.emplace_back(u.String("goal"), u.Number("at_s", 0, s.duration_s));
   }
   for (const ConfigNode& d : n->List("downlink", false)) {
-    DownlinkOpportunity pass;
+    DownlinkWindow pass;
     pass.start_s = d.Number("start_s", 0, 1e9);
     pass.end_s = d.Number("end_s", 0, 1e9);
     if (pass.end_s <= pass.start_s) {

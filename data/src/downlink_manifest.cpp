@@ -9,6 +9,7 @@
 #include <sstream>
 #include <unordered_set>
 
+#include "aeroasis/core/json_fields.hpp"
 #include "aeroasis/core/json_text.hpp"
 #include "aeroasis/core/read_file.hpp"
 #include "aeroasis/data/downlink.hpp"
@@ -71,70 +72,35 @@ std::string ManifestToJson(const DownlinkPass& pass) {
 
 namespace {
 
-// Reads the manifest's fields; each error names the source and the field's path.
+// The manifest's fields through core's readers; each error names the source and the field's path.
 class ManifestReader {
  public:
   explicit ManifestReader(const std::string& source) : source_(source) {}
 
-  Result<const nlohmann::json*> Field(const nlohmann::json& object, const std::string& path,
-                                      const char* key) const {
-    const auto it = object.find(key);
-    if (it == object.end()) return Fail(fmt::format("{}: {}: missing", source_, path));
-    return &*it;
-  }
   Result<std::string> String(const nlohmann::json& object, const std::string& path, const char* key,
                              bool allow_empty = false) const {
-    auto field = Field(object, path, key);
-    if (!field) return tl::unexpected(field.error());
-    if (!(*field)->is_string() || (!allow_empty && (*field)->get<std::string>().empty())) {
-      return Fail(
-          fmt::format("{}: {}: expected a non-empty string, got {}", source_, path,
-                      (*field)->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
-    }
-    return (*field)->get<std::string>();
+    return allow_empty ? JsonStringField(object, key, Name(path))
+                       : JsonNonEmptyStringField(object, key, Name(path));
   }
-  // A whole number from `min` up to the largest int64.
   Result<std::int64_t> Integer(const nlohmann::json& object, const std::string& path,
                                const char* key, std::int64_t min) const {
-    auto field = Field(object, path, key);
-    if (!field) return tl::unexpected(field.error());
-    const nlohmann::json& j = **field;
-    const bool ok = (j.is_number_unsigned() &&
-                     j.get<std::uint64_t>() <=
-                         static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) ||
-                    (j.is_number_integer() && !j.is_number_unsigned());
-    if (!ok || j.get<std::int64_t>() < min) {
-      return Fail(fmt::format("{}: {}: expected a whole number >= {}, got {}", source_, path, min,
-                              JsonText(j)));
-    }
-    return j.get<std::int64_t>();
+    return JsonIntegerField(object, key, Name(path), min);
   }
   Result<double> Number(const nlohmann::json& object, const std::string& path,
                         const char* key) const {
-    auto field = Field(object, path, key);
-    if (!field) return tl::unexpected(field.error());
-    if (!(*field)->is_number()) {
-      return Fail(
-          fmt::format("{}: {}: expected a number, got {}", source_, path, (*field)->dump()));
-    }
-    return (*field)->get<double>();
+    return JsonFiniteField(object, key, Name(path));
   }
   Result<const nlohmann::json*> Array(const nlohmann::json& object, const std::string& path,
                                       const char* key) const {
-    auto field = Field(object, path, key);
-    if (!field) return field;
-    if (!(*field)->is_array()) {
-      return Fail(
-          fmt::format("{}: {}: expected an array, got {}", source_, path, (*field)->type_name()));
-    }
-    return field;
+    return JsonArrayField(object, key, Name(path));
   }
   Status Object(const nlohmann::json& j, const std::string& path) const {
     if (j.is_object()) return Ok();
-    return Fail(fmt::format("{}: {}: expected an object, got {}", source_, path, j.type_name()));
+    return Fail(fmt::format("{}: expected an object, got {}", Name(path), j.type_name()));
   }
 
  private:
+  std::string Name(const std::string& path) const { return source_ + ": " + path; }
   const std::string& source_;
 };
 

@@ -17,13 +17,17 @@
 #include <string_view>
 #include <vector>
 
+#include "aeroasis/core/planning_policy.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis::campaign {
 
 // The policies every seed is flown by, in report order; the ratios compare the first with the
 // others (continuous/static, continuous/oracle).
-inline constexpr std::array<std::string_view, 3> kPolicies = {"continuous", "static", "oracle"};
+static_assert(kPlanningPolicies.size() == 3, "name every policy below");
+inline constexpr std::array<std::string_view, kPlanningPolicies.size()> kPolicies = {
+    PlanningPolicyName(kPlanningPolicies[0]), PlanningPolicyName(kPlanningPolicies[1]),
+    PlanningPolicyName(kPlanningPolicies[2])};
 
 struct CampaignSpec {
   // How a task loads the scenario: an embedded scenario's name, or an absolute file path (it

@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "aeroasis/core/downlink_window.hpp"
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/result.hpp"
 
@@ -72,14 +73,6 @@ struct ScriptedActivity {
   double radius_m = 0;      // station-keep radius
 };
 
-// A pass over a ground station (or an orbiter relay): data drains at rate_bytes_per_s while it
-// lasts.
-struct DownlinkOpportunity {
-  double start_s = 0;
-  double end_s = 0;
-  double rate_bytes_per_s = 0;
-};
-
 // What the autonomous mission (`aeroasis fly`) is asked to do, beyond the world it flies in.
 struct MissionSpec {
   // The ground goals, as the text of a goal file (`goals:` and its list): planning reads them, so
@@ -100,7 +93,7 @@ struct MissionSpec {
   int max_onboard_requests = 5;    // opportunistic requests onboard analysis may raise
   // A low-altitude survey descends this far below the start altitude over its site.
   double survey_descent_m = 0;
-  std::vector<DownlinkOpportunity> downlink;
+  std::vector<DownlinkWindow> downlink;
   // The signatures onboard analysis matches against: an embedded name or a file path.
   std::string signatures = "";
 };
