@@ -38,16 +38,19 @@ std::string FormatOptional(const std::optional<double>& v, const char* format = 
 
 }  // namespace
 
-Status BootstrapOptions::Validate() const {
-  if (resamples < 100 || resamples > 1000000) {
-    return Fail(fmt::format(
-        "bootstrap resamples: expected a whole number in [100, 1000000], got {}", resamples));
-  }
-  if (!(confidence > 0 && confidence < 1)) {
-    return Fail(
-        fmt::format("bootstrap confidence: expected a number in (0, 1), got {}", confidence));
-  }
-  return Ok();
+const ParameterTable<BootstrapOptions>& BootstrapOptions::Parameters() {
+  static const ParameterTable<BootstrapOptions> table({
+      {"resamples", &BootstrapOptions::resamples, ParameterRange::Closed(100, 1000000), "",
+       "bootstrap resamples of the seeds"},
+      {"confidence", &BootstrapOptions::confidence, ParameterRange::Open(0, 1), "",
+       "the interval's coverage"},
+      {"seed", &BootstrapOptions::seed, {}, "", "of the resampling (core Rng)"},
+  });
+  return table;
+}
+
+Status BootstrapOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 RatioEstimate BootstrapRatioOfMeans(const std::vector<double>& numerator,

@@ -11,12 +11,12 @@ namespace aeroasis::campaign {
 namespace {
 
 // A value that goes on an #SBATCH line: one line, no quotes (sbatch reads the line itself).
-Status CheckDirectiveValue(const char* option, const std::string& value) {
+Status CheckDirectiveValue(std::string_view source, const char* field, const std::string& value) {
   for (char c : value) {
     if (c == '\n' || c == '\r' || c == '"' || c == '\'' || c == '#' ||
         std::isspace(static_cast<unsigned char>(c))) {
-      return Fail(fmt::format("{}: expected one word without spaces, quotes or '#', got '{}'",
-                              option, value));
+      return Fail(fmt::format("{}.{}: expected one word without spaces, quotes or '#', got '{}'",
+                              source, field, value));
     }
   }
   return Ok();
@@ -24,36 +24,44 @@ Status CheckDirectiveValue(const char* option, const std::string& value) {
 
 }  // namespace
 
-Status SlurmOptions::Validate() const {
-  if (auto s = CheckDirectiveValue("--partition", partition); !s) return s;
-  if (auto s = CheckDirectiveValue("--account", account); !s) return s;
+const ParameterTable<SlurmOptions>& SlurmOptions::Parameters() {
+  static const ParameterTable<SlurmOptions> table({
+      {"partition", &SlurmOptions::partition, {}, "", "sbatch --partition; empty: the cluster's"},
+      {"account", &SlurmOptions::account, {}, "", "sbatch --account; empty: the user's"},
+      {"time_limit",
+       &SlurmOptions::time_limit,
+       {},
+       "",
+       "sbatch --time per array task (\"30\", \"1:00:00\", \"1-0\"); empty: the partition's"},
+      {"cpus_per_task", &SlurmOptions::cpus_per_task, ParameterRange::Closed(1, 1024), "",
+       "sbatch --cpus-per-task (a mission runs analysis beside the flight loop)"},
+      {"mem_mb", &SlurmOptions::mem_mb, ParameterRange::Closed(0, 16777216), "MB",
+       "sbatch --mem per task; 0: the partition's default"},
+      {"max_parallel", &SlurmOptions::max_parallel, ParameterRange::Closed(0, 100000), "",
+       "array tasks running at once (the array's %N); 0: no limit"},
+      {"poll_interval_s", &SlurmOptions::poll_interval_s, ParameterRange::Closed(1, 600), "s",
+       "between looks at squeue and the run folders"},
+  });
+  return table;
+}
+
+Status SlurmOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (auto s = CheckDirectiveValue(source, "partition", partition); !s) return s;
+  if (auto s = CheckDirectiveValue(source, "account", account); !s) return s;
   // Slurm's forms: M, M:S, H:M:S, D-H, D-H:M, D-H:M:S.
   static const std::regex kTime(
       R"(^(\d+|\d+:\d+|\d+:\d+:\d+|\d+-\d+|\d+-\d+:\d+|\d+-\d+:\d+:\d+)$)");
   if (!time_limit.empty() && !std::regex_match(time_limit, kTime)) {
-    return Fail(fmt::format(
-        "--time-limit: expected minutes, M:S, H:M:S, D-H, D-H:M or D-H:M:S, got '{}'", time_limit));
-  }
-  if (cpus_per_task < 1 || cpus_per_task > 1024) {
-    return Fail(fmt::format("--cpus-per-task: expected a whole number in [1, 1024], got {}",
-                            cpus_per_task));
-  }
-  if (mem_mb < 0 || mem_mb > 16777216) {
-    return Fail(fmt::format("--mem-mb: expected a whole number in [0, 16777216], got {}", mem_mb));
-  }
-  if (max_parallel < 0 || max_parallel > 100000) {
-    return Fail(fmt::format("--max-parallel: expected a whole number in [0, 100000], got {}",
-                            max_parallel));
+    return Fail(
+        fmt::format("{}.time_limit: expected minutes, M:S, H:M:S, D-H, D-H:M or D-H:M:S, got '{}'",
+                    source, time_limit));
   }
   for (const std::string& arg : extra_args) {
     if (arg.rfind("--", 0) != 0 || arg.find_first_of("\n\r") != std::string::npos) {
-      return Fail(
-          fmt::format("--sbatch-arg: expected one sbatch option starting with --, got '{}'", arg));
+      return Fail(fmt::format(
+          "{}.extra_args: expected one sbatch option starting with --, got '{}'", source, arg));
     }
-  }
-  if (!(poll_interval_s >= 1 && poll_interval_s <= 600)) {
-    return Fail(
-        fmt::format("--poll-interval: expected a number in [1, 600] s, got {}", poll_interval_s));
   }
   return Ok();
 }

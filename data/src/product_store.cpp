@@ -185,16 +185,33 @@ Status ValidateProduct(const DataProduct& p, std::size_t payload_size) {
 
 }  // namespace
 
-Status ProductStoreOptions::Validate() const {
-  if (busy_timeout_ms < 0) {
-    return Fail(fmt::format("ProductStoreOptions: busy_timeout_ms: expected >= 0, got {}",
-                            busy_timeout_ms));
-  }
-  if (capacity_bytes && *capacity_bytes == 0) {
-    return Fail(
-        "ProductStoreOptions: capacity_bytes: expected >= 1 byte (or none: no limit), got 0");
-  }
-  return Ok();
+const ParameterTable<ProductStoreOptions>& ProductStoreOptions::Parameters() {
+  static const ParameterTable<ProductStoreOptions> table({
+      {"create_if_missing",
+       &ProductStoreOptions::create_if_missing,
+       {},
+       "",
+       "make an empty store in a missing or empty folder (never anywhere else)"},
+      {"sync_payloads",
+       &ProductStoreOptions::sync_payloads,
+       {},
+       "",
+       "fsync each payload and its folder before its catalog row commits (off: fixtures only)"},
+      {"busy_timeout_ms", &ProductStoreOptions::busy_timeout_ms, ParameterRange::AtLeast(0), "ms",
+       "how long a write waits for another process's catalog lock"},
+      {"verify_payloads_in_pass",
+       &ProductStoreOptions::verify_payloads_in_pass,
+       {},
+       "",
+       "a downlink pass checks each selected payload's CRC-32 and skips a bad one"},
+      {"capacity_bytes", &ProductStoreOptions::capacity_bytes, ParameterRange::AtLeast(1), "bytes",
+       "payload bytes the store may hold, sent products included; none: the disk's limit"},
+  });
+  return table;
+}
+
+Status ProductStoreOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 struct ProductStore::Impl {

@@ -17,18 +17,21 @@ constexpr double kAltitudeToleranceM = 5.0;
 
 }  // namespace
 
-Status ExecutiveOptions::Validate() const {
-  if (!(tick_rate_hz > 0 && tick_rate_hz <= 1000)) {
-    return Fail(fmt::format("executive.tick_rate_hz: expected (0, 1000], got {}", tick_rate_hz));
-  }
-  if (!(fire_fraction > 0 && fire_fraction <= 1)) {
-    return Fail(fmt::format("executive.fire_fraction: expected (0, 1], got {}", fire_fraction));
-  }
-  if (!(state_report_interval_s > 0)) {
-    return Fail(fmt::format("executive.state_report_interval_s: expected > 0, got {}",
-                            state_report_interval_s));
-  }
-  return Ok();
+const ParameterTable<ExecutiveOptions>& ExecutiveOptions::Parameters() {
+  static const ParameterTable<ExecutiveOptions> table({
+      {"tick_rate_hz", &ExecutiveOptions::tick_rate_hz, ParameterRange::OpenClosed(0, 1000), "Hz",
+       "how often the control loop runs Tick; faster than the planner"},
+      {"fire_fraction", &ExecutiveOptions::fire_fraction, ParameterRange::OpenClosed(0, 1), "",
+       "an image is taken this fraction of the tolerance from the target, or at the closest "
+       "approach of a pass"},
+      {"state_report_interval_s", &ExecutiveOptions::state_report_interval_s,
+       ParameterRange::Above(0), "s", "between the state reports sent to the planner"},
+  });
+  return table;
+}
+
+Status ExecutiveOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 Executive::Executive(ExecutiveOptions options, CaptureSink on_capture, SondeSink on_sonde)

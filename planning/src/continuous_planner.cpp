@@ -44,61 +44,78 @@ const char* EndOfMissionName(EndOfMission end) {
   return "unknown";
 }
 
-Status PlannerOptions::Validate() const {
-  const auto bad = [](const char* field, const std::string& expected, double got) {
-    return Fail(fmt::format("planner.{}: expected {}, got {}", field, expected, got));
-  };
-  if (!(mission_end_s > 0)) return bad("mission_end_s", "> 0", mission_end_s);
-  if (!(airspeed_mps >= 0)) return bad("airspeed_mps", ">= 0", airspeed_mps);
-  if (!(energy_reserve_fraction >= 0 && energy_reserve_fraction < 1)) {
-    return bad("energy_reserve_fraction", "[0, 1)", energy_reserve_fraction);
-  }
-  if (!(home_tolerance_m > 0 && home_tolerance_m <= 1e5))
-    return bad("home_tolerance_m", "(0, 1e5] m", home_tolerance_m);
-  if (!(energy_margin_fraction >= 0 && energy_margin_fraction <= 1))
-    return bad("energy_margin_fraction", "[0, 1]", energy_margin_fraction);
-  if (!(add_margin_energy_fraction >= 0 && add_margin_energy_fraction <= 1))
-    return bad("add_margin_energy_fraction", "[0, 1]", add_margin_energy_fraction);
-  if (!(swap_margin_fraction >= 0 && swap_margin_fraction <= 10))
-    return bad("swap_margin_fraction", "[0, 10]", swap_margin_fraction);
-  if (!(add_margin_time_fraction >= 0 && add_margin_time_fraction <= 1))
-    return bad("add_margin_time_fraction", "[0, 1]", add_margin_time_fraction);
-  if (!(add_margin_s >= 0 && add_margin_s <= 3600))
-    return bad("add_margin_s", "[0, 3600] s", add_margin_s);
-  if (!(safe_mode_confirm_s >= 0 && safe_mode_confirm_s <= 600))
-    return bad("safe_mode_confirm_s", "[0, 600] s", safe_mode_confirm_s);
-  if (!(forecast_wind_speed_mps >= 0 && forecast_wind_speed_mps <= 100))
-    return bad("forecast_wind_speed_mps", "[0, 100] m/s", forecast_wind_speed_mps);
-  if (!(forecast_weight_s >= 0 && forecast_weight_s <= 1e5))
-    return bad("forecast_weight_s", "[0, 1e5] s", forecast_weight_s);
-  if (!(wind_sample_interval_s > 0 && wind_sample_interval_s <= 3600))
-    return bad("wind_sample_interval_s", "(0, 3600] s", wind_sample_interval_s);
-  if (!(wind_uncertainty_fraction >= 0 && wind_uncertainty_fraction < 1))
-    return bad("wind_uncertainty_fraction", "[0, 1)", wind_uncertainty_fraction);
-  if (!(wind_smoothing_s >= 0 && wind_smoothing_s <= 3600))
-    return bad("wind_smoothing_s", "[0, 3600] s", wind_smoothing_s);
-  if (!(routine_capture_rate_hz >= 0 && routine_capture_rate_hz <= 100))
-    return bad("routine_capture_rate_hz", "[0, 100] Hz", routine_capture_rate_hz);
-  if (!(storage_capacity_bytes > 0))
-    return bad("storage_capacity_bytes", "> 0", storage_capacity_bytes);
-  if (!(commit_lead_s >= 0)) return bad("commit_lead_s", ">= 0", commit_lead_s);
-  if (!(survey_descent_m >= 0)) return bad("survey_descent_m", ">= 0", survey_descent_m);
-  if (!(survey_capture_interval_s >= 0)) {
-    return bad("survey_capture_interval_s", ">= 0", survey_capture_interval_s);
-  }
-  if (iterations_per_step < 1) return bad("iterations_per_step", ">= 1", iterations_per_step);
-  if (!(time_budget_s > 0)) return bad("time_budget_s", "> 0", time_budget_s);
+const ParameterTable<PlannerOptions>& PlannerOptions::Parameters() {
+  using R = ParameterRange;
+  using P = PlannerOptions;
+  static const ParameterTable<PlannerOptions> table({
+      {"mission_end_s", &P::mission_end_s, R::Above(0), "s",
+       "every activity done, and the vehicle home, by then"},
+      {"home_tolerance_m", &P::home_tolerance_m, R::OpenClosed(0, 1e5), "m",
+       "the return home ends this close"},
+      {"airspeed_mps", &P::airspeed_mps, R::AtLeast(0), "m/s",
+       "commanded on traverses; 0: the profile's cruise"},
+      {"altitude_m", &P::altitude_m, R::Finite(), "m", "for air density and the power model"},
+      {"energy_reserve_fraction", &P::energy_reserve_fraction, R::ClosedOpen(0, 1), "",
+       "of battery capacity; never crossed"},
+      {"energy_margin_fraction", &P::energy_margin_fraction, R::Closed(0, 1), "",
+       "share of the baseline (holding to the end) also kept above the reserve"},
+      {"add_margin_energy_fraction", &P::add_margin_energy_fraction, R::Closed(0, 1), "",
+       "energy slack, of the battery capacity, a goal needs to enter the plan"},
+      {"add_margin_s", &P::add_margin_s, R::Closed(0, 3600), "s",
+       "time slack a goal needs to enter the plan"},
+      {"add_margin_time_fraction", &P::add_margin_time_fraction, R::Closed(0, 1), "",
+       "and at least this share of the time left"},
+      {"swap_margin_fraction", &P::swap_margin_fraction, R::Closed(0, 10), "",
+       "a plan dropping a goal that still fits must be worth this much more"},
+      {"wind_smoothing_s", &P::wind_smoothing_s, R::Closed(0, 3600), "s",
+       "the wind estimate is averaged over this long for planning"},
+      {"wind_uncertainty_fraction", &P::wind_uncertainty_fraction, R::ClosedOpen(0, 1), "",
+       "energy is budgeted for winds this much off the estimate"},
+      {"forecast_wind_speed_mps", &P::forecast_wind_speed_mps, R::Closed(0, 100), "m/s",
+       "the uplinked forecast's mean wind for costing holds; 0: none"},
+      {"forecast_weight_s", &P::forecast_weight_s, R::Closed(0, 1e5), "s",
+       "the forecast counts as this long of estimates"},
+      {"wind_sample_interval_s", &P::wind_sample_interval_s, R::OpenClosed(0, 3600), "s",
+       "one wind estimate each (the executive's state reports)"},
+      {"safe_mode_confirm_s", &P::safe_mode_confirm_s, R::Closed(0, 600), "s",
+       "safe mode once the reserve has been out of reach this long"},
+      {"routine_capture_rate_hz", &P::routine_capture_rate_hz, R::Closed(0, 100), "Hz",
+       "frames taken whatever the plan; their capture energy is baseline load"},
+      {"storage_capacity_bytes", &P::storage_capacity_bytes, R::Above(0), "bytes",
+       "onboard storage for the products the plan makes"},
+      {"survey_descent_m", &P::survey_descent_m, R::AtLeast(0), "m",
+       "a low-altitude survey descends this far below altitude_m"},
+      {"survey_capture_interval_s", &P::survey_capture_interval_s, R::AtLeast(0), "s",
+       "between a survey's images"},
+      {"commit_lead_s", &P::commit_lead_s, R::AtLeast(0), "s",
+       "commit the next observation once the one before is due within this long"},
+      {"eta_revision_threshold_s", &P::eta_revision_threshold_s, R::AtLeast(0), "s",
+       "report an ETA change larger than this"},
+      {"iterations_per_step", &P::iterations_per_step, R::AtLeast(1), "",
+       "optimizer iterations per Step"},
+      {"stagnant_iterations", &P::stagnant_iterations, R::AtLeast(0), "",
+       "a Step stops after this many iterations without a better plan"},
+      {"time_budget_s", &P::time_budget_s, R::Above(0), "s", "wall-clock cap per Step"},
+      {"seed", &P::seed, {}, "", "of the optimizer"},
+  });
+  return table;
+}
+
+Status PlannerOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
   for (std::size_t i = 0; i < downlink_windows.size(); ++i) {
     const DownlinkWindow& w = downlink_windows[i];
     if (!(w.end_s >= w.start_s && w.start_s >= 0 && w.rate_bytes_per_s >= 0)) {
       return Fail(
-          fmt::format("planner.downlink_windows[{}]: expected 0 <= start_s <= end_s and "
+          fmt::format("{}.downlink_windows[{}]: expected 0 <= start_s <= end_s and "
                       "rate_bytes_per_s >= 0, got [{}, {}] at {}",
-                      i, w.start_s, w.end_s, w.rate_bytes_per_s));
+                      source, i, w.start_s, w.end_s, w.rate_bytes_per_s));
     }
   }
-  if (home && !IsValidLatLon(home->lat_deg, home->lon_deg))
-    return bad("home", "a valid lat/lon", home->lat_deg);
+  if (home && !IsValidLatLon(home->lat_deg, home->lon_deg)) {
+    return Fail(fmt::format("{}.home: expected a valid lat/lon, got {}, {}", source, home->lat_deg,
+                            home->lon_deg));
+  }
   return Ok();
 }
 

@@ -1073,54 +1073,37 @@ double ValueUpperBound(const Model& m, const Route& prefix_route) {
 
 }  // namespace
 
-Status RouteOptimizerOptions::Validate() const {
-  if (max_iterations < 0) {
-    return Fail(fmt::format("route optimizer options: max_iterations: expected >= 0, got {}",
-                            max_iterations));
-  }
-  if (!(time_limit_s > 0)) {
-    return Fail(
-        fmt::format("route optimizer options: time_limit_s: expected > 0, got {}", time_limit_s));
-  }
-  if (max_stagnant_iterations < 0) {
-    return Fail(
-        fmt::format("route optimizer options: max_stagnant_iterations: expected >= 0, "
-                    "got {}",
-                    max_stagnant_iterations));
-  }
-  if (!(max_removal_fraction > 0 && max_removal_fraction <= 1)) {
-    return Fail(
-        fmt::format("route optimizer options: max_removal_fraction: expected in (0, 1], "
-                    "got {}",
-                    max_removal_fraction));
-  }
-  if (max_removed_visits < 1) {
-    return Fail(fmt::format("route optimizer options: max_removed_visits: expected >= 1, got {}",
-                            max_removed_visits));
-  }
-  if (!(temperature_fraction >= 0 && std::isfinite(temperature_fraction))) {
-    return Fail(
-        fmt::format("route optimizer options: temperature_fraction: expected finite >= 0, "
-                    "got {}",
-                    temperature_fraction));
-  }
-  if (!(local_search_value_fraction >= 0 && local_search_value_fraction <= 1)) {
-    return Fail(
-        fmt::format("route optimizer options: local_search_value_fraction: expected in "
-                    "[0, 1], got {}",
-                    local_search_value_fraction));
-  }
-  if (neighbor_count < 1) {
-    return Fail(fmt::format("route optimizer options: neighbor_count: expected >= 1, got {}",
-                            neighbor_count));
-  }
-  if (restart_stagnant_iterations < 1) {
-    return Fail(
-        fmt::format("route optimizer options: restart_stagnant_iterations: expected >= 1, "
-                    "got {}",
-                    restart_stagnant_iterations));
-  }
-  return Ok();
+const ParameterTable<RouteOptimizerOptions>& RouteOptimizerOptions::Parameters() {
+  static const ParameterTable<RouteOptimizerOptions> table({
+      {"max_iterations", &RouteOptimizerOptions::max_iterations, ParameterRange::AtLeast(0), "",
+       "destroy-and-repair iterations after the initial solution (what makes a run reproducible)"},
+      {"time_limit_s", &RouteOptimizerOptions::time_limit_s, ParameterRange::Above(0), "s",
+       "wall-clock budget for the whole call, initial solution included"},
+      {"max_stagnant_iterations", &RouteOptimizerOptions::max_stagnant_iterations,
+       ParameterRange::AtLeast(0), "", "stop after this many without a better plan; 0: never"},
+      {"seed", &RouteOptimizerOptions::seed, {}, "", "of the search's random choices"},
+      {"max_removal_fraction", &RouteOptimizerOptions::max_removal_fraction,
+       ParameterRange::OpenClosed(0, 1), "",
+       "largest share of the free visits one destroy removes"},
+      {"max_removed_visits", &RouteOptimizerOptions::max_removed_visits, ParameterRange::AtLeast(1),
+       "", "hard cap on the visits one destroy removes"},
+      {"temperature_fraction", &RouteOptimizerOptions::temperature_fraction,
+       ParameterRange::AtLeast(0), "",
+       "annealing temperature, of the best plan's value; 0: accept only as-good plans"},
+      {"local_search_value_fraction", &RouteOptimizerOptions::local_search_value_fraction,
+       ParameterRange::Closed(0, 1), "",
+       "a candidate this close to the current plan's value gets the local search"},
+      {"neighbor_count", &RouteOptimizerOptions::neighbor_count, ParameterRange::AtLeast(1), "",
+       "goals the local search tries to join each goal to (granular neighbourhoods)"},
+      {"restart_stagnant_iterations", &RouteOptimizerOptions::restart_stagnant_iterations,
+       ParameterRange::AtLeast(1), "",
+       "go back to the best plan after this many without improving"},
+  });
+  return table;
+}
+
+Status RouteOptimizerOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 const char* RouteTerminationName(RouteTermination termination) {

@@ -54,23 +54,23 @@ TEST(SlurmOptions, BadValuesAreRefusedNamingTheOption) {
   };
   SlurmOptions o;
   o.time_limit = "30 minutes";
-  refused(o, "--time-limit");
+  refused(o, "slurm.time_limit");
   for (const char* ok : {"30", "30:00", "1:00:00", "2-0", "2-12:00", "1-0:0:10"}) {
     o.time_limit = ok;
     EXPECT_TRUE(o.Validate()) << ok;
   }
   o = {};
   o.partition = "a\n#SBATCH --uid=0";
-  refused(o, "--partition");
+  refused(o, "slurm.partition");
   o = {};
   o.account = "a b";
-  refused(o, "--account");
+  refused(o, "slurm.account");
   o = {};
   o.extra_args = {"qos=long"};
-  refused(o, "--sbatch-arg");
+  refused(o, "slurm.extra_args");
   o = {};
   o.poll_interval_s = 0.5;
-  refused(o, "--poll-interval");
+  refused(o, "slurm.poll_interval_s");
 }
 
 TEST(SlurmOutput, TheJobIdIsReadFromSbatchParsable) {

@@ -16,6 +16,7 @@
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/exec/executive.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
+#include "aeroasis/planning/scenario_planner_options.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
 #include "aeroasis/vehicle/terrain.hpp"
 
@@ -65,17 +66,10 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
   }
   SimulatedAerobot& vehicle = **made;
   const MissionSpec& spec = s.mission;
-  PlannerOptions o;
-  o.mission_end_s = s.duration_s;
-  if (spec.return_home) o.home = spec.home;
-  o.home_tolerance_m = spec.home_tolerance_m;
-  o.altitude_m = s.start_altitude_m;
-  o.energy_reserve_fraction = spec.energy_reserve_fraction;
-  o.airspeed_mps = spec.airspeed_mps;
-  o.survey_descent_m = spec.survey_descent_m;
-  o.seed = s.seed;
-  o.time_budget_s = 30;
-  o.forecast_wind_speed_mps = s.wind.mean_speed_mps;
+  PlannerOptions o = PlannerOptionsForScenario(s);
+  // No cameras fly here: no routine frames to pay for and no products to downlink.
+  o.routine_capture_rate_hz = 0;
+  o.downlink_windows.clear();
   if (tune) tune(o);
   ContinuousPlanner planner(vehicle.profile(), frame, o);
   auto goals = ParseGoalFile(spec.goals_yaml, s.source);

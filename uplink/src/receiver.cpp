@@ -22,16 +22,21 @@ namespace {
 constexpr const char* kStateMagic = "aeroasis-uplink-window";
 constexpr std::uint64_t kStateFormatVersion = 1;
 constexpr std::size_t kMaxStateBytes = 64 * 1024;
-constexpr std::uint64_t kMaxSequenceWindow = 1'000'000;
 
 }  // namespace
 
-Status UplinkReceiverOptions::Validate() const {
-  if (sequence_window < 1 || sequence_window > kMaxSequenceWindow) {
-    return Fail(fmt::format("uplink.sequence_window: expected an integer in [1, {}], got {}",
-                            kMaxSequenceWindow, sequence_window));
-  }
-  return Ok();
+const ParameterTable<UplinkReceiverOptions>& UplinkReceiverOptions::Parameters() {
+  static const ParameterTable<UplinkReceiverOptions> table({
+      {"sequence_window", &UplinkReceiverOptions::sequence_window,
+       ParameterRange::Closed(1, 1'000'000), "",
+       "how far past the last accepted sequence number a message may be (lost messages make "
+       "gaps)"},
+  });
+  return table;
+}
+
+Status UplinkReceiverOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 Result<UplinkReceiver> UplinkReceiver::Open(UplinkPublicKey key, std::string mission,

@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/campaign/layout.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis::campaign {
@@ -18,10 +20,13 @@ namespace aeroasis::campaign {
 // The percentile bootstrap of a ratio of means, paired by seed (each resample draws seeds, and
 // every policy's value of a drawn seed comes with it: the policies flew the same weather).
 struct BootstrapOptions {
-  int resamples = 2000;      // [100, 1000000] resamples
-  double confidence = 0.95;  // (0, 1): the interval's coverage
-  std::uint64_t seed = 1;    // of the resampling (core Rng)
-  Status Validate() const;
+  // Ranges, units and descriptions: Parameters() (results.cpp).
+  int resamples = 2000;
+  double confidence = 0.95;
+  std::uint64_t seed = 1;
+  static const ParameterTable<BootstrapOptions>& Parameters();
+  Status Validate(std::string_view source = "bootstrap") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 struct PolicyResult {

@@ -8,24 +8,26 @@
 #include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis::campaign {
 
+// Ranges, units and descriptions: Parameters() (slurm.cpp). extra_args is passed through.
 struct SlurmOptions {
-  std::string partition;   // --partition; empty: the cluster's default
-  std::string account;     // --account; empty: the user's default
-  std::string time_limit;  // --time per array task, Slurm's format ("30", "1:00:00", "1-0"); empty:
-                           // the partition's
-  int cpus_per_task =
-      1;           // [1, 1024] --cpus-per-task (a mission runs analysis beside the flight loop)
-  int mem_mb = 0;  // [0, 16777216] MB --mem per task; 0: the partition's default
-  int max_parallel = 0;  // [0, 100000] array tasks running at once (the array's %N); 0: no limit
+  std::string partition;
+  std::string account;
+  std::string time_limit;
+  int cpus_per_task = 1;
+  int mem_mb = 0;
+  int max_parallel = 0;
   std::vector<std::string> extra_args;  // further sbatch options, one a line ("--qos=long")
-  double poll_interval_s = 10;          // [1, 600] s between looks at squeue and the run folders
-  // Errors name the option: a value with a newline or a quote, a malformed time limit, a number
+  double poll_interval_s = 10;
+  // Errors name the field: a value with a newline or a quote, a malformed time limit, a number
   // out of range.
-  Status Validate() const;
+  static const ParameterTable<SlurmOptions>& Parameters();
+  Status Validate(std::string_view source = "slurm") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // "0-3,7,9-11": sorted indices as Slurm's --array list (ranges for runs of consecutive ones).

@@ -29,6 +29,7 @@
 #include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/data/data_product.hpp"
 #include "aeroasis/data/downlink.hpp"
@@ -55,7 +56,9 @@ struct ProductStoreOptions {
   // Put). ProductStore::SetCapacityBytes changes it while open.
   std::optional<std::uint64_t> capacity_bytes;
 
-  Status Validate() const;
+  static const ParameterTable<ProductStoreOptions>& Parameters();
+  Status Validate(std::string_view source = "store") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // One product as the catalog holds it.

@@ -6,19 +6,22 @@
 #include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/exec/messages.hpp"
 #include "aeroasis/vehicle/vehicle.hpp"
 
 namespace aeroasis {
 
+// Ranges, units and descriptions: Parameters() (executive.cpp).
 struct ExecutiveOptions {
-  double tick_rate_hz = 10.0;  // how often the caller runs Tick; faster than the planner
-  // Inside the tolerance, an image is taken once the vehicle is this fraction of the tolerance from
-  // the target, or as soon as it stops closing in (the closest approach of a pass).
+  double tick_rate_hz = 10.0;
   double fire_fraction = 0.25;
   double state_report_interval_s = 1.0;
-  Status Validate() const;
+
+  static const ParameterTable<ExecutiveOptions>& Parameters();
+  Status Validate(std::string_view source = "executive") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // The executive: takes committed activities from the planner, commands the vehicle, watches it in

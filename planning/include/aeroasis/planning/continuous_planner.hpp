@@ -9,9 +9,12 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/downlink_window.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/exec/messages.hpp"
 #include "aeroasis/planning/goal.hpp"
@@ -21,50 +24,43 @@
 
 namespace aeroasis {
 
-// A pass over a ground station (or relay): stored data drains at rate_bytes_per_s while it lasts.
-struct DownlinkWindow {
-  MissionTime start_s = 0;
-  MissionTime end_s = 0;
-  double rate_bytes_per_s = 0;
-};
-
+// Ranges, units and descriptions of the tunables: Parameters() (continuous_planner.cpp).
 struct PlannerOptions {
   double mission_end_s = 3600;  // every activity done, and the vehicle home, by then
   // Where every plan ends: a return-home activity to `home`, or, with none, an end-of-mission
   // hold where the last observation leaves the vehicle.
   std::optional<GeoPoint> home;
-  double home_tolerance_m = 60;           // (0, 1e5] m: the return home ends this close
+  double home_tolerance_m = 60;           // the return home ends this close
   double airspeed_mps = 0;                // commanded on traverses; 0: the profile's cruise
   double altitude_m = 0;                  // for air density and the power model
-  double energy_reserve_fraction = 0.15;  // [0, 1) of battery capacity; never crossed
-  // [0, 1]: plans also keep this share of the baseline (holding until the end) above the
+  double energy_reserve_fraction = 0.15;  // of battery capacity; never crossed
+  // Plans also keep this share of the baseline (holding until the end) above the
   // reserve, for the power model's error; shrinks as the mission nears its end.
   double energy_margin_fraction = 0.1;
   // Hysteresis: a goal enters the plan only when the plan keeps this much slack beyond every
-  // constraint (energy [0, 1] of the battery capacity, time [0, 3600] s); once in, it stays
+  // constraint (energy of the battery capacity, time); once in, it stays
   // while it fits at all. So one wind estimate's noise does not add and drop it in turn.
   double add_margin_energy_fraction = 0.02;
   double add_margin_s = 120;
-  // [0, 1]: and at least this share of the time left (a slow vehicle's long legs vary more).
+  // And at least this share of the time left (a slow vehicle's long legs vary more).
   double add_margin_time_fraction = 0.05;
-  // [0, 10]: a plan that drops a goal still fitting must be worth this much more (of value).
+  // A plan that drops a goal still fitting must be worth this much more (of value).
   double swap_margin_fraction = 0.2;
-  // [0, 3600] s: the planner plans with the wind estimate averaged over this long (legs take
+  // The planner plans with the wind estimate averaged over this long (legs take
   // minutes; a gust does not change their cost).
   double wind_smoothing_s = 600;
-  // [0, 1): energy is budgeted for winds this much stronger or weaker than the estimate,
+  // Energy is budgeted for winds this much stronger or weaker than the estimate,
   // whichever makes a leg longer; times and the projected timeline use the estimate itself.
   double wind_uncertainty_fraction = 0.3;
   // Holding station is costed at the mean wind speed: the forecast uplinked before launch
-  // ([0, 100] m/s; 0: none), weighted as forecast_weight_s ([0, 1e5] s) of estimates, blended
-  // with every estimate since (one each wind_sample_interval_s, (0, 3600] s: the executive's
-  // state reports).
+  // (0: none), weighted as forecast_weight_s of estimates, blended with every estimate since
+  // (one each wind_sample_interval_s: the executive's state reports).
   double forecast_wind_speed_mps = 0;
   double forecast_weight_s = 300;
   double wind_sample_interval_s = 1;
-  // [0, 600] s: safe mode is entered once the reserve has been out of reach this long.
+  // Safe mode is entered once the reserve has been out of reach this long.
   double safe_mode_confirm_s = 90;
-  // [0, 100] Hz: camera frames the mission takes whatever the plan (navigation, survey imaging);
+  // Camera frames the mission takes whatever the plan (navigation, survey imaging);
   // their capture energy is part of the baseline load.
   double routine_capture_rate_hz = 0;
   double storage_capacity_bytes = 2e9;
@@ -84,7 +80,9 @@ struct PlannerOptions {
   double time_budget_s = 0.25;
   std::uint64_t seed = 1;
 
-  Status Validate() const;
+  static const ParameterTable<PlannerOptions>& Parameters();
+  Status Validate(std::string_view source = "planner") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 enum class ObservationState {

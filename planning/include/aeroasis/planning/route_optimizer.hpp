@@ -8,15 +8,15 @@
 // over nearest-neighbour lists and swaps unvisited goals in for cheaper ones; simulated-annealing
 // acceptance, returns to the best plan on stagnation, and keeps the best plan seen.
 //
-// On the orienteering benchmark library (bench/planning_orienteering) it reaches the reference
-// score on all 118 OP and OPTW instances within 1 s each. It warm-starts from a previous plan:
-// with temperature_fraction = 0, max_removal_fraction = 0.2, restart_stagnant_iterations = 20 and
-// max_stagnant_iterations = 40 (20 for 1000 goals), a small update of a 100-goal plan re-plans in
-// under 10 ms and of a 1000-goal plan in a few hundred ms (median, one core).
+// It warm-starts from a previous plan; quick replanning uses temperature_fraction = 0 and small
+// removal and stagnation limits. Its figures on the orienteering benchmark library and for
+// replanning: bench/RESULTS.md (planning_orienteering, planning_replan).
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/planning/route_problem.hpp"
 
@@ -48,7 +48,9 @@ struct RouteOptimizerOptions {
   // Go back to the best plan after this many iterations without improving it.
   int restart_stagnant_iterations = 2000;
 
-  Status Validate() const;
+  static const ParameterTable<RouteOptimizerOptions>& Parameters();
+  Status Validate(std::string_view source = "route_optimizer") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // Why the optimizer stopped (closed set; `best` is meaningful in every case but kInvalidInput).

@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/uplink/keys.hpp"
 #include "aeroasis/uplink/message.hpp"
@@ -26,11 +27,12 @@
 namespace aeroasis {
 
 struct UplinkReceiverOptions {
-  // How far past the last accepted sequence number a message may be (messages lost on the way
-  // make gaps); range [1, 1'000'000], unitless count.
+  // Range, unit and description: Parameters() (receiver.cpp).
   std::uint64_t sequence_window = 64;
 
-  Status Validate() const;
+  static const ParameterTable<UplinkReceiverOptions>& Parameters();
+  Status Validate(std::string_view source = "uplink") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 class UplinkReceiver {
