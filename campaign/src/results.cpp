@@ -44,7 +44,8 @@ const ParameterTable<BootstrapOptions>& BootstrapOptions::Parameters() {
        "bootstrap resamples of the seeds"},
       {"confidence", &BootstrapOptions::confidence, ParameterRange::Open(0, 1), "",
        "the interval's coverage"},
-      {"seed", &BootstrapOptions::seed, {}, "", "of the resampling (core Rng)"},
+      {"seed", &BootstrapOptions::seed, ParameterRange::AtLeast(0), "",
+       "of the resampling (core Rng)"},
   });
   return table;
 }

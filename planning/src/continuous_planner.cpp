@@ -96,7 +96,7 @@ const ParameterTable<PlannerOptions>& PlannerOptions::Parameters() {
       {"stagnant_iterations", &P::stagnant_iterations, R::AtLeast(0), "",
        "a Step stops after this many iterations without a better plan"},
       {"time_budget_s", &P::time_budget_s, R::Above(0), "s", "wall-clock cap per Step"},
-      {"seed", &P::seed, {}, "", "of the optimizer"},
+      {"seed", &P::seed, R::AtLeast(0), "", "of the optimizer"},
   });
   return table;
 }
