@@ -9,24 +9,25 @@
 
 namespace aeroasis {
 
-Status DataQualityOptions::Validate() const {
-  auto fraction = [](const char* field, double v) -> Status {
-    if (!std::isfinite(v) || v < 0 || v > 1) {
-      return Fail(fmt::format("DataQualityOptions.{} = {}: expected 0 .. 1", field, v));
-    }
-    return Ok();
-  };
-  for (const Status& s : {fraction("max_nodata_fraction", max_nodata_fraction),
-                          fraction("max_saturated_fraction", max_saturated_fraction),
-                          fraction("max_black_fraction", max_black_fraction),
-                          fraction("min_grey_std", min_grey_std)}) {
-    if (!s) return s;
-  }
-  if (!std::isfinite(min_fine_to_coarse_ratio) || min_fine_to_coarse_ratio < 0) {
-    return Fail(fmt::format("DataQualityOptions.min_fine_to_coarse_ratio = {}: expected >= 0",
-                            min_fine_to_coarse_ratio));
-  }
-  return Ok();
+const ParameterTable<DataQualityOptions>& DataQualityOptions::Parameters() {
+  static const ParameterTable<DataQualityOptions> table({
+      {"max_nodata_fraction", &DataQualityOptions::max_nodata_fraction,
+       ParameterRange::Closed(0, 1), "", "more no-data fill than this makes the image bad"},
+      {"max_saturated_fraction", &DataQualityOptions::max_saturated_fraction,
+       ParameterRange::Closed(0, 1), "", "more saturated pixels than this makes the image bad"},
+      {"max_black_fraction", &DataQualityOptions::max_black_fraction, ParameterRange::Closed(0, 1),
+       "", "more black-clipped pixels (not fill) than this makes the image bad"},
+      {"min_fine_to_coarse_ratio", &DataQualityOptions::min_fine_to_coarse_ratio,
+       ParameterRange::AtLeast(0), "",
+       "blurred below this Gabor amplitude ratio (4 px over 8 px wavelength)"},
+      {"min_grey_std", &DataQualityOptions::min_grey_std, ParameterRange::Closed(0, 1),
+       "reflectance", "featureless below this contrast"},
+  });
+  return table;
+}
+
+Status DataQualityOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 const char* DataQualityIssueName(DataQualityIssue issue) {

@@ -11,15 +11,30 @@
 
 namespace aeroasis {
 
-Status AnalyzerOptions::Validate() const {
-  if (Status s = features.Validate(); !s) return s;
-  if (Status s = quality.Validate(); !s) return s;
-  if (Status s = novelty.Validate(); !s) return s;
-  if (!(novelty_match_weight >= 0 && novelty_match_weight <= 1)) {
-    return Fail(fmt::format("AnalyzerOptions.novelty_match_weight = {}: expected 0 .. 1",
-                            novelty_match_weight));
-  }
-  return Ok();
+const ParameterTable<AnalyzerOptions>& AnalyzerOptions::Parameters() {
+  static const ParameterTable<AnalyzerOptions> table({
+      {"novelty_match_weight", &AnalyzerOptions::novelty_match_weight, ParameterRange::Closed(0, 1),
+       "", "weight of (1 - best signature score) in an image's novelty; the rest is the model's"},
+      {"observe_after_scoring",
+       &AnalyzerOptions::observe_after_scoring,
+       {},
+       "",
+       "add each good image to the novelty model after scoring it"},
+  });
+  return table;
+}
+
+Status AnalyzerOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (Status s = features.Validate(fmt::format("{}.features", source)); !s) return s;
+  if (Status s = quality.Validate(fmt::format("{}.quality", source)); !s) return s;
+  return novelty.Validate(fmt::format("{}.novelty", source));
+}
+
+std::string AnalyzerOptions::Describe() const {
+  return fmt::format("{}\n  features: {}\n  quality: {}\n  novelty: {}",
+                     Parameters().Describe(*this), features.Describe(), quality.Describe(),
+                     novelty.Describe());
 }
 
 struct ImageAnalyzer::Impl {

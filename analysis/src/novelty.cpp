@@ -13,21 +13,22 @@
 
 namespace aeroasis {
 
-Status NoveltyOptions::Validate() const {
-  if (components < 1 || components > 1000) {
-    return Fail(fmt::format("NoveltyOptions.components = {}: expected 1 .. 1000", components));
-  }
-  if (!(shrinkage > 0 && shrinkage < 1)) {
-    return Fail(fmt::format("NoveltyOptions.shrinkage = {}: expected (0, 1)", shrinkage));
-  }
-  if (min_observations < 2) {
-    return Fail(
-        fmt::format("NoveltyOptions.min_observations = {}: expected >= 2", min_observations));
-  }
-  if (top_features < 0) {
-    return Fail(fmt::format("NoveltyOptions.top_features = {}: expected >= 0", top_features));
-  }
-  return Ok();
+const ParameterTable<NoveltyOptions>& NoveltyOptions::Parameters() {
+  static const ParameterTable<NoveltyOptions> table({
+      {"components", &NoveltyOptions::components, ParameterRange::Closed(1, 1000), "",
+       "principal components kept as what has been seen"},
+      {"shrinkage", &NoveltyOptions::shrinkage, ParameterRange::Open(0, 1), "",
+       "of the correlation matrix toward the identity"},
+      {"min_observations", &NoveltyOptions::min_observations, ParameterRange::AtLeast(2), "",
+       "below this many observations every vector scores 1 (new)"},
+      {"top_features", &NoveltyOptions::top_features, ParameterRange::AtLeast(0), "",
+       "features reported as having made a vector new"},
+  });
+  return table;
+}
+
+Status NoveltyOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 struct NoveltyModel::Impl {

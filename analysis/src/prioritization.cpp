@@ -11,23 +11,27 @@
 
 namespace aeroasis {
 
-Status PrioritizationOptions::Validate() const {
-  auto check = [](const char* field, double v, double lo, double hi) -> Status {
-    if (!std::isfinite(v) || v < lo || v > hi) {
-      return Fail(
-          fmt::format("PrioritizationOptions.{} = {}: expected {} .. {}", field, v, lo, hi));
-    }
-    return Ok();
-  };
-  for (const Status& s : {check("novelty_weight", novelty_weight, 0, 1),
-                          check("redundancy_factor", redundancy_factor, 1e-6, 1),
-                          check("redundancy_radius_m", redundancy_radius_m, 0, 1e8),
-                          check("min_match_score", min_match_score, 0, 1),
-                          check("thumbnail_max_side_px", thumbnail_max_side_px, 8, 4096),
-                          check("reduced_max_side_px", reduced_max_side_px, 16, 16384)}) {
-    if (!s) return s;
-  }
-  return Ok();
+const ParameterTable<PrioritizationOptions>& PrioritizationOptions::Parameters() {
+  static const ParameterTable<PrioritizationOptions> table({
+      {"novelty_weight", &PrioritizationOptions::novelty_weight, ParameterRange::Closed(0, 1), "",
+       "v = (1 - w) * best_score * science_value + w * novelty"},
+      {"redundancy_factor", &PrioritizationOptions::redundancy_factor,
+       ParameterRange::OpenClosed(0, 1), "",
+       "value multiplier per queued image of the same signature nearby; 1 disables the discount"},
+      {"redundancy_radius_m", &PrioritizationOptions::redundancy_radius_m,
+       ParameterRange::Closed(0, 1e8), "m", "\"the same place\" for the redundancy discount"},
+      {"min_match_score", &PrioritizationOptions::min_match_score, ParameterRange::Closed(0, 1), "",
+       "a match counts for redundancy and summaries from this score"},
+      {"thumbnail_max_side_px", &PrioritizationOptions::thumbnail_max_side_px,
+       ParameterRange::Closed(8, 4096), "px", "longer side of a thumbnail product"},
+      {"reduced_max_side_px", &PrioritizationOptions::reduced_max_side_px,
+       ParameterRange::Closed(16, 16384), "px", "longer side of a reduced-image product"},
+  });
+  return table;
+}
+
+Status PrioritizationOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 Image Downscale(const Image& image, int max_side_px) {

@@ -290,23 +290,34 @@ SignatureMatches MatchAll(const SignatureSet& set, const std::vector<double>& fe
 
 // ---- Learning ----------------------------------------------------------------------------------
 
-Status SignatureLearningOptions::Validate() const {
-  auto check = [](const char* field, double v, double lo, double hi) -> Status {
-    if (!std::isfinite(v) || v < lo || v > hi) {
-      return Fail(
-          fmt::format("SignatureLearningOptions.{} = {}: expected {} .. {}", field, v, lo, hi));
-    }
-    return Ok();
-  };
-  for (const Status& s :
-       {check("l1_penalty", l1_penalty, 0, 10), check("l2_penalty", l2_penalty, 0, 10),
-        check("max_iterations", max_iterations, 1, 1e7), check("tolerance", tolerance, 0, 1),
-        check("min_abs_weight", min_abs_weight, 0, 1e3),
-        check("default_science_value", default_science_value, 0, 1),
-        check("artefact_min_nodata_fraction", artefact_min_nodata_fraction, 0, 1)}) {
-    if (!s) return s;
-  }
-  return Ok();
+const ParameterTable<SignatureLearningOptions>& SignatureLearningOptions::Parameters() {
+  static const ParameterTable<SignatureLearningOptions> table({
+      {"l1_penalty", &SignatureLearningOptions::l1_penalty, ParameterRange::Closed(0, 10), "",
+       "L1 penalty on the logistic weights, per unit of mean example loss"},
+      {"l2_penalty", &SignatureLearningOptions::l2_penalty, ParameterRange::Closed(0, 10), "",
+       "small L2 penalty keeping collinear features well-posed"},
+      {"max_iterations", &SignatureLearningOptions::max_iterations, ParameterRange::Closed(1, 1e7),
+       "", "proximal-gradient (FISTA) iterations per signature"},
+      {"tolerance", &SignatureLearningOptions::tolerance, ParameterRange::Closed(0, 1), "",
+       "stop when the largest weight change falls below this"},
+      {"min_abs_weight", &SignatureLearningOptions::min_abs_weight, ParameterRange::Closed(0, 1e3),
+       "", "smaller weights are left out of the file"},
+      {"use_learned_features",
+       &SignatureLearningOptions::use_learned_features,
+       {},
+       "",
+       "with a learned layout, offer the learned outputs as candidate features"},
+      {"default_science_value", &SignatureLearningOptions::default_science_value,
+       ParameterRange::Closed(0, 1), "", "given to every learned signature"},
+      {"artefact_min_nodata_fraction", &SignatureLearningOptions::artefact_min_nodata_fraction,
+       ParameterRange::Closed(0, 1), "",
+       "a class at least this much no-data fill on average is an artefact signature"},
+  });
+  return table;
+}
+
+Status SignatureLearningOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 namespace {

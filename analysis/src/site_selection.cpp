@@ -23,23 +23,29 @@ const char* SiteRequestKindName(SiteRequestKind kind) {
   return "unknown";
 }
 
-Status SiteSelectionOptions::Validate() const {
-  auto check = [](const char* field, double v, double lo, double hi) -> Status {
-    if (!std::isfinite(v) || v < lo || v > hi) {
-      return Fail(fmt::format("SiteSelectionOptions.{} = {}: expected {} .. {}", field, v, lo, hi));
-    }
-    return Ok();
-  };
-  for (const Status& s :
-       {check("min_match_score", min_match_score, 0, 1), check("min_value", min_value, 0, 1),
-        check("cluster_radius_m", cluster_radius_m, 0, 1e7),
-        check("min_support", min_support, 1, 1e9),
-        check("survey_min_extent_m", survey_min_extent_m, 0, 1e7),
-        check("sonde_min_value", sonde_min_value, 0, 1),
-        check("max_requests", max_requests, 0, 1e6)}) {
-    if (!s) return s;
-  }
-  return Ok();
+const ParameterTable<SiteSelectionOptions>& SiteSelectionOptions::Parameters() {
+  static const ParameterTable<SiteSelectionOptions> table({
+      {"min_match_score", &SiteSelectionOptions::min_match_score, ParameterRange::Closed(0, 1), "",
+       "weaker matches are ignored"},
+      {"min_value", &SiteSelectionOptions::min_value, ParameterRange::Closed(0, 1), "",
+       "match value = score * science_value; weaker ones are ignored"},
+      {"cluster_radius_m", &SiteSelectionOptions::cluster_radius_m, ParameterRange::Closed(0, 1e7),
+       "m", "matches whose regions come this close form one cluster (single linkage)"},
+      {"min_support", &SiteSelectionOptions::min_support, ParameterRange::Closed(1, 1e9), "",
+       "clusters with fewer matches are dropped"},
+      {"survey_min_extent_m", &SiteSelectionOptions::survey_min_extent_m,
+       ParameterRange::Closed(0, 1e7), "m",
+       "a cluster wider than this asks for a low-altitude survey instead of a close-up"},
+      {"sonde_min_value", &SiteSelectionOptions::sonde_min_value, ParameterRange::Closed(0, 1), "",
+       "a compact cluster at least this valuable asks for a sonde drop"},
+      {"max_requests", &SiteSelectionOptions::max_requests, ParameterRange::Closed(0, 1e6), "",
+       "requests returned, best first"},
+  });
+  return table;
+}
+
+Status SiteSelectionOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 SiteSelectionOptions OnboardSiteSelectionOptions() {

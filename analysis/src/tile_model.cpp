@@ -100,43 +100,46 @@ void ReadPatch(const cv::Mat& level, int x0, int y0, int p, int which, float* ou
 
 }  // namespace
 
-Status TileModelOptions::Validate() const {
-  auto check = [](const char* field, double v, double lo, double hi) -> Status {
-    if (!std::isfinite(v) || v < lo || v > hi) {
-      return Fail(fmt::format("TileModelOptions.{} = {}: expected {} .. {}", field, v, lo, hi));
-    }
-    return Ok();
-  };
-  for (const Status& s :
-       {check("working_side_px", working_side_px, 32, 512), check("scales", scales, 1, 4),
-        check("patch_px", patch_px, 3, 15), check("stride_px", stride_px, 1, 4),
-        check("filters", filters, 4, 256), check("threshold", threshold, 0, 5),
-        check("patch_variance_floor", patch_variance_floor, 1e-6, 1),
-        check("whitening_epsilon", whitening_epsilon, 1e-4, 10),
-        check("centre_radius_fraction", centre_radius_fraction, 0.1, 0.9),
-        check("training_patches", training_patches, 1000, 1e6),
-        check("kmeans_iterations", kmeans_iterations, 1, 200)}) {
-    if (!s) return s;
-  }
+const ParameterTable<TileModelOptions>& TileModelOptions::Parameters() {
+  static const ParameterTable<TileModelOptions> table({
+      {"working_side_px", &TileModelOptions::working_side_px, ParameterRange::Closed(32, 512), "px",
+       "longer side of the finest scale"},
+      {"scales", &TileModelOptions::scales, ParameterRange::Closed(1, 4), "",
+       "each further scale halves the image"},
+      {"patch_px", &TileModelOptions::patch_px, ParameterRange::Closed(3, 15), "px",
+       "patch side (odd)"},
+      {"stride_px", &TileModelOptions::stride_px, ParameterRange::Closed(1, 4), "px",
+       "step between patches at every scale"},
+      {"filters", &TileModelOptions::filters, ParameterRange::Closed(4, 256), "",
+       "learned filters"},
+      {"threshold", &TileModelOptions::threshold, ParameterRange::Closed(0, 5), "whitened units",
+       "activation threshold"},
+      {"patch_variance_floor", &TileModelOptions::patch_variance_floor,
+       ParameterRange::Closed(1e-6, 1), "(DN/255)^2", "added to a patch's variance"},
+      {"whitening_epsilon", &TileModelOptions::whitening_epsilon, ParameterRange::Closed(1e-4, 10),
+       "", "added to the patch covariance's eigenvalues"},
+      {"centre_radius_fraction", &TileModelOptions::centre_radius_fraction,
+       ParameterRange::Closed(0.1, 0.9), "", "centre pooling radius, of half the shorter side"},
+      {"training_patches", &TileModelOptions::training_patches, ParameterRange::Closed(1000, 1e6),
+       "", "patches sampled for k-means"},
+      {"kmeans_iterations", &TileModelOptions::kmeans_iterations, ParameterRange::Closed(1, 200),
+       "", "k-means iterations"},
+  });
+  return table;
+}
+
+Status TileModelOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
   if (patch_px % 2 == 0) {
-    return Fail(fmt::format("TileModelOptions.patch_px = {}: expected an odd size", patch_px));
+    return Fail(fmt::format("{}.patch_px: expected an odd size, got {}", source, patch_px));
   }
   if (MinSide(*this) > working_side_px) {
     return Fail(fmt::format(
-        "TileModelOptions.scales = {}: the coarsest scale of a {} px working image is smaller "
-        "than a {} px patch",
-        scales, working_side_px, patch_px));
+        "{}.scales: the coarsest scale of a {} px working image is smaller than a {} px patch, "
+        "got {}",
+        source, working_side_px, patch_px, scales));
   }
   return Ok();
-}
-
-std::string TileModelOptions::Describe() const {
-  return fmt::format(
-      "working_side_px={} scales={} patch_px={} stride_px={} filters={} threshold={} "
-      "patch_variance_floor={} whitening_epsilon={} centre_radius_fraction={} "
-      "training_patches={} kmeans_iterations={}",
-      working_side_px, scales, patch_px, stride_px, filters, threshold, patch_variance_floor,
-      whitening_epsilon, centre_radius_fraction, training_patches, kmeans_iterations);
 }
 
 struct TileModel::Impl {
@@ -371,46 +374,38 @@ Result<TileModel> TileModel::Parse(const std::string& text, const std::string& s
       return Fail(fmt::format("{}: line {}: {}: given twice", source, line_no, key));
     }
   }
-  auto scalar = [&](const std::string& key, double lo, double hi) -> Result<double> {
+  auto scalar = [&](const std::string& key, const ParameterRange& range) -> Result<double> {
     const auto it = fields.find(key);
     if (it == fields.end()) return Fail(fmt::format("{}: {}: missing", source, key));
     const auto& [ln, v] = it->second;
-    if (v.size() != 1 || v[0] < lo || v[0] > hi) {
+    if (v.size() != 1 || !range.Contains(v[0])) {
       return Fail(
-          fmt::format("{}: line {}: {}: expected one number in {} .. {}", source, ln, key, lo, hi));
+          fmt::format("{}: line {}: {}: expected one number in {}", source, ln, key, range.Text()));
     }
     return v[0];
   };
   TileModelOptions o;
-  Result<double> version = scalar("format_version", kFormatVersion, kFormatVersion);
+  Result<double> version =
+      scalar("format_version", ParameterRange::Closed(kFormatVersion, kFormatVersion));
   if (!version) return tl::unexpected(version.error());
-  struct IntField {
-    const char* key;
-    int* into;
-    int lo, hi;
-  };
-  for (const IntField& f :
-       {IntField{"working_side_px", &o.working_side_px, 32, 512},
-        IntField{"scales", &o.scales, 1, 4}, IntField{"patch_px", &o.patch_px, 3, 15},
-        IntField{"stride_px", &o.stride_px, 1, 4}, IntField{"filters", &o.filters, 4, 256}}) {
-    Result<double> v = scalar(f.key, f.lo, f.hi);
+  // The architecture's fields, in the ranges TileModelOptions declares.
+  for (const Parameter<TileModelOptions>& p : TileModelOptions::Parameters().parameters()) {
+    if (p.name == "whitening_epsilon" || p.name == "training_patches" ||
+        p.name == "kmeans_iterations") {
+      continue;  // training only: not in a model file
+    }
+    Result<double> v = scalar(std::string(p.name), p.range);
     if (!v) return tl::unexpected(v.error());
-    if (*v != std::floor(*v))
-      return Fail(fmt::format("{}: {}: expected an integer", source, f.key));
-    *f.into = static_cast<int>(*v);
-  }
-  struct RealField {
-    const char* key;
-    double* into;
-    double lo, hi;
-  };
-  for (const RealField& f :
-       {RealField{"threshold", &o.threshold, 0, 5},
-        RealField{"patch_variance_floor", &o.patch_variance_floor, 1e-6, 1},
-        RealField{"centre_radius_fraction", &o.centre_radius_fraction, 0.1, 0.9}}) {
-    Result<double> v = scalar(f.key, f.lo, f.hi);
-    if (!v) return tl::unexpected(v.error());
-    *f.into = *v;
+    if (const auto* real = std::get_if<double TileModelOptions::*>(&p.member)) {
+      o.*(*real) = *v;
+    } else {
+      const auto* whole = std::get_if<int TileModelOptions::*>(&p.member);
+      assert(whole);
+      if (*v != std::floor(*v)) {
+        return Fail(fmt::format("{}: {}: expected an integer", source, p.name));
+      }
+      o.*(*whole) = static_cast<int>(*v);
+    }
   }
   if (Status s = o.Validate(); !s) return Fail(source + ": " + s.error().message);
   const int d = o.patch_px * o.patch_px;

@@ -83,24 +83,28 @@ Result<VehicleProfile> VehicleProfile::Named(const std::string& name) {
       "vehicle profile '{}': unknown (expected 'jpl-field-aerobot' or 'titan-aerobot')", name));
 }
 
+const ParameterTable<PowerModel>& PowerModel::Parameters() {
+  static const ParameterTable<PowerModel> table({
+      {"drag_area_m2", &PowerModel::drag_area_m2, ParameterRange::Closed(0.01, 100), "m^2",
+       "drag coefficient times volume^(2/3)"},
+      {"propulsive_efficiency", &PowerModel::propulsive_efficiency,
+       ParameterRange::OpenClosed(0, 1), "", "shaft and propeller"},
+      {"climb_power_w_per_mps", &PowerModel::climb_power_w_per_mps, ParameterRange::Closed(0, 1000),
+       "W per m/s", "of climb or descent"},
+      {"avionics_power_w", &PowerModel::avionics_power_w, ParameterRange::Closed(0, 5000), "W",
+       "computer, radio, sensors; always on"},
+      {"payload_power_w", &PowerModel::payload_power_w, ParameterRange::Closed(0, 5000), "W",
+       "science instruments, on while flying"},
+      {"capture_energy_j", &PowerModel::capture_energy_j, ParameterRange::Closed(0, 10000), "J",
+       "one camera exposure and readout"},
+      {"hold_airspeed_margin_mps", &PowerModel::hold_airspeed_margin_mps,
+       ParameterRange::Closed(0, 10), "m/s", "a hold flies the mean wind speed plus this"},
+  });
+  return table;
+}
+
 Status PowerModel::Validate(const std::string& source) const {
-  const auto check = [&](const char* field, double value, double lo, double hi, bool open_lo,
-                         const char* unit) -> Status {
-    if (std::isfinite(value) && (open_lo ? value > lo : value >= lo) && value <= hi) return Ok();
-    return Fail(fmt::format("{}: power.{}: expected {}{}, {}] {}, got {}", source, field,
-                            open_lo ? "(" : "[", lo, hi, unit, value));
-  };
-  for (const Status& s :
-       {check("drag_area_m2", drag_area_m2, 0.01, 100, false, "m^2"),
-        check("propulsive_efficiency", propulsive_efficiency, 0, 1, true, ""),
-        check("climb_power_w_per_mps", climb_power_w_per_mps, 0, 1000, false, "W per m/s"),
-        check("avionics_power_w", avionics_power_w, 0, 5000, false, "W"),
-        check("payload_power_w", payload_power_w, 0, 5000, false, "W"),
-        check("capture_energy_j", capture_energy_j, 0, 10000, false, "J"),
-        check("hold_airspeed_margin_mps", hold_airspeed_margin_mps, 0, 10, false, "m/s")}) {
-    if (!s) return s;
-  }
-  return Ok();
+  return Parameters().Validate(*this, source + ": power");
 }
 
 Status VehicleProfile::Validate() const {

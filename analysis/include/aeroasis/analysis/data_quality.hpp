@@ -3,8 +3,10 @@
 // dropped packet), saturation, black clipping, blur, a featureless frame -- recognised from the
 // data-quality and sharpness features so they are given no science value.
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
@@ -25,7 +27,9 @@ struct DataQualityOptions {
   double min_fine_to_coarse_ratio = 0.27;
   // Contrast below this (grey_std, reflectance) is a featureless frame (a lens cap, a flat field).
   double min_grey_std = 2.0 / 255.0;
-  Status Validate() const;
+  static const ParameterTable<DataQualityOptions>& Parameters();
+  Status Validate(std::string_view source = "quality") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 enum class DataQualityIssue {

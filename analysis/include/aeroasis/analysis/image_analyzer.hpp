@@ -6,12 +6,14 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/analysis/data_quality.hpp"
 #include "aeroasis/analysis/novelty.hpp"
 #include "aeroasis/analysis/signatures.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 #include "aeroasis/vehicle/image.hpp"
@@ -25,13 +27,16 @@ struct AnalyzerOptions {
   // Novelty of an image = match_weight * (1 - its best non-artefact signature score)
   //                     + (1 - match_weight) * the novelty model's score:
   // new can mean "no signature explains it" as well as "unlike the data seen so far". 0 by
-  // default: on the HiRISE tiles the no-match term ranks an unseen class barely above chance
-  // (AUROC 0.55, bench/analysis_hirise) and dilutes the reconstruction term (0.67).
+  // default: on the HiRISE tiles the no-match term ranks an unseen class barely above chance and
+  // dilutes the reconstruction term (bench/analysis_hirise; bench/RESULTS.md).
   double novelty_match_weight = 0.0;
   // Each analysed image that is not bad data is added to the novelty model after scoring, so the
   // tenth image of a kind is no longer new.
   bool observe_after_scoring = true;
-  Status Validate() const;
+  static const ParameterTable<AnalyzerOptions>& Parameters();
+  Status Validate(std::string_view source = "analysis") const;
+  // This struct's values, then each nested struct's on its own line.
+  std::string Describe() const;
 };
 
 struct ImageAnalysis {

@@ -10,8 +10,10 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
@@ -26,7 +28,9 @@ struct NoveltyOptions {
   int min_observations = 12;
   // Features reported as having made a vector new.
   int top_features = 3;
-  Status Validate() const;
+  static const ParameterTable<NoveltyOptions>& Parameters();
+  Status Validate(std::string_view source = "novelty") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 struct NoveltyContribution {

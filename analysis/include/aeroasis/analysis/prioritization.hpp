@@ -17,11 +17,13 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/analysis/image_analyzer.hpp"
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/data/data_product.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
@@ -40,7 +42,9 @@ struct PrioritizationOptions {
   double min_match_score = 0.5;
   int thumbnail_max_side_px = 64;
   int reduced_max_side_px = 256;
-  Status Validate() const;
+  static const ParameterTable<PrioritizationOptions>& Parameters();
+  Status Validate(std::string_view source = "prioritization") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // What is known about an image besides its analysis.

@@ -35,8 +35,10 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
@@ -151,7 +153,9 @@ struct SignatureLearningOptions {
   // artefact signature (science value 0): HiRISE's `edge` tiles are half fill.
   double artefact_min_nodata_fraction = 0.2;
 
-  Status Validate() const;
+  static const ParameterTable<SignatureLearningOptions>& Parameters();
+  Status Validate(std::string_view source = "signature_learning") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // One logistic signature per label (one-vs-rest, classes weighted equally whatever their

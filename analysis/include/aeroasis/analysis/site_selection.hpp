@@ -4,10 +4,12 @@
 // ObservationRequest into a planner goal.
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/analysis/image_analyzer.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
@@ -49,7 +51,9 @@ struct SiteSelectionOptions {
   // A compact cluster at least this valuable asks for a sonde drop.
   double sonde_min_value = 0.9;
   int max_requests = 20;  // best first
-  Status Validate() const;
+  static const ParameterTable<SiteSelectionOptions>& Parameters();
+  Status Validate(std::string_view source = "site_selection") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // The settings onboard flight uses (`aeroasis fly`, and the signature tool's transect check): an

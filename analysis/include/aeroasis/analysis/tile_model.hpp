@@ -24,27 +24,31 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
 namespace aeroasis {
 
+// Ranges, units and descriptions: Parameters() (tile_model.cpp).
 struct TileModelOptions {
-  int working_side_px = 112;             // longer side of the finest scale, pixels [32, 512]
-  int scales = 2;                        // each further scale halves the image [1, 4]
-  int patch_px = 7;                      // patch side, pixels (odd) [3, 15]
-  int stride_px = 2;                     // step between patches at every scale, pixels [1, 4]
-  int filters = 32;                      // learned filters [4, 256]
-  double threshold = 0.25;               // activation threshold, whitened units [0, 5]
-  double patch_variance_floor = 0.0015;  // added to a patch's variance ((DN/255)^2) [1e-6, 1]
-  double whitening_epsilon = 0.1;        // added to the patch covariance's eigenvalues [1e-4, 10]
-  double centre_radius_fraction = 0.5;   // of half the shorter side [0.1, 0.9]
-  int training_patches = 60000;          // patches sampled for k-means [1000, 1e6]
-  int kmeans_iterations = 15;            // [1, 200]
-  Status Validate() const;
-  std::string Describe() const;  // "name=value ..." of the effective values
+  int working_side_px = 112;
+  int scales = 2;
+  int patch_px = 7;
+  int stride_px = 2;
+  int filters = 32;
+  double threshold = 0.25;
+  double patch_variance_floor = 0.0015;
+  double whitening_epsilon = 0.1;
+  double centre_radius_fraction = 0.5;
+  int training_patches = 60000;
+  int kmeans_iterations = 15;
+  static const ParameterTable<TileModelOptions>& Parameters();
+  Status Validate(std::string_view source = "tile_model") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 class TileModel {

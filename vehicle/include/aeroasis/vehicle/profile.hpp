@@ -1,26 +1,28 @@
 #pragma once
 #include <string>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
 
 // The power and energy model of an aerobot: every load, declared once with its unit and range
-// (Validate), integrated by the simulator and projected by the planner through the same
-// VehicleProfile functions, so a plan's energy timeline and the flown battery agree.
+// (Parameters(), profile.cpp), integrated by the simulator and projected by the planner through
+// the same VehicleProfile functions, so a plan's energy timeline and the flown battery agree.
 struct PowerModel {
   // Propulsion = 0.5 rho v^3 drag_area / efficiency: steeply rising with airspeed.
-  double drag_area_m2 = 0;             // [0.01, 100] m^2: drag coefficient times volume^(2/3)
-  double propulsive_efficiency = 0.5;  // (0, 1]: shaft and propeller
-  double climb_power_w_per_mps = 0;    // [0, 1000] W per m/s of climb or descent
-  double avionics_power_w = 0;         // [0, 5000] W: computer, radio, sensors; always on
-  double payload_power_w = 0;          // [0, 5000] W: science instruments, on while flying
-  double capture_energy_j = 0;         // [0, 10000] J: one camera exposure and readout
+  double drag_area_m2 = 0;
+  double propulsive_efficiency = 0.5;
+  double climb_power_w_per_mps = 0;
+  double avionics_power_w = 0;
+  double payload_power_w = 0;
+  double capture_energy_j = 0;
   // Holding station in gusty wind flies faster than the mean wind: the gusts, and the return to
   // the centre after each one. The hold's airspeed is the mean wind speed plus this.
-  double hold_airspeed_margin_mps = 0;  // [0, 10] m/s
+  double hold_airspeed_margin_mps = 0;
 
-  // The first field out of range, named with `source`.
+  static const ParameterTable<PowerModel>& Parameters();
+  // The first field out of range, named "{source}: power.{field}".
   Status Validate(const std::string& source) const;
 };
 
