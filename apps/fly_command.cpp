@@ -105,6 +105,7 @@ int RunFly(const FlyArgs& args) {
   }
   spdlog::info("fly {} ({}), seed {}, {:.0f} s of mission, output {}", scenario->name,
                scenario->source, scenario->seed, scenario->duration_s, options.out_dir);
+  spdlog::info("options: {}", DescribeMissionOptions(*scenario, options));
   auto result = RunMission(*scenario, options);
   if (!result) {
     spdlog::error("{}", result.error().message);

@@ -18,6 +18,7 @@
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
+#include "aeroasis/planning/scenario_planner_options.hpp"
 #include "aeroasis/report/html_report.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
 #include "mission_report.hpp"
@@ -31,15 +32,9 @@ namespace {
 // one on the flight computer. A measured wall time would make two runs of one seed differ; the
 // measured figures go to summary.json instead.
 constexpr double kModelledPlanningMsPerIteration = 0.01;
-// An onboard site's planner priority per unit of its analysis value: even a certain, most
-// valuable site ranks below the ground's goals (priority 10 in the scenarios).
-constexpr double kOnboardPriorityPerValue = 6;
-constexpr double kOnboardGoalStorageBytes = 3e6;
-// A low-altitude survey holds over the site this long.
-constexpr double kSurveyDurationS = 60;
-
 // `carries_sondes` false: a sonde-drop site is imaged from close up instead.
-ObservationGoal GoalForSite(const ObservationRequest& r, int serial, bool carries_sondes) {
+ObservationGoal GoalForSite(const ObservationRequest& r, int serial, bool carries_sondes,
+                            const MissionOptions& o) {
   ObservationGoal g;
   g.id = fmt::format("onboard-{}-{}", r.signature, serial);
   g.origin = GoalOrigin::kOnboard;
@@ -49,17 +44,18 @@ ObservationGoal GoalForSite(const ObservationRequest& r, int serial, bool carrie
       break;
     case SiteRequestKind::kLowAltitudeSurvey:
       g.kind = ObservationKind::kLowAltitudeSurvey;
-      g.duration_s = kSurveyDurationS;
+      g.duration_s = o.onboard_survey_duration_s;
       break;
     case SiteRequestKind::kSondeDrop:
       g.kind = carries_sondes ? ObservationKind::kSondeDrop : ObservationKind::kImage;
       break;
   }
-  g.priority = std::max(1e-3, kOnboardPriorityPerValue * r.value);
+  g.priority = std::max(1e-3, o.onboard_priority_per_value * r.value);
   g.target = r.location;
   g.target.alt_m = 0;
-  g.tolerance_m = std::clamp(0.5 * r.extent_m, 30.0, 150.0);
-  g.storage_bytes = kOnboardGoalStorageBytes;
+  g.tolerance_m = std::clamp(o.onboard_tolerance_extent_fraction * r.extent_m,
+                             o.onboard_min_tolerance_m, o.onboard_max_tolerance_m);
+  g.storage_bytes = o.onboard_goal_storage_bytes;
   g.signature = r.signature;
   return g;
 }
@@ -78,9 +74,6 @@ class StageTimer {
   double& total_s_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
-
-// A capture this much before (after) its first predicted arrival counts as early (late).
-constexpr double kArrivalSurpriseS = 30;
 
 // Every event goes to each sink: events.jsonl when there is an output folder, the caller's sink
 // when it gave one, and the records the report is drawn from.
@@ -179,6 +172,7 @@ Result<std::vector<std::uint8_t>> TerrainBackground(const Terrain& terrain) {
 Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options) {
   const auto wall_start = std::chrono::steady_clock::now();
   const MissionSpec& spec = scenario.mission;
+  if (Status s = options.Validate(); !s) return tl::unexpected(s.error());
   if (spec.goals_yaml.empty()) {
     return Fail(fmt::format("{}: goals: expected the mission's ground goals, got nothing",
                             scenario.source));
@@ -236,28 +230,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         options.uplink->receiver.sequence_window, uplink->receiver().highest_accepted(), state);
   }
 
-  // --- The planner ---------------------------------------------------------------------------
-  PlannerOptions planner_options;
-  planner_options.mission_end_s = scenario.duration_s;
-  if (spec.return_home) planner_options.home = spec.home;
-  planner_options.home_tolerance_m = spec.home_tolerance_m;
-  planner_options.forecast_wind_speed_mps = scenario.wind.mean_speed_mps;  // the forecast
-  // Navigation frames, and science frames once they begin, are taken whatever the plan.
-  planner_options.routine_capture_rate_hz =
-      1.0 / scenario.nav_frame_interval_s + (spec.signatures.empty() || spec.science_interval_s <= 0
-                                                 ? 0.0
-                                                 : 1.0 / spec.science_interval_s);
-  planner_options.altitude_m = scenario.start_altitude_m;
-  planner_options.energy_reserve_fraction = spec.energy_reserve_fraction;
-  planner_options.airspeed_mps = spec.airspeed_mps;
-  planner_options.storage_capacity_bytes = spec.storage_capacity_bytes;
-  planner_options.survey_descent_m = spec.survey_descent_m;
-  for (const DownlinkOpportunity& pass : spec.downlink) {
-    planner_options.downlink_windows.push_back({pass.start_s, pass.end_s, pass.rate_bytes_per_s});
-  }
-  planner_options.seed = scenario.seed;
-  // Iterations bound each step, never the clock, so a seed replays exactly.
-  planner_options.time_budget_s = 30;
+  // --- The planner -------------------------------------------------------------------------------
+  const PlannerOptions planner_options = PlannerOptionsForScenario(scenario);
   SimulatedWorld world(vehicle);
   const std::unique_ptr<PlanningStrategy> strategy =
       options.policy == PlanningPolicy::kContinuous ? MakeContinuousStrategy()
@@ -269,8 +243,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   }
   ContinuousPlanner planner(vehicle.profile(), frame, planner_options);
 
-  // --- Navigation: the EKF over IBME and the sensors
-  // ----------------------------------------------
+  // --- Navigation: the EKF over IBME and the sensors --------------------------------------------
   VisualNavigatorOptions nav_options;
   auto navigator = VisualNavigator::Create(frame, nav_options);
   if (!navigator) return tl::unexpected(navigator.error());
@@ -280,7 +253,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   if (!spec.signatures.empty()) {
     auto made_science = OnboardScience::Create(
         spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string(),
-        static_cast<std::uint64_t>(spec.storage_capacity_bytes));
+        static_cast<std::uint64_t>(spec.storage_capacity_bytes), options.science);
     if (!made_science) {
       return Fail(
           fmt::format("{}: mission.signatures: {}", scenario.source, made_science.error().message));
@@ -288,18 +261,14 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     science = std::move(*made_science);
   }
   std::vector<CapturedImage> goal_images;  // captured by the executive, analysed after its tick
-  // Onboard analysis runs beside the flight loop; its results are used this long (mission time)
-  // after a capture, whatever the speed of the machine -- on a flight computer far slower than one
-  // core here, the analysis of a frame takes seconds.
-  constexpr double kScienceLatencyS = 30;
   std::optional<ScienceWorker> worker;
   if (science) {
     worker.emplace([&s = *science](const CapturedImage& image,
                                    MissionTime t) { return s.ProcessFrame(image, t); },
-                   kScienceLatencyS);
+                   options.science_latency_s);
   }
 
-  // --- The executive ---------------------------------------------------------------------------
+  // --- The executive -----------------------------------------------------------------------------
   std::map<std::string, GoalOutcome> outcomes;
   std::map<std::string, double> first_eta;  // the first predicted arrival of each observation
   const auto true_miss_m = [&](const CommittedActivity& a) {
@@ -320,8 +289,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (science) {
       if (auto drained = worker->Drain(); !drained)
         events.Fault(sonde.released_at_s, "science analysis", drained.error().message);
-      auto stored = science->StoreSonde(a.observation_id, sonde,
-                                        std::min(1.0, o.priority / kOnboardPriorityPerValue));
+      auto stored = science->StoreSonde(
+          a.observation_id, sonde, std::min(1.0, o.priority / options.onboard_priority_per_value));
       if (stored) {
         e.product = *stored;
       } else {
@@ -331,7 +300,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     events.Write(sonde.released_at_s, std::move(e));
   };
   Executive executive(
-      {},
+      options.executive,
       [&](const CommittedActivity& a, const CapturedImage& image) {
         if (science) goal_images.push_back(image);
         const double miss = true_miss_m(a);
@@ -348,9 +317,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         // Against the first prediction the plan made for it: the wind's surprise.
         if (auto eta = first_eta.find(a.observation_id); eta != first_eta.end()) {
           e.first_eta = eta->second;
-          e.arrival = image.metadata.t < eta->second - kArrivalSurpriseS   ? "early"
-                      : image.metadata.t > eta->second + kArrivalSurpriseS ? "late"
-                                                                           : "on_time";
+          e.arrival = image.metadata.t < eta->second - options.arrival_surprise_s   ? "early"
+                      : image.metadata.t > eta->second + options.arrival_surprise_s ? "late"
+                                                                                    : "on_time";
         }
         events.Write(image.metadata.t, std::move(e));
       },
@@ -395,7 +364,8 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   // A site selection (this run's analysis, or the stream it was given) becomes an onboard goal.
   const auto raise_request = [&](const ObservationRequest& r, MissionTime t) {
     if (onboard_serial >= spec.max_onboard_requests) return;
-    ObservationGoal g = GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0);
+    ObservationGoal g =
+        GoalForSite(r, ++onboard_serial, vehicle.profile().sonde_count > 0, options);
     events.Write(t,
                  OpportunisticRequestEvent{g.id, r.signature, r.value, SiteRequestKindName(r.kind),
                                            r.location.lat_deg, r.location.lon_deg, r.support});
@@ -612,7 +582,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
 
     // Downlink passes: the pass's budget drains the queue by value; the ground acknowledges.
     for (std::size_t i = 0; i < spec.downlink.size(); ++i) {
-      const DownlinkOpportunity& pass = spec.downlink[i];
+      const DownlinkWindow& pass = spec.downlink[i];
       if (pass_started[i] || t < pass.start_s || !science) continue;
       pass_started[i] = true;
       const auto budget =
@@ -829,7 +799,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   result.wall_breakdown_s = stage_s;
   if (options.out_dir.empty()) return result;
 
-  // --- report.html ---------------------------------------------------------------------------
+  // --- report.html -------------------------------------------------------------------------------
   report.description = scenario.description;
   report.seed = scenario.seed;
   report.policy = result.policy;
@@ -860,9 +830,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     report.storage_mb.projected.push_back({x.t, x.value / 1e6});
   }
   report.storage_capacity_mb = planner.storage().limit() / 1e6;
-  for (const DownlinkOpportunity& pass : spec.downlink) {
-    report.downlink_windows_s.push_back({pass.start_s, pass.end_s});
-  }
+  report.downlink_windows = spec.downlink;
   report.summary = {
       {"scenario", fmt::format("{} ({})", scenario.name, scenario.source)},
       {"goals achieved", fmt::format("{} of {}", result.goals_achieved, result.goals.size())},

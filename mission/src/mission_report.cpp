@@ -118,8 +118,7 @@ PlotSeries Series(const std::vector<std::pair<double, double>>& samples, std::st
 }
 
 LinePlot Timeline(const std::string& caption, const std::string& unit, const ReportSeries& series,
-                  const PlotReference& limit,
-                  const std::vector<std::pair<double, double>>& windows) {
+                  const PlotReference& limit, const std::vector<DownlinkWindow>& windows) {
   LinePlot plot;
   plot.caption = caption;
   plot.x_label = "mission time";
@@ -130,8 +129,9 @@ LinePlot Timeline(const std::string& caption, const std::string& unit, const Rep
   plot.series.push_back(
       Series(series.projected, "projected by the last plan", report_colour::kPlanned, true));
   plot.references.push_back(limit);
-  for (const auto& [a, b] : windows) {
-    plot.intervals.push_back({a / 60.0, b / 60.0, "downlink window", report_colour::kShade});
+  for (const DownlinkWindow& w : windows) {
+    plot.intervals.push_back(
+        {w.start_s / 60.0, w.end_s / 60.0, "downlink window", report_colour::kShade});
   }
   return plot;
 }
@@ -179,11 +179,11 @@ Status WriteMissionReport(const std::string& path, const MissionReportData& data
       .Plot(Timeline(
           "battery energy", "Wh", data.energy_wh,
           {data.energy_reserve_wh, "reserve (never crossed by a plan)", report_colour::kReference},
-          data.downlink_windows_s));
+          data.downlink_windows));
   report.AddSection("storage", "Storage")
       .Plot(Timeline("data storage used", "MB", data.storage_mb,
                      {data.storage_capacity_mb, "capacity", report_colour::kReference},
-                     data.downlink_windows_s));
+                     data.downlink_windows));
 
   ReportSection& downlink = report.AddSection("downlink", "Downlink");
   if (data.manifests.empty()) downlink.Paragraph("No downlink pass took place.");

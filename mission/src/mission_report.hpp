@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "aeroasis/core/downlink_window.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
@@ -51,7 +52,7 @@ struct MissionReportData {
   double energy_reserve_wh = 0;
   ReportSeries storage_mb;
   double storage_capacity_mb = 0;
-  std::vector<std::pair<double, double>> downlink_windows_s;
+  std::vector<DownlinkWindow> downlink_windows;
   std::vector<nlohmann::json> manifests;                     // one per downlink pass, in pass order
   std::vector<double> planning_wall_ms;                      // measured, per plan change
   std::vector<std::pair<std::string, std::string>> summary;  // key figures, in order

@@ -12,29 +12,48 @@
 #include "aeroasis/vehicle/image_io.hpp"
 
 namespace aeroasis {
-namespace {
+const ParameterTable<OnboardScienceOptions>& OnboardScienceOptions::Parameters() {
+  static const ParameterTable<OnboardScienceOptions> table({
+      {"same_site_m", &OnboardScienceOptions::same_site_m, ParameterRange::AtLeast(0), "m",
+       "two requests for one signature closer than this are one site"},
+      // The plan's time goes to kinds of ground not yet visited (the third crater teaches less
+      // than the first lake).
+      {"repeated_unit_factor", &OnboardScienceOptions::repeated_unit_factor,
+       ParameterRange::Closed(0, 1), "",
+       "a site of a unit already requested is worth this much per earlier request"},
+      {"jpeg_quality", &OnboardScienceOptions::jpeg_quality, ParameterRange::Closed(1, 100), "",
+       "of the stored full, reduced and thumbnail images"},
+  });
+  return table;
+}
 
-// Two requests for one signature closer than this are one site.
-constexpr double kSameSiteM = 600;
-// A site of a unit already requested is worth this much less per earlier request: the plan's
-// time goes to kinds of ground not yet visited (the third crater teaches less than the first lake).
-constexpr double kRepeatedUnitFactor = 0.6;
-constexpr int kJpegQuality = 90;
+Status OnboardScienceOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (Status s = analysis.Validate(fmt::format("{}.analysis", source)); !s) return s;
+  if (Status s = prioritization.Validate(fmt::format("{}.prioritization", source)); !s) return s;
+  return site_selection.Validate(fmt::format("{}.site_selection", source));
+}
 
-}  // namespace
+std::string OnboardScienceOptions::Describe() const {
+  return fmt::format("{}\n  analysis: {}\n  prioritization: {}\n  site_selection: {}",
+                     Parameters().Describe(*this), analysis.Describe(), prioritization.Describe(),
+                     site_selection.Describe());
+}
 
 Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(
     const std::string& signatures, const LocalFrame& frame, const std::string& store_dir,
-    std::optional<std::uint64_t> store_capacity_bytes) {
+    std::optional<std::uint64_t> store_capacity_bytes, const OnboardScienceOptions& options) {
+  if (Status valid = options.Validate(); !valid) return tl::unexpected(valid.error());
   auto set = LoadSignatureSet(signatures);
   if (!set) return tl::unexpected(set.error());
   std::unique_ptr<OnboardScience> s(new OnboardScience());
+  s->options_ = options;
   s->signatures_ = std::make_unique<SignatureSet>(std::move(*set));
-  auto analyzer = ImageAnalyzer::Create(*s->signatures_);
+  auto analyzer = ImageAnalyzer::Create(*s->signatures_, options.analysis);
   if (!analyzer) return tl::unexpected(analyzer.error());
   s->analyzer_.emplace(std::move(*analyzer));
-  s->prioritizer_.emplace(*s->signatures_, frame.body());
-  s->summary_.emplace(*s->signatures_);
+  s->prioritizer_.emplace(*s->signatures_, frame.body(), options.prioritization);
+  s->summary_.emplace(*s->signatures_, options.prioritization.min_match_score);
   s->frame_ = frame;
   if (!store_dir.empty()) {
     ProductStoreOptions store_options;
@@ -52,7 +71,7 @@ Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(
 bool OnboardScience::AlreadyRequested(const ObservationRequest& request) const {
   for (const ObservationRequest& r : requested_) {
     if (r.signature == request.signature &&
-        SurfaceDistanceM(r.location, request.location, frame_.body()) < kSameSiteM) {
+        SurfaceDistanceM(r.location, request.location, frame_.body()) < options_.same_site_m) {
       return true;
     }
   }
@@ -82,13 +101,13 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
     ++out.located_regions[signatures_->signatures[static_cast<std::size_t>(m.signature)].name];
     matches_.push_back(m);
   }
-  const SiteSelectionOptions options = OnboardSiteSelectionOptions();
-  for (ObservationRequest& r : SelectSites(matches_, *signatures_, frame_.body(), options)) {
+  for (ObservationRequest& r :
+       SelectSites(matches_, *signatures_, frame_.body(), options_.site_selection)) {
     if (AlreadyRequested(r)) continue;
     const auto earlier = std::count_if(requested_.begin(), requested_.end(),
                                        [&](const auto& q) { return q.signature == r.signature; });
-    r.value *= std::pow(kRepeatedUnitFactor, static_cast<double>(earlier));
-    if (r.value < options.min_value) continue;
+    r.value *= std::pow(options_.repeated_unit_factor, static_cast<double>(earlier));
+    if (r.value < options_.site_selection.min_value) continue;
     requested_.push_back(r);
     out.new_requests.push_back(std::move(r));
   }
@@ -102,7 +121,7 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
     record.location = scene->image_ground->centroid_geo;
   }
   record.provenance = fmt::format("science camera t={:.1f} s", t);
-  auto full = EncodeImage(image.image, ".jpg", out.product_id, kJpegQuality);
+  auto full = EncodeImage(image.image, ".jpg", out.product_id, options_.jpeg_quality);
   if (!full) return tl::unexpected(full.error());
   record.bytes = full->size();
   std::vector<PlannedProduct> products = prioritizer_->Queue(record, a, &image.image);
@@ -116,7 +135,7 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
     if (p.product.kind == ProductKind::kImage) {
       payload = *full;
     } else if (p.image) {
-      auto encoded = EncodeImage(*p.image, ".jpg", p.product.id, kJpegQuality);
+      auto encoded = EncodeImage(*p.image, ".jpg", p.product.id, options_.jpeg_quality);
       if (!encoded) return tl::unexpected(encoded.error());
       payload = std::move(*encoded);
     } else {

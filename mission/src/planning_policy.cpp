@@ -55,19 +55,6 @@ class OracleStrategy final : public PlanningStrategy {
 
 }  // namespace
 
-const char* PlanningPolicyName(PlanningPolicy policy) {
-  switch (policy) {
-    case PlanningPolicy::kContinuous:
-      return "continuous";
-    case PlanningPolicy::kStatic:
-      return "static";
-    case PlanningPolicy::kOracle:
-      return "oracle";
-  }
-  assert(false && "a planning policy without a name");
-  return "";
-}
-
 std::unique_ptr<PlanningStrategy> MakeContinuousStrategy() {
   return std::make_unique<ContinuousStrategy>();
 }

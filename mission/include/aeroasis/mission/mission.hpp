@@ -10,13 +10,17 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/analysis/site_selection.hpp"
 #include "aeroasis/core/clock.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/scenario.hpp"
+#include "aeroasis/exec/executive.hpp"
 #include "aeroasis/mission/events.hpp"
+#include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/mission/planning_policy.hpp"
 #include "aeroasis/mission/uplink_inbox.hpp"
 #include "aeroasis/vehicle/image.hpp"
@@ -29,6 +33,8 @@ struct OnboardRequestRecord {
   ObservationRequest request;
 };
 
+// Ranges, units and descriptions of the tunables and fault injections: Parameters()
+// (mission_options.cpp).
 struct MissionOptions {
   PlanningPolicy policy = PlanningPolicy::kContinuous;
   // Output folder (events.jsonl, summary.json, store/, report.html); empty: nothing is written
@@ -66,7 +72,34 @@ struct MissionOptions {
   std::optional<std::vector<OnboardRequestRecord>> onboard_request_stream;
   // Every event also goes here when set (tests: a MemoryEventSink); must outlive the call.
   EventSink* event_sink = nullptr;
+
+  // Onboard goals made from site selections. Even a certain, most valuable site ranks below the
+  // ground's goals (priority 10 in the scenarios).
+  double onboard_priority_per_value = 6;
+  double onboard_goal_storage_bytes = 3e6;
+  double onboard_survey_duration_s = 60;
+  double onboard_tolerance_extent_fraction = 0.5;
+  double onboard_min_tolerance_m = 30;
+  double onboard_max_tolerance_m = 150;
+  // A capture this much before (after) its first predicted arrival counts as early (late).
+  double arrival_surprise_s = 30;
+  // Onboard analysis runs beside the flight loop; its results are used this long (mission time)
+  // after a capture, whatever the speed of the machine: on a flight computer far slower than one
+  // core here, the analysis of a frame takes seconds.
+  double science_latency_s = 30;
+  ExecutiveOptions executive;
+  OnboardScienceOptions science;
+
+  static const ParameterTable<MissionOptions>& Parameters();
+  Status Validate(std::string_view source = "mission") const;
+  // This struct's values, then the executive's and the onboard science's.
+  std::string Describe() const;
 };
+
+// Every tunable a mission of `scenario` flies with, one struct a line: these options (with the
+// executive's and the onboard science's) and the planner's options RunMission makes from the
+// scenario. What `fly` logs at its start.
+std::string DescribeMissionOptions(const Scenario& scenario, const MissionOptions& options);
 
 struct GoalOutcome {
   std::string id;

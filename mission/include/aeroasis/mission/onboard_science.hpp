@@ -8,12 +8,14 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/analysis/image_analyzer.hpp"
 #include "aeroasis/analysis/prioritization.hpp"
 #include "aeroasis/analysis/site_selection.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/data/downlink.hpp"
 #include "aeroasis/data/product_store.hpp"
@@ -37,6 +39,22 @@ struct ScienceFrameResult {
   std::optional<std::string> store_refused;
 };
 
+// The onboard science's own tunables, and those of the analysis it runs. Ranges, units and
+// descriptions: Parameters() (onboard_science.cpp).
+struct OnboardScienceOptions {
+  double same_site_m = 600;
+  double repeated_unit_factor = 0.6;
+  int jpeg_quality = 90;
+  AnalyzerOptions analysis;
+  PrioritizationOptions prioritization;
+  SiteSelectionOptions site_selection = OnboardSiteSelectionOptions();
+
+  static const ParameterTable<OnboardScienceOptions>& Parameters();
+  Status Validate(std::string_view source = "science") const;
+  // This struct's values, then each nested struct's on its own line.
+  std::string Describe() const;
+};
+
 // A downlink pass as the mission makes it.
 struct SciencePass {
   DownlinkPass pass;
@@ -51,7 +69,8 @@ class OnboardScience {
   // valued but not stored (campaign runs); `store_capacity_bytes`: what the store may hold.
   static Result<std::unique_ptr<OnboardScience>> Create(
       const std::string& signatures, const LocalFrame& frame, const std::string& store_dir,
-      std::optional<std::uint64_t> store_capacity_bytes = std::nullopt);
+      std::optional<std::uint64_t> store_capacity_bytes = std::nullopt,
+      const OnboardScienceOptions& options = {});
 
   // Analyses one science frame taken at mission time t. A store that refuses the frame's
   // products (full) is said in store_refused, not an error: the analysis and its site requests
@@ -86,6 +105,7 @@ class OnboardScience {
   std::optional<Prioritizer> prioritizer_;
   std::optional<SummaryBuilder> summary_;
   std::optional<ProductStore> store_;
+  OnboardScienceOptions options_;
   LocalFrame frame_{GeoPoint{}};
   std::vector<GroundMatch> matches_;
   std::vector<ObservationRequest> requested_;

@@ -9,15 +9,9 @@
 #include <vector>
 
 #include "aeroasis/core/clock.hpp"
+#include "aeroasis/core/planning_policy.hpp"
 
 namespace aeroasis {
-
-enum class PlanningPolicy {
-  kContinuous,  // replans on every update with the navigation filter's wind (the onboard system)
-  kStatic,      // one plan at the start with the forecast wind, flown open-loop
-  kOracle,      // replans like the continuous planner, with the true future wind (clairvoyant)
-};
-const char* PlanningPolicyName(PlanningPolicy policy);
 
 // What the oracle knows that the aerobot cannot: the true wind ahead.
 class WorldKnowledge {
