@@ -15,6 +15,12 @@ function(aeroasis_test_suite module)
   target_compile_definitions(aeroasis_${module}_tests PRIVATE
     AEROASIS_SHARED_DATA_DIR="${AEROASIS_SHARED_DATA_DIR}"
     AEROASIS_CLI_PATH="$<TARGET_FILE:aeroasis_cli>")
+  # The README check reads the module's README from the source tree.
+  set(readme_test ${CMAKE_CURRENT_SOURCE_DIR}/${module}/tunables_readme_test.cpp)
+  if(EXISTS ${readme_test})
+    set_source_files_properties(${readme_test}
+      PROPERTIES COMPILE_DEFINITIONS AEROASIS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
   gtest_discover_tests(aeroasis_${module}_tests DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${module})
 endfunction()
