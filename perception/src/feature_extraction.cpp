@@ -28,14 +28,6 @@ constexpr int kMinImageSidePx = 16;
 // assumption fails long before.
 constexpr double kMinRayDepressionSine = 0.05;
 
-Status CheckRange(const char* field, double value, double lo, double hi) {
-  if (!std::isfinite(value) || value < lo || value > hi) {
-    return Fail(
-        fmt::format("FeatureExtractionOptions.{} = {}: expected {} .. {}", field, value, lo, hi));
-  }
-  return Ok();
-}
-
 // The camera model of one frame, resolved from its metadata.
 struct CameraGeometry {
   CameraIntrinsics k;
@@ -210,56 +202,64 @@ LabelImage ToLabelImage(const cv::Mat& labels) {
 
 }  // namespace
 
-Status FeatureExtractionOptions::Validate() const {
-  const std::pair<const char*, std::array<double, 3>> checks[] = {
-      {"segmentation_max_side_px", {double(segmentation_max_side_px), 32, 8192}},
-      {"superpixel_size_px", {double(superpixel_size_px), 4, 256}},
-      {"superpixel_compactness", {superpixel_compactness, 0.01, 1000}},
-      {"superpixel_iterations", {double(superpixel_iterations), 1, 50}},
-      {"context_merge_threshold", {context_merge_threshold, 0, 100}},
-      {"pixel_merge_threshold", {pixel_merge_threshold, 0, 100}},
-      {"min_region_px", {double(min_region_px), 0, 1e8}},
-      {"max_regions", {double(max_regions), 1, 4096}},
-      {"texture_max_side_px", {double(texture_max_side_px), 32, 8192}},
-      {"gabor_sigma_per_wavelength", {gabor_sigma_per_wavelength, 0.25, 1.5}},
-      {"glcm_levels", {double(glcm_levels), 2, 64}},
-      {"nodata_black_max", {double(nodata_black_max), 0, 254}},
-      {"nodata_white_min", {double(nodata_white_min), 1, 255}},
-      {"nodata_min_area_px", {double(nodata_min_area_px), 1, 1e8}},
-      {"nodata_margin_px", {double(nodata_margin_px), 0, 32}},
-      {"saturation_level", {double(saturation_level), 1, 255}},
-      {"black_level", {double(black_level), 0, 254}},
-  };
-  for (const auto& [field, c] : checks) {
-    if (Status s = CheckRange(field, c[0], c[1], c[2]); !s) return s;
-  }
-  if (nodata_black_max >= nodata_white_min) {
-    return Fail(
-        fmt::format("FeatureExtractionOptions.nodata_black_max = {} must be below "
-                    "nodata_white_min = {}",
-                    nodata_black_max, nodata_white_min));
-  }
-  if (black_level >= saturation_level) {
-    return Fail(
-        fmt::format("FeatureExtractionOptions.black_level = {} must be below "
-                    "saturation_level = {}",
-                    black_level, saturation_level));
-  }
-  return Ok();
+const ParameterTable<FeatureExtractionOptions>& FeatureExtractionOptions::Parameters() {
+  static const ParameterTable<FeatureExtractionOptions> table({
+      {"segmentation_max_side_px", &FeatureExtractionOptions::segmentation_max_side_px,
+       ParameterRange::Closed(32, 8192), "px",
+       "longer frames are segmented on a copy shrunk by a power of two"},
+      {"superpixel_size_px", &FeatureExtractionOptions::superpixel_size_px,
+       ParameterRange::Closed(4, 256), "px", "SLIC seeding grid side on the segmentation image"},
+      {"superpixel_compactness", &FeatureExtractionOptions::superpixel_compactness,
+       ParameterRange::Closed(0.01, 1000), "",
+       "SLIC spatial regularisation: larger gives rounder cells"},
+      {"superpixel_iterations", &FeatureExtractionOptions::superpixel_iterations,
+       ParameterRange::Closed(1, 50), "", "SLIC iterations"},
+      {"context_merge_threshold", &FeatureExtractionOptions::context_merge_threshold,
+       ParameterRange::Closed(0, 100), "",
+       "adjacent regions merge by context below this appearance distance"},
+      {"pixel_merge_threshold", &FeatureExtractionOptions::pixel_merge_threshold,
+       ParameterRange::Closed(0, 100), "", "then by their pixels below this"},
+      {"min_region_px", &FeatureExtractionOptions::min_region_px, ParameterRange::Closed(0, 1e8),
+       "px", "smaller regions merge into their most similar neighbour"},
+      {"max_regions", &FeatureExtractionOptions::max_regions, ParameterRange::Closed(1, 4096), "",
+       "merging goes on until at most this many remain"},
+      {"texture_max_side_px", &FeatureExtractionOptions::texture_max_side_px,
+       ParameterRange::Closed(32, 8192), "px", "the Gabor bank runs on a copy at most this long"},
+      {"gabor_sigma_per_wavelength", &FeatureExtractionOptions::gabor_sigma_per_wavelength,
+       ParameterRange::Closed(0.25, 1.5), "", "Gabor envelope width, of its wavelength"},
+      {"glcm_levels", &FeatureExtractionOptions::glcm_levels, ParameterRange::Closed(2, 64), "",
+       "grey levels of the co-occurrence matrices"},
+      {"nodata_black_max", &FeatureExtractionOptions::nodata_black_max,
+       ParameterRange::Closed(0, 254), "DN",
+       "a pixel this dark in every band is a no-data candidate"},
+      {"nodata_white_min", &FeatureExtractionOptions::nodata_white_min,
+       ParameterRange::Closed(1, 255), "DN",
+       "a pixel this bright in every band is a no-data candidate"},
+      {"nodata_min_area_px", &FeatureExtractionOptions::nodata_min_area_px,
+       ParameterRange::Closed(1, 1e8), "px",
+       "candidates count as no-data in groups at least this large"},
+      {"nodata_margin_px", &FeatureExtractionOptions::nodata_margin_px,
+       ParameterRange::Closed(0, 32), "px",
+       "pixels this close to no-data are left out of the statistics"},
+      {"saturation_level", &FeatureExtractionOptions::saturation_level,
+       ParameterRange::Closed(1, 255), "DN", "saturated when any band reaches this"},
+      {"black_level", &FeatureExtractionOptions::black_level, ParameterRange::Closed(0, 254), "DN",
+       "black-clipped when every band is at most this"},
+  });
+  return table;
 }
 
-std::string FeatureExtractionOptions::Describe() const {
-  return fmt::format(
-      "segmentation_max_side_px={} superpixel_size_px={} superpixel_compactness={} "
-      "superpixel_iterations={} context_merge_threshold={} pixel_merge_threshold={} "
-      "min_region_px={} max_regions={} "
-      "texture_max_side_px={} gabor_sigma_per_wavelength={} glcm_levels={} nodata_black_max={} "
-      "nodata_white_min={} nodata_min_area_px={} nodata_margin_px={} saturation_level={} "
-      "black_level={}",
-      segmentation_max_side_px, superpixel_size_px, superpixel_compactness, superpixel_iterations,
-      context_merge_threshold, pixel_merge_threshold, min_region_px, max_regions,
-      texture_max_side_px, gabor_sigma_per_wavelength, glcm_levels, nodata_black_max,
-      nodata_white_min, nodata_min_area_px, nodata_margin_px, saturation_level, black_level);
+Status FeatureExtractionOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (nodata_black_max >= nodata_white_min) {
+    return Fail(fmt::format("{}.nodata_black_max: expected below nodata_white_min ({}), got {}",
+                            source, nodata_white_min, nodata_black_max));
+  }
+  if (black_level >= saturation_level) {
+    return Fail(fmt::format("{}.black_level: expected below saturation_level ({}), got {}", source,
+                            saturation_level, black_level));
+  }
+  return Ok();
 }
 
 const char* FeatureGroupName(FeatureGroup group) {

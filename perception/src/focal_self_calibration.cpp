@@ -13,24 +13,25 @@
 
 namespace aeroasis {
 
-Status FocalSelfCalibrationOptions::Validate() const {
-  const auto check = [](const char* key, double value, double lo, double hi) -> Status {
-    if (std::isfinite(value) && value >= lo && value <= hi) return Ok();
-    return Fail(fmt::format("focal self-calibration options: {}: expected [{}, {}], got {}", key,
-                            lo, hi, value));
-  };
-  for (const Status& s :
-       {check("max_frames", max_frames, 2, 1000), check("min_pairs", min_pairs, 1, 1000),
-        check("min_baseline_m", min_baseline_m, 0.1, 1e4),
-        check("min_height_m", min_height_m, 0.1, 1e5), check("max_spread", max_spread, 0, 10)}) {
-    if (!s) return s;
-  }
-  return registration.Validate();
+const ParameterTable<FocalSelfCalibrationOptions>& FocalSelfCalibrationOptions::Parameters() {
+  static const ParameterTable<FocalSelfCalibrationOptions> table({
+      {"max_frames", &FocalSelfCalibrationOptions::max_frames, ParameterRange::Closed(2, 1000), "",
+       "the first frames used"},
+      {"min_pairs", &FocalSelfCalibrationOptions::min_pairs, ParameterRange::Closed(1, 1000), "",
+       "registered pairs needed"},
+      {"min_baseline_m", &FocalSelfCalibrationOptions::min_baseline_m,
+       ParameterRange::Closed(0.1, 1e4), "m", "shorter GPS steps are skipped (GPS noise is 1-3 m)"},
+      {"min_height_m", &FocalSelfCalibrationOptions::min_height_m, ParameterRange::Closed(0.1, 1e5),
+       "m", "lower heights above ground are skipped"},
+      {"max_spread", &FocalSelfCalibrationOptions::max_spread, ParameterRange::Closed(0, 10), "",
+       "(p75 - p25) / median of the estimates at most this"},
+  });
+  return table;
 }
 
-std::string FocalSelfCalibrationOptions::Describe() const {
-  return fmt::format("max_frames={} min_pairs={} min_baseline_m={} min_height_m={} max_spread={}",
-                     max_frames, min_pairs, min_baseline_m, min_height_m, max_spread);
+Status FocalSelfCalibrationOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  return registration.Validate();
 }
 
 Result<FocalSelfCalibration> SelfCalibrateFocalLength(const ReplayVehicle& vehicle,

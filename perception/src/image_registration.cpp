@@ -61,92 +61,88 @@ const char* RegistrationStatusName(RegistrationStatus status) {
   return "unknown";
 }
 
-Status RegistrationOptions::Validate() const {
-  const auto bad = [](const char* field, const std::string& expected, double got) {
-    return Fail(fmt::format("registration options: {}: expected {}, got {}", field, expected, got));
-  };
-  if (max_side_px < 64 || max_side_px > 8192) return bad("max_side_px", "[64, 8192]", max_side_px);
-  if (!(clahe_clip_limit >= 0 && clahe_clip_limit <= 40)) {
-    return bad("clahe_clip_limit", "[0, 40]", clahe_clip_limit);
-  }
-  if (clahe_tiles < 1 || clahe_tiles > 64) return bad("clahe_tiles", "[1, 64]", clahe_tiles);
-  if (max_orb_keypoints < 10 || max_orb_keypoints > 100000) {
-    return bad("max_orb_keypoints", "[10, 100000]", max_orb_keypoints);
-  }
-  if (max_sift_keypoints < 10 || max_sift_keypoints > 100000) {
-    return bad("max_sift_keypoints", "[10, 100000]", max_sift_keypoints);
-  }
-  if (!(sift_contrast_threshold > 0 && sift_contrast_threshold < 1)) {
-    return bad("sift_contrast_threshold", "(0, 1)", sift_contrast_threshold);
-  }
-  if (!(orb_scale > 0.1 && orb_scale <= 1)) return bad("orb_scale", "(0.1, 1]", orb_scale);
-  if (!(fine_sift_scale > 0.1 && fine_sift_scale <= 1)) {
-    return bad("fine_sift_scale", "(0.1, 1]", fine_sift_scale);
-  }
-  if (!(coarse_sift_scale == 0 || (coarse_sift_scale > 0.1 && coarse_sift_scale < 1))) {
-    return bad("coarse_sift_scale", "0 or (0.1, 1)", coarse_sift_scale);
-  }
-  if (affine_tilts < 0 || affine_tilts > 6) return bad("affine_tilts", "[0, 6]", affine_tilts);
-  if (!(ratio_test > 0 && ratio_test <= 1)) return bad("ratio_test", "(0, 1]", ratio_test);
-  if (!(ransac_threshold_px > 0 && ransac_threshold_px <= 100)) {
-    return bad("ransac_threshold_px", "(0, 100]", ransac_threshold_px);
-  }
-  if (max_ransac_iterations < 10 || max_ransac_iterations > 1000000) {
-    return bad("max_ransac_iterations", "[10, 1000000]", max_ransac_iterations);
-  }
-  if (!(ransac_confidence > 0.5 && ransac_confidence < 1)) {
-    return bad("ransac_confidence", "(0.5, 1)", ransac_confidence);
-  }
-  if (min_matches < 4) return bad("min_matches", ">= 4 (a homography needs 4)", min_matches);
-  if (min_inliers < 4) return bad("min_inliers", ">= 4 (a homography needs 4)", min_inliers);
-  if (!(min_inlier_ratio >= 0 && min_inlier_ratio <= 1)) {
-    return bad("min_inlier_ratio", "[0, 1]", min_inlier_ratio);
-  }
-  if (!(max_rms_px > 0)) return bad("max_rms_px", "> 0", max_rms_px);
-  if (bucket_grid < 1 || bucket_grid > 64) return bad("bucket_grid", "[1, 64]", bucket_grid);
-  if (max_matches_per_bucket < 0) {
-    return bad("max_matches_per_bucket", ">= 0 (0: no limit)", max_matches_per_bucket);
-  }
-  if (!(min_inlier_spread >= 0 && min_inlier_spread < 1)) {
-    return bad("min_inlier_spread", "[0, 1)", min_inlier_spread);
-  }
-  if (!(min_scale > 0 && min_scale <= 1)) return bad("min_scale", "(0, 1]", min_scale);
-  if (!(max_scale >= 1)) return bad("max_scale", ">= 1", max_scale);
-  if (!(max_anisotropy >= 1)) return bad("max_anisotropy", ">= 1", max_anisotropy);
-  if (!(max_scale_variation >= 1)) return bad("max_scale_variation", ">= 1", max_scale_variation);
-  if (!(guided_radius_px > 0 && guided_radius_px <= 1000)) {
-    return bad("guided_radius_px", "(0, 1000]", guided_radius_px);
-  }
-  if (!(guided_ratio_test > 0 && guided_ratio_test <= 1)) {
-    return bad("guided_ratio_test", "(0, 1]", guided_ratio_test);
-  }
-  if (guided_min_inliers < 8) {
-    return bad("guided_min_inliers", ">= 8 (the refinement needs 8)", guided_min_inliers);
-  }
-  if (!(guided_min_inlier_ratio >= 0 && guided_min_inlier_ratio <= 1)) {
-    return bad("guided_min_inlier_ratio", "[0, 1]", guided_min_inlier_ratio);
+const ParameterTable<RegistrationOptions>& RegistrationOptions::Parameters() {
+  static const ParameterTable<RegistrationOptions> table({
+      {"max_side_px", &RegistrationOptions::max_side_px, ParameterRange::Closed(64, 8192), "px",
+       "frames are shrunk so their longer side is at most this"},
+      {"clahe_clip_limit", &RegistrationOptions::clahe_clip_limit, ParameterRange::Closed(0, 40),
+       "", "CLAHE before detection; 0 disables it"},
+      {"clahe_tiles", &RegistrationOptions::clahe_tiles, ParameterRange::Closed(1, 64), "",
+       "CLAHE tiles per image side"},
+      {"orb_scale", &RegistrationOptions::orb_scale, ParameterRange::OpenClosed(0.1, 1), "",
+       "ORB runs on the registration image shrunk by this"},
+      {"max_orb_keypoints", &RegistrationOptions::max_orb_keypoints,
+       ParameterRange::Closed(10, 100000), "", "ORB keypoints at most"},
+      {"max_sift_keypoints", &RegistrationOptions::max_sift_keypoints,
+       ParameterRange::Closed(10, 100000), "", "fine SIFT keypoints at most"},
+      {"sift_contrast_threshold", &RegistrationOptions::sift_contrast_threshold,
+       ParameterRange::Open(0, 1), "", "fine SIFT contrast threshold (faint fields need it low)"},
+      {"fine_sift_scale", &RegistrationOptions::fine_sift_scale, ParameterRange::OpenClosed(0.1, 1),
+       "", "fine SIFT runs on the registration image shrunk by this"},
+      {"coarse_sift_scale", &RegistrationOptions::coarse_sift_scale,
+       ParameterRange::ClosedOpen(0, 1), "",
+       "the second try: SIFT on a copy shrunk by this (0: none)"},
+      {"fine_sift_fallback",
+       &RegistrationOptions::fine_sift_fallback,
+       {},
+       "",
+       "fine SIFT as the last resort"},
+      {"affine_tilts", &RegistrationOptions::affine_tilts, ParameterRange::Closed(0, 6), "",
+       "ASIFT tilt levels of sqrt(2)"},
+      {"ratio_test", &RegistrationOptions::ratio_test, ParameterRange::OpenClosed(0, 1), "",
+       "Lowe's ratio"},
+      {"bucket_grid", &RegistrationOptions::bucket_grid, ParameterRange::Closed(1, 64), "",
+       "matches are bucketed on a grid this many cells a side"},
+      {"max_matches_per_bucket", &RegistrationOptions::max_matches_per_bucket,
+       ParameterRange::AtLeast(0), "", "the most distinctive matches kept per cell (0: no limit)"},
+      {"ransac_threshold_px", &RegistrationOptions::ransac_threshold_px,
+       ParameterRange::OpenClosed(0, 100), "px", "inlier threshold of the robust homography"},
+      {"max_ransac_iterations", &RegistrationOptions::max_ransac_iterations,
+       ParameterRange::Closed(10, 1000000), "", "RANSAC iterations at most"},
+      {"ransac_confidence", &RegistrationOptions::ransac_confidence, ParameterRange::Open(0.5, 1),
+       "", "RANSAC confidence"},
+      {"min_matches", &RegistrationOptions::min_matches, ParameterRange::AtLeast(4), "",
+       "ratio-test matches needed (a homography needs 4)"},
+      {"min_inliers", &RegistrationOptions::min_inliers, ParameterRange::AtLeast(4), "",
+       "inliers needed (a homography needs 4)"},
+      {"min_inlier_ratio", &RegistrationOptions::min_inlier_ratio, ParameterRange::Closed(0, 1), "",
+       "inliers / ratio-test matches at least this"},
+      {"max_rms_px", &RegistrationOptions::max_rms_px, ParameterRange::Above(0), "px",
+       "RMS transfer error of the inliers at most this"},
+      {"min_inlier_spread", &RegistrationOptions::min_inlier_spread,
+       ParameterRange::ClosedOpen(0, 1), "", "inlier position spread, of the first image diagonal"},
+      {"min_scale", &RegistrationOptions::min_scale, ParameterRange::OpenClosed(0, 1), "",
+       "the local scale at the centre at least this"},
+      {"max_scale", &RegistrationOptions::max_scale, ParameterRange::AtLeast(1), "",
+       "and at most this"},
+      {"max_anisotropy", &RegistrationOptions::max_anisotropy, ParameterRange::AtLeast(1), "",
+       "the local map's singular value ratio at most this"},
+      {"max_scale_variation", &RegistrationOptions::max_scale_variation, ParameterRange::AtLeast(1),
+       "", "the local scale across the corners varies by at most this"},
+      {"guided_radius_px", &RegistrationOptions::guided_radius_px,
+       ParameterRange::OpenClosed(0, 1000), "px",
+       "guided matching searches this far from the prediction"},
+      {"guided_ratio_test", &RegistrationOptions::guided_ratio_test,
+       ParameterRange::OpenClosed(0, 1), "", "ratio test of guided matching"},
+      {"guided_min_inliers", &RegistrationOptions::guided_min_inliers, ParameterRange::AtLeast(8),
+       "", "inliers a guided registration needs (the refinement needs 8)"},
+      {"guided_min_inlier_ratio", &RegistrationOptions::guided_min_inlier_ratio,
+       ParameterRange::Closed(0, 1), "", "guided inliers / matches at least this"},
+  });
+  return table;
+}
+
+Status RegistrationOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (!(coarse_sift_scale == 0 || coarse_sift_scale > 0.1)) {
+    return Fail(fmt::format("{}.coarse_sift_scale: expected 0 or (0.1, 1), got {}", source,
+                            coarse_sift_scale));
   }
   return Ok();
 }
 
 std::string RegistrationOptions::Describe() const {
-  return fmt::format(
-      "method={} max_side_px={} clahe_clip_limit={} clahe_tiles={} orb_scale={} "
-      "max_orb_keypoints={} max_sift_keypoints={} sift_contrast_threshold={} "
-      "fine_sift_scale={} coarse_sift_scale={} fine_sift_fallback={} affine_tilts={} "
-      "ratio_test={} "
-      "bucket_grid={} max_matches_per_bucket={} "
-      "ransac_threshold_px={} max_ransac_iterations={} ransac_confidence={} min_matches={} "
-      "min_inliers={} min_inlier_ratio={} max_rms_px={} min_inlier_spread={} min_scale={} "
-      "max_scale={} max_anisotropy={} max_scale_variation={} guided_radius_px={} "
-      "guided_ratio_test={} guided_min_inliers={} guided_min_inlier_ratio={}",
-      KeypointMethodName(method), max_side_px, clahe_clip_limit, clahe_tiles, orb_scale,
-      max_orb_keypoints, max_sift_keypoints, sift_contrast_threshold, fine_sift_scale,
-      coarse_sift_scale, fine_sift_fallback, affine_tilts, ratio_test, bucket_grid,
-      max_matches_per_bucket, ransac_threshold_px, max_ransac_iterations, ransac_confidence,
-      min_matches, min_inliers, min_inlier_ratio, max_rms_px, min_inlier_spread, min_scale,
-      max_scale, max_anisotropy, max_scale_variation, guided_radius_px, guided_ratio_test,
-      guided_min_inliers, guided_min_inlier_ratio);
+  return fmt::format("method={} {}", KeypointMethodName(method), Parameters().Describe(*this));
 }
 
 // ---------------------------------------------------------------------------------------------

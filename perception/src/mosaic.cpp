@@ -77,92 +77,85 @@ std::vector<float> FeatherFactors(int n, double exponent) {
 // --- Options
 // --------------------------------------------------------------------------------------
 
-Status MosaicOptions::Validate() const {
-  const auto bad = [](const char* field, const char* expected, double got) {
-    return Fail(fmt::format("mosaic options: {}: expected {}, got {}", field, expected, got));
-  };
-  if (!(metres_per_pixel >= 0 && std::isfinite(metres_per_pixel))) {
-    return bad("metres_per_pixel", ">= 0 (0: from the first frame)", metres_per_pixel);
+const ParameterTable<MosaicOptions>& MosaicOptions::Parameters() {
+  static const ParameterTable<MosaicOptions> table({
+      {"metres_per_pixel", &MosaicOptions::metres_per_pixel, ParameterRange::AtLeast(0), "m",
+       "mosaic resolution; 0: from the first frame"},
+      {"resolution_factor", &MosaicOptions::resolution_factor, ParameterRange::Closed(0.25, 64), "",
+       "the first frame's ground resolution times this"},
+      {"preview_factor", &MosaicOptions::preview_factor, ParameterRange::Closed(1, 64), "",
+       "the preview is this many times coarser (a power of two)"},
+      {"max_mosaic_megapixels", &MosaicOptions::max_mosaic_megapixels,
+       ParameterRange::Closed(0.01, 4096), "Mpx", "the mosaic is coarsened to stay within this"},
+      {"tile_size_px", &MosaicOptions::tile_size_px, ParameterRange::Closed(32, 4096), "px",
+       "side of a mosaic tile"},
+      {"max_cached_tiles", &MosaicOptions::max_cached_tiles, ParameterRange::Closed(1, 100000), "",
+       "tiles held in memory; the rest on disk"},
+      {"work_dir",
+       &MosaicOptions::work_dir,
+       {},
+       "",
+       "where tiles spill; empty: a temporary folder"},
+      {"max_overview_side_px", &MosaicOptions::max_overview_side_px,
+       ParameterRange::Closed(64, 32768), "px", "mosaic.png, and the final rendering when coarser"},
+      {"max_frames_in_memory_mb", &MosaicOptions::max_frames_in_memory_mb,
+       ParameterRange::Closed(0, 1e6), "MiB",
+       "frames kept for rendering in memory; the rest as JPEG"},
+      {"frame_jpeg_quality", &MosaicOptions::frame_jpeg_quality, ParameterRange::Closed(50, 100),
+       "", "of the frames kept as JPEG"},
+      {"max_overlap_registrations_per_frame", &MosaicOptions::max_overlap_registrations_per_frame,
+       ParameterRange::Closed(0, 50), "", "registrations with earlier overlapping frames"},
+      {"overlap_fraction", &MosaicOptions::overlap_fraction, ParameterRange::OpenClosed(0, 2), "",
+       "footprints overlapping this much are overlap candidates"},
+      {"keypoint_frames", &MosaicOptions::keypoint_frames, ParameterRange::Closed(1, 10000), "",
+       "frames whose keypoints are kept as overlap candidates"},
+      {"max_keypoint_store_mb", &MosaicOptions::max_keypoint_store_mb,
+       ParameterRange::Closed(1, 65536), "MiB",
+       "and at most this many of them (the oldest go first)"},
+      {"overlap_consistency_sigmas", &MosaicOptions::overlap_consistency_sigmas,
+       ParameterRange::Above(0), "sigma",
+       "an overlap registration this far from the chain is rejected"},
+      {"correspondences_per_pair", &MosaicOptions::correspondences_per_pair,
+       ParameterRange::Closed(4, 10000), "", "inliers kept per registered pair (evenly spread)"},
+      {"refine", &MosaicOptions::refine, {}, "", "bundle-adjust the frame poses before rendering"},
+      {"pixel_sigma_px", &MosaicOptions::pixel_sigma_px, ParameterRange::Above(0), "px",
+       "correspondence noise, in pixels of the frame"},
+      {"huber_sigmas", &MosaicOptions::huber_sigmas, ParameterRange::Above(0), "sigma",
+       "robust loss scale of a correspondence"},
+      {"max_iterations", &MosaicOptions::max_iterations, ParameterRange::Closed(1, 10000), "",
+       "of the refinement"},
+      {"max_solver_time_s", &MosaicOptions::max_solver_time_s, ParameterRange::OpenClosed(0, 3600),
+       "s", "of the refinement"},
+      {"feather_exponent", &MosaicOptions::feather_exponent, ParameterRange::Closed(0, 16), "",
+       "blending weight falls off toward a frame's edge with this power"},
+      {"gain_compensation",
+       &MosaicOptions::gain_compensation,
+       {},
+       "",
+       "equalise the frames' brightness"},
+      {"vignetting_correction",
+       &MosaicOptions::vignetting_correction,
+       {},
+       "",
+       "correct the lens's vignetting"},
+      {"min_corner_depression_deg", &MosaicOptions::min_corner_depression_deg,
+       ParameterRange::ClosedOpen(1, 90), "deg", "a footprint corner flatter than this is clipped"},
+  });
+  return table;
+}
+
+Status MosaicOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if ((preview_factor & (preview_factor - 1)) != 0) {
+    return Fail(
+        fmt::format("{}.preview_factor: expected a power of two, got {}", source, preview_factor));
   }
-  if (!(resolution_factor >= 0.25 && resolution_factor <= 64)) {
-    return bad("resolution_factor", "[0.25, 64]", resolution_factor);
-  }
-  if (preview_factor < 1 || preview_factor > 64 || (preview_factor & (preview_factor - 1)) != 0) {
-    return bad("preview_factor", "a power of two in [1, 64]", preview_factor);
-  }
-  if (!(max_mosaic_megapixels >= 0.01 && max_mosaic_megapixels <= 4096)) {
-    return bad("max_mosaic_megapixels", "[0.01, 4096]", max_mosaic_megapixels);
-  }
-  if (tile_size_px < 32 || tile_size_px > 4096)
-    return bad("tile_size_px", "[32, 4096]", tile_size_px);
-  if (max_cached_tiles < 1 || max_cached_tiles > 100000) {
-    return bad("max_cached_tiles", "[1, 100000]", max_cached_tiles);
-  }
-  if (max_overview_side_px < 64 || max_overview_side_px > 32768) {
-    return bad("max_overview_side_px", "[64, 32768]", max_overview_side_px);
-  }
-  if (!(max_frames_in_memory_mb >= 0 && max_frames_in_memory_mb <= 1e6)) {
-    return bad("max_frames_in_memory_mb", "[0, 1e6]", max_frames_in_memory_mb);
-  }
-  if (frame_jpeg_quality < 50 || frame_jpeg_quality > 100) {
-    return bad("frame_jpeg_quality", "[50, 100]", frame_jpeg_quality);
-  }
-  if (auto s = registration.Validate(); !s) return s;
-  if (max_overlap_registrations_per_frame < 0 || max_overlap_registrations_per_frame > 50) {
-    return bad("max_overlap_registrations_per_frame", "[0, 50]",
-               max_overlap_registrations_per_frame);
-  }
-  if (!(overlap_fraction > 0 && overlap_fraction <= 2)) {
-    return bad("overlap_fraction", "(0, 2]", overlap_fraction);
-  }
-  if (keypoint_frames < 1 || keypoint_frames > 10000) {
-    return bad("keypoint_frames", "[1, 10000]", keypoint_frames);
-  }
-  if (!(max_keypoint_store_mb >= 1 && max_keypoint_store_mb <= 65536)) {
-    return bad("max_keypoint_store_mb", "[1, 65536]", max_keypoint_store_mb);
-  }
-  if (!(overlap_consistency_sigmas > 0)) {
-    return bad("overlap_consistency_sigmas", "> 0", overlap_consistency_sigmas);
-  }
-  if (correspondences_per_pair < 4 || correspondences_per_pair > 10000) {
-    return bad("correspondences_per_pair", "[4, 10000]", correspondences_per_pair);
-  }
-  if (!(pixel_sigma_px > 0)) return bad("pixel_sigma_px", "> 0", pixel_sigma_px);
-  if (!(huber_sigmas > 0)) return bad("huber_sigmas", "> 0", huber_sigmas);
-  if (max_iterations < 1 || max_iterations > 10000) {
-    return bad("max_iterations", "[1, 10000]", max_iterations);
-  }
-  if (!(max_solver_time_s > 0 && max_solver_time_s <= 3600)) {
-    return bad("max_solver_time_s", "(0, 3600]", max_solver_time_s);
-  }
-  if (!(feather_exponent >= 0 && feather_exponent <= 16)) {
-    return bad("feather_exponent", "[0, 16]", feather_exponent);
-  }
-  if (!(min_corner_depression_deg >= 1 && min_corner_depression_deg < 90)) {
-    return bad("min_corner_depression_deg", "[1, 90)", min_corner_depression_deg);
-  }
-  return Ok();
+  return registration.Validate(fmt::format("{}.registration", source));
 }
 
 std::string MosaicOptions::Describe() const {
-  return fmt::format(
-      "metres_per_pixel={} resolution_factor={} preview_factor={} max_mosaic_megapixels={} "
-      "tile_size_px={} "
-      "max_cached_tiles={} work_dir={} max_overview_side_px={} max_frames_in_memory_mb={} "
-      "frame_jpeg_quality={} "
-      "max_overlap_registrations_per_frame={} overlap_fraction={} keypoint_frames={} "
-      "max_keypoint_store_mb={} overlap_consistency_sigmas={} correspondences_per_pair={} "
-      "refine={} pixel_sigma_px={} "
-      "huber_sigmas={} max_iterations={} max_solver_time_s={} feather_exponent={} "
-      "gain_compensation={} vignetting_correction={} min_corner_depression_deg={}\n  "
-      "registration: {}",
-      metres_per_pixel, resolution_factor, preview_factor, max_mosaic_megapixels, tile_size_px,
-      max_cached_tiles, work_dir.empty() ? "(temporary)" : work_dir, max_overview_side_px,
-      max_frames_in_memory_mb, frame_jpeg_quality, max_overlap_registrations_per_frame,
-      overlap_fraction, keypoint_frames, max_keypoint_store_mb, overlap_consistency_sigmas,
-      correspondences_per_pair, refine, pixel_sigma_px, huber_sigmas, max_iterations,
-      max_solver_time_s, feather_exponent, gain_compensation, vignetting_correction,
-      min_corner_depression_deg, registration.Describe());
+  return fmt::format("{}\n  registration: {}", Parameters().Describe(*this),
+                     registration.Describe());
 }
 
 Eigen::Vector2d MosaicGeoreference::PixelToEn(const Eigen::Vector2d& pixel) const {

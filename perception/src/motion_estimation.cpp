@@ -13,41 +13,36 @@
 
 namespace aeroasis {
 
-Status MotionEstimationOptions::Validate() const {
-  const auto bad = [](const char* field, const char* expected, double got) {
-    return Fail(
-        fmt::format("motion estimation options: {}: expected {}, got {}", field, expected, got));
-  };
-  if (!(pixel_sigma_px > 0 && pixel_sigma_px < 100)) {
-    return bad("pixel_sigma_px", "(0, 100)", pixel_sigma_px);
-  }
-  if (!(tilt_prior_sigma_deg > 0 && tilt_prior_sigma_deg < 45)) {
-    return bad("tilt_prior_sigma_deg", "(0, 45)", tilt_prior_sigma_deg);
-  }
-  if (!(height_sigma_fraction >= 0 && height_sigma_fraction < 1)) {
-    return bad("height_sigma_fraction", "[0, 1)", height_sigma_fraction);
-  }
-  if (!(model_sigma_fraction >= 0 && model_sigma_fraction < 1)) {
-    return bad("model_sigma_fraction", "[0, 1)", model_sigma_fraction);
-  }
-  if (max_points < 4) return bad("max_points", ">= 4", max_points);
-  if (!(min_ray_depression_deg > 0 && min_ray_depression_deg < 90)) {
-    return bad("min_ray_depression_deg", "(0, 90)", min_ray_depression_deg);
-  }
-  if (!(huber_px > 0)) return bad("huber_px", "> 0", huber_px);
-  if (max_iterations < 1 || max_iterations > 1000) {
-    return bad("max_iterations", "[1, 1000]", max_iterations);
-  }
-  return Ok();
+const ParameterTable<MotionEstimationOptions>& MotionEstimationOptions::Parameters() {
+  static const ParameterTable<MotionEstimationOptions> table({
+      {"pixel_sigma_px", &MotionEstimationOptions::pixel_sigma_px, ParameterRange::Open(0, 100),
+       "px", "keypoint localisation noise: the floor under the fit's residual spread"},
+      {"estimate_tilt",
+       &MotionEstimationOptions::estimate_tilt,
+       {},
+       "",
+       "estimate the camera tilts from the images (false: take pitch and roll as exact)"},
+      {"tilt_prior_sigma_deg", &MotionEstimationOptions::tilt_prior_sigma_deg,
+       ParameterRange::Open(0, 45), "deg", "one-sigma error of the given pitch and roll"},
+      {"height_sigma_fraction", &MotionEstimationOptions::height_sigma_fraction,
+       ParameterRange::ClosedOpen(0, 1), "", "one-sigma relative error of the height above ground"},
+      {"model_sigma_fraction", &MotionEstimationOptions::model_sigma_fraction,
+       ParameterRange::ClosedOpen(0, 1), "",
+       "relative error the ground-plane model adds, of the displacement"},
+      {"max_points", &MotionEstimationOptions::max_points, ParameterRange::AtLeast(4), "",
+       "correspondences used for the fit (evenly subsampled beyond)"},
+      {"min_ray_depression_deg", &MotionEstimationOptions::min_ray_depression_deg,
+       ParameterRange::Open(0, 90), "deg", "flatter rays below the horizon are dropped"},
+      {"huber_px", &MotionEstimationOptions::huber_px, ParameterRange::Above(0), "px",
+       "reprojection errors beyond this count linearly (Huber)"},
+      {"max_iterations", &MotionEstimationOptions::max_iterations, ParameterRange::Closed(1, 1000),
+       "", "of the fit"},
+  });
+  return table;
 }
 
-std::string MotionEstimationOptions::Describe() const {
-  return fmt::format(
-      "pixel_sigma_px={} estimate_tilt={} tilt_prior_sigma_deg={} height_sigma_fraction={} "
-      "model_sigma_fraction={} max_points={} min_ray_depression_deg={} huber_px={} "
-      "max_iterations={}",
-      pixel_sigma_px, estimate_tilt, tilt_prior_sigma_deg, height_sigma_fraction,
-      model_sigma_fraction, max_points, min_ray_depression_deg, huber_px, max_iterations);
+Status MotionEstimationOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 Eigen::Matrix2d EnFromLevel(double heading_deg) {

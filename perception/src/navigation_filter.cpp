@@ -37,58 +37,64 @@ const char* UpdateOutcomeName(UpdateOutcome outcome) {
   return "unknown";
 }
 
-Status NavigationFilterOptions::Validate() const {
-  const auto positive = [](const char* field, double v) -> Status {
-    if (!(std::isfinite(v) && v > 0)) {
-      return Fail(fmt::format("navigation filter options: {}: expected a positive number, got {}",
-                              field, v));
-    }
-    return Ok();
-  };
-  const std::array<std::pair<const char*, double>, 21> values = {{
-      {"horizontal_accel_sigma_mps2", horizontal_accel_sigma_mps2},
-      {"vertical_accel_sigma_mps2", vertical_accel_sigma_mps2},
-      {"wind_walk_sigma_mps", wind_walk_sigma_mps},
-      {"heading_walk_sigma_dps", heading_walk_sigma_dps},
-      {"gyro_noise_sigma_dps", gyro_noise_sigma_dps},
-      {"scale_walk_sigma", scale_walk_sigma},
-      {"initial_velocity_sigma_mps", initial_velocity_sigma_mps},
-      {"initial_wind_sigma_mps", initial_wind_sigma_mps},
-      {"initial_scale_sigma", initial_scale_sigma},
-      {"compass_sigma_deg", compass_sigma_deg},
-      {"baro_sigma_m", baro_sigma_m},
-      {"airspeed_sigma_mps", airspeed_sigma_mps},
-      {"sideslip_sigma_deg", sideslip_sigma_deg},
-      {"gps_velocity_sigma_mps", gps_velocity_sigma_mps},
-      {"gate_chi2_1dof", gate_chi2_1dof},
-      {"gate_chi2_2dof", gate_chi2_2dof},
-      {"gate_chi2_3dof", gate_chi2_3dof},
-      {"gate_chi2_motion", gate_chi2_motion},
-      {"heading_reset_sigma_deg", heading_reset_sigma_deg},
-      {"tracked_timeout_s", tracked_timeout_s},
-      {"lost_position_sigma_m", lost_position_sigma_m},
-  }};
-  for (const auto& [field, v] : values) {
-    if (auto s = positive(field, v); !s) return s;
-  }
-  return Ok();
+const ParameterTable<NavigationFilterOptions>& NavigationFilterOptions::Parameters() {
+  static const ParameterTable<NavigationFilterOptions> table({
+      {"horizontal_accel_sigma_mps2", &NavigationFilterOptions::horizontal_accel_sigma_mps2,
+       ParameterRange::Above(0), "m/s per sqrt(s)",
+       "velocity random walk: every manoeuvre, without an accelerometer"},
+      {"vertical_accel_sigma_mps2", &NavigationFilterOptions::vertical_accel_sigma_mps2,
+       ParameterRange::Above(0), "m/s per sqrt(s)", "vertical velocity random walk"},
+      {"wind_walk_sigma_mps", &NavigationFilterOptions::wind_walk_sigma_mps,
+       ParameterRange::Above(0), "m/s per sqrt(s)", "wind random walk"},
+      {"heading_walk_sigma_dps", &NavigationFilterOptions::heading_walk_sigma_dps,
+       ParameterRange::Above(0), "deg per sqrt(s)", "heading random walk without a gyro"},
+      {"gyro_noise_sigma_dps", &NavigationFilterOptions::gyro_noise_sigma_dps,
+       ParameterRange::Above(0), "deg per sqrt(s)", "heading random walk with a gyro"},
+      {"scale_walk_sigma", &NavigationFilterOptions::scale_walk_sigma, ParameterRange::Above(0),
+       "per sqrt(s)", "IBME log-scale random walk"},
+      {"initial_velocity_sigma_mps", &NavigationFilterOptions::initial_velocity_sigma_mps,
+       ParameterRange::Above(0), "m/s", "initial velocity uncertainty"},
+      {"initial_wind_sigma_mps", &NavigationFilterOptions::initial_wind_sigma_mps,
+       ParameterRange::Above(0), "m/s", "initial wind uncertainty"},
+      {"initial_scale_sigma", &NavigationFilterOptions::initial_scale_sigma,
+       ParameterRange::Above(0), "",
+       "initial IBME log-scale uncertainty (intrinsics and altimeter scale)"},
+      {"compass_sigma_deg", &NavigationFilterOptions::compass_sigma_deg, ParameterRange::Above(0),
+       "deg", "compass noise"},
+      {"baro_sigma_m", &NavigationFilterOptions::baro_sigma_m, ParameterRange::Above(0), "m",
+       "barometric altitude noise"},
+      {"airspeed_sigma_mps", &NavigationFilterOptions::airspeed_sigma_mps, ParameterRange::Above(0),
+       "m/s", "airspeed noise"},
+      {"sideslip_sigma_deg", &NavigationFilterOptions::sideslip_sigma_deg, ParameterRange::Above(0),
+       "deg", "sideslip noise"},
+      {"gps_velocity_sigma_mps", &NavigationFilterOptions::gps_velocity_sigma_mps,
+       ParameterRange::Above(0), "m/s", "GPS velocity noise"},
+      {"use_gps_velocity",
+       &NavigationFilterOptions::use_gps_velocity,
+       {},
+       "",
+       "fuse GPS velocity as well as position"},
+      {"gate_chi2_1dof", &NavigationFilterOptions::gate_chi2_1dof, ParameterRange::Above(0),
+       "chi-square", "innovation gate of a 1-dof measurement"},
+      {"gate_chi2_2dof", &NavigationFilterOptions::gate_chi2_2dof, ParameterRange::Above(0),
+       "chi-square", "innovation gate of a 2-dof measurement"},
+      {"gate_chi2_3dof", &NavigationFilterOptions::gate_chi2_3dof, ParameterRange::Above(0),
+       "chi-square", "innovation gate of a 3-dof measurement"},
+      {"gate_chi2_motion", &NavigationFilterOptions::gate_chi2_motion, ParameterRange::Above(0),
+       "chi-square", "gate of an IBME motion against the prediction (gross disagreement)"},
+      {"heading_reset_sigma_deg", &NavigationFilterOptions::heading_reset_sigma_deg,
+       ParameterRange::Above(0), "deg",
+       "this uncertain, a compass outside the gate resets the heading"},
+      {"tracked_timeout_s", &NavigationFilterOptions::tracked_timeout_s, ParameterRange::Above(0),
+       "s", "tracked until this long without a position fix"},
+      {"lost_position_sigma_m", &NavigationFilterOptions::lost_position_sigma_m,
+       ParameterRange::Above(0), "m", "lost beyond this position uncertainty"},
+  });
+  return table;
 }
 
-std::string NavigationFilterOptions::Describe() const {
-  return fmt::format(
-      "horizontal_accel_sigma_mps2={} vertical_accel_sigma_mps2={} wind_walk_sigma_mps={} "
-      "heading_walk_sigma_dps={} gyro_noise_sigma_dps={} scale_walk_sigma={} "
-      "initial_velocity_sigma_mps={} initial_wind_sigma_mps={} initial_scale_sigma={} "
-      "compass_sigma_deg={} baro_sigma_m={} airspeed_sigma_mps={} sideslip_sigma_deg={} "
-      "gps_velocity_sigma_mps={} use_gps_velocity={} gate_chi2_1dof={} gate_chi2_2dof={} "
-      "gate_chi2_3dof={} gate_chi2_motion={} heading_reset_sigma_deg={} tracked_timeout_s={} "
-      "lost_position_sigma_m={}",
-      horizontal_accel_sigma_mps2, vertical_accel_sigma_mps2, wind_walk_sigma_mps,
-      heading_walk_sigma_dps, gyro_noise_sigma_dps, scale_walk_sigma, initial_velocity_sigma_mps,
-      initial_wind_sigma_mps, initial_scale_sigma, compass_sigma_deg, baro_sigma_m,
-      airspeed_sigma_mps, sideslip_sigma_deg, gps_velocity_sigma_mps, use_gps_velocity,
-      gate_chi2_1dof, gate_chi2_2dof, gate_chi2_3dof, gate_chi2_motion, heading_reset_sigma_deg,
-      tracked_timeout_s, lost_position_sigma_m);
+Status NavigationFilterOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 namespace {

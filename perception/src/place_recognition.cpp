@@ -9,34 +9,26 @@
 
 namespace aeroasis {
 
-Status PlaceRecognitionOptions::Validate() const {
-  const auto bad = [](const char* field, const char* expected, double got) {
-    return Fail(
-        fmt::format("place recognition options: {}: expected {}, got {}", field, expected, got));
-  };
-  if (descriptors_per_keyframe < 50 || descriptors_per_keyframe > 10000) {
-    return bad("descriptors_per_keyframe", "[50, 10000]", descriptors_per_keyframe);
-  }
-  if (query_descriptors < 50 || query_descriptors > 10000) {
-    return bad("query_descriptors", "[50, 10000]", query_descriptors);
-  }
-  if (max_match_distance_bits < 1 || max_match_distance_bits > 128) {
-    return bad("max_match_distance_bits", "[1, 128]", max_match_distance_bits);
-  }
-  if (!(ratio_test > 0 && ratio_test <= 1)) return bad("ratio_test", "(0, 1]", ratio_test);
-  if (min_votes < 1 || min_votes > 10000) return bad("min_votes", "[1, 10000]", min_votes);
-  if (max_keyframes < 1 || max_keyframes > 1000000) {
-    return bad("max_keyframes", "[1, 1000000]", max_keyframes);
-  }
-  return Ok();
+const ParameterTable<PlaceRecognitionOptions>& PlaceRecognitionOptions::Parameters() {
+  static const ParameterTable<PlaceRecognitionOptions> table({
+      {"descriptors_per_keyframe", &PlaceRecognitionOptions::descriptors_per_keyframe,
+       ParameterRange::Closed(50, 10000), "", "strongest ORB descriptors kept per keyframe"},
+      {"query_descriptors", &PlaceRecognitionOptions::query_descriptors,
+       ParameterRange::Closed(50, 10000), "", "strongest ORB descriptors used from a query"},
+      {"max_match_distance_bits", &PlaceRecognitionOptions::max_match_distance_bits,
+       ParameterRange::Closed(1, 128), "bits", "a vote's nearest neighbour at most this far apart"},
+      {"ratio_test", &PlaceRecognitionOptions::ratio_test, ParameterRange::OpenClosed(0, 1), "",
+       "and below this times the second nearest in the same keyframe"},
+      {"min_votes", &PlaceRecognitionOptions::min_votes, ParameterRange::Closed(1, 10000), "",
+       "a keyframe with fewer votes is not a candidate"},
+      {"max_keyframes", &PlaceRecognitionOptions::max_keyframes, ParameterRange::Closed(1, 1000000),
+       "", "keyframes indexed at most; beyond it the oldest leave"},
+  });
+  return table;
 }
 
-std::string PlaceRecognitionOptions::Describe() const {
-  return fmt::format(
-      "descriptors_per_keyframe={} query_descriptors={} max_match_distance_bits={} ratio_test={} "
-      "min_votes={} max_keyframes={}",
-      descriptors_per_keyframe, query_descriptors, max_match_distance_bits, ratio_test, min_votes,
-      max_keyframes);
+Status PlaceRecognitionOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 PlaceIndex::PlaceIndex(PlaceRecognitionOptions options) : options_(options) {

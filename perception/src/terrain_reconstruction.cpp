@@ -142,78 +142,65 @@ double Percentile(std::vector<double> v, double q) {
 // --- Options
 // --------------------------------------------------------------------------------------
 
-Status TerrainOptions::Validate() const {
-  const auto bad = [](const char* field, const char* expected, double got) {
-    return Fail(fmt::format("terrain options: {}: expected {}, got {}", field, expected, got));
-  };
-  if (max_side_px < 64 || max_side_px > 16384)
-    return bad("max_side_px", "[64, 16384]", max_side_px);
-  if (max_corners < 50 || max_corners > 100000) {
-    return bad("max_corners", "[50, 100000]", max_corners);
-  }
-  if (min_corner_distance_px < 1 || min_corner_distance_px > 200) {
-    return bad("min_corner_distance_px", "[1, 200]", min_corner_distance_px);
-  }
-  if (!(corner_quality > 0 && corner_quality < 1)) {
-    return bad("corner_quality", "(0, 1)", corner_quality);
-  }
-  if (!(clahe_clip_limit >= 0 && clahe_clip_limit <= 100)) {
-    return bad("clahe_clip_limit", "[0, 100]", clahe_clip_limit);
-  }
-  if (klt_window_px < 5 || klt_window_px > 101 || klt_window_px % 2 == 0) {
-    return bad("klt_window_px", "odd, [5, 101]", klt_window_px);
-  }
-  if (klt_levels < 0 || klt_levels > 8) return bad("klt_levels", "[0, 8]", klt_levels);
-  if (!(max_forward_backward_px > 0)) {
-    return bad("max_forward_backward_px", "> 0", max_forward_backward_px);
-  }
-  if (!(epipolar_threshold_px > 0 && epipolar_threshold_px <= 20)) {
-    return bad("epipolar_threshold_px", "(0, 20]", epipolar_threshold_px);
-  }
-  if (min_pair_inliers < 8) return bad("min_pair_inliers", ">= 8", min_pair_inliers);
-  if (!(min_parallax_deg > 0 && min_parallax_deg < 90)) {
-    return bad("min_parallax_deg", "(0, 90)", min_parallax_deg);
-  }
-  if (!(max_reprojection_px > 0)) return bad("max_reprojection_px", "> 0", max_reprojection_px);
-  if (!(pixel_sigma_px > 0)) return bad("pixel_sigma_px", "> 0", pixel_sigma_px);
-  if (!(huber_px > 0)) return bad("huber_px", "> 0", huber_px);
-  if (max_bundle_points < 10) return bad("max_bundle_points", ">= 10", max_bundle_points);
-  if (max_iterations < 1 || max_iterations > 10000) {
-    return bad("max_iterations", "[1, 10000]", max_iterations);
-  }
-  if (!(max_solver_time_s > 0 && max_solver_time_s <= 3600)) {
-    return bad("max_solver_time_s", "(0, 3600]", max_solver_time_s);
-  }
-  if (outlier_neighbours < 2 || outlier_neighbours > 1000) {
-    return bad("outlier_neighbours", "[2, 1000]", outlier_neighbours);
-  }
-  if (!(outlier_stddev > 0)) return bad("outlier_stddev", "> 0", outlier_stddev);
-  if (max_pending_observations < 1000) {
-    return bad("max_pending_observations", ">= 1000",
-               static_cast<double>(max_pending_observations));
-  }
-  if (max_points < 1000) return bad("max_points", ">= 1000", static_cast<double>(max_points));
-  if (!(grid_resolution_m >= 0 && std::isfinite(grid_resolution_m))) {
-    return bad("grid_resolution_m", ">= 0 (0: from the density)", grid_resolution_m);
-  }
-  if (min_points_per_cell < 1) return bad("min_points_per_cell", ">= 1", min_points_per_cell);
-  return Ok();
+const ParameterTable<TerrainOptions>& TerrainOptions::Parameters() {
+  static const ParameterTable<TerrainOptions> table({
+      {"max_side_px", &TerrainOptions::max_side_px, ParameterRange::Closed(64, 16384), "px",
+       "frames are shrunk to this (longer side) first"},
+      {"max_corners", &TerrainOptions::max_corners, ParameterRange::Closed(50, 100000), "",
+       "corners tracked at once (new ones fill the gaps)"},
+      {"min_corner_distance_px", &TerrainOptions::min_corner_distance_px,
+       ParameterRange::Closed(1, 200), "px", "between corners, of the shrunk frame"},
+      {"corner_quality", &TerrainOptions::corner_quality, ParameterRange::Open(0, 1), "",
+       "Shi-Tomasi, relative to the strongest corner"},
+      {"clahe_clip_limit", &TerrainOptions::clahe_clip_limit, ParameterRange::Closed(0, 100), "",
+       "0: none"},
+      {"klt_window_px", &TerrainOptions::klt_window_px, ParameterRange::Closed(5, 101), "px",
+       "KLT window side (odd)"},
+      {"klt_levels", &TerrainOptions::klt_levels, ParameterRange::Closed(0, 8), "",
+       "KLT pyramid levels"},
+      {"max_forward_backward_px", &TerrainOptions::max_forward_backward_px,
+       ParameterRange::Above(0), "px", "a track whose forward-backward error is larger is dropped"},
+      {"epipolar_threshold_px", &TerrainOptions::epipolar_threshold_px,
+       ParameterRange::OpenClosed(0, 20), "px", "essential-matrix RANSAC, of the shrunk frame"},
+      {"min_pair_inliers", &TerrainOptions::min_pair_inliers, ParameterRange::AtLeast(8), "",
+       "fewer: the pair adds no observations"},
+      {"min_parallax_deg", &TerrainOptions::min_parallax_deg, ParameterRange::Open(0, 90), "deg",
+       "widest angle between a point's rays at least this"},
+      {"max_reprojection_px", &TerrainOptions::max_reprojection_px, ParameterRange::Above(0), "px",
+       "RMS over a point's observations, full resolution"},
+      {"bundle_adjust", &TerrainOptions::bundle_adjust, {}, "", "refine points and poses together"},
+      {"use_altimeter", &TerrainOptions::use_altimeter, {}, "", "the altimeter fixes the scale"},
+      {"pixel_sigma_px", &TerrainOptions::pixel_sigma_px, ParameterRange::Above(0), "px",
+       "observation noise"},
+      {"huber_px", &TerrainOptions::huber_px, ParameterRange::Above(0), "px", "robust loss scale"},
+      {"max_bundle_points", &TerrainOptions::max_bundle_points, ParameterRange::AtLeast(10), "",
+       "points in the adjustment (the rest follow the refined poses)"},
+      {"max_iterations", &TerrainOptions::max_iterations, ParameterRange::Closed(1, 10000), "",
+       "of the adjustment"},
+      {"max_solver_time_s", &TerrainOptions::max_solver_time_s, ParameterRange::OpenClosed(0, 3600),
+       "s", "of the adjustment"},
+      {"outlier_neighbours", &TerrainOptions::outlier_neighbours, ParameterRange::Closed(2, 1000),
+       "", "PCL StatisticalOutlierRemoval mean-k"},
+      {"outlier_stddev", &TerrainOptions::outlier_stddev, ParameterRange::Above(0), "",
+       "and its standard-deviation multiplier"},
+      {"max_pending_observations", &TerrainOptions::max_pending_observations,
+       ParameterRange::AtLeast(1000), "", "observations held before triangulation"},
+      {"max_points", &TerrainOptions::max_points, ParameterRange::AtLeast(1000), "", "points kept"},
+      {"grid_resolution_m", &TerrainOptions::grid_resolution_m, ParameterRange::AtLeast(0), "m",
+       "0: from the point density (about 4 points a cell)"},
+      {"min_points_per_cell", &TerrainOptions::min_points_per_cell, ParameterRange::AtLeast(1), "",
+       "a grid cell with fewer points is empty"},
+  });
+  return table;
 }
 
-std::string TerrainOptions::Describe() const {
-  return fmt::format(
-      "max_side_px={} max_corners={} min_corner_distance_px={} corner_quality={} "
-      "clahe_clip_limit={} klt_window_px={} klt_levels={} max_forward_backward_px={} "
-      "epipolar_threshold_px={} min_pair_inliers={} min_parallax_deg={} max_reprojection_px={} "
-      "bundle_adjust={} use_altimeter={} pixel_sigma_px={} huber_px={} max_bundle_points={} "
-      "max_iterations={} "
-      "max_solver_time_s={} outlier_neighbours={} outlier_stddev={} max_pending_observations={} "
-      "max_points={} grid_resolution_m={} min_points_per_cell={}",
-      max_side_px, max_corners, min_corner_distance_px, corner_quality, clahe_clip_limit,
-      klt_window_px, klt_levels, max_forward_backward_px, epipolar_threshold_px, min_pair_inliers,
-      min_parallax_deg, max_reprojection_px, bundle_adjust, use_altimeter, pixel_sigma_px, huber_px,
-      max_bundle_points, max_iterations, max_solver_time_s, outlier_neighbours, outlier_stddev,
-      max_pending_observations, max_points, grid_resolution_m, min_points_per_cell);
+Status TerrainOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (klt_window_px % 2 == 0) {
+    return Fail(
+        fmt::format("{}.klt_window_px: expected an odd size, got {}", source, klt_window_px));
+  }
+  return Ok();
 }
 
 // --- The reconstructor

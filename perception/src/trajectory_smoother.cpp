@@ -41,33 +41,26 @@ const char* SmootherTerminationName(SmootherTermination termination) {
   return "unknown";
 }
 
-Status SmootherOptions::Validate() const {
-  const auto bad = [](const char* field, const char* expected, double got) {
-    return Fail(fmt::format("smoother options: {}: expected {}, got {}", field, expected, got));
-  };
-  if (window_keyframes < 2 || window_keyframes > 10000) {
-    return bad("window_keyframes", "[2, 10000]", window_keyframes);
-  }
-  if (max_iterations < 1 || max_iterations > 10000) {
-    return bad("max_iterations", "[1, 10000]", max_iterations);
-  }
-  if (!(max_solver_time_s > 0 && max_solver_time_s <= 60)) {
-    return bad("max_solver_time_s", "(0, 60]", max_solver_time_s);
-  }
-  if (!(motion_huber_sigma > 0)) return bad("motion_huber_sigma", "> 0", motion_huber_sigma);
-  if (!(loop_closure_huber_sigma > 0)) {
-    return bad("loop_closure_huber_sigma", "> 0", loop_closure_huber_sigma);
-  }
-  if (!(heading_huber_sigma > 0)) return bad("heading_huber_sigma", "> 0", heading_huber_sigma);
-  return Ok();
+const ParameterTable<SmootherOptions>& SmootherOptions::Parameters() {
+  static const ParameterTable<SmootherOptions> table({
+      {"window_keyframes", &SmootherOptions::window_keyframes, ParameterRange::Closed(2, 10000), "",
+       "keyframes kept as variables"},
+      {"max_iterations", &SmootherOptions::max_iterations, ParameterRange::Closed(1, 10000), "",
+       "per solve"},
+      {"max_solver_time_s", &SmootherOptions::max_solver_time_s, ParameterRange::OpenClosed(0, 60),
+       "s", "per solve"},
+      {"motion_huber_sigma", &SmootherOptions::motion_huber_sigma, ParameterRange::Above(0),
+       "sigma", "robust loss scale of consecutive IBME factors"},
+      {"loop_closure_huber_sigma", &SmootherOptions::loop_closure_huber_sigma,
+       ParameterRange::Above(0), "sigma", "robust loss scale of loop closures"},
+      {"heading_huber_sigma", &SmootherOptions::heading_huber_sigma, ParameterRange::Above(0),
+       "sigma", "robust loss scale of compass headings"},
+  });
+  return table;
 }
 
-std::string SmootherOptions::Describe() const {
-  return fmt::format(
-      "window_keyframes={} max_iterations={} max_solver_time_s={} motion_huber_sigma={} "
-      "loop_closure_huber_sigma={} heading_huber_sigma={}",
-      window_keyframes, max_iterations, max_solver_time_s, motion_huber_sigma,
-      loop_closure_huber_sigma, heading_huber_sigma);
+Status SmootherOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
 }
 
 namespace {

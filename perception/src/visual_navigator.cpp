@@ -31,78 +31,85 @@ double DirectionInLevelDeg(const Eigen::Vector2d& d_level) {
 
 }  // namespace
 
-Status VisualNavigatorOptions::Validate() const {
-  if (auto s = registration.Validate(); !s) return s;
-  if (auto s = motion.Validate(); !s) return s;
-  if (auto s = filter.Validate(); !s) return s;
-  if (auto s = smoother.Validate(); !s) return s;
-  if (gps_frames_when_denied < 1) {
-    return Fail(fmt::format(
-        "visual navigator options: gps_frames_when_denied: expected >= 1 (the start position), "
-        "got {}",
-        gps_frames_when_denied));
-  }
-  if (max_loop_closures_per_frame < 0 || max_loop_closures_per_frame > 20) {
-    return Fail(fmt::format(
-        "visual navigator options: max_loop_closures_per_frame: expected [0, 20], got {}",
-        max_loop_closures_per_frame));
-  }
-  if (max_loop_closures_when_coasting < 0 || max_loop_closures_when_coasting > 50) {
-    return Fail(fmt::format(
-        "visual navigator options: max_loop_closures_when_coasting: expected [0, 50], got {}",
-        max_loop_closures_when_coasting));
-  }
-  if (!(loop_closure_overlap > 0 && loop_closure_overlap <= 1.5)) {
-    return Fail(
-        fmt::format("visual navigator options: loop_closure_overlap: expected (0, 1.5], got {}",
-                    loop_closure_overlap));
-  }
-  if (auto s = places.Validate(); !s) return s;
-  if (max_place_candidates < 0 || max_place_candidates > 20) {
-    return Fail(
-        fmt::format("visual navigator options: max_place_candidates: expected [0, 20], got {}",
-                    max_place_candidates));
-  }
-  if (relocalization_min_inliers < 1 || relocalization_min_inliers > 10000) {
-    return Fail(fmt::format(
-        "visual navigator options: relocalization_min_inliers: expected [1, 10000], got {}",
-        relocalization_min_inliers));
-  }
-  if (!(max_keyframe_store_mb >= 1 && max_keyframe_store_mb <= 65536)) {
-    return Fail(
-        fmt::format("visual navigator options: max_keyframe_store_mb: expected [1, 65536], got {}",
-                    max_keyframe_store_mb));
-  }
-  if (!(initial_height_agl_m >= 0 && std::isfinite(initial_height_agl_m))) {
-    return Fail(fmt::format(
-        "visual navigator options: initial_height_agl_m: expected >= 0 (0: from GPS), got {}",
-        initial_height_agl_m));
-  }
+const ParameterTable<VisualNavigatorOptions>& VisualNavigatorOptions::Parameters() {
+  static const ParameterTable<VisualNavigatorOptions> table({
+      {"gps_denied",
+       &VisualNavigatorOptions::gps_denied,
+       {},
+       "",
+       "navigate without GPS after the first frames"},
+      {"gps_frames_when_denied", &VisualNavigatorOptions::gps_frames_when_denied,
+       ParameterRange::AtLeast(1), "", "GPS frames used when denied (the start position)"},
+      {"camera_stabilized",
+       &VisualNavigatorOptions::camera_stabilized,
+       {},
+       "",
+       "the camera is on a gimbal"},
+      {"use_compass", &VisualNavigatorOptions::use_compass, {}, "", "fuse the compass"},
+      {"max_loop_closures_per_frame", &VisualNavigatorOptions::max_loop_closures_per_frame,
+       ParameterRange::Closed(0, 20), "", "loop closures tried per frame"},
+      {"max_loop_closures_when_coasting", &VisualNavigatorOptions::max_loop_closures_when_coasting,
+       ParameterRange::Closed(0, 50), "", "and while coasting"},
+      {"loop_closure_overlap", &VisualNavigatorOptions::loop_closure_overlap,
+       ParameterRange::OpenClosed(0, 1.5), "",
+       "footprints overlapping this much are loop-closure candidates"},
+      {"loop_closure_orb_only",
+       &VisualNavigatorOptions::loop_closure_orb_only,
+       {},
+       "",
+       "loop closures use ORB alone"},
+      {"loop_closure_orb_only_when_tracked",
+       &VisualNavigatorOptions::loop_closure_orb_only_when_tracked,
+       {},
+       "",
+       "and while tracked"},
+      {"guided_reregistration",
+       &VisualNavigatorOptions::guided_reregistration,
+       {},
+       "",
+       "re-register a failed pair around the predicted homography"},
+      {"place_recognition",
+       &VisualNavigatorOptions::place_recognition,
+       {},
+       "",
+       "recover after an imaging gap by place recognition"},
+      {"max_place_candidates", &VisualNavigatorOptions::max_place_candidates,
+       ParameterRange::Closed(0, 20), "", "place-recognition candidates verified per frame"},
+      {"relocalization_min_inliers", &VisualNavigatorOptions::relocalization_min_inliers,
+       ParameterRange::Closed(1, 10000), "", "inliers a re-anchoring match needs"},
+      {"max_keyframe_store_mb", &VisualNavigatorOptions::max_keyframe_store_mb,
+       ParameterRange::Closed(1, 65536), "MiB", "keyframes' keypoints kept at most"},
+      {"initial_height_agl_m", &VisualNavigatorOptions::initial_height_agl_m,
+       ParameterRange::AtLeast(0), "m", "height above ground at the start; 0: from GPS"},
+  });
+  return table;
+}
+
+Status VisualNavigatorOptions::Validate(std::string_view source) const {
+  if (Status s = Parameters().Validate(*this, source); !s) return s;
+  if (auto s = registration.Validate(fmt::format("{}.registration", source)); !s) return s;
+  if (auto s = motion.Validate(fmt::format("{}.motion", source)); !s) return s;
+  if (auto s = filter.Validate(fmt::format("{}.filter", source)); !s) return s;
+  if (auto s = smoother.Validate(fmt::format("{}.smoother", source)); !s) return s;
+  if (auto s = places.Validate(fmt::format("{}.places", source)); !s) return s;
   if (intrinsics && !(intrinsics->fx_px > 0 && intrinsics->fy_px > 0 && intrinsics->width_px > 0 &&
                       intrinsics->height_px > 0)) {
-    return Fail("visual navigator options: intrinsics: expected positive sizes and focal lengths");
+    return Fail(fmt::format("{}.intrinsics: expected positive sizes and focal lengths", source));
   }
   return Ok();
 }
 
 std::string VisualNavigatorOptions::Describe() const {
   return fmt::format(
-      "gps_denied={} gps_frames_when_denied={} camera_stabilized={} use_compass={} "
-      "intrinsics={} max_loop_closures_per_frame={} max_loop_closures_when_coasting={} "
-      "loop_closure_overlap={} loop_closure_orb_only={} loop_closure_orb_only_when_tracked={} "
-      "guided_reregistration={} place_recognition={} max_place_candidates={} "
-      "relocalization_min_inliers={} max_keyframe_store_mb={} initial_height_agl_m={}\n  "
-      "registration: {}\n  motion: {}\n  filter: {}\n  smoother: {}\n  places: {}",
-      gps_denied, gps_frames_when_denied, camera_stabilized, use_compass,
+      "{} intrinsics={}\n  registration: {}\n  motion: {}\n  filter: {}\n  smoother: {}\n  "
+      "places: {}",
+      Parameters().Describe(*this),
       intrinsics ? fmt::format("{}x{} fx {:.1f} fy {:.1f} cx {:.1f} cy {:.1f}",
                                intrinsics->width_px, intrinsics->height_px, intrinsics->fx_px,
                                intrinsics->fy_px, intrinsics->cx_px, intrinsics->cy_px)
                  : std::string("from the frames"),
-      max_loop_closures_per_frame, max_loop_closures_when_coasting, loop_closure_overlap,
-      loop_closure_orb_only, loop_closure_orb_only_when_tracked, guided_reregistration,
-      place_recognition, max_place_candidates, relocalization_min_inliers, max_keyframe_store_mb,
-      initial_height_agl_m, registration.Describe(), motion.Describe(), filter.Describe(),
-      smoother.Describe(), places.Describe());
+      registration.Describe(), motion.Describe(), filter.Describe(), smoother.Describe(),
+      places.Describe());
 }
 
 struct VisualNavigator::Impl {

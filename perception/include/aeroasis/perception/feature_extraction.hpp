@@ -18,9 +18,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
@@ -79,10 +81,11 @@ struct FeatureExtractionOptions {
   int saturation_level = 255;
   int black_level = 0;
 
-  // Rejects values out of range, naming the field; Ok() when all are usable.
-  Status Validate() const;
-  // One line "name=value ..." of the effective values, for the caller to log at start.
-  std::string Describe() const;
+  // Ranges, units and descriptions (feature_extraction.cpp); Validate names the first field out
+  // of range; Describe gives one line "name=value ..." of the effective values.
+  static const ParameterTable<FeatureExtractionOptions>& Parameters();
+  Status Validate(std::string_view source = "features") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // What a feature measures, so a scientist editing a signature file can read what a name means.

@@ -11,7 +11,9 @@
 // what turns an image shift into metres): trees above the take-off point, or an altimeter's bias,
 // land in it as they land in the navigator's IBME scale.
 #include <string>
+#include <string_view>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/image_registration.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
@@ -19,15 +21,16 @@
 namespace aeroasis {
 
 struct FocalSelfCalibrationOptions {
-  int max_frames = 12;        // the first frames used, [2, 1000]
-  int min_pairs = 4;          // registered pairs needed, [1, 1000]
-  double min_baseline_m = 8;  // shorter GPS steps are skipped (GPS noise is 1-3 m), [0.1, 1e4]
-  double min_height_m = 5;    // lower heights above ground are skipped, metres, [0.1, 1e5]
-  double max_spread = 0.15;   // (p75 - p25) / median of the estimates at most this, [0, 10]
+  int max_frames = 12;        // the first frames used
+  int min_pairs = 4;          // registered pairs needed
+  double min_baseline_m = 8;  // shorter GPS steps are skipped (GPS noise is 1-3 m)
+  double min_height_m = 5;    // lower heights above ground are skipped, metres
+  double max_spread = 0.15;   // (p75 - p25) / median of the estimates at most this
   RegistrationOptions registration;
 
-  Status Validate() const;
-  std::string Describe() const;
+  static const ParameterTable<FocalSelfCalibrationOptions>& Parameters();
+  Status Validate(std::string_view source = "focal_self_calibration") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 struct FocalSelfCalibration {

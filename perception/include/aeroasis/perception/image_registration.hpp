@@ -14,8 +14,10 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
@@ -80,8 +82,7 @@ struct RegistrationOptions {
   int max_ransac_iterations = 4000;
   double ransac_confidence = 0.999;
 
-  // --- Quality gate: a registration failing any of these is rejected
-  // ------------------------------
+  // --- Quality gate: a registration failing any of these is rejected ------------------------
   int min_matches = 12;
   int min_inliers = 20;
   double min_inlier_ratio = 0.2;  // inliers / ratio-test matches
@@ -115,9 +116,11 @@ struct RegistrationOptions {
   int guided_min_inliers = 12;
   double guided_min_inlier_ratio = 0.1;
 
-  // Rejects values out of range, naming the field.
-  Status Validate() const;
-  // "name=value ..." of the effective values, for the caller to log at start.
+  // Ranges, units and descriptions (image_registration.cpp); Validate names the first field out
+  // of range.
+  static const ParameterTable<RegistrationOptions>& Parameters();
+  Status Validate(std::string_view source = "registration") const;
+  // "method=... name=value ..." of the effective values, for the caller to log at start.
   std::string Describe() const;
 };
 

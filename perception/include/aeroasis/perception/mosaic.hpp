@@ -33,9 +33,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/frame_pose.hpp"
 #include "aeroasis/perception/image_registration.hpp"
@@ -110,7 +112,9 @@ struct MosaicOptions {
   // ground projection runs to the horizon); they are still counted, and said why.
   double min_corner_depression_deg = 15;
 
-  Status Validate() const;
+  static const ParameterTable<MosaicOptions>& Parameters();
+  Status Validate(std::string_view source = "mosaic") const;
+  // "name=value ..." of the effective values, then the registration's, for the caller to log.
   std::string Describe() const;
 };
 

@@ -22,7 +22,9 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <string_view>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/image_registration.hpp"
@@ -67,8 +69,9 @@ struct MotionEstimationOptions {
   double huber_px = 2.0;
   int max_iterations = 30;
 
-  Status Validate() const;
-  std::string Describe() const;
+  static const ParameterTable<MotionEstimationOptions>& Parameters();
+  Status Validate(std::string_view source = "motion_estimation") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 struct GroundMotion {

@@ -20,10 +20,12 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/image_registration.hpp"
 #include "aeroasis/perception/motion_estimation.hpp"
@@ -102,8 +104,9 @@ struct NavigationFilterOptions {
   double tracked_timeout_s = 0.5;
   double lost_position_sigma_m = 50.0;
 
-  Status Validate() const;
-  std::string Describe() const;
+  static const ParameterTable<NavigationFilterOptions>& Parameters();
+  Status Validate(std::string_view source = "navigation_filter") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // How a measurement was used.
@@ -236,7 +239,9 @@ struct VisualNavigatorOptions {
   // not there to measure it (0: take it from the first two GPS fixes and the first registration).
   double initial_height_agl_m = 0;
 
-  Status Validate() const;
+  static const ParameterTable<VisualNavigatorOptions>& Parameters();
+  Status Validate(std::string_view source = "navigator") const;
+  // "name=value ..." of the effective values, then each nested struct's, for the caller to log.
   std::string Describe() const;
 };
 

@@ -17,8 +17,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/image_registration.hpp"
 
@@ -37,8 +39,9 @@ struct PlaceRecognitionOptions {
   // Keyframes indexed at most; beyond it the oldest leave (memory and query time stay bounded).
   int max_keyframes = 2000;
 
-  Status Validate() const;
-  std::string Describe() const;
+  static const ParameterTable<PlaceRecognitionOptions>& Parameters();
+  Status Validate(std::string_view source = "place_recognition") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // A keyframe that looks like the query.

@@ -32,9 +32,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/frame_pose.hpp"
 #include "aeroasis/vehicle/image.hpp"
@@ -78,8 +80,9 @@ struct TerrainOptions {
   double grid_resolution_m = 0;  // 0: from the point density (about 4 points a cell)
   int min_points_per_cell = 2;
 
-  Status Validate() const;
-  std::string Describe() const;
+  static const ParameterTable<TerrainOptions>& Parameters();
+  Status Validate(std::string_view source = "terrain") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 // A north-up grid in the mission's ENU frame: cell (col, row) has its centre at

@@ -17,9 +17,11 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "aeroasis/core/clock.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace aeroasis {
@@ -34,8 +36,9 @@ struct SmootherOptions {
   double loop_closure_huber_sigma = 2.0;
   double heading_huber_sigma = 3.0;
 
-  Status Validate() const;
-  std::string Describe() const;
+  static const ParameterTable<SmootherOptions>& Parameters();
+  Status Validate(std::string_view source = "smoother") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 struct Pose2D {
