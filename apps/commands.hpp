@@ -1,6 +1,8 @@
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include "aeroasis/core/run_outcome.hpp"
+
 namespace aeroasis::apps {
 
 // Each Register* adds one subcommand whose callback runs it and sets the exit code.
@@ -20,5 +22,7 @@ void AddOverwriteFlag(CLI::App* cmd, bool* overwrite);
 
 int ExitCode();
 void SetExitCode(int code);
+// The exit code of a run that ended so (README.md, "Exit codes").
+void SetExitCode(RunOutcome outcome);
 
 }  // namespace aeroasis::apps

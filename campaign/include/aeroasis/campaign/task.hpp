@@ -3,22 +3,23 @@
 // DIR/runs/<seed>-<policy>/summary.json (written last, atomically: the task is done when it is
 // there) and timing.json, or failed.txt saying why. Both engines run tasks through here: the local
 // one on its worker threads, the Slurm one as `aeroasis campaign run-task DIR INDEX` per array
-// task.
+// task (RunTaskOfFolder).
+#include <cstddef>
 #include <filesystem>
 #include <string_view>
 
 #include "aeroasis/campaign/layout.hpp"
 #include "aeroasis/core/result.hpp"
+#include "aeroasis/core/run_outcome.hpp"
 #include "aeroasis/core/scenario.hpp"
-#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/mission/mission.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis::campaign {
 
-// Error: a name that is not a policy (campaign::kPolicies).
+// Error: a name that is not a policy (kPolicies).
 Result<PlanningPolicy> PolicyNamed(std::string_view name);
 
-// How the task's time is accounted (campaign::TaskTiming).
+// How the task's time is accounted (TaskTiming).
 struct TaskSlot {
   int cores = 1;             // the cores the task holds
   bool own_process = false;  // the process is the task's alone: its CPU time is the task's
@@ -27,6 +28,12 @@ struct TaskSlot {
 // Flies `task` (`scenario` is the campaign's, its seed replaced by the task's). An error (the
 // mission could not run, a file could not be written) is also recorded in failed.txt.
 Result<MissionResult> RunCampaignTask(const Scenario& scenario, const std::filesystem::path& dir,
-                                      const campaign::CampaignTask& task, const TaskSlot& slot);
+                                      const CampaignTask& task, const TaskSlot& slot);
 
-}  // namespace aeroasis::apps
+// Task `index` of the campaign folder `dir`, in a process of its own (a Slurm array task, which
+// holds SLURM_CPUS_PER_TASK cores). A task done already is not flown again. Refused: no campaign
+// folder, an index past the end, a scenario that does not load or is not the campaign's (recorded
+// in failed.txt); failed part-way: the mission failed.
+RunOutcome RunTaskOfFolder(const std::filesystem::path& dir, std::size_t index);
+
+}  // namespace aeroasis::campaign

@@ -1,5 +1,3 @@
-#include "campaign_slurm.hpp"
-
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <spawn.h>
@@ -14,13 +12,14 @@
 #include <string>
 #include <thread>
 
+#include "aeroasis/campaign/engines.hpp"
 #include "aeroasis/campaign/progress.hpp"
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/read_file.hpp"
 
 extern char** environ;
 
-namespace aeroasis::apps {
+namespace aeroasis::campaign {
 namespace {
 
 namespace fs = std::filesystem;
@@ -73,15 +72,15 @@ std::string Trimmed(std::string text) {
 }
 
 // The array tasks of `job_id` not ended yet. A job squeue no longer knows has ended.
-Result<campaign::QueueCounts> QueryJob(const std::string& job_id) {
+Result<QueueCounts> QueryJob(const std::string& job_id) {
   auto run = RunProgram({"squeue", "-h", "-r", "-j", job_id, "-o", "%T"});
   if (!run) return tl::unexpected(run.error());
   if (run->exit_code != 0) {
-    if (run->output.find("Invalid job id") != std::string::npos) return campaign::QueueCounts{};
+    if (run->output.find("Invalid job id") != std::string::npos) return QueueCounts{};
     return Fail(
         fmt::format("squeue -j {}: exit {}: {}", job_id, run->exit_code, Trimmed(run->output)));
   }
-  return campaign::ParseSqueueStates(run->output);
+  return ParseSqueueStates(run->output);
 }
 
 fs::path JobsPath(const fs::path& dir) { return dir / "slurm" / "jobs.txt"; }
@@ -104,108 +103,107 @@ std::vector<std::string> EarlierJobs(const fs::path& dir) {
 
 }  // namespace
 
-int RunSlurmEngine(const campaign::CampaignFolder& folder,
-                   const std::vector<campaign::CampaignTask>& to_run,
-                   const campaign::SlurmOptions& options, bool wait) {
+RunOutcome RunSlurmEngine(const CampaignFolder& folder, const std::vector<CampaignTask>& to_run,
+                          const SlurmOptions& options, bool wait) {
   const fs::path dir = fs::absolute(folder.dir()).lexically_normal();
   std::vector<std::string> jobs = EarlierJobs(dir);
   for (const std::string& id : jobs) {
     auto counts = QueryJob(id);
     if (!counts) {
       spdlog::error("{}", counts.error().message);
-      return 1;
+      return RunOutcome::kFailedPartWay;
     }
     if (counts->pending + counts->running > 0) {
       spdlog::error(
           "{}: job {} of this campaign still has {} array tasks queued and {} running: wait for "
           "it (or scancel {}) before submitting again",
           dir.string(), id, counts->pending, counts->running, id);
-      return 2;
+      return RunOutcome::kRefusedInput;
     }
   }
-  if (to_run.empty()) return 0;
+  if (to_run.empty()) return RunOutcome::kSucceeded;
 
   std::error_code ec;
   fs::create_directories(dir / "slurm" / "logs", ec);
   if (ec) {
     spdlog::error("{}: cannot create the folder: {}", (dir / "slurm" / "logs").string(),
                   ec.message());
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
   std::vector<std::size_t> indices;
-  for (const campaign::CampaignTask& task : to_run) {
+  for (const CampaignTask& task : to_run) {
     indices.push_back(task.index);
     // A failure of an earlier try would read as this try's until the task starts.
-    fs::remove(campaign::FailurePath(dir, task), ec);
+    fs::remove(FailurePath(dir, task), ec);
   }
   const fs::path binary = fs::read_symlink("/proc/self/exe", ec);
   if (ec) {
     spdlog::error("/proc/self/exe: cannot find the aeroasis binary: {}", ec.message());
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
   const std::string script_path = (dir / "slurm" / "submit.sbatch").string();
   const std::string script =
-      campaign::SbatchScript(options, fmt::format("aeroasis-{}", folder.spec().scenario_name),
-                             binary.string(), dir.string(), indices);
+      SbatchScript(options, fmt::format("aeroasis-{}", folder.spec().scenario_name),
+                   binary.string(), dir.string(), indices);
   if (auto w = WriteFileAtomically(script_path, script); !w) {
     spdlog::error("{}", w.error().message);
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
   auto submitted = RunProgram({"sbatch", "--parsable", script_path});
   if (!submitted) {
     spdlog::error("{}", submitted.error().message);
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
   if (submitted->exit_code != 0) {
     spdlog::error("sbatch {}: exit {}: {}", script_path, submitted->exit_code,
                   Trimmed(submitted->output));
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
-  auto job_id = campaign::ParseSbatchJobId(submitted->output);
+  auto job_id = ParseSbatchJobId(submitted->output);
   if (!job_id) {
     spdlog::error("{}", job_id.error().message);
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
   jobs.push_back(*job_id);
   std::string jobs_text;
   for (const std::string& id : jobs) jobs_text += id + "\n";
   if (auto w = WriteFileAtomically(JobsPath(dir).string(), jobs_text); !w) {
     spdlog::error("{}", w.error().message);
-    return 1;
+    return RunOutcome::kFailedPartWay;
   }
   spdlog::info("submitted job array {} ({} array tasks, --array={}): {}", *job_id, to_run.size(),
-               campaign::ArrayIndexList(indices), script_path);
+               ArrayIndexList(indices), script_path);
   if (!wait) {
     spdlog::info("not waiting (--no-wait): when it has ended, run aeroasis campaign collect {}",
                  dir.string());
-    return 0;
+    return RunOutcome::kSucceeded;
   }
 
   const auto start = std::chrono::steady_clock::now();
   const auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
-  campaign::ProgressReporter progress;
+  ProgressReporter progress;
   int query_failures = 0;
   constexpr int kMaxQueryFailures = 5;  // squeue failing this many polls in a row ends the wait
-  campaign::ProgressCounts counts{static_cast<int>(to_run.size()), 0, 0, 0};
+  ProgressCounts counts{static_cast<int>(to_run.size()), 0, 0, 0};
   while (true) {
     auto queue = QueryJob(*job_id);
     if (!queue) {
       if (++query_failures >= kMaxQueryFailures) {
         spdlog::error("{} (the job's tasks may still run: aeroasis campaign collect {} later)",
                       queue.error().message, dir.string());
-        return 1;
+        return RunOutcome::kFailedPartWay;
       }
       spdlog::warn("{}", queue.error().message);
     } else {
       query_failures = 0;
     }
     counts.done = counts.failed = 0;
-    for (const campaign::TaskStatus& s : campaign::ScanTasks(dir, folder.spec())) {
+    for (const TaskStatus& s : ScanTasks(dir, folder.spec())) {
       if (std::find(indices.begin(), indices.end(), s.task.index) == indices.end()) continue;
-      if (s.state == campaign::TaskState::kDone) ++counts.done;
-      if (s.state == campaign::TaskState::kFailed) ++counts.failed;
+      if (s.state == TaskState::kDone) ++counts.done;
+      if (s.state == TaskState::kFailed) ++counts.failed;
     }
     const bool ended = queue && queue->pending + queue->running == 0;
     counts.running = queue ? queue->running : counts.running;
@@ -217,26 +215,26 @@ int RunSlurmEngine(const campaign::CampaignFolder& folder,
   // lost) is marked failed here, pointing at its log -- after one more poll interval, as a shared
   // filesystem may show a node's last write late.
   const auto missing = [&] {
-    std::vector<campaign::TaskStatus> out;
-    for (campaign::TaskStatus& s : campaign::ScanTasks(dir, folder.spec())) {
-      if (s.state == campaign::TaskState::kMissing &&
+    std::vector<TaskStatus> out;
+    for (TaskStatus& s : ScanTasks(dir, folder.spec())) {
+      if (s.state == TaskState::kMissing &&
           std::find(indices.begin(), indices.end(), s.task.index) != indices.end()) {
         out.push_back(std::move(s));
       }
     }
     return out;
   };
-  if (missing().empty()) return 0;
+  if (missing().empty()) return RunOutcome::kSucceeded;
   std::this_thread::sleep_for(std::chrono::duration<double>(options.poll_interval_s));
-  for (const campaign::TaskStatus& s : missing()) {
+  for (const TaskStatus& s : missing()) {
     const std::string reason = fmt::format(
         "array task {}_{} ended without a summary (killed? its time limit?); its log: {}", *job_id,
-        s.task.index, campaign::ArrayTaskLogPath(dir.string(), s.task.index));
-    if (auto w = campaign::WriteTaskFailure(dir, s.task, reason); !w) {
+        s.task.index, ArrayTaskLogPath(dir.string(), s.task.index));
+    if (auto w = WriteTaskFailure(dir, s.task, reason); !w) {
       spdlog::error("{}", w.error().message);
     }
   }
-  return 0;
+  return RunOutcome::kSucceeded;
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis::campaign
