@@ -10,6 +10,29 @@ namespace aeroasis {
 
 namespace fs = std::filesystem;
 
+Result<UplinkPayload> ParseUplinkPayload(UplinkPayloadKind kind, const std::string& text,
+                                         const std::string& source) {
+  UplinkPayload payload;
+  if (kind == UplinkPayloadKind::kWithdrawGoals) {
+    auto withdrawals = ParseGoalWithdrawals(text, source);
+    if (!withdrawals) return tl::unexpected(withdrawals.error());
+    payload.withdrawals = std::move(*withdrawals);
+    return payload;
+  }
+  auto goals = ParseGoalFile(text, source);
+  if (!goals) return tl::unexpected(goals.error());
+  for (const ObservationGoal& g : *goals) {
+    if (g.origin != GoalOrigin::kGround) {
+      return Fail(
+          fmt::format("{}: goal '{}': origin: expected ground (an uplinked goal is the ground's), "
+                      "got onboard",
+                      source, g.id));
+    }
+  }
+  payload.goals = std::move(*goals);
+  return payload;
+}
+
 Result<UplinkInbox> UplinkInbox::Open(const UplinkSettings& settings, const std::string& mission,
                                       const std::string& state_path) {
   std::error_code ec;
@@ -59,23 +82,10 @@ std::vector<UplinkDelivery> UplinkInbox::TakeDue(MissionTime now) {
     // The payload is parsed inside Accept, before the window is saved: a message whose payload
     // is refused does not spend its number.
     const auto parse_payload = [&](const UplinkMessage& m) -> Status {
-      if (m.kind == UplinkPayloadKind::kWithdrawGoals) {
-        auto withdrawals = ParseGoalWithdrawals(m.payload, "withdraw");
-        if (!withdrawals) return tl::unexpected(withdrawals.error());
-        d.withdrawals = std::move(*withdrawals);
-        return Ok();
-      }
-      auto goals = ParseGoalFile(m.payload, "goals");
-      if (!goals) return tl::unexpected(goals.error());
-      for (const ObservationGoal& g : *goals) {
-        if (g.origin != GoalOrigin::kGround) {
-          return Fail(
-              fmt::format("goals: goal '{}': origin: expected ground (an uplinked goal is "
-                          "the ground's), got onboard",
-                          g.id));
-        }
-      }
-      d.goals = std::move(*goals);
+      auto payload = ParseUplinkPayload(m.kind, m.payload, UplinkPayloadKindName(m.kind));
+      if (!payload) return tl::unexpected(payload.error());
+      d.goals = std::move(payload->goals);
+      d.withdrawals = std::move(payload->withdrawals);
       return Ok();
     };
     auto accepted = receiver_.Accept(w.bytes, w.file, parse_payload);

@@ -27,6 +27,16 @@ struct UplinkSettings {
   std::string state_path;
 };
 
+// An uplinked payload as the aerobot acts on it: a goal file of ground goals only (planning's goal
+// file), or a list of withdrawals. Errors name `source` and the field. The ground checks a
+// payload with it before signing.
+struct UplinkPayload {
+  std::vector<ObservationGoal> goals;
+  std::vector<GoalWithdrawal> withdrawals;
+};
+Result<UplinkPayload> ParseUplinkPayload(UplinkPayloadKind kind, const std::string& text,
+                                         const std::string& source);
+
 // One message handled: accepted (its goals or withdrawals to apply now) or rejected.
 struct UplinkDelivery {
   std::string file;
