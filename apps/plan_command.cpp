@@ -1,21 +1,16 @@
 // `aeroasis plan`: the benchmark adapter of the planner. Reads an orienteering instance (OP or
-// OPTW, told apart by its first line), optimizes the route with the planner's own optimizer,
-// re-checks the plan with the independent evaluator and writes it as JSON:
-//   {"instance": <file stem>, "score": S, "route": [point ids], "start_times": [service starts]}
+// OPTW, told apart by its first line) and writes its plan (planning/orienteering_plan.hpp).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
 #include <limits>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
 #include "aeroasis/core/atomic_file.hpp"
-#include "aeroasis/core/json_text.hpp"
 #include "aeroasis/planning/orienteering_instance.hpp"
-#include "aeroasis/planning/route_optimizer.hpp"
-#include "aeroasis/planning/route_problem.hpp"
+#include "aeroasis/planning/orienteering_plan.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
 
@@ -53,31 +48,12 @@ int RunPlan(const PlanArgs& args) {
       instance->path, optw ? "OPTW" : "OP", instance->problem.goal_count(),
       instance->problem.deadline_s(), options.time_limit_s, options.max_iterations, options.seed);
 
-  const RouteOptimizerSummary summary = OptimizeRoute(instance->problem, options);
-  if (summary.termination_type == RouteTermination::kInvalidInput ||
-      summary.termination_type == RouteTermination::kInfeasiblePrefix) {
-    spdlog::error("{}: optimizer: {}", instance->path, summary.termination);
+  auto plan = SolveOrienteeringInstance(*instance, options);
+  if (!plan) {
+    spdlog::error("{}", plan.error().message);
     return 1;
   }
-  // The plan leaves only after the independent evaluator agrees it is feasible.
-  auto checked = EvaluateRoute(instance->problem, summary.best.visits);
-  if (!checked) {
-    spdlog::error("{}: the optimized route fails the feasibility check: {}", instance->path,
-                  checked.error().message);
-    return 1;
-  }
-  nlohmann::json route = nlohmann::json::array();
-  for (int node : checked->visits) {
-    route.push_back(instance->point_ids[static_cast<std::size_t>(node)]);
-  }
-  const double score = checked->value + instance->depot_score;
-  const nlohmann::json out = {
-      {"instance", instance->name},
-      {"score", score},
-      {"route", route},
-      {"start_times", checked->service_start_s},
-  };
-  const std::string text = JsonText(out, 2) + "\n";
+  const std::string text = OrienteeringPlanJson(*instance, *plan);
   if (auto s = WriteFileAtomically(args.out_path, text.data(), text.size()); !s) {
     spdlog::error("{}", s.error().message);
     return 1;
@@ -85,9 +61,9 @@ int RunPlan(const PlanArgs& args) {
   spdlog::info(
       "{}: score {} with {} visits, back at {:.1f} (deadline {}); {} iterations in "
       "{:.3f} s, {}; written to {}",
-      instance->name, score, checked->visits.size(), checked->end_time_s,
-      instance->problem.deadline_s(), summary.iterations, summary.elapsed_s, summary.termination,
-      args.out_path);
+      instance->name, plan->score, plan->checked.visits.size(), plan->checked.end_time_s,
+      instance->problem.deadline_s(), plan->optimizer.iterations, plan->optimizer.elapsed_s,
+      plan->optimizer.termination, args.out_path);
   return 0;
 }
 
