@@ -11,7 +11,6 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
-#include <charconv>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -21,6 +20,7 @@
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/data/downlink.hpp"
 #include "aeroasis/data/product_store.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 
 namespace aeroasis::apps {
@@ -28,7 +28,7 @@ namespace {
 
 struct DownlinkArgs {
   std::string store_dir;
-  std::string budget;  // text, so that "-5" is our error rather than a parse error
+  std::optional<std::uint64_t> budget_bytes;
   std::string out_path;
 };
 
@@ -42,18 +42,6 @@ template <class T>
 bool Failed(const Result<T>& result) {
   if (!result) spdlog::error("{}", result.error().message);
   return !result;
-}
-
-Result<std::uint64_t> ParseBudget(const std::string& text) {
-  std::uint64_t value = 0;
-  const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data(), end, value);
-  constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
-  if (text.empty() || ec != std::errc() || ptr != end || value > kMax) {
-    return Fail(fmt::format("--budget: expected a whole number of bytes from 0 to {}, got \"{}\"",
-                            kMax, text));
-  }
-  return value;
 }
 
 Result<ProductStore> OpenExistingStore(const std::string& dir) {
@@ -73,19 +61,16 @@ Result<ProductStore> OpenExistingStore(const std::string& dir) {
 }
 
 int RunDownlink(const DownlinkArgs& args) {
-  for (const auto& [flag, value] :
-       {std::pair{"--store", &args.store_dir}, std::pair{"--budget", &args.budget},
-        std::pair{"--out", &args.out_path}}) {
-    if (value->empty()) {
-      spdlog::error("downlink: {} is required", flag);
-      return 2;
-    }
+  // Required here, not by CLI11: `downlink ack` has options of its own.
+  if (args.store_dir.empty() || !args.budget_bytes || args.out_path.empty()) {
+    spdlog::error("downlink: {} is required", args.store_dir.empty() ? "--store"
+                                              : !args.budget_bytes   ? "--budget"
+                                                                     : "--out");
+    return 2;
   }
-  auto budget = ParseBudget(args.budget);
-  if (Failed(budget)) return 2;
   auto store = OpenExistingStore(args.store_dir);
   if (Failed(store)) return 2;
-  auto pass = store->PlanPass(*budget);
+  auto pass = store->PlanPass(*args.budget_bytes);
   if (Failed(pass)) return 1;
   for (const auto& bad : pass->skipped_corrupt) {
     spdlog::warn("{}: product \"{}\": {}; skipped", bad.file, bad.id, bad.reason);
@@ -124,7 +109,8 @@ void RegisterDownlinkCommand(CLI::App& app) {
       "manifest (most valuable first); `downlink ack` records the ground's acknowledgement");
   cmd->add_option("--store", args->store_dir, "product store folder (e.g. OUT/store)")
       ->type_name("DIR");
-  cmd->add_option("--budget", args->budget, "bytes this pass may send (a whole number >= 0)")
+  cmd->add_option("--budget", args->budget_bytes, "bytes this pass may send (a whole number >= 0)")
+      ->check(WholeNumberIn(0, std::numeric_limits<std::int64_t>::max()))
       ->type_name("BYTES");
   cmd->add_option("--out", args->out_path, "manifest file to write (JSON)")->type_name("FILE");
 

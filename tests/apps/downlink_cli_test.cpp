@@ -148,7 +148,7 @@ TEST_F(DownlinkCliTest, RefusesANegativeOrMalformedBudget) {
             : "downlink --store " + store_ + " --budget " + budget + " --out " + manifest_;
     const CliRun r = RunCli(args);
     EXPECT_EQ(r.exit_code, 2) << budget << ": " << r.output;
-    EXPECT_NE(r.output.find("--budget: expected a whole number of bytes"), std::string::npos)
+    EXPECT_NE(r.output.find("--budget: expected a whole number in [0, "), std::string::npos)
         << budget << ": " << r.output;
   }
   EXPECT_FALSE(fs::exists(manifest_));
