@@ -84,6 +84,7 @@ add_subdirectory(planning)
 add_subdirectory(perception)
 add_subdirectory(analysis)
 add_subdirectory(mission)
+add_subdirectory(replay)
 add_subdirectory(campaign)
 add_subdirectory(apps)
 

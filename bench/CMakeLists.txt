@@ -17,7 +17,12 @@ foreach(src ${bench_sources})
   elseif(name MATCHES "^analysis_")
     aeroasis_bench(${name} aeroasis::analysis fmt::fmt)
   elseif(name MATCHES "^perception_")
-    aeroasis_bench(${name} aeroasis::perception ${OpenCV_LIBS} fmt::fmt)
+    # The replay pipeline `aeroasis replay` runs (replay/replay.hpp), and its CLI for the whole
+    # replay as shipped.
+    aeroasis_bench(${name} aeroasis::replay aeroasis::perception ${OpenCV_LIBS} fmt::fmt
+                   spdlog::spdlog nlohmann_json::nlohmann_json)
+    target_compile_definitions(${name} PRIVATE AEROASIS_CLI_PATH="$<TARGET_FILE:aeroasis_cli>")
+    add_dependencies(${name} aeroasis_cli)
   elseif(name MATCHES "^sim_")
     # Flies the built CLI itself (the shipped wiring of the mission loop), as a child process.
     aeroasis_bench(${name} aeroasis::core fmt::fmt nlohmann_json::nlohmann_json)

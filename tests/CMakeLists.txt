@@ -37,6 +37,7 @@ aeroasis_test_suite(uplink aeroasis::uplink)
 aeroasis_test_suite(mission aeroasis::mission)
 # The science worker is internal to the mission library; its test drives it directly.
 target_include_directories(aeroasis_mission_tests PRIVATE ${PROJECT_SOURCE_DIR}/mission/src)
+aeroasis_test_suite(replay aeroasis::replay)
 aeroasis_test_suite(report aeroasis::report aeroasis::vehicle ${OpenCV_LIBS})
 aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data aeroasis::report GDAL::GDAL)
 if(TARGET aeroasis_apps_tests)

@@ -1,6 +1,7 @@
 #include "aeroasis/core/statistics.hpp"
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <cassert>
@@ -36,6 +37,12 @@ double ProcessCpuSeconds() {
     return static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
   };
   return seconds(u.ru_utime) + seconds(u.ru_stime);
+}
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 }  // namespace aeroasis

@@ -3,7 +3,6 @@
 // against older keyframes over the same ground, and the pose-graph smoother fed back into the
 // filter.
 #include <fmt/format.h>
-#include <time.h>
 
 #include <algorithm>
 #include <cassert>
@@ -11,18 +10,11 @@
 #include <deque>
 
 #include "aeroasis/core/pose.hpp"
+#include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
 
 namespace aeroasis {
 namespace {
-
-// CPU time of the calling thread, milliseconds: the cost of the work itself, unaffected by
-// other processes competing for the cores (the budget is "per frame on one core").
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 
 // Horizontal displacement direction, degrees clockwise from the level frame's forward axis.
 double DirectionInLevelDeg(const Eigen::Vector2d& d_level) {

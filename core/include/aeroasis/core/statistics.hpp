@@ -18,4 +18,8 @@ double Quantile(std::vector<double> values, double q);
 // figure than the wall clock on a shared machine.
 double ProcessCpuSeconds();
 
+// The CPU milliseconds the calling thread has used (CLOCK_THREAD_CPUTIME_ID): the cost of a
+// stage itself, unaffected by other processes competing for the cores.
+double ThreadCpuMs();
+
 }  // namespace aeroasis

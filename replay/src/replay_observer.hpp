@@ -1,7 +1,7 @@
 #pragma once
-// A product of `aeroasis replay` built from the frames as they go by (the mosaic, the terrain):
-// replay_command.cpp makes them in MakeObservers() and calls each frame by frame, then once at
-// the end.
+// A product of a replay built from the frames as they go by (the mosaic, the terrain, the
+// science): ReplayFlight (replay.cpp) makes them and calls each frame by frame, then once at the
+// end.
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -12,7 +12,7 @@
 #include "aeroasis/report/html_report.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 // Watches the replay frame by frame and writes its products at the end.
 class ReplayObserver {
@@ -31,4 +31,4 @@ class ReplayObserver {
   virtual void AddToReport(MapFigure& /*map*/, HtmlReport& /*report*/) const {}
 };
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -17,7 +17,7 @@
 #include "aeroasis/perception/mosaic.hpp"
 #include "aeroasis/perception/terrain_reconstruction.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 namespace {
 
 namespace fs = std::filesystem;
@@ -307,4 +307,4 @@ std::unique_ptr<ReplayObserver> MakeTerrainObserver(const LocalFrame& frame,
   return std::make_unique<TerrainObserver>(frame, options);
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -7,15 +7,14 @@
 
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/json_text.hpp"
-#include "aeroasis/mission/onboard_science.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 namespace {
 
 class ScienceObserver final : public ReplayObserver {
  public:
   ScienceObserver(const LocalFrame& frame, std::string signatures, double interval_s,
-                  std::unique_ptr<OnboardScience> science)
+                  std::unique_ptr<ReplayScience> science)
       : frame_(frame),
         signatures_(std::move(signatures)),
         interval_s_(interval_s),
@@ -31,7 +30,7 @@ class ScienceObserver final : public ReplayObserver {
     CapturedImage seen = image;
     seen.metadata.gps_position = report.solution.position;
     if (report.height_agl_m > 0) seen.metadata.height_agl_m = report.height_agl_m;
-    auto analysed = science_->ProcessFrame(seen, report.t);
+    auto analysed = science_->Analyse(seen, report.t);
     ++frames_;
     if (!analysed) {
       faults_.push_back(fmt::format("{}: {}", image.metadata.frame_name, analysed.error().message));
@@ -108,7 +107,7 @@ class ScienceObserver final : public ReplayObserver {
   LocalFrame frame_;
   std::string signatures_;
   double interval_s_;
-  std::unique_ptr<OnboardScience> science_;
+  std::unique_ptr<ReplayScience> science_;
   std::optional<MissionTime> last_analysed_s_;
   int frames_ = 0;
   int products_ = 0;
@@ -119,19 +118,11 @@ class ScienceObserver final : public ReplayObserver {
 
 }  // namespace
 
-Result<std::unique_ptr<ReplayObserver>> MakeScienceObserver(const LocalFrame& frame,
-                                                            const std::string& signatures,
-                                                            double interval_s,
-                                                            const std::string& store_dir) {
-  if (!(interval_s >= 0)) {
-    return Fail(fmt::format("--science-interval: expected seconds >= 0, got {}", interval_s));
-  }
-  auto science = OnboardScience::Create(signatures, frame, store_dir);
-  if (!science) {
-    return Fail(fmt::format("--signatures {}: {}", signatures, science.error().message));
-  }
-  return std::unique_ptr<ReplayObserver>(
-      new ScienceObserver(frame, signatures, interval_s, std::move(*science)));
+std::unique_ptr<ReplayObserver> MakeScienceObserver(const LocalFrame& frame,
+                                                    const std::string& signatures,
+                                                    double interval_s,
+                                                    std::unique_ptr<ReplayScience> science) {
+  return std::make_unique<ScienceObserver>(frame, signatures, interval_s, std::move(science));
 }
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis

@@ -12,11 +12,11 @@
 #include "aeroasis/perception/navigation_filter.hpp"
 #include "replay_observer.hpp"
 
-namespace aeroasis::apps {
+namespace aeroasis {
 
 std::unique_ptr<ReplayObserver> MakeMosaicObserver(const LocalFrame& frame,
                                                    const VisualNavigatorOptions& options);
 std::unique_ptr<ReplayObserver> MakeTerrainObserver(const LocalFrame& frame,
                                                     const VisualNavigatorOptions& options);
 
-}  // namespace aeroasis::apps
+}  // namespace aeroasis
