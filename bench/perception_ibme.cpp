@@ -1,6 +1,9 @@
-// Image-based motion estimation on the real flights, GPS-denied: GPS only for
-// the first two frames, then the VisualNavigator (registration, IBME, filter, loop closures,
-// smoother) on its own. For each flight it prints
+// Image-based motion estimation on the real flights, GPS-denied: GPS only for the first two
+// frames, then the onboard navigation (registration, IBME, filter, loop closures, place
+// recognition, smoother) on its own, run through the replay pipeline `aeroasis replay
+// --gps-denied --no-mosaic --no-terrain` runs (replay/replay.hpp: the same options, intrinsics,
+// compass and gimbal found from the flight's folder as the command finds them). For each flight
+// it prints
 //   - the mean and final horizontal position error against the recorded GPS, in metres and as
 //     a percentage of the distance travelled (the GPS path length): target mean <= 2 %;
 //   - the share of consecutive pairs that overlap (by the GPS positions and the footprint, see
@@ -10,14 +13,14 @@
 //     time with OpenCV held to one thread): target <= 50 ms for a 1000x750 frame;
 //   - then one line per case against its targets, PASS/FAIL: mean error <= 2 % of the distance
 //     (every flight with trustworthy GPS, imaging gaps included; caliterra only end to end),
-//     every frame estimated; and how often place recognition re-anchored the estimate, with its
-//     thread CPU time per frame.
+//     every frame estimated, the median IBME time; and how often place recognition re-anchored
+//     the estimate, with its thread CPU time per frame.
 // The cases are the recorded flights, and seneca_a_gap82s: Seneca A with a stretch of frames left
-// out, so that it comes back over ground it imaged after an 82 s gap.
+// out (replay's --leave-out-first/--leave-out-last), so that it comes back over ground it imaged
+// after an 82 s gap.
 //
 // Usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps]
-//                        [--no-place-recognition] [--drop FIRST LAST] [--min-overlap F]
-//                        [--data DIR]
+//                        [--drop FIRST LAST] [--min-overlap F] [--data DIR]
 // --drop leaves out frames FIRST..LAST (indices) of every case, in place of the case's own.
 // --verbose adds, per frame and pair, what the navigator did and how each step and loop closure
 // compares with the GPS, the two tracks for plotting, and the GPS's consistency with the images
@@ -27,17 +30,16 @@
 // frames and S the shorter side of the ground footprint at the lower of the two heights above
 // ground (the altimeter's, or the height the navigator carried when the flight has none): a
 // conservative linear overlap, as if the motion were along the footprint's short side.
-//
-// Intrinsics: the recordings carry none usable (Seneca and Caliterra have no EXIF 35 mm focal
-// length; Brighton's 20 mm equivalent is rounded), so each flight uses its README's nominal
-// focal length, as `aeroasis replay --fx-px` would.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -45,6 +47,7 @@
 #include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/motion_estimation.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/replay/replay.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 
 namespace {
@@ -54,12 +57,6 @@ using namespace aeroasis;  // NOLINT: a benchmark program
 struct FlightConfig {
   const char* name;  // the case
   const char* folder;
-  double fx_px;            // README nominal focal length at the stored width
-  bool camera_stabilized;  // gimballed camera (DJI): the airframe's pitch and roll do not tilt it
-  // Whether the recorded yaw may serve as a compass when GPS is denied. Seneca's is the GPS
-  // course over ground (its README; equal to its gps_track_deg column), which is GPS: `replay
-  // --gps-denied` detects that and drops it, and so does this benchmark. Caliterra records none.
-  bool compass;
   // Frames left out (indices, inclusive; -1: none): an imaging gap made from a real flight.
   int drop_first = -1;
   int drop_last = -1;
@@ -69,18 +66,21 @@ struct FlightConfig {
   bool held_to_target = true;
 };
 
+// What the replay finds in each folder itself: Seneca's recorded yaw is the GPS course (equal to
+// its gps_track_deg column), so GPS-denied it is no compass; Brighton Beach's poses.csv has
+// gimbal angles (stabilised camera) and a compass; Caliterra records no yaw.
 constexpr FlightConfig kFlights[] = {
-    {"seneca_a", "seneca_a", 694.0, false, false},
+    {"seneca_a", "seneca_a"},
     // Seneca A without IMG_0499 .. IMG_0510: an 82 s gap after IMG_0498 (flying south-west at
     // the end of the third line), and IMG_0511 .. IMG_0513 come back south-east over the first
     // and second lines, imaged 2-3.5 minutes before. Recovery after a gap was tuned
     // on this case and on the whole flight.
-    {"seneca_a_gap82s", "seneca_a", 694.0, false, false, 25, 36},
+    {"seneca_a_gap82s", "seneca_a", 25, 36},
     // 53 later frames of the same flight with seven real gaps of 11-40 s: the check of what
     // Seneca A tuned (nothing was tuned on it).
-    {"seneca_c", "seneca_c", 694.0, false, false},
-    {"caliterra", "caliterra", 726.0, false, false, -1, -1, false},
-    {"brighton_beach", "brighton_beach", 585.0, true, true},
+    {"seneca_c", "seneca_c"},
+    {"caliterra", "caliterra", -1, -1, false},
+    {"brighton_beach", "brighton_beach"},
 };
 
 // The heading (degrees clockwise from north) of a frame whose level-frame displacement to a
@@ -118,7 +118,6 @@ struct Args {
   bool verbose = false;
   bool no_compass = false;
   bool with_gps = false;
-  bool no_place_recognition = false;
   double min_overlap = 0.2;
   int drop_first = -1;
   int drop_last = -1;
@@ -127,61 +126,57 @@ struct Args {
 
 std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& args) {
   const std::string dir = args.data + "/" + config.folder;
+  // The recorded flight itself, for the reference and the diagnostics only.
   auto vehicle = ReplayVehicle::Open(dir);
   if (!vehicle) {
     fmt::print(stderr, "{}: {}\n", config.folder, vehicle.error().message);
     return std::nullopt;
   }
   const RecordedFlight& flight = vehicle->flight();
-  VisualNavigatorOptions options;
+  ReplayOptions options;
+  options.flight_dir = dir;
+  options.out_dir = (std::filesystem::temp_directory_path() /
+                     fmt::format("aeroasis_perception_ibme_{}_{}", config.name, ::getpid()))
+                        .string();
+  options.overwrite = true;
   options.gps_denied = !args.with_gps;
-  options.place_recognition = !args.no_place_recognition;
-  options.use_compass = config.compass && !args.no_compass;
-  options.camera_stabilized = config.camera_stabilized;
-  options.motion.tilt_prior_sigma_deg = config.camera_stabilized ? 1.0 : 3.0;
-  CameraIntrinsics k;
-  k.width_px = flight.frames.front().width_px;
-  k.height_px = flight.frames.front().height_px;
-  k.fx_px = k.fy_px = config.fx_px;
-  k.cx_px = (k.width_px - 1) / 2.0;
-  k.cy_px = (k.height_px - 1) / 2.0;
-  options.intrinsics = k;
-  auto navigator = VisualNavigator::Create(vehicle->frame(), options);
-  if (!navigator) {
-    fmt::print(stderr, "{}: {}\n", config.folder, navigator.error().message);
+  options.use_compass = !args.no_compass;
+  options.leave_out_first = args.drop_first >= 0 ? args.drop_first : config.drop_first;
+  options.leave_out_last = args.drop_first >= 0 ? args.drop_last : config.drop_last;
+  options.mosaic = false;
+  options.terrain = false;
+  auto replay = ReplayFlight(options);
+  std::error_code removed;
+  std::filesystem::remove_all(options.out_dir, removed);
+  if (!replay) {
+    fmt::print(stderr, "{}: {}\n", config.name, replay.error().message);
     return std::nullopt;
   }
-
+  const nlohmann::json& k_json = replay->summary["intrinsics"];
+  CameraIntrinsics k;
+  k.width_px = k_json["width_px"].get<int>();
+  k.height_px = k_json["height_px"].get<int>();
+  k.fx_px = k_json["fx_px"].get<double>();
+  k.fy_px = k_json["fy_px"].get<double>();
+  if (args.verbose) {
+    fmt::print("  intrinsics from {}: {}\n", k_json["source"].get<std::string>(),
+               k_json["how"].get<std::string>());
+  }
   std::vector<FrameReport> reports;
   std::vector<Eigen::Vector2d> gps_en;
   std::vector<Eigen::Vector2d> raw_fix_en;  // the recorded fixes as they are
   std::vector<double> gps_up;
-  int expected_frames = 0;
-  for (std::size_t i = 0; i < vehicle->frame_count(); ++i) {
-    const int first = args.drop_first >= 0 ? args.drop_first : config.drop_first;
-    const int last = args.drop_first >= 0 ? args.drop_last : config.drop_last;
-    if (static_cast<int>(i) >= first && static_cast<int>(i) <= last) continue;
-    ++expected_frames;
-    // Frames sharing a time stamp (Caliterra's GPS repeats one) come one per capture.
-    vehicle->AdvanceTo(vehicle->FrameTime(i));
-    auto image = vehicle->Capture(CameraId::kNavigation);
-    if (!image) {
-      fmt::print(stderr, "  skipped: {}\n", image.error().message);
-      continue;
-    }
-    auto report = navigator->ProcessFrame(*image, vehicle->GetTelemetry());
-    if (!report) {
-      fmt::print(stderr, "  skipped: {}\n", report.error().message);
-      continue;
-    }
-    reports.push_back(std::move(*report));
+  for (const ReplayFrame& f : replay->frames) {
+    reports.push_back(f.report);
     // The reference: the GPS at the exposure (the replay interpolates fixes that lag it).
-    const Eigen::Vector3d gps_enu = vehicle->frame().ToEnu(vehicle->FramePosition(i));
-    gps_en.push_back(gps_enu.head<2>());
-    gps_up.push_back(gps_enu.z());
-    raw_fix_en.push_back(vehicle->frame().ToEnu(flight.frames[i].position).head<2>());
+    gps_en.push_back(f.gps_enu_m.head<2>());
+    gps_up.push_back(f.gps_enu_m.z());
+    raw_fix_en.push_back(vehicle->frame().ToEnu(flight.frames[f.index].position).head<2>());
   }
-  const auto trajectory = navigator->Trajectory();
+  const int expected_frames =
+      static_cast<int>(flight.frames.size()) -
+      (options.leave_out_first >= 0 ? options.leave_out_last - options.leave_out_first + 1 : 0);
+  const std::vector<TrajectoryPoint>& trajectory = replay->trajectory;
 
   FlightResult r;
   r.flight = config.name;
@@ -382,8 +377,6 @@ int main(int argc, char** argv) {
       args.verbose = true;
     } else if (a == "--no-compass") {
       args.no_compass = true;
-    } else if (a == "--no-place-recognition") {
-      args.no_place_recognition = true;
     } else if (a == "--with-gps") {
       args.with_gps = true;
     } else if (a == "--min-overlap" && i + 1 < argc) {
@@ -396,11 +389,11 @@ int main(int argc, char** argv) {
     } else {
       fmt::print(stderr,
                  "usage: perception_ibme [--flight NAME] [--verbose] [--no-compass] [--with-gps] "
-                 "[--no-place-recognition] [--drop FIRST LAST] [--min-overlap F] [--data DIR]\n");
+                 "[--drop FIRST LAST] [--min-overlap F] [--data DIR]\n");
       return 2;
     }
   }
-  SetRegistrationThreads(1);
+  spdlog::set_level(spdlog::level::warn);  // the replay's own log: its warnings only
   fmt::print("IBME benchmark: {} (GPS for the first two frames only: {}), compass {}\n", args.data,
              args.with_gps ? "no, GPS throughout" : "yes",
              args.no_compass ? "off" : "where the recorded heading is not GPS (Brighton Beach)");
@@ -426,23 +419,25 @@ int main(int argc, char** argv) {
   }
   // Each flight against its targets: mean error <= 2 % of the distance (where the GPS can tell),
   // every frame estimated.
-  fmt::print("\n{:15} {:>11} {:>8} {:>9} {:>9} {:>12} {:>11} {:>6}\n", "flight", "mean % dist",
-             "target", "estimated", "re-anchor", "place ms med", "place max", "result");
+  fmt::print("\n{:15} {:>11} {:>8} {:>9} {:>14} {:>9} {:>12} {:>11} {:>6}\n", "flight",
+             "mean % dist", "target", "estimated", "IBME ms (<=50)", "re-anchor", "place ms med",
+             "place max", "result");
   bool all_pass = true;
   for (const FlightResult& r : results) {
     const double pct = 100 * r.mean_error_m / r.distance_m;
     const bool every_frame = r.frames == r.expected_frames;
-    const bool pass = every_frame && (!r.held_to_target || pct <= 2.0);
+    const bool ibme_fast = r.median_ibme_ms <= 50.0;
+    const bool pass = every_frame && ibme_fast && (!r.held_to_target || pct <= 2.0);
     all_pass = all_pass && pass;
-    fmt::print("{:15} {:>10.2f}% {:>8} {:>4}/{:<4} {:>9} {:>12.2f} {:>11.1f} {:>6}\n", r.flight,
-               pct, r.held_to_target ? "<= 2%" : "end2end", r.frames, r.expected_frames,
-               fmt::format("{}/{}", r.relocalized, r.place_queries), r.median_place_ms,
-               r.max_place_ms, pass ? "PASS" : "FAIL");
+    fmt::print("{:15} {:>10.2f}% {:>8} {:>4}/{:<4} {:>14.1f} {:>9} {:>12.2f} {:>11.1f} {:>6}\n",
+               r.flight, pct, r.held_to_target ? "<= 2%" : "end2end", r.frames, r.expected_frames,
+               r.median_ibme_ms, fmt::format("{}/{}", r.relocalized, r.place_queries),
+               r.median_place_ms, r.max_place_ms, pass ? "PASS" : "FAIL");
   }
   fmt::print(
       "(re-anchor: frames re-anchored by place recognition / frames it proposed keyframes for; "
       "place "
       "ms: thread CPU time per frame of the index -- adding the keyframe, and the query and its "
       "verifications where there was one)\n");
-  return 0;
+  return all_pass ? 0 : 1;
 }
