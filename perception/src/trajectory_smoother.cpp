@@ -261,6 +261,16 @@ bool TrajectorySmoother::AddRelative(int from, int to, const Eigen::Vector2d& di
   r.sqrt_information = SqrtInformation<3>(covariance);
   r.kind = kind;
   if (!r.sqrt_information.allFinite()) return false;
+  // Dead reckoning given again between the same keyframes replaces what was given before (the
+  // navigator widens a gap's covariance once it learns the gap was further off than it said).
+  if (kind == RelativeKind::kDeadReckoning) {
+    for (Impl::Relative& old : impl_->relatives) {
+      if (old.from == from && old.to == to && old.kind == kind) {
+        old = r;
+        return true;
+      }
+    }
+  }
   impl_->relatives.push_back(r);
   return true;
 }

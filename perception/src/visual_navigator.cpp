@@ -129,6 +129,14 @@ struct VisualNavigator::Impl {
     Eigen::Matrix3d to_from_from = Eigen::Matrix3d::Identity();  // x_to ~ H x_from
   };
   std::vector<Link> links;
+  // Dead-reckoning links (from, to) added since the last re-anchor: the gaps an island of frames
+  // may hang from.
+  struct Gap {
+    int from = 0;
+    int to = 0;
+    NavigationFilter::RelativeMotion dead_reckoning;
+  };
+  std::vector<Gap> unanchored_gaps;
   std::vector<TrajectoryPoint> points;  // every processed frame, by smoother id
   std::vector<double> up_m;             // filter altitude (ENU up) per frame
   int frames = 0;
@@ -524,6 +532,29 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
                                   level_from_en * best->covariance * level_from_en.transpose();
       const double chi2 = residual.dot(cov.ldlt().solve(residual));
       dead_reckoning_inflation = std::max(1.0, chi2 / m.options.filter.gate_chi2_2dof);
+      // The frames between an earlier gap and this one, if no registration ties them to frames
+      // before that gap, hang from its dead reckoning alone: through a turn no frame saw it is
+      // as far off as this one was found to be, so it gets the same inflation, and the island
+      // settles between the two gaps instead of where the first one's dead reckoning left it
+      // (seneca_c's IMG_0600-0606, between gaps of 31 s and 40 s).
+      if (dead_reckoning_inflation > 1) {
+        for (const Impl::Gap& gap : m.unanchored_gaps) {
+          const bool tied = std::any_of(m.links.begin(), m.links.end(), [&](const Impl::Link& l) {
+            return l.from <= gap.from && l.to >= gap.to;
+          });
+          const NavigationFilter::RelativeMotion& d = gap.dead_reckoning;
+          // Given again, it replaces the first (TrajectorySmoother::AddRelative).
+          if (!tied && m.smoother.AddRelative(
+                           gap.from, gap.to, d.displacement_level_m, d.heading_change_deg,
+                           dead_reckoning_inflation * d.covariance, RelativeKind::kDeadReckoning)) {
+            report.notes.push_back(fmt::format(
+                "the dead reckoning {} -> {} the frames since keyframe {} hang from: covariance "
+                "x{:.1f} too",
+                gap.from, gap.to, gap.to, dead_reckoning_inflation));
+          }
+        }
+      }
+      m.unanchored_gaps.clear();
       m.filter.ApplyCorrection(miss, WrapDeg180(best->implied.heading_deg - now.heading_deg));
       report.relocalized = true;
       report.notes.push_back(fmt::format(
@@ -569,9 +600,12 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
       }
     } else {
       const auto dr = m.filter.MotionSinceKeyframe();
-      m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
-                             dead_reckoning_inflation * dr.covariance,
-                             RelativeKind::kDeadReckoning);
+      if (m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
+                                 dead_reckoning_inflation * dr.covariance,
+                                 RelativeKind::kDeadReckoning) &&
+          !report.relocalized) {
+        m.unanchored_gaps.push_back({previous->id, id, dr});
+      }
     }
   }
 
