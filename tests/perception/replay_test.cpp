@@ -139,7 +139,8 @@ TEST(Replay, SenecaRunsEndToEndGpsDeniedAndCoastsThroughItsTurnarounds) {
     if (i > 0) distance_m += (run.gps_en[i] - run.gps_en[i - 1]).norm();
   }
   EXPECT_GT(distance_m, 200.0);
-  EXPECT_LT(error_m, 0.15 * distance_m) << error_m << " m mean over " << distance_m << " m";
+  // Measured 5.6 % (13.4 m over 240 m; the whole flight is at 0.29 %): the floor is twice that.
+  EXPECT_LT(error_m, 0.112 * distance_m) << error_m << " m mean over " << distance_m << " m";
   // The turnaround (a 134 m jump between IMG_0482 and IMG_0483) has no overlap: that frame is
   // not registered to its predecessor and the solution says it is not tracking.
   EXPECT_FALSE(run.reports[9].registration.accepted());
@@ -183,8 +184,8 @@ TEST(Replay, SenecaRegistersItsFaintPairAroundTheChainOfOtherRegistrations) {
 // lines. Dead reckoning through the turn puts IMG_0511 about 1 km off (9 % mean error over the
 // flight without the recovery), far outside where loop closures are looked for; the place index
 // finds IMG_0491/IMG_0492 by appearance, the registration verifies it, and the estimate is
-// re-anchored. Requirement: mean error <= 2 % of the distance, every frame estimated (measured
-// 0.52 %, bench/perception_ibme's seneca_a_gap82s).
+// re-anchored. Requirement: mean error <= 2 % of the distance, every frame estimated; measured
+// 0.52 % (bench/perception_ibme's seneca_a_gap82s), and the floor is twice that.
 TEST(Replay, SenecaRecoversAfterAnImagingGapOverGroundItHadImaged) {
   AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
   auto vehicle = ReplayVehicle::Open(testing::SharedDataPath("aerial/seneca_a"));
@@ -205,7 +206,7 @@ TEST(Replay, SenecaRecoversAfterAnImagingGapOverGroundItHadImaged) {
   // Back within a few GPS sigmas of the truth right at the frame (causal), and after smoothing.
   EXPECT_LT((after_gap.solution.position_enu_m.head<2>() - run.gps_en[25]).norm(), 25.0);
   EXPECT_LT((run.trajectory.back().position_enu_m.head<2>() - run.gps_en.back()).norm(), 25.0);
-  EXPECT_LT(run.mean_error_m, 0.02 * run.distance_m)
+  EXPECT_LT(run.mean_error_m, 0.0104 * run.distance_m)
       << run.mean_error_m << " m mean over " << run.distance_m << " m";
 }
 
@@ -239,8 +240,9 @@ TEST(Replay, CaliterraRunsEndToEndGpsDeniedWithoutAnAltimeter) {
     EXPECT_GT(run.reports[i].height_agl_m, 10.0) << i;
   }
   // The scale rests on one GPS baseline of 14 m between fixes good to a few metres, so this
-  // flight's GPS-denied error is several per cent of the distance, most of it made in the climb.
-  EXPECT_LT(run.mean_error_m, 0.2 * run.distance_m) << run.mean_error_m << " m mean";
+  // flight's GPS-denied error is several per cent of the distance, most of it made in the climb:
+  // measured 3.3 % (4.26 m over about 128 m), the floor is twice that.
+  EXPECT_LT(run.mean_error_m, 0.07 * run.distance_m) << run.mean_error_m << " m mean";
 }
 
 TEST(Replay, BrightonBeachRunsEndToEndGpsDeniedAndRejectsItsWrongCompass) {
@@ -263,7 +265,8 @@ TEST(Replay, BrightonBeachRunsEndToEndGpsDeniedAndRejectsItsWrongCompass) {
     }
   }
   EXPECT_GE(compass_rejections, 3);
-  EXPECT_LT(run.mean_error_m, 0.05 * run.distance_m) << run.mean_error_m << " m mean";
+  // Measured 2.2 % (2.63 m over about 122 m; the whole flight 1.37 %): the floor is twice that.
+  EXPECT_LT(run.mean_error_m, 0.045 * run.distance_m) << run.mean_error_m << " m mean";
 }
 
 // A copy of the first frames of a flight in a scratch folder, to break on purpose.

@@ -69,20 +69,23 @@ TEST(ReplayPipeline, SenecaAWithAnImagingGapRealFlightRecoversWithinTwiceItsMeas
   EXPECT_LT(run.mean_pct, 1.04);
 }
 
-// Seven real gaps of 11-40 s; nothing was tuned on this flight. SENECA_C_FLOOR.
-TEST(ReplayPipeline, SenecaCWithSevenRealGapsRealFlight) {
+// Seven real gaps of 11-40 s; nothing was tuned on this flight. Measured 1.77 %, within 15 % of
+// the requirement: the floor is the requirement itself.
+TEST(ReplayPipeline, SenecaCWithSevenRealGapsRealFlightMeetsTheRequirement) {
   AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_c");
   const GpsDeniedRun run = ReplayGpsDenied("seneca_c");
   EXPECT_EQ(run.frames, 53);
   EXPECT_GE(run.relocalized, 1);
-  EXPECT_LT(run.mean_pct, 0.0);
+  EXPECT_LT(run.mean_pct, 2.0);
 }
 
-// A gimballed DJI camera with a compass that is 180 degrees wrong on its second line. BRIGHTON.
-TEST(ReplayPipeline, BrightonBeachGpsDeniedRealFlightWithinItsMeasuredErrorMargin) {
+// A gimballed DJI camera with a compass 180 degrees wrong on its second line. Measured 1.37 %
+// (twice that is past the requirement): the floor is the requirement.
+TEST(ReplayPipeline, BrightonBeachGpsDeniedRealFlightMeetsTheRequirement) {
   AEROASIS_REQUIRE_SHARED_DATA("aerial/brighton_beach");
   const GpsDeniedRun run = ReplayGpsDenied("brighton_beach");
-  EXPECT_LT(run.mean_pct, 0.0);
+  EXPECT_EQ(run.frames, 18);
+  EXPECT_LT(run.mean_pct, 2.0);
 }
 
 TEST(ReplayPipeline, OptionsOutOfRangeAreRefusedNamingTheOption) {
