@@ -59,12 +59,6 @@ double Mean(const std::vector<double>& v) {
   for (const double x : v) s += x;
   return v.empty() ? 0 : s / static_cast<double>(v.size());
 }
-// This thread's CPU time: per-tile costs on a machine shared with other work.
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 const char* Verdict(bool pass) { return pass ? "PASS" : "FAIL"; }
 
 struct Tile {
