@@ -1,6 +1,7 @@
 // "no input aborts the process": every case found becomes a run of the `aeroasis`
 // command, asserted on its exit code, its message and what it wrote.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -26,7 +27,7 @@ class BadInputCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("aeroasis_bad_input_" +
+           ("aeroasis_bad_input_" + std::to_string(::getpid()) + "_" +
             std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
