@@ -82,13 +82,7 @@ bool Executive::Abort(const AbortRequest& request, MissionTime now) {
   const auto it = std::find_if(queue_.begin(), queue_.end(),
                                [&](const CommittedActivity& a) { return a.id == request.id; });
   if (it == queue_.end()) return false;
-  ActivityStatus status;
-  status.t = now;
-  status.id = it->id;
-  status.observation_id = it->observation_id;
-  status.state = ActivityState::kFailed;
-  status.reason = reason;
-  outbox_.emplace_back(std::move(status));
+  Report(*it, now, ActivityState::kFailed, reason, std::nullopt);
   queue_.erase(it);
   return true;
 }
@@ -104,17 +98,22 @@ std::vector<ExecutiveMessage> Executive::TakeMessages() {
   return out;
 }
 
-void Executive::Finish(MissionTime now, ActivityState state, std::string reason,
-                       std::optional<double> miss_distance_m) {
-  assert(running_);
+void Executive::Report(const CommittedActivity& a, MissionTime now, ActivityState state,
+                       std::string reason, std::optional<double> miss_distance_m) {
   ActivityStatus status;
   status.t = now;
-  status.id = running_->activity.id;
-  status.observation_id = running_->activity.observation_id;
+  status.id = a.id;
+  status.observation_id = a.observation_id;
   status.state = state;
   status.reason = std::move(reason);
   status.miss_distance_m = miss_distance_m;
   outbox_.emplace_back(std::move(status));
+}
+
+void Executive::Finish(MissionTime now, ActivityState state, std::string reason,
+                       std::optional<double> miss_distance_m) {
+  assert(running_);
+  Report(running_->activity, now, state, std::move(reason), miss_distance_m);
   running_.reset();
 }
 
@@ -140,12 +139,7 @@ void Executive::Start(MissionTime now, Vehicle& vehicle) {
       ack = vehicle.Land();
       break;
   }
-  ActivityStatus started;
-  started.t = now;
-  started.id = a.id;
-  started.observation_id = a.observation_id;
-  started.state = ActivityState::kStarted;
-  outbox_.emplace_back(started);
+  Report(a, now, ActivityState::kStarted, "", std::nullopt);
   if (!ack.accepted) {
     Finish(now, ActivityState::kFailed, fmt::format("vehicle rejected the command: {}", ack.reason),
            std::nullopt);

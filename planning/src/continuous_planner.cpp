@@ -576,7 +576,10 @@ double ContinuousPlanner::ForecastHoldPowerW() const {
   return (4 * at(mu) + at(mu - d) + at(mu + d)) / 6;
 }
 
-void ContinuousPlanner::ShedEveryGoal(const std::string& why, MissionTime now, PlannerOutput* out) {
+void ContinuousPlanner::ShedEverythingFor(const SafeModeEntry& entry, const std::string& why,
+                                          const CommittedActivity& end, MissionTime now,
+                                          PlannerOutput* out) {
+  safe_mode_ = true;
   for (auto& [id, g] : goals_) {
     if (g.state == ObservationState::kPending) {
       Transition(g, ObservationState::kRequested, "shed: " + why, now, out);
@@ -584,11 +587,16 @@ void ContinuousPlanner::ShedEveryGoal(const std::string& why, MissionTime now, P
       Transition(g, ObservationState::kFailed, "aborted: " + why, now, out);
     }
   }
+  plan_order_.clear();
+  out->commits.push_back(end);
+  end_committed_ = true;
+  end_reached_ = false;
+  out->safe_mode = entry;
+  out->plan_changed = true;
 }
 
 void ContinuousPlanner::Land(MissionTime now, PlannerOutput* out) {
   landed_ = true;
-  safe_mode_ = true;
   SafeModeEntry entry;
   entry.t = now;
   entry.energy_wh = state_->battery_soc * profile_.battery_capacity_wh;
@@ -604,23 +612,16 @@ void ContinuousPlanner::Land(MissionTime now, PlannerOutput* out) {
       "shed, landed {:.0f} m from home, {:.0f} min before the end",
       entry.energy_wh, entry.needed_wh, from_home_m,
       std::max(0.0, options_.mission_end_s - now) / 60.0);
-  ShedEveryGoal("landed (" + entry.reason + ")", now, out);
-  plan_order_.clear();
-  CommittedActivity a;
-  a.id = kEndActivityId;
-  a.kind = ActivityKind::kLand;
-  a.target = state_->position;
-  a.deadline_s = std::numeric_limits<double>::infinity();
-  out->commits.push_back(a);
-  end_committed_ = true;
-  end_reached_ = false;
-  out->safe_mode = entry;
-  out->plan_changed = true;
+  CommittedActivity land;
+  land.id = kEndActivityId;
+  land.kind = ActivityKind::kLand;
+  land.target = state_->position;
+  land.deadline_s = std::numeric_limits<double>::infinity();
+  ShedEverythingFor(entry, "landed (" + entry.reason + ")", land, now, out);
 }
 
 void ContinuousPlanner::EnterSafeMode(MissionTime now, double energy_wh, double needed_wh,
                                       double home_wh, double hold_w, PlannerOutput* out) {
-  safe_mode_ = true;
   SafeModeEntry entry;
   entry.t = now;
   entry.energy_wh = energy_wh;
@@ -634,13 +635,8 @@ void ContinuousPlanner::EnterSafeMode(MissionTime now, double energy_wh, double 
       "energy: {:.1f} Wh left, the plan with no goal needs {:.1f} Wh to the end with the "
       "reserve; every goal shed, {}",
       energy_wh, needed_wh, go_home ? "flying home" : "holding where it is (least power)");
-  ShedEveryGoal("safe mode (" + entry.reason + ")", now, out);
-  plan_order_.clear();
-  out->commits.push_back(EndActivity(now, go_home, state_->position));
-  end_committed_ = true;
-  end_reached_ = false;
-  out->safe_mode = entry;
-  out->plan_changed = true;
+  ShedEverythingFor(entry, "safe mode (" + entry.reason + ")",
+                    EndActivity(now, go_home, state_->position), now, out);
 }
 
 PlannerOutput ContinuousPlanner::Step(MissionTime now) {
@@ -898,11 +894,14 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
                          options_.add_margin_time_fraction * std::max(0.0, p.deadline_s() - now));
     return t;
   };
-  const RouteProblem tight = tightened(1);
-  std::map<int, RouteProblem> tighter;  // by the times a margin is taken
-  const auto tight_for = [&](int v) -> const RouteProblem& {
+  const auto margin_times = [&](int v) {
     const auto f = flips_.find(p.nodes[static_cast<std::size_t>(v)].id);
-    const int times = std::max(1, f == flips_.end() ? 0 : f->second);
+    return std::max(1, f == flips_.end() ? 0 : f->second);
+  };
+  const RouteProblem tight = tightened(1);
+  std::map<int, RouteProblem> tighter;  // by margin_times > 1
+  const auto tight_for = [&](int v) -> const RouteProblem& {
+    const int times = margin_times(v);
     if (times == 1) return tight;
     auto [it, added] = tighter.try_emplace(times);
     if (added) it->second = tightened(times);
@@ -918,8 +917,8 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     for (int v : best.visits) {
       if (!in_plan_before(v)) additions.push_back(v);
     }
-    const bool returning = std::any_of(additions.begin(), additions.end(),
-                                       [&](int v) { return &tight_for(v) != &tight; });
+    const bool returning =
+        std::any_of(additions.begin(), additions.end(), [&](int v) { return margin_times(v) > 1; });
     if (!additions.empty() && (returning || !EvaluateRoute(tight, best.visits))) {
       std::sort(additions.begin(), additions.end(), [&](int a, int b) {
         return std::tuple(-p.nodes[a].value, p.nodes[a].id) <

@@ -76,6 +76,10 @@ class Executive {
   void ProgressSurvey(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav,
                       double distance_m);
   void Start(MissionTime now, Vehicle& vehicle);
+  // Tells the planner what became of `a`.
+  void Report(const CommittedActivity& a, MissionTime now, ActivityState state, std::string reason,
+              std::optional<double> miss_distance_m);
+  // Reports the running activity and frees the vehicle.
   void Finish(MissionTime now, ActivityState state, std::string reason,
               std::optional<double> miss_distance_m);
   void Progress(MissionTime now, Vehicle& vehicle, const NavigationEstimate& nav);

@@ -262,8 +262,10 @@ class ContinuousPlanner {
   // Safe mode: sheds every goal and commits the safe activity.
   // Holding station's mean power over the forecast's winds (before any estimate).
   double ForecastHoldPowerW() const;
-  // Every pending goal back to requested, every committed one failed, with `why`.
-  void ShedEveryGoal(const std::string& why, MissionTime now, PlannerOutput* out);
+  // Safe mode's common part: every pending goal back to requested and every committed one failed
+  // (with `why`), the plan emptied, and `end` committed as the last activity.
+  void ShedEverythingFor(const SafeModeEntry& entry, const std::string& why,
+                         const CommittedActivity& end, MissionTime now, PlannerOutput* out);
   void Land(MissionTime now, PlannerOutput* out);
   void EnterSafeMode(MissionTime now, double energy_wh, double needed_wh, double home_wh,
                      double hold_w, PlannerOutput* out);
