@@ -57,6 +57,8 @@ const char* EventTypeName(const MissionEvent& event) {
           return "not_scheduled";
         else if constexpr (std::is_same_v<T, SafeModeEvent>)
           return "safe_mode";
+        else if constexpr (std::is_same_v<T, SafeModeExitedEvent>)
+          return "safe_mode_exited";
         else
           static_assert(kAlwaysFalse<T>, "an event type without a name");
       },
@@ -165,6 +167,8 @@ nlohmann::json EventFields(const MissionEvent& event) {
                {"reason", e.reason},
                {"energy_wh", e.energy_wh},
                {"needed_wh", e.needed_wh}};
+        } else if constexpr (std::is_same_v<T, SafeModeExitedEvent>) {
+          j = {{"reason", e.reason}, {"energy_wh", e.energy_wh}, {"needed_wh", e.needed_wh}};
         } else {
           static_assert(kAlwaysFalse<T>, "an event type without fields");
         }

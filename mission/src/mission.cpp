@@ -689,6 +689,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         executive.AbortAll(t, "aborted: safe mode");
         events.Write(t, SafeModeEvent{sm.activity, sm.reason, sm.energy_wh, sm.needed_wh});
       }
+      if (step.safe_mode_exit) {
+        const SafeModeExit& x = *step.safe_mode_exit;
+        events.Write(t, SafeModeExitedEvent{x.reason, x.energy_wh, x.needed_wh});
+      }
       if (report.first_plan.empty()) report.first_plan = PlannedTrack(planner, frame);
       replan_now = false;
       for (const ObservationTransition& tr : step.transitions) {

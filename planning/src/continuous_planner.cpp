@@ -80,7 +80,10 @@ const ParameterTable<PlannerOptions>& PlannerOptions::Parameters() {
       {"wind_sample_interval_s", &P::wind_sample_interval_s, R::OpenClosed(0, 3600), "s",
        "one wind estimate each (the executive's state reports)"},
       {"safe_mode_confirm_s", &P::safe_mode_confirm_s, R::Closed(0, 600), "s",
-       "safe mode once the reserve has been out of reach this long"},
+       "safe mode once the reserve has been out of reach this long (and left once regained as "
+       "long)"},
+      {"safe_mode_exit_margin_fraction", &P::safe_mode_exit_margin_fraction, R::Closed(0, 1), "",
+       "safe mode is left once the plan with no goal keeps this share of the baseline spare"},
       {"land_on_reserve", &P::land_on_reserve, R::Finite(), "",
        "the vehicle lands where it is when its charge reaches the reserve and margin"},
       {"land_margin_fraction", &P::land_margin_fraction, R::Closed(0, 0.2), "",
@@ -456,7 +459,8 @@ PlannerMetrics ContinuousPlanner::metrics() const {
     }
   }
   m.idle_s_with_requested_goals = idle_s_;
-  m.safe_mode = safe_mode_;
+  m.safe_mode = safe_mode_ || safe_mode_exits_ > 0;
+  m.safe_mode_exits = safe_mode_exits_;
   return m;
 }
 
@@ -639,6 +643,43 @@ void ContinuousPlanner::EnterSafeMode(MissionTime now, double energy_wh, double 
                     EndActivity(now, go_home, state_->position), now, out);
 }
 
+void ContinuousPlanner::CheckSafeMode(MissionTime now, double energy_wh, double spare_wh,
+                                      double needed_wh, double exit_margin_wh, double home_wh,
+                                      double hold_w, PlannerOutput* out) {
+  // Both ways confirmed over safe_mode_confirm_s of Steps, so one noisy estimate never sheds the
+  // mission nor brings it back.
+  const auto confirmed = [&](bool holds, std::optional<MissionTime>& since) {
+    if (!holds) {
+      since.reset();
+      return false;
+    }
+    if (!since) since = now;
+    return now - *since >= options_.safe_mode_confirm_s;
+  };
+  if (!safe_mode_) {
+    if (confirmed(spare_wh < -kRouteTolerance, reserve_unreachable_since_)) {
+      reserve_unreachable_since_.reset();
+      EnterSafeMode(now, energy_wh, needed_wh, home_wh, hold_w, out);
+    }
+    return;
+  }
+  if (confirmed(spare_wh - exit_margin_wh > kRouteTolerance, reserve_regained_since_)) {
+    reserve_regained_since_.reset();
+    safe_mode_ = false;
+    ++safe_mode_exits_;
+    SafeModeExit exit;
+    exit.t = now;
+    exit.energy_wh = energy_wh;
+    exit.needed_wh = needed_wh + exit_margin_wh;
+    exit.reason = fmt::format(
+        "energy: {:.1f} Wh left, {:.1f} Wh more than the plan with no goal needs to the end with "
+        "the reserve, for {:.0f} s (the exit margin is {:.1f} Wh); goals are planned again",
+        energy_wh, spare_wh, options_.safe_mode_confirm_s, exit_margin_wh);
+    out->safe_mode_exit = std::move(exit);
+    out->plan_changed = true;
+  }
+}
+
 PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   const auto wall_start = std::chrono::steady_clock::now();
   PlannerOutput out;
@@ -745,15 +786,8 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
     home_wh = leg.reachable ? cruise_extra_w * leg.duration_s / 3600.0
                             : std::numeric_limits<double>::infinity();
   }
-  // Confirmed over safe_mode_confirm_s of Steps, so one noisy estimate never sheds the mission.
-  if (!safe_mode_ && above_floor_wh - home_wh < -kRouteTolerance) {
-    if (!reserve_unreachable_since_) reserve_unreachable_since_ = now;
-    if (now - *reserve_unreachable_since_ >= options_.safe_mode_confirm_s) {
-      EnterSafeMode(now, energy_now_wh, reserve_wh + baseline_wh + home_wh, home_wh, hold_w, &out);
-    }
-  } else {
-    reserve_unreachable_since_.reset();
-  }
+  CheckSafeMode(now, energy_now_wh, above_floor_wh - home_wh, reserve_wh + baseline_wh + home_wh,
+                options_.safe_mode_exit_margin_fraction * baseline_wh, home_wh, hold_w, &out);
   if (safe_mode_) {
     candidates.clear();
     executing = nullptr;

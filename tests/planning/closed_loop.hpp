@@ -90,7 +90,7 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
   const auto ticks = static_cast<long>(std::ceil(s.duration_s / dt));
   const long ticks_per_plan = std::max(1L, std::lround(spec.planner_interval_s / dt));
   const double capacity_wh = vehicle.profile().battery_capacity_wh;
-  bool replan = true, loss_below = false;
+  bool replan = true, loss_below = false, in_safe_mode = false;
   for (long k = 0; k <= ticks; ++k) {
     const MissionTime t = k * dt;
     vehicle.AdvanceTo(t);
@@ -117,7 +117,7 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
     }
     const double soc = vehicle.truth().battery_soc;
     run.min_soc = std::min(run.min_soc, soc);
-    if (soc < spec.energy_reserve_fraction - 1e-9 && !planner.metrics().safe_mode && !loss_below) {
+    if (soc < spec.energy_reserve_fraction - 1e-9 && !in_safe_mode && !loss_below) {
       run.reserve_crossed_outside_safe_mode = true;
     }
     if (auto e = nav.Update(vehicle.GetTelemetry())) exec.Tick(t, vehicle, *e);
@@ -138,6 +138,11 @@ inline ClosedLoopRun FlyClosedLoop(Scenario s, ClosedLoopFaults faults = {},
     if (out.safe_mode) {
       exec.AbortAll(t, "aborted: safe mode");
       log << "t=" << t << " safe_mode " << out.safe_mode->activity << "\n";
+      in_safe_mode = true;
+    }
+    if (out.safe_mode_exit) {
+      log << "t=" << t << " safe_mode_exited " << out.safe_mode_exit->reason << "\n";
+      in_safe_mode = false;
     }
     for (const ObservationTransition& tr : out.transitions) {
       log << "t=" << tr.t << " " << tr.goal_id << " " << ObservationStateName(tr.from) << "->"

@@ -554,5 +554,53 @@ TEST_F(PlannerTest, EntersSafeModeWhenEvenGoingHomeCrossesTheReserveAndShedsEver
   EXPECT_TRUE(planner_->plan().observations.empty()) << "nothing is planned in safe mode";
 }
 
+TEST_F(PlannerTest, LeavesSafeModeOnceTheReserveIsWithinReachWithTheExitMarginAndPlansAgain) {
+  MakePlanner(3000, true, [](PlannerOptions& o) { o.safe_mode_confirm_s = 20; });
+  AddGoal("a", 1500, 0, 3);
+  State(0, 0, {3, 0});
+  planner_->Step(now_);
+  ASSERT_EQ(StateOf("a"), ObservationState::kCommitted);
+  // The gauge reads 20 %: too little to hold 50 minutes above the reserve. Safe mode.
+  for (now_ = 10; now_ <= 40; now_ += 10) {
+    State(0, 0, {3, 0}, 0.2);
+    planner_->Step(now_);
+  }
+  ASSERT_TRUE(planner_->metrics().safe_mode);
+  AddGoal("b", 1500, 800, 2);  // requested in safe mode: left out
+  now_ = 50;
+  State(0, 0, {3, 0}, 0.2);
+  PlannerOutput out = planner_->Step(now_);
+  EXPECT_EQ(StateOf("b"), ObservationState::kRequested);
+  EXPECT_FALSE(out.safe_mode_exit);
+  // A charge just back above what the empty plan needs is not enough: the exit margin is kept.
+  now_ = 60;
+  State(0, 0, {3, 0}, 0.3);
+  out = planner_->Step(now_);
+  EXPECT_FALSE(out.safe_mode_exit);
+  // The gauge corrected: plenty again. Left once that has held for safe_mode_confirm_s.
+  for (now_ = 70; now_ <= 80; now_ += 10) {
+    State(0, 0, {3, 0}, 0.9);
+    out = planner_->Step(now_);
+    EXPECT_FALSE(out.safe_mode_exit) << "confirmed first, at t=" << now_;
+  }
+  now_ = 90;
+  State(0, 0, {3, 0}, 0.9);
+  out = planner_->Step(now_);
+  ASSERT_TRUE(out.safe_mode_exit);
+  EXPECT_NE(out.safe_mode_exit->reason.find("Wh"), std::string::npos) << out.safe_mode_exit->reason;
+  EXPECT_EQ(planner_->metrics().safe_mode_exits, 1);
+  EXPECT_TRUE(planner_->metrics().safe_mode);
+  // The next Step plans the goal again and the end activity gives way to it.
+  now_ = 100;
+  State(0, 0, {3, 0}, 0.9);
+  out = planner_->Step(now_);
+  EXPECT_FALSE(planner_->plan().observations.empty());
+  ASSERT_EQ(out.commits.size(), 1u);
+  EXPECT_EQ(out.commits[0].id, "b");
+  ASSERT_EQ(out.rescinds.size(), 1u);
+  EXPECT_EQ(out.rescinds[0].id, ContinuousPlanner::kEndActivityId);
+  ExpectPlanFeasible();
+}
+
 }  // namespace
 }  // namespace aeroasis

@@ -184,11 +184,19 @@ struct SafeModeEvent {
   double needed_wh = 0;
 };
 
+// The reserve within reach again with the exit margin (the winds eased): goals are planned again.
+struct SafeModeExitedEvent {
+  std::string reason;
+  double energy_wh = 0;
+  double needed_wh = 0;
+};
+
 using MissionEvent =
     std::variant<GoalReceivedEvent, ObservationStateEvent, PlanUpdatedEvent, EtaRevisedEvent,
                  CommitEvent, RescindEvent, ActivityStatusEvent, CaptureEvent, SurveyImageEvent,
                  SondeEvent, ScienceFrameEvent, OpportunisticRequestEvent, DownlinkEvent,
-                 UplinkEvent, FaultEvent, FaultClearedEvent, NotScheduledEvent, SafeModeEvent>;
+                 UplinkEvent, FaultEvent, FaultClearedEvent, NotScheduledEvent, SafeModeEvent,
+                 SafeModeExitedEvent>;
 
 // The `type` of an event in events.jsonl ("goal_received", "fault", ...).
 const char* EventTypeName(const MissionEvent& event);

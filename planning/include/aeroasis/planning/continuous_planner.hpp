@@ -62,8 +62,11 @@ struct PlannerOptions {
   double forecast_wind_stddev_mps = 0;
   double forecast_weight_s = 300;
   double wind_sample_interval_s = 1;
-  // Safe mode is entered once the reserve has been out of reach this long.
+  // Safe mode is entered once the reserve has been out of reach this long, and left once the
+  // plan with no goal has kept safe_mode_exit_margin_fraction of the baseline spare above the
+  // reserve this long (the winds eased): the band between the two keeps it from toggling.
   double safe_mode_confirm_s = 90;
+  double safe_mode_exit_margin_fraction = 0.25;
   // A vehicle that can land and power down (the field aerobot, not a Titan balloon) lands where
   // it is once its charge falls to the reserve plus land_margin_fraction of the battery
   // capacity: holding station in winds stronger than any estimate must not cross the reserve.
@@ -176,6 +179,15 @@ struct SafeModeEntry {
   std::string fault;     // what went wrong, for the fault event
 };
 
+// Left when the plan with no goal keeps the exit margin above the reserve again (the winds that
+// cost more than planned eased): the shed goals are planned again.
+struct SafeModeExit {
+  MissionTime t = 0;
+  std::string reason;
+  double energy_wh = 0;  // battery energy now
+  double needed_wh = 0;  // what the empty plan needs to the end, the reserve and margin included
+};
+
 struct PlannerOutput {
   std::vector<CommittedActivity> commits;
   std::vector<RescindRequest> rescinds;
@@ -186,6 +198,7 @@ struct PlannerOutput {
   // Requested goals left out whose reason changed since the last Step.
   std::vector<Unscheduled> unscheduled;
   std::optional<SafeModeEntry> safe_mode;  // entered in this Step: abort everything, then commit
+  std::optional<SafeModeExit> safe_mode_exit;  // left in this Step: goals are planned again
   bool plan_changed = false;
 };
 
@@ -196,7 +209,8 @@ struct PlannerMetrics {
   std::string most_flipped_goal;
   // Mission time with an empty plan while some goal was requested.
   double idle_s_with_requested_goals = 0;
-  bool safe_mode = false;
+  bool safe_mode = false;  // entered at least once
+  int safe_mode_exits = 0;
 };
 
 class ContinuousPlanner {
@@ -269,6 +283,10 @@ class ContinuousPlanner {
   void Land(MissionTime now, PlannerOutput* out);
   void EnterSafeMode(MissionTime now, double energy_wh, double needed_wh, double home_wh,
                      double hold_w, PlannerOutput* out);
+  // Safe mode's checks for this Step: entered once the plan with no goal has crossed the reserve
+  // for safe_mode_confirm_s, left once it has kept the exit margin as long.
+  void CheckSafeMode(MissionTime now, double energy_wh, double spare_wh, double needed_wh,
+                     double exit_margin_wh, double home_wh, double hold_w, PlannerOutput* out);
   // The time at the target and the energy of an observation itself (not its traverse).
   struct ServiceCost {
     double duration_s = 0;
@@ -309,6 +327,8 @@ class ContinuousPlanner {
   double idle_s_ = 0;
   bool safe_mode_ = false;
   std::optional<MissionTime> reserve_unreachable_since_;
+  std::optional<MissionTime> reserve_regained_since_;  // in safe mode: the exit margin kept since
+  int safe_mode_exits_ = 0;
   bool landed_ = false;                                      // the mission is over
   std::optional<MissionTime> executing_unachievable_since_;  // the goal being flown to
   bool end_committed_ = false;  // the end-of-mission activity is with the executive
