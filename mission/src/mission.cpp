@@ -14,6 +14,7 @@
 #include "aeroasis/core/event_log.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/exec/executive.hpp"
+#include "aeroasis/exec/scripted_route.hpp"
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/perception/navigation_filter.hpp"
@@ -173,11 +174,18 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   const auto wall_start = std::chrono::steady_clock::now();
   const MissionSpec& spec = scenario.mission;
   if (Status s = options.Validate(); !s) return tl::unexpected(s.error());
-  if (spec.goals_yaml.empty()) {
+  // A scripted route is the whole flight: ground goals are the planner's, which does not step.
+  if (options.fly_scripted_route && scenario.route.empty()) {
+    return Fail(
+        fmt::format("{}: route: expected the scripted route to fly, got nothing", scenario.source));
+  }
+  if (spec.goals_yaml.empty() && !options.fly_scripted_route) {
     return Fail(fmt::format("{}: goals: expected the mission's ground goals, got nothing",
                             scenario.source));
   }
-  auto ground_goals = ParseGoalFile(spec.goals_yaml, scenario.source);
+  auto ground_goals = spec.goals_yaml.empty() || options.fly_scripted_route
+                          ? Result<std::vector<ObservationGoal>>(std::vector<ObservationGoal>{})
+                          : ParseGoalFile(spec.goals_yaml, scenario.source);
   if (!ground_goals) return tl::unexpected(ground_goals.error());
   std::map<std::string, double> uplink_at;
   for (const auto& [id, at] : spec.uplink_at_s) {
@@ -247,10 +255,12 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   VisualNavigatorOptions nav_options;
   auto navigator = VisualNavigator::Create(frame, nav_options);
   if (!navigator) return tl::unexpected(navigator.error());
+  TelemetryNavigator telemetry_navigator(frame);
+  const bool onboard_navigation = options.navigation == MissionNavigation::kOnboard;
 
   // --- Onboard science: analysis, the product store, site selection ------------------------------
   std::unique_ptr<OnboardScience> science;
-  if (!spec.signatures.empty()) {
+  if (!spec.signatures.empty() && options.onboard_science) {
     auto made_science = OnboardScience::Create(
         spec.signatures, frame, options.out_dir.empty() ? "" : (out / "store").string(),
         static_cast<std::uint64_t>(spec.storage_capacity_bytes), options.science);
@@ -299,10 +309,14 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
     events.Write(sonde.released_at_s, std::move(e));
   };
+  Status observed;  // the observer's first error, which ends the mission
   Executive executive(
       options.executive,
       [&](const CommittedActivity& a, const CapturedImage& image) {
         if (science) goal_images.push_back(image);
+        if (options.observer && observed) {
+          observed = options.observer->OnActivityImage(a, image, vehicle.truth());
+        }
         const double miss = true_miss_m(a);
         GoalOutcome& o = outcomes[a.observation_id];
         if (o.captured_at_s) {  // a survey's later images
@@ -346,6 +360,13 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
       to_uplink.push_back(std::move(g));
     } else {
       add_goal(std::move(g), 0);
+    }
+  }
+  if (options.fly_scripted_route) {
+    for (const ScriptedActivity& step : scenario.route) {
+      const CommittedActivity a = ToCommittedActivity(step);
+      executive.Commit(a);
+      events.Write(0, CommitEvent{a.id, ActivityKindName(a.kind)});
     }
   }
 
@@ -508,25 +529,35 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
 
     // Navigation: a camera frame when one is due (it carries the sensor updates of its tick),
     // the sensors alone otherwise.
-    if (k % ticks_per_frame == 0) {
+    const bool frame_due = k % ticks_per_frame == 0;
+    std::optional<CapturedImage> nav_image;
+    if (frame_due) {
       timing.emplace(stage_s["navigation camera"]);
-      auto image = vehicle.Capture(CameraId::kNavigation);
+      auto captured = vehicle.Capture(CameraId::kNavigation);
       timing.emplace(navigation_s);
-      capture_outcome(t, "navigation capture", image);
-      if (!image) {
-        navigator->ProcessTelemetry(tm);  // no frame: the sensors alone
-      } else if (auto frame_report = navigator->ProcessFrame(*image, tm); !frame_report) {
-        events.Fault(t, "navigation frame", frame_report.error().message);
-      } else {
-        ++frames;
-        frames_registered += frame_report->registered ? 1 : 0;
-      }
-    } else {
-      navigator->ProcessTelemetry(tm);
+      capture_outcome(t, "navigation capture", captured);
+      if (captured) nav_image = std::move(*captured);
     }
-    if (navigator->filter().initialized()) {
+    if (!onboard_navigation) {
+      if (auto e = telemetry_navigator.Update(tm)) nav = e;
+      if (nav_image) ++frames;
+    } else if (!nav_image) {
+      navigator->ProcessTelemetry(tm);  // no frame: the sensors alone
+    } else if (auto frame_report = navigator->ProcessFrame(*nav_image, tm); !frame_report) {
+      events.Fault(t, "navigation frame", frame_report.error().message);
+    } else {
+      ++frames;
+      frames_registered += frame_report->registered ? 1 : 0;
+    }
+    if (onboard_navigation && navigator->filter().initialized()) {
       nav = ToEstimate(navigator->filter().Solution());
       nav->t = t;
+    }
+    if (nav_image && options.observer) {
+      if (Status s = options.observer->OnNavigationFrame(*nav_image, tm, nav, vehicle.truth());
+          !s) {
+        return tl::unexpected(s.error());
+      }
     }
     if (k % 10 == 0) {
       if (nav) report.estimated_track.push_back({t, frame.ToEnu(nav->position).head<2>()});
@@ -534,6 +565,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     }
     timing.emplace(executive_s);
     if (nav) executive.Tick(t, vehicle, *nav);
+    if (!observed) return tl::unexpected(observed.error());
 
     for (const ExecutiveMessage& m : executive.TakeMessages()) {
       if (const auto* st = std::get_if<ActivityStatus>(&m)) handle_status(*st);
@@ -660,6 +692,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     // The planner: every planner interval, and at once after an update that changes the plan.
     timing.emplace(planner_s);
     const bool planner_due =
+        !options.fly_scripted_route &&
         strategy->PlannerDue(replan_now, k % ticks_per_plan == 0, planned_once);
     if (planner_due && nav) {
       std::vector<Eigen::Vector2d> goal_places;

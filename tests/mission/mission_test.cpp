@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <string>
 #include <vector>
@@ -140,6 +141,89 @@ TEST(OnboardLoop, WritesTypedEventsAndEveryPolicySeesTheContinuousRunsOnboardStr
       if (g.origin == "onboard") onboard_goals.insert(g.id);
     EXPECT_EQ(onboard_goals.size(), raised.size());
   }
+}
+
+// Counts what it is shown and can be told to fail.
+class CountingObserver final : public FlightObserver {
+ public:
+  Status OnNavigationFrame(const CapturedImage& image, const Telemetry&,
+                           const std::optional<NavigationEstimate>& nav,
+                           const TrueVehicleState& truth) override {
+    frame_times.push_back(image.metadata.t);
+    navigated += nav ? 1 : 0;
+    last_truth_t = truth.t;
+    if (fail_at_frame >= 0 && static_cast<int>(frame_times.size()) > fail_at_frame) {
+      return Fail("recorder: disk full");
+    }
+    return {};
+  }
+  Status OnActivityImage(const CommittedActivity& a, const CapturedImage&,
+                         const TrueVehicleState&) override {
+    activity_images.push_back(a.id);
+    return {};
+  }
+  std::vector<double> frame_times;
+  int navigated = 0;
+  double last_truth_t = -1;
+  std::vector<std::string> activity_images;
+  int fail_at_frame = -1;
+};
+
+// `aeroasis sim`'s flight: the scripted route through the same loop, no planner, no science.
+TEST(OnboardLoop, FliesTheScriptedRouteWithoutThePlannerAndShowsTheObserverEveryFrame) {
+  Scenario scenario = ShortFieldDemo(300);
+  ASSERT_FALSE(scenario.route.empty());
+  scenario.mission.goals_yaml.clear();  // a scripted flight needs no ground goals
+  MemoryEventSink events;
+  CountingObserver observer;
+  MissionOptions options;
+  options.progress = false;
+  options.event_sink = &events;
+  options.observer = &observer;
+  options.navigation = MissionNavigation::kTelemetry;
+  options.fly_scripted_route = true;
+  options.onboard_science = false;
+  auto run = RunMission(scenario, options);
+  ASSERT_TRUE(run) << run.error().message;
+
+  // The route is committed at t = 0, in its order, and nothing else ever is.
+  const auto commits = events.Of<CommitEvent>();
+  ASSERT_EQ(commits.size(), scenario.route.size());
+  for (std::size_t i = 0; i < commits.size(); ++i) EXPECT_EQ(commits[i].id, scenario.route[i].id);
+  EXPECT_TRUE(events.Of<PlanUpdatedEvent>().empty()) << "the planner never steps";
+  EXPECT_TRUE(events.Of<GoalReceivedEvent>().empty());
+  EXPECT_TRUE(events.Of<ScienceFrameEvent>().empty()) << "no onboard science";
+  // A frame every navigation interval, each shown with the truth of its tick.
+  const auto expected_frames =
+      static_cast<std::size_t>(std::floor(300 / scenario.nav_frame_interval_s + 1e-9)) + 1;
+  ASSERT_EQ(observer.frame_times.size(), expected_frames);
+  EXPECT_NEAR(observer.frame_times[1] - observer.frame_times[0], scenario.nav_frame_interval_s,
+              1e-6);
+  EXPECT_GE(observer.navigated, static_cast<int>(expected_frames) - 1);
+  EXPECT_NEAR(observer.last_truth_t, 300, 1e-6);
+  // The first scripted image was taken and shown; the executive reported it completed.
+  ASSERT_FALSE(observer.activity_images.empty());
+  EXPECT_EQ(observer.activity_images[0], scenario.route[0].id);
+  bool completed = false;
+  for (const ActivityStatusEvent& e : events.Of<ActivityStatusEvent>())
+    completed |= e.id == scenario.route[0].id && e.state == "completed";
+  EXPECT_TRUE(completed);
+
+  // The observer's error ends the mission with it.
+  CountingObserver failing;
+  failing.fail_at_frame = 3;
+  options.observer = &failing;
+  options.event_sink = nullptr;
+  auto failed = RunMission(scenario, options);
+  ASSERT_FALSE(failed);
+  EXPECT_NE(failed.error().message.find("disk full"), std::string::npos);
+  EXPECT_EQ(failing.frame_times.size(), 4u);
+
+  // Without a route to fly, a scripted flight is refused naming the field.
+  scenario.route.clear();
+  auto refused = RunMission(scenario, options);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("route"), std::string::npos) << refused.error().message;
 }
 
 TEST(MissionSummary, TheOnboardStreamRoundTripsThroughSummaryJson) {

@@ -24,6 +24,7 @@
 #include "aeroasis/mission/planning_policy.hpp"
 #include "aeroasis/mission/uplink_inbox.hpp"
 #include "aeroasis/vehicle/image.hpp"
+#include "aeroasis/vehicle/simulated_aerobot.hpp"
 
 namespace aeroasis {
 
@@ -33,10 +34,42 @@ struct OnboardRequestRecord {
   ObservationRequest request;
 };
 
+// How the executive knows where it is.
+enum class MissionNavigation {
+  kOnboard,    // IBME and the navigation EKF over the navigation camera and the sensors
+  kTelemetry,  // the telemetry alone: the GPS fix, else dead reckoning (a flight being recorded)
+};
+
+// Watches the flight from outside the onboard stack (`aeroasis sim` records it as a recorded
+// flight). It sees the simulator's truth, which the onboard software never does. An error it
+// returns ends the mission with that error.
+class FlightObserver {
+ public:
+  virtual ~FlightObserver() = default;
+  // Every navigation-camera frame, with the telemetry of its tick and the navigation solution the
+  // executive steers by (none before the first fix).
+  virtual Status OnNavigationFrame(const CapturedImage& image, const Telemetry& telemetry,
+                                   const std::optional<NavigationEstimate>& navigation,
+                                   const TrueVehicleState& truth) = 0;
+  // Every image an activity took.
+  virtual Status OnActivityImage(const CommittedActivity& activity, const CapturedImage& image,
+                                 const TrueVehicleState& truth) = 0;
+};
+
 // Ranges, units and descriptions of the tunables and fault injections: Parameters()
 // (mission_options.cpp).
 struct MissionOptions {
   PlanningPolicy policy = PlanningPolicy::kContinuous;
+  MissionNavigation navigation = MissionNavigation::kOnboard;
+  // The scenario's scripted route (`route:`), committed at the start and flown as it is in place
+  // of the planner's plans (`aeroasis sim`): the planner never steps and the scenario needs no
+  // ground goals.
+  bool fly_scripted_route = false;
+  // Onboard science: survey frames, analysis, the product store and the onboard goals. Off: the
+  // images activities take are the only science frames.
+  bool onboard_science = true;
+  // Sees every frame and the truth when set (sim's recorder); must outlive the call.
+  FlightObserver* observer = nullptr;
   // Output folder (events.jsonl, summary.json, store/, report.html); empty: nothing is written
   // (a campaign run), and the result alone says what happened.
   std::string out_dir;
