@@ -46,7 +46,7 @@
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/statistics.hpp"
 #include "aeroasis/perception/motion_estimation.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/replay/replay.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 

@@ -16,7 +16,7 @@
 #include "aeroasis/exec/executive.hpp"
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
 #include "aeroasis/planning/scenario_planner_options.hpp"
 #include "aeroasis/report/html_report.hpp"

@@ -1,7 +1,9 @@
-// The navigation pipeline (declared in navigation_filter.hpp): per frame, keypoints, registration
+// The navigation pipeline (visual_navigator.hpp): per frame, keypoints, registration
 // to the previous keyframe through the quality gate, IBME, the filter's updates, loop closures
 // against older keyframes over the same ground, and the pose-graph smoother fed back into the
 // filter.
+#include "aeroasis/perception/visual_navigator.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -11,7 +13,6 @@
 
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/statistics.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
 
 namespace aeroasis {
 namespace {
@@ -168,6 +169,71 @@ struct VisualNavigator::Impl {
     int registrations = 0;
   };
   std::optional<Composed> ComposedHomography(int from, const std::vector<Closure>& closures) const;
+
+  // --- The stages of a frame, in the order ProcessFrame runs them
+  // --------------------------------- A local loop-closure candidate: an older keyframe whose
+  // footprint may overlap the frame's.
+  struct Candidate {
+    Keyframe* keyframe;
+    double distance_m;
+  };
+  // What the stages of one frame hand on to each other.
+  struct FrameInProcess {
+    const ImageMetadata* meta = nullptr;
+    const SensorReadings* sensors = nullptr;
+    std::string name;
+    ViewGeometry view;
+    FrameKeypoints keypoints;
+    double ibme_ms = 0;
+    // A plain pair rather than an optional, for the same GCC false positive as the compass's.
+    double altimeter_m = 0;
+    bool has_altimeter = false;  // not at or below the take-off point
+    std::optional<GpsFix> gps;   // when allowed
+    // A plain pair rather than an optional: GCC's -Wmaybe-uninitialized misreads the optional.
+    bool has_compass = false;
+    double compass_deg = 0;
+    Keyframe* previous = nullptr;
+    double height_m = 0;  // above ground, for scaling (altimeter, or carried)
+    bool compass_accepted = false;
+    RegistrationOptions closure_registration;
+    std::vector<Candidate> candidates;    // local closure candidates, tried
+    std::vector<Closure> local_closures;  // registered, not in the smoother yet
+    std::vector<Closure> recognized;      // verified place matches, not in the smoother yet
+    double dead_reckoning_inflation = 1;
+    int id = 0;                     // in the smoother
+    std::vector<Closure> closures;  // that entered the smoother
+    FrameReport report;
+  };
+  // The frame's camera: its intrinsics and tilt. Errors: no intrinsics, or not this image's.
+  Result<ViewGeometry> CameraOf(const CapturedImage& image, const SensorReadings& sensors,
+                                const std::string& name) const;
+  // What the sensors say at the frame time, as far as they may be used.
+  void ReadSensors(FrameInProcess& f) const;
+  // First frame: start the filter; later ones: predict to the frame time and take GPS.
+  void StartOrPredictFilter(FrameInProcess& f);
+  // Registration to the previous keyframe and IBME (with the height carried when there is no
+  // altimeter).
+  void RegisterToPreviousKeyframe(FrameInProcess& f);
+  // The initial heading from the first two GPS fixes, when there is no compass.
+  void InitialHeadingFromGpsCourse(FrameInProcess& f);
+  // The IBME update, then the compass, anemometer and barometer at the frame time.
+  void UpdateFilter(FrameInProcess& f);
+  // Closures are optional and may be many: they stop short of fine SIFT, and use ORB only when
+  // so configured (or while tracked, if closures are to stay cheap).
+  RegistrationOptions ClosureRegistration(const FrameReport& report) const;
+  // Registrations against older keyframes near the estimate.
+  void CloseLocalLoops(FrameInProcess& f);
+  // Place recognition when the track is lost, and the re-anchoring on its best match.
+  void RecognizePlace(FrameInProcess& f);
+  // The frame enters the smoother as a keyframe with its priors, the link to the previous
+  // keyframe and the loop closures; then the smoother solves.
+  void AddToSmoother(FrameInProcess& f);
+  // Guided re-registration of a failed pair that loop closures placed.
+  void ReregisterGuided(FrameInProcess& f);
+  // The smoothed pose goes back into the filter, which then clones the new keyframe.
+  void FeedSmootherBack(FrameInProcess& f);
+  // The frame kept as a keyframe while the smoother can still use it, within the memory budget.
+  void KeepKeyframe(FrameInProcess& f, const NavigationSolution& solution);
 };
 
 std::optional<VisualNavigator::Impl::Composed> VisualNavigator::Impl::ComposedHomography(
@@ -246,21 +312,12 @@ void VisualNavigator::ProcessTelemetry(const Telemetry& telemetry) {
   if (s.baro_altitude_m) m.filter.UpdateBaro(*s.baro_altitude_m);
 }
 
-Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
-                                                  const Telemetry& telemetry) {
-  Impl& m = *impl_;
-  const double cpu_start = ThreadCpuMs();
+Result<ViewGeometry> VisualNavigator::Impl::CameraOf(const CapturedImage& image,
+                                                     const SensorReadings& sensors,
+                                                     const std::string& name) const {
   const ImageMetadata& meta = image.metadata;
-  const SensorReadings& sensors = telemetry.sensors;
-  const std::string name =
-      meta.frame_name.empty() ? fmt::format("frame {}", m.frames) : meta.frame_name;
-  FrameReport report;
-  report.frame_name = name;
-  report.t = meta.t;
-
-  // --- The frame's camera -----------------------------------------------------------------------
   const std::optional<CameraIntrinsics> intrinsics =
-      m.options.intrinsics ? m.options.intrinsics : meta.intrinsics;
+      options.intrinsics ? options.intrinsics : meta.intrinsics;
   if (!intrinsics) {
     return Fail(fmt::format(
         "{}: no camera intrinsics (no camera.yaml, no EXIF 35 mm focal length, none given)", name));
@@ -273,7 +330,7 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
   ViewGeometry view;
   view.intrinsics = *intrinsics;
   view.rotation_body_from_camera = meta.rotation_body_from_camera;
-  if (!m.options.camera_stabilized) {
+  if (!options.camera_stabilized) {
     if (meta.attitude) {
       view.pitch_deg = meta.attitude->pitch_deg;
       view.roll_deg = meta.attitude->roll_deg;
@@ -282,88 +339,88 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
       view.roll_deg = sensors.inclinometer_roll_deg.value_or(0.0);
     }
   }
-  auto keypoints = ExtractKeypoints(image.image, m.options.registration, name);
-  if (!keypoints) return tl::unexpected(keypoints.error());
-  double ibme_ms = ThreadCpuMs() - cpu_start;
+  return view;
+}
 
-  // A plain pair rather than an optional, for the same GCC false positive as the compass's.
-  double altimeter_m = sensors.laser_height_agl_m.value_or(meta.height_agl_m.value_or(0.0));
-  if (!std::isfinite(altimeter_m)) altimeter_m = 0;
-  const bool has_altimeter = altimeter_m > 0;  // not at or below the take-off point
-  const bool gps_allowed = m.GpsAllowed();
-  const std::optional<GpsFix> gps = gps_allowed ? sensors.gps : std::nullopt;
-  // A plain pair rather than an optional: GCC's -Wmaybe-uninitialized misreads the optional here.
-  const bool has_compass = m.options.use_compass && sensors.compass_heading_deg.has_value();
-  const double compass_deg = has_compass ? *sensors.compass_heading_deg : 0.0;
+void VisualNavigator::Impl::ReadSensors(FrameInProcess& f) const {
+  const SensorReadings& sensors = *f.sensors;
+  f.altimeter_m = sensors.laser_height_agl_m.value_or(f.meta->height_agl_m.value_or(0.0));
+  if (!std::isfinite(f.altimeter_m)) f.altimeter_m = 0;
+  f.has_altimeter = f.altimeter_m > 0;
+  if (GpsAllowed()) f.gps = sensors.gps;
+  f.has_compass = options.use_compass && sensors.compass_heading_deg.has_value();
+  f.compass_deg = f.has_compass ? *sensors.compass_heading_deg : 0.0;
+}
 
-  // --- First frame: start the filter
-  // --------------------------------------------------------------
-  Impl::Keyframe* previous = m.keyframes.empty() ? nullptr : &m.keyframes.back();
-  if (!m.filter.initialized()) {
-    const Eigen::Vector3d start = gps ? m.frame.ToEnu(gps->position) : Eigen::Vector3d::Zero();
+void VisualNavigator::Impl::StartOrPredictFilter(FrameInProcess& f) {
+  const MissionTime t = f.meta->t;
+  if (!filter.initialized()) {
+    const Eigen::Vector3d start = f.gps ? frame.ToEnu(f.gps->position) : Eigen::Vector3d::Zero();
     // Without GPS the mission's origin is the start: navigation is relative to it.
-    m.filter.Initialize(meta.t, start, gps ? gps->horizontal_sigma_m : 1e-3, compass_deg,
-                        has_compass ? m.options.filter.compass_sigma_deg : 180.0);
-    m.heading_known = has_compass;
-    if (!gps) report.notes.push_back("no GPS at the first frame: navigating from the origin");
-    report.gps_used = gps.has_value();
+    filter.Initialize(t, start, f.gps ? f.gps->horizontal_sigma_m : 1e-3, f.compass_deg,
+                      f.has_compass ? options.filter.compass_sigma_deg : 180.0);
+    heading_known = f.has_compass;
+    if (!f.gps) f.report.notes.push_back("no GPS at the first frame: navigating from the origin");
+    f.report.gps_used = f.gps.has_value();
   } else {
-    m.filter.Predict(meta.t, sensors.imu);
+    filter.Predict(t, f.sensors->imu);
   }
-  if (gps) {
-    if (!m.first_gps_enu) m.first_gps_enu = m.frame.ToEnu(gps->position);
-    if (m.frames > 0) report.gps_used = m.filter.UpdateGps(*gps) == UpdateOutcome::kApplied;
+  if (f.gps) {
+    if (!first_gps_enu) first_gps_enu = frame.ToEnu(f.gps->position);
+    if (frames > 0) f.report.gps_used = filter.UpdateGps(*f.gps) == UpdateOutcome::kApplied;
   }
+}
 
-  // --- Registration to the previous keyframe and IBME
-  // ----------------------------------------------
-  double height_m = has_altimeter ? altimeter_m : m.carried_height_m.value_or(0.0);
+void VisualNavigator::Impl::RegisterToPreviousKeyframe(FrameInProcess& f) {
+  FrameReport& report = f.report;
+  f.height_m = f.has_altimeter ? f.altimeter_m : carried_height_m.value_or(0.0);
+  Keyframe* previous = f.previous;
   if (previous) {
     const double t0 = ThreadCpuMs();
-    report.registration = RegisterFrames(previous->keypoints, *keypoints, m.options.registration);
+    report.registration = RegisterFrames(previous->keypoints, f.keypoints, options.registration);
     if (report.registration.accepted()) {
       double height_a = previous->height_agl_m;
       std::optional<double> baseline_height;
+      const std::optional<GpsFix>& gps = f.gps;
       if (!(height_a > 0)) {
         // No altimeter and no height carried yet: the first two GPS fixes give the baseline,
         // the registration its size at unit height (done once, at the second frame).
         auto unit =
-            EstimateGroundMotion(report.registration, previous->view, view, 1.0, m.options.motion);
-        if (unit && gps && m.first_gps_enu && unit->displacement_level_m.norm() > 1e-6) {
-          const double baseline_m =
-              (m.frame.ToEnu(gps->position) - *m.first_gps_enu).head<2>().norm();
+            EstimateGroundMotion(report.registration, previous->view, f.view, 1.0, options.motion);
+        if (unit && gps && first_gps_enu && unit->displacement_level_m.norm() > 1e-6) {
+          const double baseline_m = (frame.ToEnu(gps->position) - *first_gps_enu).head<2>().norm();
           if (baseline_m > 3.0 * gps->horizontal_sigma_m / 2.0) {
             height_a = baseline_m / unit->displacement_level_m.norm();
             baseline_height = height_a;
             // The scale is as good as the baseline: two fixes' errors over its length.
             const double sigma = std::sqrt(2.0) * gps->horizontal_sigma_m / baseline_m;
-            m.filter.SetScale(1.0, std::max(sigma, m.options.filter.initial_scale_sigma));
+            filter.SetScale(1.0, std::max(sigma, options.filter.initial_scale_sigma));
             report.notes.push_back(fmt::format(
                 "no altimeter: height above ground {:.1f} m from the {:.1f} m GPS baseline",
                 height_a, baseline_m));
           }
         }
-        if (!(height_a > 0) && m.options.initial_height_agl_m > 0) {
-          height_a = m.options.initial_height_agl_m;
+        if (!(height_a > 0) && options.initial_height_agl_m > 0) {
+          height_a = options.initial_height_agl_m;
           baseline_height = height_a;
         }
         if (baseline_height) previous->height_agl_m = height_a;
       }
       if (height_a > 0) {
-        MotionEstimationOptions motion_options = m.options.motion;
-        if (!has_altimeter && m.carried_height_m) {
+        MotionEstimationOptions motion_options = options.motion;
+        if (!f.has_altimeter && carried_height_m) {
           // A carried height accumulates the error of every ratio it went through.
           motion_options.height_sigma_fraction = std::hypot(
-              motion_options.height_sigma_fraction, 0.005 * std::sqrt(m.carried_frames + 1.0));
+              motion_options.height_sigma_fraction, 0.005 * std::sqrt(carried_frames + 1.0));
         }
-        auto motion = EstimateGroundMotion(report.registration, previous->view, view, height_a,
+        auto motion = EstimateGroundMotion(report.registration, previous->view, f.view, height_a,
                                            motion_options);
         if (motion) {
           report.motion = *motion;
-          if (!has_altimeter) {
-            m.carried_height_m = height_a * motion->height_ratio;
-            ++m.carried_frames;
-            height_m = *m.carried_height_m;
+          if (!f.has_altimeter) {
+            carried_height_m = height_a * motion->height_ratio;
+            ++carried_frames;
+            f.height_m = *carried_height_m;
           }
         } else {
           report.notes.push_back(motion.error().message);
@@ -372,87 +429,86 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
         report.notes.push_back("registered, but no height above ground to scale it");
       }
     }
-    ibme_ms += ThreadCpuMs() - t0;
+    f.ibme_ms += ThreadCpuMs() - t0;
   }
-  report.height_agl_m = height_m;
+  report.height_agl_m = f.height_m;
+}
 
-  // --- Initial heading from the first two GPS fixes (when there is no compass)
-  // --------------------
-  if (report.motion && !m.heading_known && gps && m.first_gps_enu) {
-    const Eigen::Vector2d baseline = (m.frame.ToEnu(gps->position) - *m.first_gps_enu).head<2>();
-    if (baseline.norm() > 3.0 * gps->horizontal_sigma_m / 2.0) {
-      // Course over ground minus the direction of motion seen in the keyframe's level frame.
-      const double heading0 =
-          HeadingDegOf(baseline) - DirectionInLevelDeg(report.motion->displacement_level_m);
-      const double sigma =
-          RadToDeg(std::atan2(std::sqrt(2.0) * gps->horizontal_sigma_m, baseline.norm()));
-      m.filter.SetHeading(heading0, heading0 + report.motion->heading_change_deg,
-                          std::max(sigma, 1.0));
-      m.heading_known = true;
-      report.notes.push_back(
-          fmt::format("initial heading {:.1f} deg from the GPS course", WrapDeg360(heading0)));
-    }
+void VisualNavigator::Impl::InitialHeadingFromGpsCourse(FrameInProcess& f) {
+  FrameReport& report = f.report;
+  if (!report.motion || heading_known || !f.gps || !first_gps_enu) return;
+  const Eigen::Vector2d baseline = (frame.ToEnu(f.gps->position) - *first_gps_enu).head<2>();
+  if (baseline.norm() > 3.0 * f.gps->horizontal_sigma_m / 2.0) {
+    // Course over ground minus the direction of motion seen in the keyframe's level frame.
+    const double heading0 =
+        HeadingDegOf(baseline) - DirectionInLevelDeg(report.motion->displacement_level_m);
+    const double sigma =
+        RadToDeg(std::atan2(std::sqrt(2.0) * f.gps->horizontal_sigma_m, baseline.norm()));
+    filter.SetHeading(heading0, heading0 + report.motion->heading_change_deg, std::max(sigma, 1.0));
+    heading_known = true;
+    report.notes.push_back(
+        fmt::format("initial heading {:.1f} deg from the GPS course", WrapDeg360(heading0)));
   }
+}
 
+void VisualNavigator::Impl::UpdateFilter(FrameInProcess& f) {
+  FrameReport& report = f.report;
   if (report.motion) {
-    report.motion_outcome = m.filter.UpdateMotion(*report.motion);
+    report.motion_outcome = filter.UpdateMotion(*report.motion);
     report.registered = report.motion_outcome == UpdateOutcome::kApplied;
     if (report.motion_outcome == UpdateOutcome::kRejected) {
       report.notes.push_back("IBME rejected by the filter's innovation gate");
     }
   }
-  report.ibme_ms = ibme_ms;
+  report.ibme_ms = f.ibme_ms;
 
-  // --- Other sensors at the frame time
-  // -------------------------------------------------------------
-  bool compass_accepted = false;
-  if (has_compass) {
-    const UpdateOutcome outcome = m.filter.UpdateCompass(compass_deg);
-    compass_accepted =
+  if (f.has_compass) {
+    const UpdateOutcome outcome = filter.UpdateCompass(f.compass_deg);
+    f.compass_accepted =
         outcome == UpdateOutcome::kApplied || outcome == UpdateOutcome::kHeadingReset;
-    if (compass_accepted) m.heading_known = true;
+    if (f.compass_accepted) heading_known = true;
     if (outcome == UpdateOutcome::kRejected) {
       report.notes.push_back(
-          fmt::format("compass {:.1f} deg rejected ({:.1f} deg from the estimate)", compass_deg,
-                      WrapDeg180(compass_deg - m.filter.Solution().heading_deg)));
+          fmt::format("compass {:.1f} deg rejected ({:.1f} deg from the estimate)", f.compass_deg,
+                      WrapDeg180(f.compass_deg - filter.Solution().heading_deg)));
     } else if (outcome == UpdateOutcome::kHeadingReset) {
-      report.notes.push_back(fmt::format("heading reset to the compass, {:.1f} deg", compass_deg));
+      report.notes.push_back(
+          fmt::format("heading reset to the compass, {:.1f} deg", f.compass_deg));
     }
   }
-  if (sensors.anemometer) m.filter.UpdateAirspeed(*sensors.anemometer);
-  if (sensors.baro_altitude_m) m.filter.UpdateBaro(*sensors.baro_altitude_m);
+  if (f.sensors->anemometer) filter.UpdateAirspeed(*f.sensors->anemometer);
+  if (f.sensors->baro_altitude_m) filter.UpdateBaro(*f.sensors->baro_altitude_m);
+}
 
-  // Closures are optional and may be many: they stop short of fine SIFT, and use ORB only
-  // when so configured (or while tracked, if closures are to stay cheap).
-  RegistrationOptions closure_registration = m.options.registration;
-  closure_registration.fine_sift_fallback = false;
-  if (closure_registration.method == KeypointMethod::kOrbThenSift &&
-      (m.options.loop_closure_orb_only ||
-       (report.registered && m.options.loop_closure_orb_only_when_tracked))) {
-    closure_registration.method = KeypointMethod::kOrb;
+RegistrationOptions VisualNavigator::Impl::ClosureRegistration(const FrameReport& report) const {
+  RegistrationOptions closure = options.registration;
+  closure.fine_sift_fallback = false;
+  if (closure.method == KeypointMethod::kOrbThenSift &&
+      (options.loop_closure_orb_only ||
+       (report.registered && options.loop_closure_orb_only_when_tracked))) {
+    closure.method = KeypointMethod::kOrb;
   }
+  return closure;
+}
 
-  // --- Loop closures: older keyframes near the estimate ---------------------------------------
-  struct Candidate {
-    Impl::Keyframe* keyframe;
-    double distance_m;
-  };
-  std::vector<Candidate> candidates;
-  const int attempts = report.registered ? m.options.max_loop_closures_per_frame
-                                         : m.options.max_loop_closures_when_coasting;
-  const NavigationSolution predicted_solution = m.filter.Solution();
-  if (attempts > 0 && height_m > 0) {
-    const CameraIntrinsics& k = view.intrinsics;
+void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
+  FrameReport& report = f.report;
+  const int attempts = report.registered ? options.max_loop_closures_per_frame
+                                         : options.max_loop_closures_when_coasting;
+  const NavigationSolution predicted_solution = filter.Solution();
+  std::vector<Candidate>& candidates = f.candidates;
+  if (attempts > 0 && f.height_m > 0) {
+    const CameraIntrinsics& k = f.view.intrinsics;
     const double widen = 2.0 * predicted_solution.position_sigma_m.head<2>().norm();
-    for (auto& kf : m.keyframes) {
-      if (previous && kf.id == previous->id) continue;
-      const auto estimate = m.smoother.Estimate(kf.id);
+    for (auto& kf : keyframes) {
+      if (f.previous && kf.id == f.previous->id) continue;
+      const auto estimate = smoother.Estimate(kf.id);
       if (!estimate || !(kf.height_agl_m > 0)) continue;
-      const double side = std::min(height_m, kf.height_agl_m) *
+      const double side = std::min(f.height_m, kf.height_agl_m) *
                           std::min(k.width_px / k.fx_px, k.height_px / k.fy_px);
       const double distance =
           (estimate->position_en_m - predicted_solution.position_enu_m.head<2>()).norm();
-      if (distance < m.options.loop_closure_overlap * side + widen) {
+      if (distance < options.loop_closure_overlap * side + widen) {
         candidates.push_back({&kf, distance});
       }
     }
@@ -462,284 +518,325 @@ Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
       candidates.resize(static_cast<std::size_t>(attempts));
     }
   }
-  // Registered here, entered into the smoother with the keyframe below.
-  std::vector<Impl::Closure> local_closures;
   for (const Candidate& c : candidates) {
-    const Registration r = RegisterFrames(c.keyframe->keypoints, *keypoints, closure_registration);
+    const Registration r =
+        RegisterFrames(c.keyframe->keypoints, f.keypoints, f.closure_registration);
     if (!r.accepted()) continue;
     auto motion =
-        EstimateGroundMotion(r, c.keyframe->view, view, c.keyframe->height_agl_m, m.options.motion);
+        EstimateGroundMotion(r, c.keyframe->view, f.view, c.keyframe->height_agl_m, options.motion);
     if (!motion) continue;
-    local_closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
+    f.local_closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
     report.closures.push_back({c.keyframe->id, r.inliers, *motion});
   }
+}
 
-  // --- Place recognition when the track is lost --------------------------------------------------
-  std::vector<Impl::Closure> recognized;
-  double dead_reckoning_inflation = 1;
+void VisualNavigator::Impl::RecognizePlace(FrameInProcess& f) {
+  FrameReport& report = f.report;
+  Keyframe* previous = f.previous;
   // Only where local matching found nothing: the frame registered neither to the previous
   // keyframe nor to any keyframe near where the estimate puts it.
-  if (m.options.place_recognition && previous && !report.registered && local_closures.empty() &&
-      height_m > 0 && m.options.max_place_candidates > 0) {
-    const double t0 = ThreadCpuMs();
-    // The previous keyframe and the local candidates failed already: ask for enough to skip them.
-    const std::vector<PlaceCandidate> found = m.places.Query(
-        *keypoints, m.options.max_place_candidates + 1 + static_cast<int>(candidates.size()));
-    const NavigationSolution now = m.filter.Solution();
-    struct Verified {
-      std::size_t closure;  // index in `recognized`
-      int inliers;
-      Pose2D implied;
-      Eigen::Matrix2d covariance;  // of the implied position
-    };
-    std::optional<Verified> best;
-    for (const PlaceCandidate& c : found) {
-      if (c.keyframe_id == previous->id ||
-          std::any_of(candidates.begin(), candidates.end(),
-                      [&](const Candidate& l) { return l.keyframe->id == c.keyframe_id; })) {
-        continue;  // failed already
-      }
-      if (report.place_candidates >= m.options.max_place_candidates) break;
-      ++report.place_candidates;
-      auto kf = std::find_if(m.keyframes.begin(), m.keyframes.end(),
-                             [&](const Impl::Keyframe& k) { return k.id == c.keyframe_id; });
-      const auto older = m.smoother.Estimate(c.keyframe_id);
-      if (kf == m.keyframes.end() || !older || !(kf->height_agl_m > 0)) continue;
-      const Registration r = RegisterFrames(kf->keypoints, *keypoints, closure_registration);
-      if (!r.accepted()) continue;
-      auto motion = EstimateGroundMotion(r, kf->view, view, kf->height_agl_m, m.options.motion);
-      if (!motion) continue;
-      ++report.place_matches;
-      const Eigen::Matrix2d rot = EnFromLevel(older->heading_deg);
-      const Verified v{
-          recognized.size(), r.inliers,
-          Pose2D{older->position_en_m +
-                     m.smoother.scale() * motion->DisplacementEn(older->heading_deg),
-                 WrapDeg360(older->heading_deg + motion->heading_change_deg)},
-          rot * motion->covariance.topLeftCorner<2, 2>() * rot.transpose() + kf->position_cov};
-      report.closures.push_back({kf->id, r.inliers, *motion});
-      recognized.push_back({&*kf, *motion, r.homography_b_from_a});
-      if (!best || v.inliers > best->inliers) best = v;
+  if (!options.place_recognition || !previous || report.registered || !f.local_closures.empty() ||
+      !(f.height_m > 0) || options.max_place_candidates <= 0) {
+    return;
+  }
+  const double t0 = ThreadCpuMs();
+  // The previous keyframe and the local candidates failed already: ask for enough to skip them.
+  const std::vector<PlaceCandidate> found = places.Query(
+      f.keypoints, options.max_place_candidates + 1 + static_cast<int>(f.candidates.size()));
+  const NavigationSolution now = filter.Solution();
+  struct Verified {
+    std::size_t closure;  // index in `recognized`
+    int inliers;
+    Pose2D implied;
+    Eigen::Matrix2d covariance;  // of the implied position
+  };
+  std::optional<Verified> best;
+  for (const PlaceCandidate& c : found) {
+    if (c.keyframe_id == previous->id ||
+        std::any_of(f.candidates.begin(), f.candidates.end(),
+                    [&](const Candidate& l) { return l.keyframe->id == c.keyframe_id; })) {
+      continue;  // failed already
     }
-    const auto previous_pose = m.smoother.Estimate(previous->id);
-    if (best && best->inliers >= m.options.relocalization_min_inliers && previous_pose) {
-      // The match is where the frame is: the filter (and so the new keyframe's starting point in
-      // the smoother) moves there. The dead reckoning across the gap stays in the smoother, its
-      // covariance inflated until the match is within its gate: a turn no frame saw may leave it
-      // further off than it knows, but it still says roughly where the frames before the gap
-      // lie, which is all that places an island of frames over ground imaged only once (Seneca A
-      // without IMG_0481-0487: 31.5 % mean error when rejected instead, 3.5 % inflated).
-      const Eigen::Vector2d miss = best->implied.position_en_m - now.position_enu_m.head<2>();
-      const auto dr = m.filter.MotionSinceKeyframe();
-      const Eigen::Matrix2d level_from_en = EnFromLevel(previous_pose->heading_deg).transpose();
-      const Eigen::Vector2d implied_level =
-          level_from_en * (best->implied.position_en_m - previous_pose->position_en_m);
-      const Eigen::Vector2d residual = implied_level - dr.displacement_level_m;
-      const Eigen::Matrix2d cov = dr.covariance.topLeftCorner<2, 2>() +
-                                  level_from_en * best->covariance * level_from_en.transpose();
-      const double chi2 = residual.dot(cov.ldlt().solve(residual));
-      dead_reckoning_inflation = std::max(1.0, chi2 / m.options.filter.gate_chi2_2dof);
-      // The frames between an earlier gap and this one, if no registration ties them to frames
-      // before that gap, hang from its dead reckoning alone: through a turn no frame saw it is
-      // as far off as this one was found to be, so it gets the same inflation, and the island
-      // settles between the two gaps instead of where the first one's dead reckoning left it
-      // (seneca_c's IMG_0600-0606, between gaps of 31 s and 40 s).
-      if (dead_reckoning_inflation > 1) {
-        for (const Impl::Gap& gap : m.unanchored_gaps) {
-          const bool tied = std::any_of(m.links.begin(), m.links.end(), [&](const Impl::Link& l) {
-            return l.from <= gap.from && l.to >= gap.to;
-          });
-          const NavigationFilter::RelativeMotion& d = gap.dead_reckoning;
-          // Given again, it replaces the first (TrajectorySmoother::AddRelative).
-          if (!tied && m.smoother.AddRelative(
-                           gap.from, gap.to, d.displacement_level_m, d.heading_change_deg,
-                           dead_reckoning_inflation * d.covariance, RelativeKind::kDeadReckoning)) {
-            report.notes.push_back(fmt::format(
-                "the dead reckoning {} -> {} the frames since keyframe {} hang from: covariance "
-                "x{:.1f} too",
-                gap.from, gap.to, gap.to, dead_reckoning_inflation));
-          }
+    if (report.place_candidates >= options.max_place_candidates) break;
+    ++report.place_candidates;
+    auto kf = std::find_if(keyframes.begin(), keyframes.end(),
+                           [&](const Keyframe& k) { return k.id == c.keyframe_id; });
+    const auto older = smoother.Estimate(c.keyframe_id);
+    if (kf == keyframes.end() || !older || !(kf->height_agl_m > 0)) continue;
+    const Registration r = RegisterFrames(kf->keypoints, f.keypoints, f.closure_registration);
+    if (!r.accepted()) continue;
+    auto motion = EstimateGroundMotion(r, kf->view, f.view, kf->height_agl_m, options.motion);
+    if (!motion) continue;
+    ++report.place_matches;
+    const Eigen::Matrix2d rot = EnFromLevel(older->heading_deg);
+    const Verified v{
+        f.recognized.size(), r.inliers,
+        Pose2D{older->position_en_m + smoother.scale() * motion->DisplacementEn(older->heading_deg),
+               WrapDeg360(older->heading_deg + motion->heading_change_deg)},
+        rot * motion->covariance.topLeftCorner<2, 2>() * rot.transpose() + kf->position_cov};
+    report.closures.push_back({kf->id, r.inliers, *motion});
+    f.recognized.push_back({&*kf, *motion, r.homography_b_from_a});
+    if (!best || v.inliers > best->inliers) best = v;
+  }
+  const auto previous_pose = smoother.Estimate(previous->id);
+  if (best && best->inliers >= options.relocalization_min_inliers && previous_pose) {
+    // The match is where the frame is: the filter (and so the new keyframe's starting point in
+    // the smoother) moves there. The dead reckoning across the gap stays in the smoother, its
+    // covariance inflated until the match is within its gate: a turn no frame saw may leave it
+    // further off than it knows, but it still says roughly where the frames before the gap
+    // lie, which is all that places an island of frames over ground imaged only once (Seneca A
+    // without IMG_0481-0487: 31.5 % mean error when rejected instead, 3.5 % inflated).
+    const Eigen::Vector2d miss = best->implied.position_en_m - now.position_enu_m.head<2>();
+    const auto dr = filter.MotionSinceKeyframe();
+    const Eigen::Matrix2d level_from_en = EnFromLevel(previous_pose->heading_deg).transpose();
+    const Eigen::Vector2d implied_level =
+        level_from_en * (best->implied.position_en_m - previous_pose->position_en_m);
+    const Eigen::Vector2d residual = implied_level - dr.displacement_level_m;
+    const Eigen::Matrix2d cov = dr.covariance.topLeftCorner<2, 2>() +
+                                level_from_en * best->covariance * level_from_en.transpose();
+    const double chi2 = residual.dot(cov.ldlt().solve(residual));
+    f.dead_reckoning_inflation = std::max(1.0, chi2 / options.filter.gate_chi2_2dof);
+    // The frames between an earlier gap and this one, if no registration ties them to frames
+    // before that gap, hang from its dead reckoning alone: through a turn no frame saw it is
+    // as far off as this one was found to be, so it gets the same inflation, and the island
+    // settles between the two gaps instead of where the first one's dead reckoning left it
+    // (seneca_c's IMG_0600-0606, between gaps of 31 s and 40 s).
+    if (f.dead_reckoning_inflation > 1) {
+      for (const Gap& gap : unanchored_gaps) {
+        const bool tied = std::any_of(links.begin(), links.end(), [&](const Link& l) {
+          return l.from <= gap.from && l.to >= gap.to;
+        });
+        const NavigationFilter::RelativeMotion& d = gap.dead_reckoning;
+        // Given again, it replaces the first (TrajectorySmoother::AddRelative).
+        if (!tied && smoother.AddRelative(
+                         gap.from, gap.to, d.displacement_level_m, d.heading_change_deg,
+                         f.dead_reckoning_inflation * d.covariance, RelativeKind::kDeadReckoning)) {
+          report.notes.push_back(fmt::format(
+              "the dead reckoning {} -> {} the frames since keyframe {} hang from: covariance "
+              "x{:.1f} too",
+              gap.from, gap.to, gap.to, f.dead_reckoning_inflation));
         }
       }
-      m.unanchored_gaps.clear();
-      m.filter.ApplyCorrection(miss, WrapDeg180(best->implied.heading_deg - now.heading_deg));
-      report.relocalized = true;
-      report.notes.push_back(fmt::format(
-          "re-anchored by place recognition on keyframe {} ({} inliers): moved {:.1f} m, heading "
-          "{:+.1f} deg; the dead reckoning since keyframe {} off by chi2 {:.1f}, its covariance "
-          "x{:.1f}",
-          recognized[best->closure].keyframe->id, best->inliers, miss.norm(),
-          WrapDeg180(best->implied.heading_deg - now.heading_deg), previous->id, chi2,
-          dead_reckoning_inflation));
     }
-    report.place_recognition_ms += ThreadCpuMs() - t0;
+    unanchored_gaps.clear();
+    filter.ApplyCorrection(miss, WrapDeg180(best->implied.heading_deg - now.heading_deg));
+    report.relocalized = true;
+    report.notes.push_back(fmt::format(
+        "re-anchored by place recognition on keyframe {} ({} inliers): moved {:.1f} m, heading "
+        "{:+.1f} deg; the dead reckoning since keyframe {} off by chi2 {:.1f}, its covariance "
+        "x{:.1f}",
+        f.recognized[best->closure].keyframe->id, best->inliers, miss.norm(),
+        WrapDeg180(best->implied.heading_deg - now.heading_deg), previous->id, chi2,
+        f.dead_reckoning_inflation));
   }
+  report.place_recognition_ms += ThreadCpuMs() - t0;
+}
 
-  // --- Smoother
-  // --------------------------------------------------------------------------------------
-  NavigationSolution solution = m.filter.Solution();
-  const int id = m.smoother.AddKeyframe(
-      meta.t, Pose2D{solution.position_enu_m.head<2>(), solution.heading_deg});
-  assert(id == m.frames);
-  if (report.gps_used || (m.frames == 0 && gps)) {
-    const double s = gps->horizontal_sigma_m;
-    m.smoother.AddPositionPrior(id, m.frame.ToEnu(gps->position).head<2>(),
-                                Eigen::Matrix2d::Identity() * s * s);
-  } else if (m.frames == 0) {
-    m.smoother.AddPositionPrior(id, solution.position_enu_m.head<2>(),
-                                Eigen::Matrix2d::Identity() * 1e-6);
+void VisualNavigator::Impl::AddToSmoother(FrameInProcess& f) {
+  FrameReport& report = f.report;
+  const NavigationSolution solution = filter.Solution();
+  const int id = smoother.AddKeyframe(
+      f.meta->t, Pose2D{solution.position_enu_m.head<2>(), solution.heading_deg});
+  assert(id == frames);
+  f.id = id;
+  if (report.gps_used || (frames == 0 && f.gps)) {
+    const double s = f.gps->horizontal_sigma_m;
+    smoother.AddPositionPrior(id, frame.ToEnu(f.gps->position).head<2>(),
+                              Eigen::Matrix2d::Identity() * s * s);
+  } else if (frames == 0) {
+    smoother.AddPositionPrior(id, solution.position_enu_m.head<2>(),
+                              Eigen::Matrix2d::Identity() * 1e-6);
   }
-  if (compass_accepted) {
-    m.smoother.AddHeadingPrior(id, compass_deg, m.options.filter.compass_sigma_deg);
-  } else if (m.frames == 0 || (m.frames == 1 && !has_compass)) {
+  if (f.compass_accepted) {
+    smoother.AddHeadingPrior(id, f.compass_deg, options.filter.compass_sigma_deg);
+  } else if (frames == 0 || (frames == 1 && !f.has_compass)) {
     // The start heading (compass or GPS course) anchors the graph's rotation when no compass
     // follows.
-    m.smoother.AddHeadingPrior(id, solution.heading_deg, std::max(solution.heading_sigma_deg, 0.5));
+    smoother.AddHeadingPrior(id, solution.heading_deg, std::max(solution.heading_sigma_deg, 0.5));
   }
-  m.smoother.SetScalePrior(std::log(solution.ibme_scale),
-                           std::max(solution.ibme_scale_sigma / solution.ibme_scale, 1e-4));
-  if (previous) {
+  smoother.SetScalePrior(std::log(solution.ibme_scale),
+                         std::max(solution.ibme_scale_sigma / solution.ibme_scale, 1e-4));
+  if (Keyframe* previous = f.previous) {
     if (report.registered) {
-      if (m.smoother.AddRelative(previous->id, id, report.motion->displacement_level_m,
-                                 report.motion->heading_change_deg, report.motion->covariance,
-                                 RelativeKind::kImageMotion)) {
-        m.links.push_back({previous->id, id, report.registration.homography_b_from_a});
+      if (smoother.AddRelative(previous->id, id, report.motion->displacement_level_m,
+                               report.motion->heading_change_deg, report.motion->covariance,
+                               RelativeKind::kImageMotion)) {
+        links.push_back({previous->id, id, report.registration.homography_b_from_a});
       }
     } else {
-      const auto dr = m.filter.MotionSinceKeyframe();
-      if (m.smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
-                                 dead_reckoning_inflation * dr.covariance,
-                                 RelativeKind::kDeadReckoning) &&
+      const auto dr = filter.MotionSinceKeyframe();
+      if (smoother.AddRelative(previous->id, id, dr.displacement_level_m, dr.heading_change_deg,
+                               f.dead_reckoning_inflation * dr.covariance,
+                               RelativeKind::kDeadReckoning) &&
           !report.relocalized) {
-        m.unanchored_gaps.push_back({previous->id, id, dr});
+        unanchored_gaps.push_back({previous->id, id, dr});
       }
     }
   }
-
-  // --- Loop closures into the smoother: the place matches, then the local ones -----------------
-  std::vector<Impl::Closure> closures;
-  for (const auto* set : {&recognized, &local_closures}) {
-    for (const Impl::Closure& c : *set) {
-      if (m.smoother.AddRelative(c.keyframe->id, id, c.motion.displacement_level_m,
-                                 c.motion.heading_change_deg, c.motion.covariance,
-                                 RelativeKind::kLoopClosure)) {
-        closures.push_back(c);
+  // The loop closures: the place matches, then the local ones.
+  for (const auto* set : {&f.recognized, &f.local_closures}) {
+    for (const Closure& c : *set) {
+      if (smoother.AddRelative(c.keyframe->id, id, c.motion.displacement_level_m,
+                               c.motion.heading_change_deg, c.motion.covariance,
+                               RelativeKind::kLoopClosure)) {
+        f.closures.push_back(c);
         ++report.loop_closures;
       }
     }
   }
+  last_summary = smoother.Solve();
+}
 
-  m.last_summary = m.smoother.Solve();
-  // --- Guided re-registration of a failed pair that loop closures placed -------------------------
+void VisualNavigator::Impl::ReregisterGuided(FrameInProcess& f) {
   // The prediction is the homography composed of other registrations only: a closure of this
   // frame to an older keyframe, and the chain of stored registrations from the previous
   // keyframe to that one. Independent of the pair itself, it is only as good as the chain.
-  if (m.options.guided_reregistration && previous && !report.registration.accepted() &&
-      !closures.empty() && previous->height_agl_m > 0) {
-    const double t0 = ThreadCpuMs();
-    const auto predicted = m.ComposedHomography(previous->id, closures);
-    if (!predicted) {
-      report.notes.push_back("no guided re-registration: no chain of registrations to a closure");
+  FrameReport& report = f.report;
+  Keyframe* previous = f.previous;
+  if (!options.guided_reregistration || !previous || report.registration.accepted() ||
+      f.closures.empty() || !(previous->height_agl_m > 0)) {
+    return;
+  }
+  const double t0 = ThreadCpuMs();
+  const auto predicted = ComposedHomography(previous->id, f.closures);
+  if (!predicted) {
+    report.notes.push_back("no guided re-registration: no chain of registrations to a closure");
+  } else {
+    const Registration guided =
+        RegisterFramesGuided(previous->keypoints, f.keypoints, predicted->h, options.registration);
+    if (!guided.accepted()) {
+      report.notes.push_back("no guided re-registration: " + guided.reason);
     } else {
-      const Registration guided = RegisterFramesGuided(previous->keypoints, *keypoints,
-                                                       predicted->h, m.options.registration);
-      if (!guided.accepted()) {
-        report.notes.push_back("no guided re-registration: " + guided.reason);
-      } else {
-        auto motion = EstimateGroundMotion(guided, previous->view, view, previous->height_agl_m,
-                                           m.options.motion);
-        if (motion && m.smoother.AddRelative(previous->id, id, motion->displacement_level_m,
-                                             motion->heading_change_deg, motion->covariance,
-                                             RelativeKind::kImageMotion)) {
-          report.notes.push_back(fmt::format(
-              "registered around the prediction of {} other registrations (a loop closure and a "
-              "chain to it): {} inliers (unguided: {})",
-              predicted->registrations, guided.inliers, report.registration.reason));
-          report.registration = guided;
-          report.motion = *motion;
-          m.links.push_back({previous->id, id, guided.homography_b_from_a});
-          m.last_summary = m.smoother.Solve();
-        }
+      auto motion = EstimateGroundMotion(guided, previous->view, f.view, previous->height_agl_m,
+                                         options.motion);
+      if (motion && smoother.AddRelative(previous->id, f.id, motion->displacement_level_m,
+                                         motion->heading_change_deg, motion->covariance,
+                                         RelativeKind::kImageMotion)) {
+        report.notes.push_back(fmt::format(
+            "registered around the prediction of {} other registrations (a loop closure and a "
+            "chain to it): {} inliers (unguided: {})",
+            predicted->registrations, guided.inliers, report.registration.reason));
+        report.registration = guided;
+        report.motion = *motion;
+        links.push_back({previous->id, f.id, guided.homography_b_from_a});
+        last_summary = smoother.Solve();
       }
     }
-    report.ibme_ms += ThreadCpuMs() - t0;
   }
-  for (const Impl::Closure& c : closures) {
-    m.links.push_back({c.keyframe->id, id, c.new_from_keyframe});
+  report.ibme_ms += ThreadCpuMs() - t0;
+}
+
+void VisualNavigator::Impl::FeedSmootherBack(FrameInProcess& f) {
+  for (const Closure& c : f.closures) {
+    links.push_back({c.keyframe->id, f.id, c.new_from_keyframe});
   }
-  if (m.last_summary.termination == SmootherTermination::kConverged ||
-      m.last_summary.termination == SmootherTermination::kBudget) {
-    const auto smoothed = m.smoother.Estimate(id);
+  if (last_summary.termination == SmootherTermination::kConverged ||
+      last_summary.termination == SmootherTermination::kBudget) {
+    const auto smoothed = smoother.Estimate(f.id);
     assert(smoothed);
     // A loop closure is an image-based fix of the position: the filter takes the smoothed
     // position with the closure's uncertainty (the older keyframe's plus the motion's), so its
     // covariance shrinks as the position really is known again.
-    for (const Impl::Closure& c : closures) {
-      const auto older = m.smoother.Estimate(c.keyframe->id);
+    for (const Closure& c : f.closures) {
+      const auto older = smoother.Estimate(c.keyframe->id);
       const Eigen::Matrix2d rot = EnFromLevel(older->heading_deg);
       const Eigen::Matrix2d cov =
           rot * c.motion.covariance.topLeftCorner<2, 2>() * rot.transpose() +
           c.keyframe->position_cov;
-      const UpdateOutcome outcome = m.filter.UpdatePosition(meta.t, smoothed->position_en_m, cov);
+      const UpdateOutcome outcome = filter.UpdatePosition(f.meta->t, smoothed->position_en_m, cov);
       if (outcome == UpdateOutcome::kRejected) {
-        report.notes.push_back(
+        f.report.notes.push_back(
             fmt::format("loop closure to keyframe {} rejected by the filter", c.keyframe->id));
       }
     }
-    const NavigationSolution now = m.filter.Solution();
-    m.filter.ApplyCorrection(smoothed->position_en_m - now.position_enu_m.head<2>(),
-                             WrapDeg180(smoothed->heading_deg - now.heading_deg));
+    const NavigationSolution now = filter.Solution();
+    filter.ApplyCorrection(smoothed->position_en_m - now.position_enu_m.head<2>(),
+                           WrapDeg180(smoothed->heading_deg - now.heading_deg));
   } else {
-    report.notes.push_back(fmt::format("smoother: {}", m.last_summary.message));
+    f.report.notes.push_back(fmt::format("smoother: {}", last_summary.message));
   }
-  m.filter.CloneKeyframe();
+  filter.CloneKeyframe();
+}
 
-  // --- Keep the keyframe while the smoother can still use it -------------------------------------
-  solution = m.filter.Solution();
-  Impl::Keyframe kf;
-  kf.id = id;
-  kf.keypoints = std::move(*keypoints);
-  kf.view = view;
-  kf.height_agl_m = height_m;
+void VisualNavigator::Impl::KeepKeyframe(FrameInProcess& f, const NavigationSolution& solution) {
+  Keyframe kf;
+  kf.id = f.id;
+  kf.keypoints = std::move(f.keypoints);
+  kf.view = f.view;
+  kf.height_agl_m = f.height_m;
   kf.position_cov = Eigen::Vector2d(solution.position_sigma_m.x() * solution.position_sigma_m.x(),
                                     solution.position_sigma_m.y() * solution.position_sigma_m.y())
                         .asDiagonal();
-  m.keyframes.push_back(std::move(kf));
-  if (m.options.place_recognition) {
+  keyframes.push_back(std::move(kf));
+  if (options.place_recognition) {
     const double t0 = ThreadCpuMs();
-    m.places.Add(id, m.keyframes.back().keypoints);
-    report.place_recognition_ms += ThreadCpuMs() - t0;
+    places.Add(f.id, keyframes.back().keypoints);
+    f.report.place_recognition_ms += ThreadCpuMs() - t0;
   }
-  while (!m.keyframes.empty() && !m.smoother.InWindow(m.keyframes.front().id)) {
-    m.places.Remove(m.keyframes.front().id);
-    m.keyframes.pop_front();
+  while (!keyframes.empty() && !smoother.InWindow(keyframes.front().id)) {
+    places.Remove(keyframes.front().id);
+    keyframes.pop_front();
   }
-  std::erase_if(m.links, [&](const Impl::Link& l) {
-    return !m.smoother.InWindow(l.from) || !m.smoother.InWindow(l.to);
-  });
+  std::erase_if(
+      links, [&](const Link& l) { return !smoother.InWindow(l.from) || !smoother.InWindow(l.to); });
   // Bounded memory: a keyframe that needed every SIFT tier holds about 3.5 MB of keypoints; the
   // oldest stop being closure candidates (they stay in the smoother) beyond the budget.
   std::size_t bytes = 0;
-  for (const auto& k : m.keyframes) bytes += k.keypoints.memory_bytes();
-  while (m.keyframes.size() > 1 &&
-         bytes > static_cast<std::size_t>(m.options.max_keyframe_store_mb * 1024.0 * 1024.0)) {
-    bytes -= m.keyframes.front().keypoints.memory_bytes();
-    m.places.Remove(m.keyframes.front().id);
-    m.keyframes.pop_front();
+  for (const auto& k : keyframes) bytes += k.keypoints.memory_bytes();
+  while (keyframes.size() > 1 &&
+         bytes > static_cast<std::size_t>(options.max_keyframe_store_mb * 1024.0 * 1024.0)) {
+    bytes -= keyframes.front().keypoints.memory_bytes();
+    places.Remove(keyframes.front().id);
+    keyframes.pop_front();
   }
+}
 
+Result<FrameReport> VisualNavigator::ProcessFrame(const CapturedImage& image,
+                                                  const Telemetry& telemetry) {
+  Impl& m = *impl_;
+  const double cpu_start = ThreadCpuMs();
+  Impl::FrameInProcess f;
+  f.meta = &image.metadata;
+  f.sensors = &telemetry.sensors;
+  f.name = f.meta->frame_name.empty() ? fmt::format("frame {}", m.frames) : f.meta->frame_name;
+  f.report.frame_name = f.name;
+  f.report.t = f.meta->t;
+
+  auto view = m.CameraOf(image, telemetry.sensors, f.name);
+  if (!view) return tl::unexpected(view.error());
+  f.view = *view;
+  auto keypoints = ExtractKeypoints(image.image, m.options.registration, f.name);
+  if (!keypoints) return tl::unexpected(keypoints.error());
+  f.keypoints = std::move(*keypoints);
+  f.ibme_ms = ThreadCpuMs() - cpu_start;
+
+  m.ReadSensors(f);
+  f.previous = m.keyframes.empty() ? nullptr : &m.keyframes.back();
+  m.StartOrPredictFilter(f);
+  m.RegisterToPreviousKeyframe(f);
+  m.InitialHeadingFromGpsCourse(f);
+  m.UpdateFilter(f);
+  f.closure_registration = m.ClosureRegistration(f.report);
+  m.CloseLocalLoops(f);
+  m.RecognizePlace(f);
+  m.AddToSmoother(f);
+  m.ReregisterGuided(f);
+  m.FeedSmootherBack(f);
+
+  const NavigationSolution solution = m.filter.Solution();
+  m.KeepKeyframe(f, solution);
   TrajectoryPoint point;
-  point.frame_name = name;
-  point.t = meta.t;
+  point.frame_name = f.name;
+  point.t = f.meta->t;
   point.status = solution.status;
-  point.inliers = report.registration.inliers;
+  point.inliers = f.report.registration.inliers;
   m.points.push_back(point);
   m.up_m.push_back(solution.position_enu_m.z());
   ++m.frames;
 
-  report.solution = solution;
-  report.processing_ms = ThreadCpuMs() - cpu_start;
-  return report;
+  f.report.solution = solution;
+  f.report.processing_ms = ThreadCpuMs() - cpu_start;
+  return std::move(f.report);
 }
 
 std::vector<TrajectoryPoint> VisualNavigator::Trajectory() const {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/report/html_report.hpp"
 #include "aeroasis/vehicle/image.hpp"
 

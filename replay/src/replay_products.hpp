@@ -9,7 +9,7 @@
 #include <memory>
 
 #include "aeroasis/core/geodesy.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "replay_observer.hpp"
 
 namespace aeroasis {

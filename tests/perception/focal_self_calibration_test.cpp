@@ -8,7 +8,7 @@
 
 #include <string>
 
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "common/shared_data.hpp"
 
 namespace aeroasis {

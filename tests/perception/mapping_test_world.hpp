@@ -14,7 +14,7 @@
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/perception/frame_pose.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
 #include "aeroasis/vehicle/terrain.hpp"
 

@@ -15,6 +15,7 @@
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/core/scenario.hpp"
 #include "aeroasis/perception/trajectory_smoother.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/simulated_aerobot.hpp"
 
 namespace aeroasis {

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "aeroasis/core/pose.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "common/shared_data.hpp"
 

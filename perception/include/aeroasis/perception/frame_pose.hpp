@@ -15,7 +15,7 @@
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/motion_estimation.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
 namespace aeroasis {

@@ -24,7 +24,7 @@
 #include "aeroasis/analysis/site_selection.hpp"
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/perception/navigation_filter.hpp"
+#include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
 namespace aeroasis {
