@@ -4,7 +4,8 @@
 // reliable one on a shared machine) beside the target, with the simulated cameras' share of the
 // loop from its summary.json. `--baseline PATH` flies another build (say main's) in the same
 // runs, alternating with this one, so both see the same machine.
-// Target: field-demo >= 120x real time on one core, median of 3.
+// Target: field-demo >= 120x real time on one core, median of 3; the floor it must keep while
+// the onboard stack grows: 60x.
 #include <fmt/format.h>
 #include <sched.h>
 #include <sys/resource.h>
@@ -31,6 +32,7 @@ using aeroasis::Median;
 namespace fs = std::filesystem;
 
 constexpr double kTargetRealTimeFactor = 120.0;
+constexpr double kFloorRealTimeFactor = 60.0;
 
 struct Run {
   double mission_s = 0;
@@ -105,10 +107,13 @@ void Report(const std::string& label, const std::vector<Run>& runs) {
   const double w = Median(wall_rtf), c = Median(cpu_rtf);
   fmt::print("{}: median of {}: {:.0f} s mission, CPU {:.1f} s, rendering {:.0f} % of the loop\n",
              label, runs.size(), runs.front().mission_s, Median(cpu), 100 * Median(share));
-  fmt::print("  real-time factor per wall second  {:6.1f}x  target >= {:.0f}x  {}\n", w,
-             kTargetRealTimeFactor, w >= kTargetRealTimeFactor ? "PASS" : "FAIL");
-  fmt::print("  real-time factor per CPU second   {:6.1f}x  target >= {:.0f}x  {}\n", c,
-             kTargetRealTimeFactor, c >= kTargetRealTimeFactor ? "PASS" : "FAIL");
+  for (const auto& [what, x] : {std::pair{"wall", w}, std::pair{"CPU", c}}) {
+    fmt::print(
+        "  real-time factor per {:4} second  {:6.1f}x  target >= {:.0f}x  {}  floor >= {:.0f}x  "
+        "{}\n",
+        what, x, kTargetRealTimeFactor, x >= kTargetRealTimeFactor ? "PASS" : "FAIL",
+        kFloorRealTimeFactor, x >= kFloorRealTimeFactor ? "PASS" : "FAIL");
+  }
 }
 
 }  // namespace
