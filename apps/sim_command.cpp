@@ -4,8 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include "aeroasis/core/run_folder.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/mission/flight_recording.hpp"
+#include "aeroasis/sim/scenario.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
 

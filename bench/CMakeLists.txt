@@ -33,3 +33,5 @@ endforeach()
 # The crash stress run shares the SIGKILL test's harness (tests/data/store_crash_harness.hpp).
 target_include_directories(data_crash_stress PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
+# Trains and scores signatures on views the simulator renders of its generated terrains.
+target_link_libraries(analysis_terrain_signatures PRIVATE aeroasis::sim)

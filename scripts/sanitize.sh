@@ -2,10 +2,11 @@
 # The test suites once under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan/, gcc,
 # -DAEROASIS_SANITIZE=ON); any sanitizer report fails its test and so this script.
 #   bash scripts/sanitize.sh [MODULE...]     e.g. core data uplink (default: every suite)
-# CI runs the suites of the modules that read outside data or keep state (core, vehicle, exec,
-# planning, data, uplink) and the science analysis and report suites (about 150 s more): the
-# perception, mission and apps suites fly whole missions and replay real flights, which under the
-# sanitizers would take most of CI's time on 2 cores (mission alone: 250 s, measured).
+# CI runs the suites of the modules that read outside data or keep state (core, vehicle, sim (the
+# scenario file), exec, planning, data, uplink) and the science analysis and report suites (about
+# 150 s more): the perception, mission and apps suites fly whole missions and replay real
+# flights, which under the sanitizers would take most of CI's time on 2 cores (mission alone:
+# 250 s, measured).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build-asan

@@ -28,14 +28,17 @@ endfunction()
 aeroasis_test_suite(core aeroasis::core)
 # exiv2: the intrinsics tests write EXIF focal-length tags into their test images.
 aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS} exiv2lib)
-aeroasis_test_suite(exec aeroasis::exec)
-aeroasis_test_suite(planning aeroasis::planning)
+aeroasis_test_suite(sim aeroasis::sim ${OpenCV_LIBS})
+# The executive, the planner, perception and analysis are tested in flights of the simulator; the
+# planner's closed loop takes its options from the scenario as the mission does (mission/).
+aeroasis_test_suite(exec aeroasis::exec aeroasis::sim)
+aeroasis_test_suite(planning aeroasis::planning aeroasis::sim aeroasis::mission)
 # GDAL: the GeoTIFF tests read the files back.
-aeroasis_test_suite(perception aeroasis::perception ${OpenCV_LIBS} GDAL::GDAL)
+aeroasis_test_suite(perception aeroasis::perception aeroasis::sim ${OpenCV_LIBS} GDAL::GDAL)
 # The descriptor-matching kernels are internal to the perception library; their test checks that
 # every kernel the CPU runs agrees with the portable one.
 target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
-aeroasis_test_suite(analysis aeroasis::analysis ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+aeroasis_test_suite(analysis aeroasis::analysis aeroasis::sim ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The chord bound of the pairwise distance tests is internal to the analysis library.
 target_include_directories(aeroasis_analysis_tests PRIVATE ${PROJECT_SOURCE_DIR}/analysis/src)
 aeroasis_test_suite(data aeroasis::data SQLite::SQLite3 nlohmann_json::nlohmann_json)
@@ -45,7 +48,7 @@ aeroasis_test_suite(mission aeroasis::mission)
 target_include_directories(aeroasis_mission_tests PRIVATE ${PROJECT_SOURCE_DIR}/mission/src)
 aeroasis_test_suite(replay aeroasis::replay)
 aeroasis_test_suite(report aeroasis::report aeroasis::vehicle ${OpenCV_LIBS})
-aeroasis_test_suite(apps aeroasis::vehicle aeroasis::data aeroasis::report GDAL::GDAL)
+aeroasis_test_suite(apps aeroasis::vehicle aeroasis::sim aeroasis::data aeroasis::report GDAL::GDAL)
 if(TARGET aeroasis_apps_tests)
   add_dependencies(aeroasis_apps_tests aeroasis_cli)
 endif()

@@ -17,11 +17,11 @@
 #include "aeroasis/exec/scripted_route.hpp"
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
+#include "aeroasis/mission/scenario_planner_options.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
-#include "aeroasis/planning/scenario_planner_options.hpp"
 #include "aeroasis/report/html_report.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
 #include "mission_report.hpp"
 #include "science_worker.hpp"
 

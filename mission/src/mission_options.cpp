@@ -1,7 +1,7 @@
 #include <fmt/format.h>
 
 #include "aeroasis/mission/mission.hpp"
-#include "aeroasis/planning/scenario_planner_options.hpp"
+#include "aeroasis/mission/scenario_planner_options.hpp"
 
 namespace aeroasis {
 

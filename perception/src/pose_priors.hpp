@@ -6,7 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/vehicle/image.hpp"
 
 namespace aeroasis::perception_internal {
 

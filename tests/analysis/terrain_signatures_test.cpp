@@ -15,10 +15,10 @@
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
-#include "aeroasis/vehicle/camera.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/camera.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/terrain.hpp"
 
 namespace aeroasis {
 namespace {

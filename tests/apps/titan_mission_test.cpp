@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "aeroasis/core/geodesy.hpp"
-#include "aeroasis/core/scenario.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/terrain.hpp"
 #include "common/run_cli.hpp"
 #include "common/temp_dir.hpp"
 

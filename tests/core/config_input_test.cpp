@@ -9,7 +9,6 @@
 #include "aeroasis/core/atomic_file.hpp"
 #include "aeroasis/core/config_reader.hpp"
 #include "aeroasis/core/read_file.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "common/temp_dir.hpp"
 
 namespace aeroasis {
@@ -87,10 +86,6 @@ TEST(ConfigReader, NamesAFolderGivenWhereAFileIsExpected) {
   EXPECT_NE(doc.error().message.find(dir.string() + ": is a folder, expected a file"),
             std::string::npos)
       << doc.error().message;
-  auto scenario = LoadScenario(dir.string());
-  ASSERT_FALSE(scenario);
-  EXPECT_NE(scenario.error().message.find("is a folder, expected a file"), std::string::npos)
-      << scenario.error().message;
 }
 
 TEST(ReadWholeFile, SaysWhyAFileCannotBeOpened) {

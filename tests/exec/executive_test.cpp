@@ -4,7 +4,7 @@
 
 #include <map>
 
-#include "../vehicle/test_world.hpp"
+#include "../sim/test_world.hpp"
 
 namespace aeroasis {
 namespace {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/scenario.hpp"
 
 namespace aeroasis {
 namespace {

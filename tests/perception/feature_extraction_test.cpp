@@ -22,10 +22,10 @@
 #include <vector>
 
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
-#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/sim/camera.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/terrain.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
 #include "common/shared_data.hpp"
 
 namespace aeroasis {

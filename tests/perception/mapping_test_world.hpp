@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "aeroasis/core/pose.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/perception/frame_pose.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
+#include "aeroasis/sim/terrain.hpp"
 
 namespace aeroasis::testing {
 

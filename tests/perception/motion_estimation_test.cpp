@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "aeroasis/core/pose.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/perception/image_registration.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
 
 namespace aeroasis {
 namespace {

@@ -13,10 +13,10 @@
 
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/perception/trajectory_smoother.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
 
 namespace aeroasis {
 namespace {

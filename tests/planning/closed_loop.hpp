@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/exec/executive.hpp"
+#include "aeroasis/mission/scenario_planner_options.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
-#include "aeroasis/planning/scenario_planner_options.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
+#include "aeroasis/sim/terrain.hpp"
 
 namespace aeroasis::testing {
 

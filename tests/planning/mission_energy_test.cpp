@@ -8,7 +8,7 @@
 #include <cstdlib>
 
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/scenario.hpp"
 #include "planning/closed_loop.hpp"
 
 namespace aeroasis {

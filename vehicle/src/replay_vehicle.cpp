@@ -12,7 +12,7 @@
 #include <utility>
 #include <vector>
 
-#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/vehicle/camera_mount.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 
 namespace aeroasis {

@@ -11,8 +11,8 @@
 #include "aeroasis/campaign/layout.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/run_outcome.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/mission/mission.hpp"
+#include "aeroasis/sim/scenario.hpp"
 
 namespace aeroasis::campaign {
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/scenario.hpp"
 #include "aeroasis/mission/mission.hpp"
 
 namespace aeroasis {

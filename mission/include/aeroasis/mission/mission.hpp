@@ -17,14 +17,14 @@
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/exec/executive.hpp"
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/mission/planning_policy.hpp"
 #include "aeroasis/mission/uplink_inbox.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/vehicle/image.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
 
 namespace aeroasis {
 

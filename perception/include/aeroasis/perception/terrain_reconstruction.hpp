@@ -18,7 +18,7 @@
 // median height of the points per cell; slope comes from the grid's gradient, roughness is the
 // RMS of the points about their cell's plane.
 //
-// Elevations are ENU up in the mission frame (the same datum as vehicle/terrain.hpp's
+// Elevations are ENU up in the mission frame (the same datum as sim/terrain.hpp's
 // ElevationAt), so they inherit the error of the cameras' altitude; the summary also gives the
 // points' height above the ground the altimeter saw (camera altitude minus height above ground).
 //

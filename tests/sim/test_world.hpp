@@ -3,9 +3,9 @@
 // files and run in milliseconds.
 #include <memory>
 
-#include "aeroasis/core/scenario.hpp"
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
+#include "aeroasis/sim/terrain.hpp"
 
 namespace aeroasis::testing {
 

@@ -1,6 +1,6 @@
 #pragma once
-#include "aeroasis/core/scenario.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
+#include "aeroasis/sim/scenario.hpp"
 
 namespace aeroasis {
 

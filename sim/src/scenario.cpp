@@ -1,4 +1,4 @@
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/scenario.hpp"
 
 #include <fmt/format.h>
 

@@ -1,11 +1,11 @@
 #pragma once
-// The two terrain sources behind MakeTerrain. Internal to the vehicle module.
+// The two terrain sources behind MakeTerrain. Internal to the sim module.
 #include <string>
 
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/core/scenario.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/terrain.hpp"
+#include "aeroasis/sim/world_spec.hpp"
 
 namespace aeroasis {
 

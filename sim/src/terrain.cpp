@@ -1,4 +1,4 @@
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/terrain.hpp"
 
 #include <algorithm>
 #include <atomic>

@@ -6,15 +6,12 @@
 
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/terrain.hpp"
+#include "aeroasis/sim/world_spec.hpp"
+#include "aeroasis/vehicle/camera_mount.hpp"
 #include "aeroasis/vehicle/image.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
 
 namespace aeroasis {
-
-// The mount of a nadir camera whose image top points forward: camera x (right) is body -y,
-// camera y (down the image) is body -x, the optical axis is body -z.
-Eigen::Matrix3d NadirRotationBodyFromCamera();
 
 struct CameraModel {
   CameraIntrinsics intrinsics;

@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
-#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/sim/camera.hpp"
+#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/terrain.hpp"
+#include "aeroasis/sim/wind.hpp"
 #include "aeroasis/vehicle/profile.hpp"
-#include "aeroasis/vehicle/terrain.hpp"
 #include "aeroasis/vehicle/vehicle.hpp"
-#include "aeroasis/vehicle/wind.hpp"
 
 namespace aeroasis {
 

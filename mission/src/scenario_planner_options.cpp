@@ -1,4 +1,4 @@
-#include "aeroasis/planning/scenario_planner_options.hpp"
+#include "aeroasis/mission/scenario_planner_options.hpp"
 
 namespace aeroasis {
 

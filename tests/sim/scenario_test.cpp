@@ -1,8 +1,10 @@
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/scenario.hpp"
 
 #include <gtest/gtest.h>
 
 #include <string>
+
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -89,6 +91,14 @@ TEST(Scenario, UnknownNameListsTheEmbeddedOnes) {
   auto s = LoadScenario("no-such-scenario");
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("field-demo"), std::string::npos) << s.error().message;
+}
+
+TEST(LoadScenario, NamesAFolderGivenWhereAFileIsExpected) {
+  const testing::UniqueTempDir tmp("scenario_folder_as_file");
+  auto scenario = LoadScenario(tmp.path().string());
+  ASSERT_FALSE(scenario);
+  EXPECT_NE(scenario.error().message.find("is a folder, expected a file"), std::string::npos)
+      << scenario.error().message;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "aeroasis/vehicle/wind.hpp"
+#include "aeroasis/sim/wind.hpp"
 
 #include <algorithm>
 #include <cassert>

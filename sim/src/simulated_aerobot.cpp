@@ -1,4 +1,4 @@
-#include "aeroasis/vehicle/simulated_aerobot.hpp"
+#include "aeroasis/sim/simulated_aerobot.hpp"
 
 #include <fmt/format.h>
 

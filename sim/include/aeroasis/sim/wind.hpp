@@ -4,7 +4,7 @@
 
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/world_spec.hpp"
 
 namespace aeroasis {
 

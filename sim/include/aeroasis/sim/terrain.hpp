@@ -10,7 +10,7 @@
 
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/core/scenario.hpp"
+#include "aeroasis/sim/world_spec.hpp"
 
 namespace aeroasis {
 

@@ -1,4 +1,4 @@
-#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/sim/camera.hpp"
 
 #include <algorithm>
 #include <cassert>
@@ -10,14 +10,6 @@
 #include <vector>
 
 namespace aeroasis {
-
-Eigen::Matrix3d NadirRotationBodyFromCamera() {
-  Eigen::Matrix3d r;
-  r.col(0) = Eigen::Vector3d(0.0, -1.0, 0.0);
-  r.col(1) = Eigen::Vector3d(-1.0, 0.0, 0.0);
-  r.col(2) = Eigen::Vector3d(0.0, 0.0, -1.0);
-  return r;
-}
 
 CameraModel CameraModel::DownLooking(const CameraSpec& spec) {
   // The scenario loader validates camera specs; reaching here with a bad one is a bug.

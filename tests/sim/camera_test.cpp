@@ -1,4 +1,4 @@
-#include "aeroasis/vehicle/camera.hpp"
+#include "aeroasis/sim/camera.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <vector>
 
-#include "aeroasis/vehicle/terrain.hpp"
+#include "aeroasis/sim/terrain.hpp"
 
 namespace aeroasis {
 namespace {
