@@ -1,6 +1,7 @@
 #include "aeroasis/sim/camera.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdint>
@@ -408,32 +409,44 @@ void SampleBaseAlbedo(const Terrain& terrain, double x, double y, float* out) {
 // Standard normal deviates by Marsaglia's polar method from a splitmix64 stream seeded by one draw
 // of the caller's Rng: a render needs up to a million of them, and this is several times cheaper
 // than std::normal_distribution on the Mersenne Twister while staying reproducible per seed.
+// Drawn a batch at a time: the rejections first, then the accepted pairs' scale factors, whose
+// logarithms and roots do not wait on one another.
 class GaussianSource {
  public:
   explicit GaussianSource(Rng& rng) : counter_(rng.engine()()) {}
   double Next() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
-    }
-    double x, y, s;
-    do {
-      x = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
-      y = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
-      s = x * x + y * y;
-    } while (s >= 1.0 || s == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(s) / s);
-    spare_ = y * f;
-    has_spare_ = true;
-    return x * f;
+    if (next_ == deviates_.size()) Refill();
+    return deviates_[next_++];
   }
 
  private:
+  static constexpr int kPairs = 256;
+
+  void Refill() {
+    std::array<double, kPairs> xs, ys, ss;
+    for (int i = 0; i < kPairs; ++i) {
+      double x, y, s;
+      do {
+        x = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
+        y = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
+        s = x * x + y * y;
+      } while (s >= 1.0 || s == 0.0);
+      xs[i] = x;
+      ys[i] = y;
+      ss[i] = s;
+    }
+    for (int i = 0; i < kPairs; ++i) {
+      const double f = std::sqrt(-2.0 * std::log(ss[i]) / ss[i]);
+      deviates_[2 * i] = xs[i] * f;
+      deviates_[2 * i + 1] = ys[i] * f;
+    }
+    next_ = 0;
+  }
   std::uint64_t NextBits() { return Mix64(counter_++); }
 
   std::uint64_t counter_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
+  std::array<double, 2 * kPairs> deviates_;
+  std::size_t next_ = 2 * kPairs;
 };
 
 // Slope (east, north) of the full-resolution surface by central differences h either side.
@@ -450,6 +463,25 @@ double PixelFootprintM(double t, const Eigen::Vector3d& d, const Eigen::Vector3d
   const Eigen::Vector3d step_v = t * (d_dv - d * (d_dv.z() / d.z()));
   return std::max(step_u.head<2>().norm(), step_v.head<2>().norm());
 }
+
+// Rows cast in lock-step. Along a row each pixel's search starts from its neighbour's hit, a chain
+// of dependent steps; past their first pixels the rows are independent, so the steps of this many
+// rows interleave and their latencies overlap. Each row's arithmetic is unchanged.
+constexpr int kRowsInFlight = 4;
+
+// One pixel's ray and the state of its search for the ground.
+struct PixelRay {
+  Eigen::Vector3d d;  // unnormalised: t along it is the depth
+  double footprint_per_depth = 0.0;
+  int surface_level = 0;
+  double t0 = 0.0, g0 = 0.0, t1 = 0.0, g1 = 0.0, t = 0.0;
+  bool cast = false;         // below the horizon
+  bool first_guess = false;  // converged at the first guess
+  bool searching = false;
+  bool converged = false;
+  bool hit = false;  // met the map: point is the hit
+  Eigen::Vector3d point;
+};
 
 }  // namespace
 
@@ -599,127 +631,185 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
   const double east = terrain.east_m();
   const double south = terrain.south_m();
 
-  double row_guess_z = plane_z;
-  for (int v = 0; v < height; ++v) {
-    double guess_z = row_guess_z;
-    for (int u = 0; u < width; ++u) {
-      const Eigen::Vector3d d = ray_of(u, v);
-      if (d.z() > -1e-9) continue;  // at or above the horizon: black
+  // Height of the ray above the surface at depth t. It falls as t grows wherever the ray descends
+  // faster than the ground rises, and there a secant search from the first guess converges in two
+  // or three steps.
+  auto gap = [&](const PixelRay& r, double t) {
+    const double e = origin.x() + t * r.d.x();
+    const double n = origin.y() + t * r.d.y();
+    const double x = (e - west) * inv_res;
+    const double y = (north - n) * inv_res;
+    const double ground = r.surface_level > 0 ? pyramid->SampleElevation(r.surface_level, x, y)
+                                              : surface.ElevationAt(x, y);
+    return origin.z() + t * r.d.z() - ground;
+  };
 
+  // Pixel u of rows v0 .. v0 + n - 1, each searched from its own first guess (the height of its
+  // neighbour's hit), step by step for all of them.
+  auto cast = [&](int u, int v0, int n, const double* guess_z, PixelRay* rays) {
+    for (int i = 0; i < n; ++i) {
+      PixelRay& r = rays[i];
+      r.d = ray_of(u, v0 + i);
+      r.hit = false;
+      r.searching = false;
+      r.cast = r.d.z() <= -1e-9;  // at or above the horizon: black
+      if (!r.cast) continue;
       // First guess: where the ray meets the level of the neighbouring pixel's hit.
-      double t0 = (guess_z - origin.z()) / d.z();
+      r.t0 = (guess_z[i] - origin.z()) / r.d.z();
       // The footprint grows linearly with depth along a given ray. Without a pyramid every
       // pixel is finer than a cell (the corners' footprints bound all others), and only the
       // full resolution is read.
-      const double footprint_per_depth = pyramid ? PixelFootprintM(1.0, d, d_du, d_dv) : 0.0;
+      r.footprint_per_depth = pyramid ? PixelFootprintM(1.0, r.d, d_du, d_dv) : 0.0;
       // A pixel many cells wide meets the ground averaged to half its own scale (a pyramid
       // level): the hit moves by a small fraction of a pixel, and the samples stay in cache
       // instead of striding across the full-resolution grid.
-      int surface_level = 0;
+      r.surface_level = 0;
       if (pyramid) {
-        const double cells = t0 * footprint_per_depth * inv_res;
+        const double cells = r.t0 * r.footprint_per_depth * inv_res;
         if (cells >= 4.0) {
-          surface_level = std::min(pyramid->max_level(), static_cast<int>(std::log2(cells)) - 1);
-          if (surface_level < pyramid->first_level()) surface_level = 0;
+          r.surface_level = std::min(pyramid->max_level(), static_cast<int>(std::log2(cells)) - 1);
+          if (r.surface_level < pyramid->first_level()) r.surface_level = 0;
         }
       }
-      // Height of the ray above the surface at depth t. It falls as t grows wherever the ray
-      // descends faster than the ground rises, and there a secant search from the first guess
-      // converges in two or three steps.
-      auto gap = [&](double t) {
-        const double e = origin.x() + t * d.x();
-        const double n = origin.y() + t * d.y();
-        const double x = (e - west) * inv_res;
-        const double y = (north - n) * inv_res;
-        const double ground = surface_level > 0 ? pyramid->SampleElevation(surface_level, x, y)
-                                                : surface.ElevationAt(x, y);
-        return origin.z() + t * d.z() - ground;
-      };
-      double g0 = gap(t0);
-      double t = t0;
-      bool converged = std::abs(g0) < tolerance_m;
-      if (!converged) {
-        double t1 = t0 - g0 / d.z();  // fixed-point step: onto the plane at the sampled height
-        double g1 = gap(t1);
-        for (int i = 0; i < 4; ++i) {
-          if (std::abs(g1) < tolerance_m) {
-            converged = true;
-            t = t1;
-            break;
-          }
-          const double slope = (g1 - g0) / (t1 - t0);
-          // Near-grazing rays (ground rising nearly as fast as the ray falls) may hit an earlier
-          // ridge than the root the secant finds; leave those to the exact march.
-          if (!(slope < 0.25 * d.z()) || !std::isfinite(slope)) break;
-          t0 = t1;
-          g0 = g1;
-          t1 = t1 - g1 / slope;
-          g1 = gap(t1);
-        }
-        if (converged && t <= 0.0) converged = false;
+      r.g0 = gap(r, r.t0);
+      r.t = r.t0;
+      r.first_guess = std::abs(r.g0) < tolerance_m;
+      r.converged = r.first_guess;
+      if (!r.converged) {
+        r.t1 = r.t0 - r.g0 / r.d.z();  // fixed-point step: onto the plane at the sampled height
+        r.g1 = gap(r, r.t1);
+        r.searching = true;
       }
-      Eigen::Vector3d hit;
-      if (converged) {
-        hit = origin + t * d;
+    }
+    for (int step = 0; step < 4; ++step) {
+      for (int i = 0; i < n; ++i) {
+        PixelRay& r = rays[i];
+        if (!r.searching) continue;
+        if (std::abs(r.g1) < tolerance_m) {
+          r.converged = true;
+          r.t = r.t1;
+          r.searching = false;
+          continue;
+        }
+        const double slope = (r.g1 - r.g0) / (r.t1 - r.t0);
+        // Near-grazing rays (ground rising nearly as fast as the ray falls) may hit an earlier
+        // ridge than the root the secant finds; leave those to the exact march.
+        if (!(slope < 0.25 * r.d.z()) || !std::isfinite(slope)) {
+          r.searching = false;
+          continue;
+        }
+        r.t0 = r.t1;
+        r.g0 = r.g1;
+        r.t1 = r.t1 - r.g1 / slope;
+        r.g1 = gap(r, r.t1);
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      PixelRay& r = rays[i];
+      if (!r.cast) continue;
+      if (r.converged && !r.first_guess && r.t <= 0.0) r.converged = false;
+      if (r.converged) {
+        r.point = origin + r.t * r.d;
       } else {
-        const auto exact = terrain.IntersectRay(origin, d);
+        const auto exact = terrain.IntersectRay(origin, r.d);
         if (!exact) continue;
-        hit = *exact;
-        t = (hit.z() - origin.z()) / d.z();
+        r.point = *exact;
+        r.t = (r.point.z() - origin.z()) / r.d.z();
       }
-      if (hit.x() < west || hit.x() > east || hit.y() < south || hit.y() > north) continue;
-      guess_z = hit.z();
-      if (u == 0) row_guess_z = hit.z();
+      r.hit = r.point.x() >= west && r.point.x() <= east && r.point.y() >= south &&
+              r.point.y() <= north;
+    }
+  };
 
-      const double footprint_m = t * footprint_per_depth;
-      const double x = (hit.x() - west) * inv_res;
-      const double y = (north - hit.y()) * inv_res;
-      float albedo[3] = {0.0F, 0.0F, 0.0F};
-      const double lod = footprint_m > res ? std::log2(footprint_m * inv_res) : 0.0;
-      // Albedo and slope at the pixel's own scale (blended between the two pyramid levels around
-      // it), so relief and texture finer than a pixel average out instead of aliasing; at full
-      // resolution the slope is a central difference as wide as the footprint.
-      Eigen::Vector2d slope;
-      if (lod <= 0.0 || !pyramid) {
-        surface.SampleAlbedoAndSlope(x, y, albedo, &slope);
+  // The channels of a hit pixel before noise.
+  auto shade_pixel = [&](const PixelRay& r, double* value) {
+    const Eigen::Vector3d& hit = r.point;
+    const double footprint_m = r.t * r.footprint_per_depth;
+    const double x = (hit.x() - west) * inv_res;
+    const double y = (north - hit.y()) * inv_res;
+    float albedo[3] = {0.0F, 0.0F, 0.0F};
+    const double lod = footprint_m > res ? std::log2(footprint_m * inv_res) : 0.0;
+    // Albedo and slope at the pixel's own scale (blended between the two pyramid levels around
+    // it), so relief and texture finer than a pixel average out instead of aliasing; at full
+    // resolution the slope is a central difference as wide as the footprint.
+    Eigen::Vector2d slope;
+    if (lod <= 0.0 || !pyramid) {
+      surface.SampleAlbedoAndSlope(x, y, albedo, &slope);
+    } else {
+      // Finer than the pyramid's first level only the base grid itself is left to blend with.
+      const double finest = pyramid->first_level() == 1 ? 0.0 : pyramid->first_level();
+      const double clamped = std::clamp(lod, finest, static_cast<double>(pyramid->max_level()));
+      const int level = std::min(static_cast<int>(clamped), pyramid->max_level() - 1);
+      const auto blend = static_cast<float>(clamped - level);
+      float fine[3], coarse[3];
+      Eigen::Vector2d fine_slope, coarse_slope;
+      if (level == 0) {
+        // Wider than a cell, the slope takes differences as wide as the footprint.
+        SampleBaseAlbedo(terrain, x, y, fine);
+        fine_slope = BaseSlope(elevation, hit, footprint_m);
       } else {
-        // Finer than the pyramid's first level only the base grid itself is left to blend with.
-        const double finest = pyramid->first_level() == 1 ? 0.0 : pyramid->first_level();
-        const double clamped = std::clamp(lod, finest, static_cast<double>(pyramid->max_level()));
-        const int level = std::min(static_cast<int>(clamped), pyramid->max_level() - 1);
-        const auto blend = static_cast<float>(clamped - level);
-        float fine[3], coarse[3];
-        Eigen::Vector2d fine_slope, coarse_slope;
-        if (level == 0) {
-          // Wider than a cell, the slope takes differences as wide as the footprint.
-          SampleBaseAlbedo(terrain, x, y, fine);
-          fine_slope = BaseSlope(elevation, hit, footprint_m);
-        } else {
-          pyramid->SampleAlbedoAndSlope(level, x, y, fine, &fine_slope);
+        pyramid->SampleAlbedoAndSlope(level, x, y, fine, &fine_slope);
+      }
+      pyramid->SampleAlbedoAndSlope(level + 1, x, y, coarse, &coarse_slope);
+      for (int b = 0; b < bands; ++b) albedo[b] = fine[b] + blend * (coarse[b] - fine[b]);
+      slope = fine_slope + blend * (coarse_slope - fine_slope);
+    }
+    const double gx = slope.x();
+    const double gy = slope.y();
+    const double lambert = std::max(
+        0.0, (-gx * sun.x() - gy * sun.y() + sun.z()) / std::sqrt(gx * gx + gy * gy + 1.0));
+    const double shade = 255.0 * (kAmbient + diffuse * lambert) * shade_norm;
+    if (camera.channels == 3) {
+      for (int c = 0; c < 3; ++c) value[c] = shade * albedo[bands == 3 ? c : 0];
+    } else {
+      // OpenCV's BGR-to-grey weights, so perception sees what cv::cvtColor would give it.
+      const double grey =
+          bands == 3 ? 0.114 * albedo[0] + 0.587 * albedo[1] + 0.299 * albedo[2] : albedo[0];
+      value[0] = shade * grey;
+    }
+  };
+
+  // Rows go kRowsInFlight at a time: cast and shaded in lock-step into `values`, then noise is
+  // added in raster order, the order the deviates are drawn in.
+  const int channels = camera.channels;
+  std::vector<double> values(static_cast<std::size_t>(kRowsInFlight) * width * channels);
+  std::vector<std::uint8_t> hits(static_cast<std::size_t>(kRowsInFlight) * width);
+  std::array<PixelRay, kRowsInFlight> rays;
+  auto keep = [&](int lane, int u, double* guess_z) {
+    const PixelRay& r = rays[lane];
+    const std::size_t index = static_cast<std::size_t>(lane) * width + u;
+    hits[index] = r.hit ? 1 : 0;
+    if (!r.hit) return;
+    guess_z[lane] = r.point.z();
+    shade_pixel(r, &values[index * channels]);
+  };
+  double row_guess_z = plane_z;
+  for (int v0 = 0; v0 < height; v0 += kRowsInFlight) {
+    const int n = std::min(kRowsInFlight, height - v0);
+    std::array<double, kRowsInFlight> guess_z;
+    // A row's first pixel starts from the first hit of the row above, so these go one by one.
+    for (int i = 0; i < n; ++i) {
+      guess_z[i] = row_guess_z;
+      cast(0, v0 + i, 1, &guess_z[i], &rays[i]);
+      keep(i, 0, guess_z.data());
+      if (rays[i].hit) row_guess_z = guess_z[i];
+    }
+    for (int u = 1; u < width; ++u) {
+      cast(u, v0, n, guess_z.data(), rays.data());
+      for (int i = 0; i < n; ++i) keep(i, u, guess_z.data());
+    }
+    for (int i = 0; i < n; ++i) {
+      for (int u = 0; u < width; ++u) {
+        const std::size_t index = static_cast<std::size_t>(i) * width + u;
+        if (!hits[index]) continue;
+        const double* value = &values[index * channels];
+        std::uint8_t* out =
+            &image.pixels[(static_cast<std::size_t>(v0 + i) * width + u) * channels];
+        for (int c = 0; c < channels; ++c) {
+          double level = value[c];
+          if (add_noise) level += camera.noise_stddev * gauss->Next();
+          out[c] = static_cast<std::uint8_t>(std::clamp(level, 0.0, 255.0) + 0.5);
         }
-        pyramid->SampleAlbedoAndSlope(level + 1, x, y, coarse, &coarse_slope);
-        for (int b = 0; b < bands; ++b) albedo[b] = fine[b] + blend * (coarse[b] - fine[b]);
-        slope = fine_slope + blend * (coarse_slope - fine_slope);
-      }
-      const double gx = slope.x();
-      const double gy = slope.y();
-      const double lambert = std::max(
-          0.0, (-gx * sun.x() - gy * sun.y() + sun.z()) / std::sqrt(gx * gx + gy * gy + 1.0));
-      const double shade = 255.0 * (kAmbient + diffuse * lambert) * shade_norm;
-
-      std::uint8_t* out =
-          &image.pixels[(static_cast<std::size_t>(v) * width + u) * camera.channels];
-      auto emit = [&](double value) {
-        if (add_noise) value += camera.noise_stddev * gauss->Next();
-        return static_cast<std::uint8_t>(std::clamp(value, 0.0, 255.0) + 0.5);
-      };
-      if (camera.channels == 3) {
-        for (int c = 0; c < 3; ++c) out[c] = emit(shade * albedo[bands == 3 ? c : 0]);
-      } else {
-        // OpenCV's BGR-to-grey weights, so perception sees what cv::cvtColor would give it.
-        const double grey =
-            bands == 3 ? 0.114 * albedo[0] + 0.587 * albedo[1] + 0.299 * albedo[2] : albedo[0];
-        out[0] = emit(shade * grey);
       }
     }
   }
