@@ -74,67 +74,66 @@ double EquivalentRadiusM(double area_m2) { return area_m2 > 0 ? std::sqrt(area_m
 
 }  // namespace
 
-std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
-                                            const SignatureSet& signatures, const Ellipsoid& body,
-                                            const SiteSelectionOptions& options) {
-  std::vector<ObservationRequest> requests;
+SiteSelector::SiteSelector(const SignatureSet& signatures, const Ellipsoid& body,
+                           SiteSelectionOptions options)
+    : signatures_(signatures), body_(body), options_(options) {}
+
+std::size_t SiteSelector::Root(std::size_t a) const {
+  while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];
+  return a;
+}
+
+void SiteSelector::Add(const GroundMatch& m) {
   // Candidates: strong enough matches of science (not artefact) signatures.
-  std::vector<std::size_t> cand;
-  for (std::size_t i = 0; i < matches.size(); ++i) {
-    const GroundMatch& m = matches[i];
-    if (m.signature < 0 || static_cast<std::size_t>(m.signature) >= signatures.signatures.size()) {
-      continue;
-    }
-    const Signature& s = signatures.signatures[static_cast<std::size_t>(m.signature)];
-    if (s.artefact || m.score < options.min_match_score ||
-        m.score * s.science_value < options.min_value) {
-      continue;
-    }
-    cand.push_back(i);
+  if (m.signature < 0 || static_cast<std::size_t>(m.signature) >= signatures_.signatures.size()) {
+    return;
   }
-  // Single-linkage clusters per signature (union-find over pairs within the radius).
-  std::vector<std::size_t> parent(cand.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&parent](std::size_t a) {
-    while (parent[a] != a) a = parent[a] = parent[parent[a]];
-    return a;
-  };
-  std::vector<Eigen::Vector3d> on_surface;
-  on_surface.reserve(cand.size());
-  for (const std::size_t i : cand)
-    on_surface.push_back(SurfacePointCartesianM(matches[i].location, body));
-  for (std::size_t a = 0; a < cand.size(); ++a) {
-    for (std::size_t b = a + 1; b < cand.size(); ++b) {
-      const GroundMatch& ma = matches[cand[a]];
-      const GroundMatch& mb = matches[cand[b]];
-      if (ma.signature != mb.signature) continue;
-      // Regions are linked when their gap is within the radius: from high up one region spans
-      // more ground than the radius, and the regions of one lake must still make one site.
-      // Most pairs are kilometres apart: their chord tells so without the geodesic solver.
-      if (SurfaceDistanceCertainlyExceeds(on_surface[a], on_surface[b],
-                                          options.cluster_radius_m + EquivalentRadiusM(ma.area_m2) +
-                                              EquivalentRadiusM(mb.area_m2))) {
-        continue;
-      }
-      const double gap_m = SurfaceDistanceM(ma.location, mb.location, body) -
-                           EquivalentRadiusM(ma.area_m2) - EquivalentRadiusM(mb.area_m2);
-      if (gap_m <= options.cluster_radius_m) {
-        parent[find(a)] = find(b);
-      }
-    }
+  const Signature& s = signatures_.signatures[static_cast<std::size_t>(m.signature)];
+  if (s.artefact || m.score < options_.min_match_score ||
+      m.score * s.science_value < options_.min_value) {
+    return;
   }
-  std::vector<std::vector<std::size_t>> clusters(cand.size());
-  for (std::size_t a = 0; a < cand.size(); ++a) clusters[find(a)].push_back(cand[a]);
+  const std::size_t a = candidates_.size();
+  candidates_.push_back(m);
+  on_surface_.push_back(SurfacePointCartesianM(m.location, body_));
+  parent_.push_back(a);
+  // Single linkage per signature (union-find): regions are linked when their gap is within the
+  // radius, since from high up one region spans more ground than the radius, and the regions of
+  // one lake must still make one site. Most pairs are kilometres apart: their chord tells so
+  // without the geodesic solver.
+  for (std::size_t b = 0; b < a; ++b) {
+    const GroundMatch& mb = candidates_[b];
+    if (mb.signature != m.signature || Root(a) == Root(b)) continue;
+    const double reach_m =
+        options_.cluster_radius_m + EquivalentRadiusM(m.area_m2) + EquivalentRadiusM(mb.area_m2);
+    if (SurfaceDistanceCertainlyExceeds(on_surface_[a], on_surface_[b], reach_m)) continue;
+    if (SurfaceDistanceM(m.location, mb.location, body_) <= reach_m) parent_[Root(a)] = Root(b);
+  }
+}
+
+std::vector<ObservationRequest> SiteSelector::Select() const {
+  // Members of each cluster in the order they were added; clusters in the order of their first.
+  std::vector<std::vector<std::size_t>> clusters;
+  std::vector<std::size_t> cluster_of_root(candidates_.size(), candidates_.size());
+  for (std::size_t a = 0; a < candidates_.size(); ++a) {
+    std::size_t& c = cluster_of_root[Root(a)];
+    if (c == candidates_.size()) {
+      c = clusters.size();
+      clusters.emplace_back();
+    }
+    clusters[c].push_back(a);
+  }
+  std::vector<ObservationRequest> requests;
   for (const std::vector<std::size_t>& members : clusters) {
-    if (members.empty() || static_cast<int>(members.size()) < options.min_support) continue;
-    const GroundMatch& first = matches[members.front()];
-    const Signature& s = signatures.signatures[static_cast<std::size_t>(first.signature)];
+    if (static_cast<int>(members.size()) < options_.min_support) continue;
+    const GroundMatch& first = candidates_[members.front()];
+    const Signature& s = signatures_.signatures[static_cast<std::size_t>(first.signature)];
     // Centroid in a local frame at the first member (weights: area, or 1 when unknown).
-    const LocalFrame frame(first.location, body);
+    const LocalFrame frame(first.location, body_);
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     double wsum = 0, miss = 1, area = 0;
     for (const std::size_t i : members) {
-      const GroundMatch& m = matches[i];
+      const GroundMatch& m = candidates_[i];
       const double w = m.area_m2 > 0 ? m.area_m2 : 1.0;
       sum += w * frame.ToEnu(m.location);
       wsum += w;
@@ -148,24 +147,33 @@ std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matc
     r.support = static_cast<int>(members.size());
     r.area_m2 = area;
     for (const std::size_t i : members) {
-      r.extent_m = std::max(r.extent_m, SurfaceDistanceM(r.location, matches[i].location, body));
+      r.extent_m =
+          std::max(r.extent_m, SurfaceDistanceM(r.location, candidates_[i].location, body_));
     }
-    if (r.extent_m > options.survey_min_extent_m) {
+    if (r.extent_m > options_.survey_min_extent_m) {
       r.kind = SiteRequestKind::kLowAltitudeSurvey;
-    } else if (r.value >= options.sonde_min_value) {
+    } else if (r.value >= options_.sonde_min_value) {
       r.kind = SiteRequestKind::kSondeDrop;
     } else {
       r.kind = SiteRequestKind::kCloseUpImage;
     }
     requests.push_back(r);
   }
-  std::sort(
+  std::stable_sort(
       requests.begin(), requests.end(),
       [](const ObservationRequest& a, const ObservationRequest& b) { return a.value > b.value; });
-  if (requests.size() > static_cast<std::size_t>(options.max_requests)) {
-    requests.resize(static_cast<std::size_t>(options.max_requests));
+  if (requests.size() > static_cast<std::size_t>(options_.max_requests)) {
+    requests.resize(static_cast<std::size_t>(options_.max_requests));
   }
   return requests;
+}
+
+std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
+                                            const SignatureSet& signatures, const Ellipsoid& body,
+                                            const SiteSelectionOptions& options) {
+  SiteSelector selector(signatures, body, options);
+  for (const GroundMatch& m : matches) selector.Add(m);
+  return selector.Select();
 }
 
 }  // namespace aeroasis

@@ -54,6 +54,7 @@ Result<std::unique_ptr<OnboardScience>> OnboardScience::Create(
   s->analyzer_.emplace(std::move(*analyzer));
   s->prioritizer_.emplace(*s->signatures_, frame.body(), options.prioritization);
   s->summary_.emplace(*s->signatures_, options.prioritization.min_match_score);
+  s->sites_.emplace(*s->signatures_, frame.body(), options.site_selection);
   s->frame_ = frame;
   if (!store_dir.empty()) {
     ProductStoreOptions store_options;
@@ -99,10 +100,9 @@ Result<ScienceFrameResult> OnboardScience::ProcessFrame(const CapturedImage& ima
   // and its evidence grows with each view.
   for (const GroundMatch& m : GroundMatches(*scene)) {
     ++out.located_regions[signatures_->signatures[static_cast<std::size_t>(m.signature)].name];
-    matches_.push_back(m);
+    sites_->Add(m);
   }
-  for (ObservationRequest& r :
-       SelectSites(matches_, *signatures_, frame_.body(), options_.site_selection)) {
+  for (ObservationRequest& r : sites_->Select()) {
     if (AlreadyRequested(r)) continue;
     const auto earlier = std::count_if(requested_.begin(), requested_.end(),
                                        [&](const auto& q) { return q.signature == r.signature; });

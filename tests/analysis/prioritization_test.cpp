@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "aeroasis/analysis/site_selection.hpp"
@@ -204,6 +206,49 @@ TEST(SiteSelection, ClustersOfHighValueMatchesBecomeRequests) {
   ASSERT_EQ(single.size(), 1u);
   EXPECT_EQ(single[0].kind, SiteRequestKind::kCloseUpImage);
   EXPECT_STREQ(SiteRequestKindName(single[0].kind), "close_up_image");
+}
+
+// A mission's selection, frame by frame: matches added later link to earlier clusters, a bridge
+// joins two, and the order the matches came in does not change the sites.
+TEST(SiteSelection, TheSelectorGrowsClustersFrameByFrameAsTheWholeSetWouldGiveThem) {
+  const SignatureSet set = TwoSignatures();
+  SiteSelector selector(set, Ellipsoid::Wgs84());
+  std::vector<GroundMatch> all;
+  const auto add = [&](const GroundMatch& m) {
+    selector.Add(m);
+    all.push_back(m);
+  };
+  // Frame 1: two dune groups 600 m apart (further than the 150 m radius): two sites.
+  for (int i = 0; i < 2; ++i) add({At(0, 50.0 * i), 0, 0, 0.8});
+  for (int i = 0; i < 2; ++i) add({At(0, 650 + 50.0 * i), 0, 0, 0.8});
+  std::vector<ObservationRequest> sites = selector.Select();
+  ASSERT_EQ(sites.size(), 2u);
+  EXPECT_EQ(sites[0].support + sites[1].support, 4);
+  // Frame 2: matches between them, 120-130 m apart, bridge the gap: one site of all seven.
+  for (const double east : {170.0, 300.0, 430.0, 560.0}) add({At(0, east), 0, 0, 0.8});
+  sites = selector.Select();
+  ASSERT_EQ(sites.size(), 1u);
+  EXPECT_EQ(sites[0].support, 8);
+  EXPECT_NEAR(sites[0].value, 1 - std::pow(1 - 0.8 * 0.8, 8), 1e-12);
+  // Frame 3: a crater match beside the dunes is its own site (another signature), and a weak
+  // dune match counts for nothing.
+  add({At(10, 300), 0, 1, 0.9});
+  add({At(0, 320), 0, 0, 0.3});
+  sites = selector.Select();
+  ASSERT_EQ(sites.size(), 2u);
+  EXPECT_EQ(sites[0].signature, "dune");  // 0.9997 before the crater's 0.9
+  EXPECT_EQ(sites[0].support, 8);
+  EXPECT_EQ(sites[1].support, 1);
+  // The same matches in the reverse order: the same sites.
+  std::reverse(all.begin(), all.end());
+  const std::vector<ObservationRequest> reversed = SelectSites(all, set, Ellipsoid::Wgs84());
+  ASSERT_EQ(reversed.size(), sites.size());
+  for (std::size_t i = 0; i < sites.size(); ++i) {
+    EXPECT_EQ(reversed[i].signature, sites[i].signature);
+    EXPECT_EQ(reversed[i].support, sites[i].support);
+    EXPECT_NEAR(reversed[i].value, sites[i].value, 1e-12);
+    EXPECT_LT(SurfaceDistanceM(reversed[i].location, sites[i].location), 1e-3);
+  }
 }
 
 }  // namespace

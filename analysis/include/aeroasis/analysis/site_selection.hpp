@@ -2,6 +2,8 @@
 // Site selection: clusters of high-value signature matches on the ground become observation
 // requests for the planner. Analysis does not depend on planning; apps/ turns each
 // ObservationRequest into a planner goal.
+#include <Eigen/Core>
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -72,5 +74,27 @@ std::vector<GroundMatch> GroundMatches(const SceneAnalysis& scene);
 std::vector<ObservationRequest> SelectSites(const std::vector<GroundMatch>& matches,
                                             const SignatureSet& signatures, const Ellipsoid& body,
                                             const SiteSelectionOptions& options = {});
+
+// SelectSites over a growing set of matches (a mission's, frame by frame): each match is linked
+// to the earlier ones once, when added, so selecting after every frame costs the new pairs and
+// not all of them again. Select() gives what SelectSites gives for the matches added so far.
+// `signatures` must outlive it.
+class SiteSelector {
+ public:
+  SiteSelector(const SignatureSet& signatures, const Ellipsoid& body,
+               SiteSelectionOptions options = {});
+  void Add(const GroundMatch& match);
+  std::vector<ObservationRequest> Select() const;
+
+ private:
+  std::size_t Root(std::size_t candidate) const;  // of its cluster (union-find)
+
+  const SignatureSet& signatures_;
+  Ellipsoid body_;
+  SiteSelectionOptions options_;
+  std::vector<GroundMatch> candidates_;      // the matches strong enough to count
+  std::vector<Eigen::Vector3d> on_surface_;  // their surface points, body-centred Cartesian m
+  mutable std::vector<std::size_t> parent_;  // union-find; paths are halved as they are walked
+};
 
 }  // namespace aeroasis

@@ -107,7 +107,7 @@ class OnboardScience {
   std::optional<ProductStore> store_;
   OnboardScienceOptions options_;
   LocalFrame frame_{GeoPoint{}};
-  std::vector<GroundMatch> matches_;
+  std::optional<SiteSelector> sites_;  // every match located so far
   std::vector<ObservationRequest> requested_;
   int frames_ = 0;
   int summaries_ = 0;
