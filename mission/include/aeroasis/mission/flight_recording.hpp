@@ -6,8 +6,8 @@
 #include <string>
 
 #include "aeroasis/core/result.hpp"
-#include "aeroasis/sim/scenario.hpp"
 #include "aeroasis/mission/mission.hpp"
+#include "aeroasis/sim/scenario.hpp"
 
 namespace aeroasis {
 

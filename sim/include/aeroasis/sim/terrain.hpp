@@ -57,8 +57,8 @@ class Terrain {
                                               const Eigen::Vector3d& direction_enu) const;
 
   // Lowest and highest cell elevation, which bound ray casts. Cached: the first call after a write
-  // through the non-const elevation() rescans the grid (about 1 ms for 4 M cells), so read cells
-  // through a const Terrain where possible.
+  // through the non-const elevation() rescans every cell of the grid, so read cells through a
+  // const Terrain where possible.
   double MinElevationM() const;
   double MaxElevationM() const;
 
