@@ -81,6 +81,18 @@ class FrameProduct : public ReplayObserver {
   // Refines, writes the files and fills the summary entry.
   virtual Status Complete(const fs::path& out_dir, nlohmann::json* entry) = 0;
 
+  // The product's builder with its effective options logged; or, when it cannot be made, nothing
+  // and the reason in error_.
+  template <class Builder>
+  std::optional<Builder> Made(Result<Builder> made) {
+    if (!made) {
+      error_ = made.error().message;
+      return std::nullopt;
+    }
+    spdlog::info("{} options: {}", name(), made->options().Describe());
+    return std::move(*made);
+  }
+
   std::string error_;  // the product could not be set up: nothing is done
 
  private:
@@ -106,15 +118,9 @@ std::vector<std::uint8_t> OnWhite(const Image& bgra) {
 class MosaicObserver final : public FrameProduct {
  public:
   MosaicObserver(const LocalFrame& frame, const VisualNavigatorOptions& options)
-      : FrameProduct(options), frame_(frame) {
-    auto mosaic = MosaicBuilder::Create(frame, MosaicOptions{});
-    if (mosaic) {
-      mosaic_ = std::move(*mosaic);
-      spdlog::info("mosaic options: {}", mosaic_->options().Describe());
-    } else {
-      error_ = mosaic.error().message;
-    }
-  }
+      : FrameProduct(options),
+        frame_(frame),
+        mosaic_(Made(MosaicBuilder::Create(frame, MosaicOptions{}))) {}
   std::string name() const override { return "mosaic"; }
 
   void AddToReport(MapFigure& map, HtmlReport& report) const override {
@@ -204,15 +210,9 @@ class MosaicObserver final : public FrameProduct {
 class TerrainObserver final : public FrameProduct {
  public:
   TerrainObserver(const LocalFrame& frame, const VisualNavigatorOptions& options)
-      : FrameProduct(options), frame_(frame) {
-    auto terrain = TerrainReconstructor::Create(frame, TerrainOptions{});
-    if (terrain) {
-      terrain_ = std::move(*terrain);
-      spdlog::info("terrain options: {}", terrain_->options().Describe());
-    } else {
-      error_ = terrain.error().message;
-    }
-  }
+      : FrameProduct(options),
+        frame_(frame),
+        terrain_(Made(TerrainReconstructor::Create(frame, TerrainOptions{}))) {}
   std::string name() const override { return "terrain"; }
 
   void AddToReport(MapFigure& /*map*/, HtmlReport& report) const override {
