@@ -220,6 +220,9 @@ struct TerrainReconstructor::Impl {
   // The previous frame: shrunk grey copy, its scale (shrunk / full-resolution pixels), the
   // corners to track from it (shrunk pixels) and the open track of each (-1: a new corner).
   cv::Mat previous_grey;
+  // Its KLT pyramid, built once when the frame came and reused when the next one is tracked
+  // from it.
+  std::vector<cv::Mat> previous_pyramid;
   double previous_sx = 1, previous_sy = 1;
   std::vector<cv::Point2f> previous_points;
   std::vector<int> previous_track;
@@ -579,6 +582,9 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
     return std::array<std::uint8_t, 3>{g, g, g};
   };
 
+  const cv::Size window(m.options.klt_window_px, m.options.klt_window_px);
+  std::vector<cv::Mat> pyramid;
+  cv::buildOpticalFlowPyramid(grey, pyramid, window, m.options.klt_levels, true);
   std::vector<cv::Point2f> points;  // corners in this frame (shrunk), to track into the next
   std::vector<int> track_of;
   std::vector<Track> still_open;
@@ -604,22 +610,37 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
       const Eigen::Vector3d q = h * Eigen::Vector3d(p.x, p.y, 1);
       predicted.emplace_back(static_cast<float>(q.x() / q.z()), static_cast<float>(q.y() / q.z()));
     }
-    std::vector<cv::Point2f> forward = predicted, backward = m.previous_points;
+    std::vector<cv::Point2f> forward = predicted;
     std::vector<std::uint8_t> ok_forward, ok_backward;
     std::vector<float> error;
-    const cv::Size window(m.options.klt_window_px, m.options.klt_window_px);
     const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-    cv::calcOpticalFlowPyrLK(m.previous_grey, grey, m.previous_points, forward, ok_forward, error,
-                             window, m.options.klt_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    cv::calcOpticalFlowPyrLK(grey, m.previous_grey, forward, backward, ok_backward, error, window,
-                             m.options.klt_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+    cv::calcOpticalFlowPyrLK(m.previous_pyramid, pyramid, m.previous_points, forward, ok_forward,
+                             error, window, m.options.klt_levels, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    // Back only what was found in this frame (each corner is tracked on its own, so the others
+    // do not change what these find).
+    std::vector<std::size_t> in_frame;
+    std::vector<cv::Point2f> from_here, back_there;
+    for (std::size_t i = 0; i < forward.size(); ++i) {
+      const cv::Point2f& f = forward[i];
+      if (!ok_forward[i] || f.x < 0 || f.y < 0 || f.x > grey.cols - 1 || f.y > grey.rows - 1) {
+        continue;
+      }
+      in_frame.push_back(i);
+      from_here.push_back(f);
+      back_there.push_back(m.previous_points[i]);
+    }
+    if (!from_here.empty()) {
+      cv::calcOpticalFlowPyrLK(pyramid, m.previous_pyramid, from_here, back_there, ok_backward,
+                               error, window, m.options.klt_levels, criteria,
+                               cv::OPTFLOW_USE_INITIAL_FLOW);
+    }
     std::vector<std::size_t> found;
     const double fb2 = m.options.max_forward_backward_px * m.options.max_forward_backward_px;
-    for (std::size_t i = 0; i < forward.size(); ++i) {
-      if (!ok_forward[i] || !ok_backward[i]) continue;
-      const cv::Point2f& f = forward[i];
-      if (f.x < 0 || f.y < 0 || f.x > grey.cols - 1 || f.y > grey.rows - 1) continue;
-      const cv::Point2f d = backward[i] - m.previous_points[i];
+    for (std::size_t k = 0; k < in_frame.size(); ++k) {
+      if (!ok_backward[k]) continue;
+      const std::size_t i = in_frame[k];
+      const cv::Point2f d = back_there[k] - m.previous_points[i];
       if (d.dot(d) > fb2) continue;
       found.push_back(i);
     }
@@ -707,6 +728,7 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
     }
   }
   m.previous_grey = grey;
+  m.previous_pyramid = std::move(pyramid);
   m.previous_sx = sx;
   m.previous_sy = sy;
   m.previous_points = std::move(points);

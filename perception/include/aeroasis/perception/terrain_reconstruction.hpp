@@ -22,10 +22,10 @@
 // ElevationAt), so they inherit the error of the cameras' altitude; the summary also gives the
 // points' height above the ground the altimeter saw (camera altitude minus height above ground).
 //
-// Memory: the previous frame (shrunk, grey) and its corners, the tracks still open, and the
-// observations of finished tracks up to max_pending_observations (beyond, they are triangulated
-// with the poses known then, and dropped); the cloud is thinned evenly beyond max_points. PCL
-// stays out of this header.
+// Memory: the previous frame (shrunk, grey, with its KLT pyramid) and its corners, the tracks still
+// open, and the observations of finished tracks up to max_pending_observations (beyond, they are
+// triangulated with the poses known then, and dropped); the cloud is thinned evenly beyond
+// max_points. PCL stays out of this header.
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
