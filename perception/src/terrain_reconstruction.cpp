@@ -158,6 +158,8 @@ const ParameterTable<TerrainOptions>& TerrainOptions::Parameters() {
        "KLT window side (odd)"},
       {"klt_levels", &TerrainOptions::klt_levels, ParameterRange::Closed(0, 8), "",
        "KLT pyramid levels"},
+      {"klt_max_iterations", &TerrainOptions::klt_max_iterations, ParameterRange::Closed(1, 100),
+       "", "Lucas-Kanade iterations per pyramid level"},
       {"max_forward_backward_px", &TerrainOptions::max_forward_backward_px,
        ParameterRange::Above(0), "px", "a track whose forward-backward error is larger is dropped"},
       {"epipolar_threshold_px", &TerrainOptions::epipolar_threshold_px,
@@ -613,7 +615,8 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
     std::vector<cv::Point2f> forward = predicted;
     std::vector<std::uint8_t> ok_forward, ok_backward;
     std::vector<float> error;
-    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
+    const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                    m.options.klt_max_iterations, 0.01);
     cv::calcOpticalFlowPyrLK(m.previous_pyramid, pyramid, m.previous_points, forward, ok_forward,
                              error, window, m.options.klt_levels, criteria,
                              cv::OPTFLOW_USE_INITIAL_FLOW);

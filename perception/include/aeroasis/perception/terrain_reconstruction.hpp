@@ -45,15 +45,22 @@ namespace aeroasis {
 
 struct TerrainOptions {
   // --- Tracking ---------------------------------------------------------------------------------
-  int max_side_px = 1000;          // frames are shrunk to this (longer side) first
-  int max_corners = 3000;          // corners tracked at once (new ones fill the gaps)
-  int min_corner_distance_px = 8;  // between corners, pixels of the shrunk frame
+  // Frames are shrunk to this (longer side) first. At half a 1000x750 frame the clouds of the
+  // real flights keep their point counts and elevations at a fraction of the cost
+  // (bench/RESULTS.md).
+  int max_side_px = 500;
+  int max_corners = 2500;          // corners tracked at once (new ones fill the gaps)
+  int min_corner_distance_px = 4;  // between corners, pixels of the shrunk frame
   double corner_quality = 0.005;   // Shi-Tomasi, relative to the strongest corner
   double clahe_clip_limit = 2.0;   // 0: none
-  int klt_window_px = 21;
+  int klt_window_px = 15;
   // Pyramid levels: each doubles how far from its predicted place a corner can be found -- a
-  // tree top moves further than the ground the prediction is for.
-  int klt_levels = 5;
+  // tree top moves further than the ground the prediction is for (3 levels of the half-size
+  // frame reach as far as 4 of the full one).
+  int klt_levels = 3;
+  // Lucas-Kanade iterations per level: a corner that tracks converges in a few; most of the
+  // cost is the corners that do not (faint fields), which use them all.
+  int klt_max_iterations = 10;
   double max_forward_backward_px = 1.0;
   double epipolar_threshold_px = 1.0;  // essential-matrix RANSAC, pixels of the shrunk frame
   int min_pair_inliers = 20;           // fewer: the pair adds no observations
