@@ -25,11 +25,12 @@ namespace aeroasis {
 
 // Which keypoints describe a frame.
 enum class KeypointMethod {
-  kOrb,          // FAST corners with rotated BRIEF: fast (~15 ms/frame) but weaker on low texture
-  kSift,         // SIFT: slower (~60-90 ms/frame), the most reliable on NIR fields and canopy
+  kOrb,          // FAST corners with rotated BRIEF: the cheapest, but weaker on low texture
+  kSift,         // SIFT: several times ORB's cost, the most reliable on NIR fields and canopy
   kOrbThenSift,  // ORB first; when that fails the gate, SIFT on a coarser copy
                  // (coarse_sift_scale), then SIFT at full size: the cost grows only on hard pairs
-  kAffineSift,   // SIFT over simulated affine views (ASIFT): wide-baseline pairs, ~10x SIFT's cost
+  kAffineSift,   // SIFT over simulated affine views (ASIFT): wide-baseline pairs, at many times
+                 // SIFT's cost
 };
 const char* KeypointMethodName(KeypointMethod method);
 

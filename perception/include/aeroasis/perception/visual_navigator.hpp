@@ -46,12 +46,15 @@ struct VisualNavigatorOptions {
   // register to its predecessor (coasting: that is when a closure is worth most). A footprint
   // centre within loop_closure_overlap times the footprint's shorter side, widened by twice the
   // horizontal position sigma, counts as possibly overlapping.
-  int max_loop_closures_per_frame = 2;
+  // One closure a tracked frame bounds the drift as well as two did on the real flights
+  // (bench/RESULTS.md), for one coarse-SIFT match less.
+  int max_loop_closures_per_frame = 1;
   int max_loop_closures_when_coasting = 6;
   double loop_closure_overlap = 0.7;
   // Closure attempts register with ORB and coarse SIFT (never fine SIFT). On faint fields
-  // the coarse SIFT tier is what finds most closures (Seneca: 47 closures with it, 17 without,
-  // and half the error) at about 50 ms more a frame; these trade that back for time.
+  // the coarse SIFT tier is what finds most closures (on Seneca, about three times as many as
+  // ORB alone, and half the error; bench/RESULTS.md), at a coarse-SIFT extraction and match a
+  // frame; these trade that back for time.
   bool loop_closure_orb_only = false;
   bool loop_closure_orb_only_when_tracked = false;
   // When the pair to the previous keyframe failed but loop closures placed the frame, register
