@@ -89,7 +89,11 @@ class TrajectorySmoother {
   bool AddPositionPrior(int id, const Eigen::Vector2d& position_en_m, const Eigen::Matrix2d& cov);
   bool AddHeadingPrior(int id, double heading_deg, double sigma_deg);
   // A relative motion from keyframe `from` to `to` in from's level frame (forward, left), with the
-  // heading change, and the covariance of (forward m, left m, heading change rad).
+  // heading change, and the covariance of (forward m, left m, heading change rad). A
+  // kDeadReckoning motion given again between the same two keyframes REPLACES the one given
+  // before (the navigator widens a gap's covariance once place recognition finds the gap further
+  // off than it said); image motions and loop closures add up. False, and nothing added, for an
+  // id outside the window, from == to, or a non-finite or non-positive-definite covariance.
   bool AddRelative(int from, int to, const Eigen::Vector2d& displacement_level_m,
                    double heading_change_deg, const Eigen::Matrix3d& covariance, RelativeKind kind);
   // Prior of the shared IBME log-scale (true displacement = exp(log_scale) * measured).
