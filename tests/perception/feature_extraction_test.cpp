@@ -646,26 +646,23 @@ TEST(FeatureExtraction, IsDeterministicAndSegmentMatchesExtract) {
   EXPECT_EQ(picture.pixels.size(), v.image.pixels.size());
 }
 
-TEST(FeatureExtraction, SegmentsAndFeaturisesAScienceFrameQuickly) {
+// A full-size science frame is segmented into terrain units and every region featurised (its
+// cost on one core is bench/perception_features's, against its target).
+TEST(FeatureExtraction, SegmentsAndFeaturisesAFullSizeScienceFrame) {
   const Terrain t = DunesPlainsLake();
   const View v = Look(t, PoseAt({0, 0, 700}, 20, 3, -2), 1024, 768, 3, 2.0);
   FeatureExtractor fx = MakeExtractor();
-  const OneThread one_thread;
-  ASSERT_TRUE(fx.Extract(v.image, &v.metadata, &t.frame()).has_value());  // warm the buffers
-  std::vector<double> ms;
-  for (int i = 0; i < 2; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    auto r = fx.Extract(v.image, &v.metadata, &t.frame());
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-                     .count());
-    ASSERT_TRUE(r.has_value());
+  auto r = fx.Extract(v.image, &v.metadata, &t.frame());
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->labels.width, 1024);
+  EXPECT_EQ(r->labels.height, 768);
+  // Dunes, plain and lakes in view: more than one region, each with every feature, finite.
+  ASSERT_GE(r->regions.size(), 2U);
+  for (const RegionFeatures& region : r->regions) {
+    ASSERT_EQ(region.values.size(), FeatureNames(3).size()) << region.id;
+    for (double x : region.values) EXPECT_TRUE(std::isfinite(x)) << region.id;
   }
-  const double best = *std::min_element(ms.begin(), ms.end());
-  std::printf(
-      "1024x768 colour frame, one thread: segmented and featurised in %.0f ms (best of 2)\n", best);
-  // The requirement is well under a second on one core; the bound leaves room for a loaded CI
-  // machine while still catching an order-of-magnitude regression.
-  EXPECT_LT(best, 1000.0);
+  EXPECT_EQ(r->geolocation, GeolocationStatus::kLocated) << r->geolocation_note;
 }
 
 TEST(FeatureExtraction, HiriseTileFeaturesAreFiniteAndFlagTheEdgeClass) {
