@@ -424,16 +424,17 @@ class GaussianSource {
 
   void Refill() {
     std::array<double, kPairs> xs, ys, ss;
-    for (int i = 0; i < kPairs; ++i) {
-      double x, y, s;
-      do {
-        x = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
-        y = static_cast<double>(NextBits() >> 11) * 0x1.0p-52 - 1.0;
-        s = x * x + y * y;
-      } while (s >= 1.0 || s == 0.0);
+    // Every candidate is written and the count advances only past accepted ones: no branch on the
+    // (random) rejection, same pairs in the same order.
+    for (int i = 0; i < kPairs;) {
+      const double x = static_cast<double>(Mix64(counter_) >> 11) * 0x1.0p-52 - 1.0;
+      const double y = static_cast<double>(Mix64(counter_ + 1) >> 11) * 0x1.0p-52 - 1.0;
+      counter_ += 2;
+      const double s = x * x + y * y;
       xs[i] = x;
       ys[i] = y;
       ss[i] = s;
+      i += static_cast<int>(s < 1.0) & static_cast<int>(s != 0.0);
     }
     for (int i = 0; i < kPairs; ++i) {
       const double f = std::sqrt(-2.0 * std::log(ss[i]) / ss[i]);
@@ -442,8 +443,6 @@ class GaussianSource {
     }
     next_ = 0;
   }
-  std::uint64_t NextBits() { return Mix64(counter_++); }
-
   std::uint64_t counter_;
   std::array<double, 2 * kPairs> deviates_;
   std::size_t next_ = 2 * kPairs;
