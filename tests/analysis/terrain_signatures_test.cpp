@@ -1,7 +1,6 @@
 // The embedded terrain-unit signatures (analysis/signatures/*.yaml): loadable by name, and on the
 // missions' own terrains (learned from other seeds) they name the unit under the science camera.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -19,6 +18,7 @@
 #include "aeroasis/sim/camera.hpp"
 #include "aeroasis/sim/scenario.hpp"
 #include "aeroasis/sim/terrain.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -60,9 +60,8 @@ TEST(SignatureLibrary, UnknownNameListsTheEmbeddedSets) {
 }
 
 TEST(SignatureLibrary, LoadsAFileAndNamesItInErrors) {
-  const auto dir =
-      std::filesystem::temp_directory_path() / ("aeroasis_siglib_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  const testing::UniqueTempDir temp("siglib");
+  const std::filesystem::path& dir = temp.path();
   const std::string good = (dir / "mine.yaml").string();
   const std::string bad = (dir / "bad.yaml").string();
   {
@@ -75,7 +74,6 @@ TEST(SignatureLibrary, LoadsAFileAndNamesItInErrors) {
   auto broken = LoadSignatureSet(bad);
   ASSERT_FALSE(broken);
   EXPECT_NE(broken.error().message.find(bad), std::string::npos) << broken.error().message;
-  std::filesystem::remove_all(dir);
 }
 
 // A mission's terrain and science camera, flown at the scenario's start altitude.

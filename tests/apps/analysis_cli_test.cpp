@@ -13,6 +13,7 @@
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -60,10 +61,6 @@ Image Draw(const std::string& kind, int seed) {
 class AnalysisCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_analysis_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
     fs::create_directories(dir_ / "images");
     std::ofstream labels(dir_ / "labels.csv");
     labels << "filename,class_id,class_name,source_observation\n";
@@ -77,8 +74,8 @@ class AnalysisCliTest : public ::testing::Test {
       ++id;
     }
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"analysis_cli"};
+  fs::path dir_ = temp_.path();
 };
 
 TEST_F(AnalysisCliTest, LearnWritesOneEditableSignaturePerClassAndAnalyzeUsesThem) {

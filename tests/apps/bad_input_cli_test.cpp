@@ -1,7 +1,6 @@
 // "no input aborts the process": every case found becomes a run of the `aeroasis`
 // command, asserted on its exit code, its message and what it wrote.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -11,6 +10,7 @@
 
 #include "aeroasis/core/utf8.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 #include "tiny_scenario.hpp"
 
 namespace aeroasis {
@@ -25,14 +25,6 @@ constexpr int kBadInput = 2;
 
 class BadInputCliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_bad_input_" + std::to_string(::getpid()) + "_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Write(const std::string& name, const std::string& text) {
     std::ofstream(dir_ / name, std::ios::binary) << text;
     return (dir_ / name).string();
@@ -58,7 +50,8 @@ class BadInputCliTest : public ::testing::Test {
     }
     EXPECT_GT(files, 0) << "no text outputs under " << EscapeInvalidUtf8(root.string());
   }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"bad_input"};
+  fs::path dir_ = temp_.path();
 };
 
 // --- numbers on the command line --------------------------------------------------------------

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 #include "tiny_scenario.hpp"
 
 namespace aeroasis {
@@ -34,21 +35,16 @@ std::string ReadText(const fs::path& path) {
 class CampaignCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_campaign_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     scenario_ = (dir_ / "tiny.yaml").string();
     std::ofstream(scenario_) << kScenario;
   }
-  void TearDown() override { fs::remove_all(dir_); }
   testing::CliRun Campaign(const std::string& scenario, const fs::path& out,
                            const std::string& more = "") {
     return RunCli("campaign --scenario " + scenario + " --runs 2 --jobs 2 --out " + out.string() +
                   " " + more);
   }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"campaign_cli"};
+  fs::path dir_ = temp_.path();
   std::string scenario_;
 };
 

@@ -1,6 +1,5 @@
 // The `aeroasis` command as a user runs it: exit codes, messages and the files it writes.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -10,6 +9,7 @@
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 #include "tiny_scenario.hpp"
 
 namespace aeroasis {
@@ -23,19 +23,12 @@ using testing::RunCli;
 
 class CliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_cli_" + std::to_string(::getpid()) + "_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Write(const std::string& name, const std::string& text) {
     std::ofstream(dir_ / name) << text;
     return (dir_ / name).string();
   }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"cli"};
+  fs::path dir_ = temp_.path();
 };
 
 TEST_F(CliTest, HelpListsTheSubcommands) {

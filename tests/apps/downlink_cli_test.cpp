@@ -13,6 +13,7 @@
 
 #include "aeroasis/data/product_store.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -25,16 +26,9 @@ using testing::RunCli;
 class DownlinkCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_downlink_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
     store_ = (dir_ / "store").string();
     manifest_ = (dir_ / "manifest.json").string();
   }
-  void TearDown() override { fs::remove_all(dir_); }
 
   // A store of products "p0".."p<n-1>", value n - i (p0 first), `bytes` bytes each, filled with
   // letters from `first_letter` on.
@@ -68,7 +62,8 @@ class DownlinkCliTest : public ::testing::Test {
            manifest_;
   }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"downlink_cli"};
+  fs::path dir_ = temp_.path();
   std::string store_;
   std::string manifest_;
 };

@@ -3,7 +3,6 @@
 // exits 0, the fault is logged, nothing is lost or acknowledged that did not happen, and the
 // energy reserve holds. Each is a short flight of field-demo (a few seconds of CPU).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -15,6 +14,7 @@
 #include "aeroasis/data/product_store.hpp"
 #include "common/mission_events.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -26,20 +26,12 @@ using testing::RunCli;
 
 class FaultInjectionTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_faults_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   fs::path out() const { return dir_ / "out"; }
   std::vector<nlohmann::json> Events() const { return ReadEvents(out() / "events.jsonl"); }
   nlohmann::json Summary() const { return ReadJsonFile(out() / "summary.json"); }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"faults"};
+  fs::path dir_ = temp_.path();
 };
 
 std::vector<nlohmann::json> Of(const std::vector<nlohmann::json>& events, const std::string& type,
@@ -240,6 +232,8 @@ TEST_F(FaultInjectionTest, AFullStoreRefusesNewProductsKeepsWhatItHoldsAndStillD
 }
 
 TEST(FaultInjectionCli, RefusesABadFaultOptionNamingIt) {
+  const testing::UniqueTempDir temp("faults_refused");
+  const std::string out = temp.File("out");
   // {arguments, the option the error must name}
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--camera-failure-at 10 --camera-failure 5 --camera-failure-camera sonar",
@@ -252,11 +246,11 @@ TEST(FaultInjectionCli, RefusesABadFaultOptionNamingIt) {
       {"--storage-full-at 100", "--storage-full-at"},  // after the mission's end
   };
   for (const auto& [args, option] : cases) {
-    const auto r = RunCli("fly --duration 60 " + args + " --out /tmp/aeroasis_faults_refused");
+    const auto r = RunCli("fly --duration 60 " + args + " --out " + out);
     EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(option), std::string::npos) << args << "\n" << r.output;
   }
-  EXPECT_FALSE(fs::exists("/tmp/aeroasis_faults_refused")) << "nothing flown";
+  EXPECT_FALSE(fs::exists(out)) << "nothing flown";
 }
 
 }  // namespace

@@ -6,7 +6,6 @@
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -19,6 +18,7 @@
 #include "aeroasis/vehicle/image_io.hpp"
 #include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -29,19 +29,6 @@ using testing::RunCli;
 
 class ReplayCliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_replay_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
   // The first `frames` frames of a shared flight, copied with their poses.csv rows (and nothing
   // else: no camera.yaml).
   fs::path CopyOfFlight(const std::string& name, int frames) {
@@ -86,7 +73,8 @@ class ReplayCliTest : public ::testing::Test {
     return nlohmann::json::parse(in, nullptr, false);
   }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"replay_cli"};
+  fs::path dir_ = temp_.path();
 };
 
 TEST_F(ReplayCliTest, ACopyOfASenecaFolderReplaysWithNoFlagsAndItsFocalLengthFromExif) {

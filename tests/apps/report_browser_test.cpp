@@ -19,6 +19,7 @@
 #include "aeroasis/vehicle/image_io.hpp"
 #include "common/run_cli.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 #include "report/sample_report.hpp"
 
 namespace aeroasis {
@@ -74,18 +75,10 @@ class BrowserTest : public ::testing::Test {
   static constexpr int kWindowW = 1200;
   static constexpr int kWindowH = 3000;
 
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_browser_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
   void TearDown() override {
     if (HasFailure()) {
       std::printf("kept for inspection: %s\n", dir_.c_str());
-    } else {
-      fs::remove_all(dir_);
+      temp_.Keep();
     }
   }
 
@@ -153,7 +146,8 @@ class BrowserTest : public ::testing::Test {
     return ::testing::AssertionSuccess();
   }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"browser"};
+  fs::path dir_ = temp_.path();
 };
 
 // What is drawn inside a box of the screenshot.

@@ -2,7 +2,6 @@
 // folder of an earlier run is refused and changes nothing; --overwrite starts clean; a folder
 // that no aeroasis run made is never deleted; replay never writes over its own flight.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -11,6 +10,7 @@
 
 #include "aeroasis/data/product_store.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -21,15 +21,6 @@ using testing::RunCli;
 
 class RunFolderCliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_run_folder_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   static std::string Read(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
@@ -39,7 +30,8 @@ class RunFolderCliTest : public ::testing::Test {
     EXPECT_TRUE(opened) << opened.error().message;
     return opened ? opened->store_id() : "";
   }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"run_folder_cli"};
+  fs::path dir_ = temp_.path();
 };
 
 TEST_F(RunFolderCliTest, FlyIntoAnEarlierRunsFolderIsRefusedAndOverwriteStartsClean) {

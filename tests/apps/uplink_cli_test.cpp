@@ -14,6 +14,7 @@
 
 #include "common/mission_events.hpp"
 #include "common/run_cli.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -35,15 +36,6 @@ void WriteText(const fs::path& file, const std::string& text) {
 
 class UplinkCliTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_uplink_cli_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   std::string P(const std::string& name) const { return (dir_ / name).string(); }
   void Keygen(const std::string& name, const std::string& mission = "field-demo") {
     const auto run = RunCli("uplink keygen --mission " + mission + " --out " + P(name));
@@ -57,7 +49,8 @@ class UplinkCliTest : public ::testing::Test {
     ASSERT_EQ(run.exit_code, 0) << run.output;
   }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"uplink_cli"};
+  fs::path dir_ = temp_.path();
 };
 
 constexpr const char* kGoal =

@@ -8,23 +8,18 @@
 #include <string>
 
 #include "aeroasis/campaign/layout.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis::testing {
 
 class CampaignFolderTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           (std::string("aeroasis_campaign_") + info->test_suite_name() + "_" + info->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
     spec_.scenario = "field-demo";
     spec_.scenario_name = "field-demo";
     spec_.first_seed = 5;
     spec_.runs = 3;
   }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
 
   // The summary.json of `task` with the given outcome (the fields a fly summary has that the
   // campaign reads, plus a wall time that must never reach campaign.json).
@@ -46,7 +41,8 @@ class CampaignFolderTest : public ::testing::Test {
     std::ofstream(campaign::SummaryPath(dir, task)) << j.dump(2);
   }
 
-  std::filesystem::path dir_;
+  testing::UniqueTempDir temp_{"campaign"};
+  std::filesystem::path dir_ = temp_.path();
   campaign::CampaignSpec spec_;
 };
 

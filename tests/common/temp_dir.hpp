@@ -22,6 +22,7 @@ class UniqueTempDir {
     path_ = pattern;
   }
   ~UniqueTempDir() {
+    if (keep_) return;
     std::error_code ec;
     std::filesystem::remove_all(path_, ec);
   }
@@ -30,9 +31,15 @@ class UniqueTempDir {
 
   const std::filesystem::path& path() const { return path_; }
   std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+  // The path of `name` in the folder, as the text a command line or an API takes.
+  std::string File(const std::string& name) const { return (path_ / name).string(); }
+  std::string str() const { return path_.string(); }
+  // Leaves the folder when the object goes: a failed test's outputs, kept for inspection.
+  void Keep() { keep_ = true; }
 
  private:
   std::filesystem::path path_;
+  bool keep_ = false;
 };
 
 }  // namespace aeroasis::testing

@@ -110,9 +110,8 @@ TEST(WriteFileAtomically, AFailedRenameGivesTheSystemsReasonNotSuccess) {
 }
 
 TEST(SyncDirectory, SyncsAFolderAndNamesOneThatCannotBeOpened) {
-  const fs::path dir = fs::temp_directory_path() / "aeroasis_sync_directory";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const testing::UniqueTempDir temp("sync_directory");
+  const fs::path& dir = temp.path();
   EXPECT_TRUE(SyncDirectory(dir.string()));
   auto missing = SyncDirectory((dir / "missing").string());
   ASSERT_FALSE(missing);
@@ -122,7 +121,6 @@ TEST(SyncDirectory, SyncsAFolderAndNamesOneThatCannotBeOpened) {
       << missing.error().message;
   std::ofstream(dir / "file") << "x";
   EXPECT_FALSE(SyncDirectory((dir / "file").string())) << "a file is not a folder";
-  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -3,12 +3,13 @@
 #include "aeroasis/core/run_folder.hpp"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
+
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -17,20 +18,13 @@ namespace fs = std::filesystem;
 
 class RunFolderTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_run_folder_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    out_ = (dir_ / "out").string();
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { out_ = (dir_ / "out").string(); }
   static std::string Read(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"run_folder"};
+  fs::path dir_ = temp_.path();
   std::string out_;
 };
 

@@ -1,7 +1,6 @@
 #pragma once
 // Fixtures for the product-store tests: a fresh temporary folder per test and small products.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -10,23 +9,16 @@
 #include <vector>
 
 #include "aeroasis/data/product_store.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis::testing {
 
 class StoreTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("aeroasis_data_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-            std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
   std::string store_dir() const { return (dir_ / "store").string(); }
 
-  std::filesystem::path dir_;
+  testing::UniqueTempDir temp_{"data"};
+  std::filesystem::path dir_ = temp_.path();
 };
 
 inline DataProduct MakeProduct(const std::string& id, double value, double created_s,

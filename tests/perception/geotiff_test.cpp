@@ -6,13 +6,14 @@
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <memory>
 #include <string>
+
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -21,21 +22,11 @@ namespace fs = std::filesystem;
 
 class GeoTiffTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    GDALAllRegister();
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_geotiff_" + std::string(test->name()) + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
+  void SetUp() override { GDALAllRegister(); }
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"geotiff"};
+  fs::path dir_ = temp_.path();
 };
 
 struct DatasetCloser {

@@ -18,6 +18,7 @@
 #include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -272,15 +273,7 @@ TEST(Replay, BrightonBeachRunsEndToEndGpsDeniedAndRejectsItsWrongCompass) {
 // A copy of the first frames of a flight in a scratch folder, to break on purpose.
 class BrokenFlight : public ::testing::Test {
  protected:
-  void SetUp() override {
-    source_ = testing::SharedDataPath("aerial/brighton_beach");
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_replay_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override { source_ = testing::SharedDataPath("aerial/brighton_beach"); }
   // Copies the header and `frames` rows of poses.csv from row `first` (1-based) with their
   // images. Brighton's second line (rows 7-12) is lawns and roads: quick to register.
   void CopyFrames(int first, int frames) {
@@ -297,7 +290,8 @@ class BrokenFlight : public ::testing::Test {
     }
   }
   std::string source_;
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"replay"};
+  fs::path dir_ = temp_.path();
 };
 
 TEST_F(BrokenFlight, CorruptJpegIsSkippedByNameAndTheRestIsNavigated) {

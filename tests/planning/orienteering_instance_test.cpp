@@ -11,6 +11,7 @@
 #include "aeroasis/planning/route_optimizer.hpp"
 #include "aeroasis/planning/route_problem.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -124,15 +125,6 @@ TEST(OrienteeringInstance, OptimizerReachesTheProvenOptimumOfASmallOpInstance) {
 
 class MalformedInstance : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_orienteering_test_" +
-            std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // Writes `text` to a file and reads it; expects an error naming the file and `line`.
   void ExpectError(const std::string& text, int line, const std::string& what) {
     const std::string path = (dir_ / "instance.txt").string();
@@ -144,7 +136,8 @@ class MalformedInstance : public ::testing::Test {
     EXPECT_NE(msg.find(what), std::string::npos) << msg;
   }
 
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"orienteering_test"};
+  fs::path dir_ = temp_.path();
 };
 
 const char* const kGoodOptw =

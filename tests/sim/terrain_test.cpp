@@ -1,7 +1,6 @@
 #include "aeroasis/sim/terrain.hpp"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -12,6 +11,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
+
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -315,14 +316,6 @@ TEST(TerrainGenerator, SmallMapsStillGenerate) {
 
 class OrthophotoTerrain : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("aeroasis_terrain_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
   TerrainSpec Spec(const std::filesystem::path& path) const {
     TerrainSpec spec;
     spec.source = TerrainSpec::Source::kOrthophoto;
@@ -332,7 +325,8 @@ class OrthophotoTerrain : public ::testing::Test {
     return spec;
   }
 
-  std::filesystem::path dir_;
+  testing::UniqueTempDir temp_{"terrain_test"};
+  std::filesystem::path dir_ = temp_.path();
 };
 
 TEST_F(OrthophotoTerrain, LoadsAnImageNorthUpAndCentredOnTheOrigin) {

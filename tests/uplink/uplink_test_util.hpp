@@ -1,7 +1,6 @@
 #pragma once
 // Fixtures for the uplink tests: seeded key pairs, signed messages and a fresh temporary folder.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <array>
 #include <filesystem>
@@ -9,6 +8,7 @@
 
 #include "aeroasis/uplink/keys.hpp"
 #include "aeroasis/uplink/message.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis::testing {
 
@@ -39,19 +39,10 @@ inline std::string Signed(const UplinkKeyPair& keys, std::uint64_t sequence,
 
 class UplinkTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("aeroasis_uplink_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-            std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-
   std::string state_path() const { return (dir_ / "window.state").string(); }
 
-  std::filesystem::path dir_;
+  testing::UniqueTempDir temp_{"uplink"};
+  std::filesystem::path dir_ = temp_.path();
 };
 
 }  // namespace aeroasis::testing

@@ -1,7 +1,6 @@
 // Inputs the image fuzzer (fuzz/image_fuzzer.cpp) found to abort ReadImageFile; each must now be
 // an error naming the file.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -10,6 +9,7 @@
 #include <vector>
 
 #include "aeroasis/vehicle/image_io.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -31,9 +31,8 @@ const std::vector<std::uint8_t> kBrokenPngSignature = {
     0xaf, 0xaf, 0xaf, 0x28, 0x28, 0x28, 0x28, 0x28, 0x44, 0x49, 0x43, 0x4d, 0xaf, 0x60, 0x82};
 
 TEST(ImageFile, FileThatIsNeitherJpegNorPngIsAnErrorNotAnAbort) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("aeroasis_image_fuzz_regression_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const testing::UniqueTempDir temp("image_fuzz_regression");
+  const fs::path& dir = temp.path();
   const fs::path file = dir / "frame.png";
   {
     std::ofstream out(file, std::ios::binary);
@@ -41,7 +40,6 @@ TEST(ImageFile, FileThatIsNeitherJpegNorPngIsAnErrorNotAnAbort) {
               static_cast<std::streamsize>(kBrokenPngSignature.size()));
   }
   const auto image = ReadImageFile(file.string());
-  fs::remove_all(dir);
   ASSERT_FALSE(image);
   EXPECT_NE(image.error().message.find(file.string()), std::string::npos) << image.error().message;
   EXPECT_NE(image.error().message.find("not a JPEG or PNG"), std::string::npos)

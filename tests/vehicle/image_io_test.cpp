@@ -14,6 +14,7 @@
 
 #include "aeroasis/core/random.hpp"
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -22,15 +23,6 @@ namespace fs = std::filesystem;
 
 class ImageIoTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("aeroasis_image_io_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   // A textured frame, so that its scan data is long enough to cut in the middle.
   static std::vector<std::uint8_t> TexturedJpeg(int channels) {
     Image image;
@@ -63,7 +55,8 @@ class ImageIoTest : public ::testing::Test {
     bytes.push_back(0xD9);
     return bytes;
   }
-  fs::path dir_;
+  testing::UniqueTempDir temp_{"image_io"};
+  fs::path dir_ = temp_.path();
 };
 
 TEST_F(ImageIoTest, AJpegCutShortWithItsEndMarkerPutBackIsCorrupt) {

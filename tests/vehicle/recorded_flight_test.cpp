@@ -1,7 +1,6 @@
 #include "aeroasis/vehicle/recorded_flight.hpp"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <exiv2/exiv2.hpp>
@@ -12,6 +11,7 @@
 #include <string>
 
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -20,29 +20,9 @@ namespace fs = std::filesystem;
 
 const std::string kAerialDir = std::string(AEROASIS_SHARED_DATA_DIR) + "/aerial";
 
-// A fresh folder per test, removed afterwards, so fixtures never leak between tests or runs.
-class TempDir {
- public:
-  TempDir() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / ("aeroasis_recorded_flight_" + std::string(test->name()) +
-                                         "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const fs::path& path() const { return path_; }
-  std::string str() const { return path_.string(); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
+// A fresh folder per test (common/temp_dir.hpp), removed afterwards.
+struct TempDir : testing::UniqueTempDir {
+  TempDir() : UniqueTempDir("recorded_flight") {}
 };
 
 void WriteText(const std::string& path, const std::string& text) {
@@ -304,7 +284,8 @@ TEST(RecordedFlight, FolderWithoutImagesIsAnError) {
 }
 
 TEST(RecordedFlight, MissingFolderIsAnError) {
-  const std::string dir = (fs::temp_directory_path() / "aeroasis_no_such_flight_folder").string();
+  const TempDir parent;
+  const std::string dir = parent.File("no_such_flight_folder");
   const auto flight = ReadRecordedFlight(dir);
   ASSERT_FALSE(flight);
   EXPECT_NE(flight.error().message.find(dir), std::string::npos) << flight.error().message;

@@ -1,7 +1,6 @@
 #include "aeroasis/vehicle/replay_vehicle.hpp"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -14,6 +13,7 @@
 #include <vector>
 
 #include "common/shared_data.hpp"
+#include "common/temp_dir.hpp"
 
 namespace aeroasis {
 namespace {
@@ -22,27 +22,9 @@ namespace fs = std::filesystem;
 
 const std::string kAerialDir = std::string(AEROASIS_SHARED_DATA_DIR) + "/aerial";
 
-class TempDir {
- public:
-  TempDir() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() / ("aeroasis_replay_vehicle_" + std::string(test->name()) +
-                                         "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::string str() const { return path_.string(); }
-  std::string File(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
+// A fresh folder per test (common/temp_dir.hpp), removed afterwards.
+struct TempDir : testing::UniqueTempDir {
+  TempDir() : UniqueTempDir("replay_vehicle") {}
 };
 
 void WriteText(const std::string& path, const std::string& text) {
