@@ -26,13 +26,14 @@ Scenario FieldDemo(std::uint64_t seed) {
 
 // The planner's projected end-of-mission energy agrees with the simulated battery,
 // from the last plan that changed (the plan then flown to the end: the last goals, the return
-// home and the hold). A projection made tens of minutes ahead meets winds no estimate knew; over
-// seeds that error averages out and what remains is the power model's: the mean projection is
-// within 5 % of the mean energy drawn, over the 20 seeds (about a second of CPU each
-// here, without cameras; each seed's figures are printed).
+// home and the hold). A projection made tens of minutes ahead meets winds no estimate knew (a
+// seed whose home turns windy draws 30 Wh more than projected); over seeds that error averages
+// out and what remains is the power model's. Twenty seeds leave a standard error of about 3 %
+// from the weather alone, so the mean is taken over 60 (about a second of CPU each here, without
+// cameras; each seed's figures are printed): within 5 % of the mean energy drawn.
 TEST(PowerModel, PlannedEndOfMissionEnergyAgreesWithTheSimulatedBatteryWithin5PercentOverSeeds) {
   double error_sum_wh = 0, drawn_sum_wh = 0;
-  constexpr int kSeeds = 20;
+  constexpr int kSeeds = 60;
   for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
     const ClosedLoopRun run = FlyClosedLoop(FieldDemo(seed));
     ASSERT_GE(run.projection_made_s, 0) << run.log;

@@ -87,6 +87,38 @@ TEST(SimulatedAerobot, EnergyDrawnMatchesThePowerModel) {
   EXPECT_NEAR(endurance_min, 60.0, 6.0);
 }
 
+// Holding station in gusty, shifting winds draws what the profile's hold power says of the wind
+// at the aerobot: the planner's baseline is the simulator's truth, not a guess on either side.
+// Field-demo's winds (5 m/s, 1.2 m/s gusts over 25 s, fronts), six seeds of 30 minutes each.
+TEST(SimulatedAerobot, HoldingStationDrawsTheProfilesHoldPowerInGustyWinds) {
+  double truth_w = 0, model_w = 0;
+  long samples = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    Scenario s = FlatWorldScenario(5.0, 265.0);
+    s.wind.gust_stddev_mps = 1.2;
+    s.wind.gust_timescale_s = 25;
+    s.wind.spatial_variation_mps = 1.0;
+    s.wind.spatial_scale_m = 2500;
+    s.wind.shift_interval_s = 600;
+    s.wind.shift_stddev_deg = 15;
+    s.seed = seed;
+    auto v = MakeAerobot(s, 4000);
+    ASSERT_TRUE(v->StationKeep({s.origin, v->profile().station_keep_radius_m}).accepted);
+    for (int t = 1; t <= 1800; ++t) {
+      v->AdvanceTo(t);
+      if (t < 120) continue;  // on station first
+      truth_w += v->truth().power_w;
+      const double altitude_m = s.origin.alt_m + v->truth().position_enu_m.z();
+      model_w += v->profile().HoldPowerW(v->truth().wind_enu_mps.head<2>().norm(), altitude_m);
+      ++samples;
+    }
+  }
+  truth_w /= static_cast<double>(samples);
+  model_w /= static_cast<double>(samples);
+  EXPECT_NEAR(model_w / truth_w, 1.0, 0.02)
+      << "truth " << truth_w << " W, model " << model_w << " W";
+}
+
 TEST(SimulatedAerobot, TitanRadioisotopePowerChargesAtCruiseAndBatteryCoversSprints) {
   Scenario s = FlatWorldScenario(0.0, 0.0);
   s.vehicle_profile = "titan-aerobot";

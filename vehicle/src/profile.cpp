@@ -32,8 +32,8 @@ VehicleProfile VehicleProfile::JplFieldAerobot() {
   p.power.avionics_power_w = 35.0;
   p.power.payload_power_w = 10.0;
   p.power.capture_energy_j = 5.0;
-  p.power.hold_airspeed_margin_mps = 0.3;  // measured: bench/vehicle_power_model
-  p.battery_capacity_wh = 215.0;           // ~60 min at 8 m/s (about 210 W all told at 1.25 km)
+  p.power.hold_airspeed_margin_mps = 0.05;  // fly holds, measured: bench/RESULTS.md
+  p.battery_capacity_wh = 215.0;            // ~60 min at 8 m/s (about 210 W all told at 1.25 km)
   p.rtg_power_w = 0.0;
   p.laser_altimeter_max_range_m = 1500.0;
   return p;
@@ -65,7 +65,8 @@ VehicleProfile VehicleProfile::TitanAerobot() {
   p.power.avionics_power_w = 50.0;
   p.power.payload_power_w = 20.0;
   p.power.capture_energy_j = 20.0;
-  p.power.hold_airspeed_margin_mps = 0.1;  // measured: bench/vehicle_power_model
+  p.power.hold_airspeed_margin_mps =
+      0.1;  // an allowance: Titan's holds draw less than the RTG gives
   p.battery_capacity_wh = 1500.0;
   p.rtg_power_w = 100.0;                    // an MMRTG-class source, electrical
   p.laser_altimeter_max_range_m = 12000.0;  // a radar altimeter at Titan
