@@ -109,29 +109,47 @@ NavigationEstimate ToEstimate(const NavigationSolution& s) {
   return e;
 }
 
-// The simulator's wind, as the oracle's knowledge: sampled every 30 s over the window at the
-// aerobot's true position and the goals' places (at its altitude).
+// The simulator's wind, as the oracle's knowledge: sampled over the window (every 30 s, or 60
+// samples on a long one) along each leg (its ends and three points between) and at the places it
+// may hold, at the aerobot's altitude.
 class SimulatedWorld final : public WorldKnowledge {
  public:
   explicit SimulatedWorld(const SimulatedAerobot& vehicle) : vehicle_(vehicle) {}
-  Eigen::Vector2d MeanWindAhead(const std::vector<Eigen::Vector2d>& places_en_m, MissionTime from_s,
-                                MissionTime to_s) const override {
-    const Eigen::Vector3d here = vehicle_.truth().position_enu_m;
-    std::vector<Eigen::Vector3d> places = {here};
-    for (const Eigen::Vector2d& p : places_en_m) places.emplace_back(p.x(), p.y(), here.z());
+  Eigen::Vector2d LegWindEnMps(const Eigen::Vector2d& from_en_m, const Eigen::Vector2d& to_en_m,
+                               MissionTime from_s, MissionTime to_s) const override {
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     int n = 0;
-    for (double t = from_s; t <= to_s; t += kSampleS) {
-      for (const Eigen::Vector3d& p : places) {
-        sum += vehicle_.wind().Wind(p, t).head<2>();
+    ForEachSample(from_s, to_s, [&](MissionTime t) {
+      for (int i = 0; i <= kLegPoints; ++i) {
+        sum += Wind(from_en_m + (to_en_m - from_en_m) * (double(i) / kLegPoints), t);
         ++n;
       }
-    }
+    });
     return sum / n;
+  }
+  std::vector<double> HoldWindSpeedsMps(const std::vector<Eigen::Vector2d>& places_en_m,
+                                        MissionTime from_s, MissionTime to_s) const override {
+    std::vector<double> speeds;
+    ForEachSample(from_s, to_s, [&](MissionTime t) {
+      speeds.push_back(Wind(vehicle_.truth().position_enu_m.head<2>(), t).norm());
+      for (const Eigen::Vector2d& p : places_en_m) speeds.push_back(Wind(p, t).norm());
+    });
+    return speeds;
   }
 
  private:
   static constexpr double kSampleS = 30;
+  static constexpr int kMaxSamples = 60;
+  static constexpr int kLegPoints = 4;
+  Eigen::Vector2d Wind(const Eigen::Vector2d& en_m, MissionTime t) const {
+    const Eigen::Vector3d p(en_m.x(), en_m.y(), vehicle_.truth().position_enu_m.z());
+    return vehicle_.wind().Wind(p, t).head<2>();
+  }
+  template <typename F>
+  static void ForEachSample(MissionTime from_s, MissionTime to_s, F&& f) {
+    const double step = std::max(kSampleS, (to_s - from_s) / kMaxSamples);
+    for (double t = from_s; t <= to_s; t += step) f(t);
+  }
   const SimulatedAerobot& vehicle_;
 };
 
@@ -250,6 +268,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     return Fail(fmt::format("{}: mission: {}", scenario.source, s.error().message));
   }
   ContinuousPlanner planner(vehicle.profile(), frame, planner_options);
+  planner.SetWindOutlook(strategy->outlook());
 
   // --- Navigation: the EKF over IBME and the sensors --------------------------------------------
   VisualNavigatorOptions nav_options;
@@ -695,10 +714,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
         !options.fly_scripted_route &&
         strategy->PlannerDue(replan_now, k % ticks_per_plan == 0, planned_once);
     if (planner_due && nav) {
-      std::vector<Eigen::Vector2d> goal_places;
-      for (const ObservationGoal& g : planner.goals())
-        goal_places.push_back(frame.ToEnu(g.target).head<2>());
-      if (auto wind = strategy->PlanningWind(t, goal_places, scenario.duration_s)) {
+      if (auto wind = strategy->PlanningWind(t)) {
         // The policy's wind, in place of the filter's estimate the executive reported.
         VehicleStateUpdate given;
         given.t = t;

@@ -12,10 +12,7 @@ class ContinuousStrategy final : public PlanningStrategy {
   bool PlannerDue(bool update, bool interval, bool /*planned*/) const override {
     return update || interval;
   }
-  std::optional<Eigen::Vector2d> PlanningWind(MissionTime, const std::vector<Eigen::Vector2d>&,
-                                              MissionTime) const override {
-    return std::nullopt;
-  }
+  std::optional<Eigen::Vector2d> PlanningWind(MissionTime) const override { return std::nullopt; }
 };
 
 class StaticStrategy final : public PlanningStrategy {
@@ -26,10 +23,7 @@ class StaticStrategy final : public PlanningStrategy {
   bool PlannerDue(bool, bool, bool planned) const override { return !planned; }
   // The filter's estimate has not converged at the start; the forecast is what a ground team
   // planning once would use.
-  std::optional<Eigen::Vector2d> PlanningWind(MissionTime, const std::vector<Eigen::Vector2d>&,
-                                              MissionTime) const override {
-    return forecast_;
-  }
+  std::optional<Eigen::Vector2d> PlanningWind(MissionTime) const override { return forecast_; }
 
  private:
   Eigen::Vector2d forecast_;
@@ -43,11 +37,10 @@ class OracleStrategy final : public PlanningStrategy {
   bool PlannerDue(bool update, bool interval, bool /*planned*/) const override {
     return update || interval;
   }
-  std::optional<Eigen::Vector2d> PlanningWind(MissionTime t,
-                                              const std::vector<Eigen::Vector2d>& places,
-                                              MissionTime end_s) const override {
-    return world_.MeanWindAhead(places, t, std::max(t, end_s));
-  }
+  // The planner is told the winds along each leg and where it will hold (the outlook), so the
+  // executive's estimate is not overridden.
+  std::optional<Eigen::Vector2d> PlanningWind(MissionTime) const override { return std::nullopt; }
+  const WindOutlook* outlook() const override { return &world_; }
 
  private:
   const WorldKnowledge& world_;

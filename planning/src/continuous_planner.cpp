@@ -764,11 +764,24 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   const double routine_w = profile_.power.capture_energy_j * options_.routine_capture_rate_hz;
   // Holding is most of the mission's remaining time, in winds still to come: it is costed at the
   // mean wind speed seen so far (the best forecast onboard), not at the last estimate.
-  const double prior_samples = options_.forecast_weight_s / options_.wind_sample_interval_s;
-  const double hold_mean_w = wind_samples_ + prior_samples > 0
-                                 ? (hold_power_sum_w_ + prior_samples * ForecastHoldPowerW()) /
-                                       (static_cast<double>(wind_samples_) + prior_samples)
-                                 : profile_.HoldPowerW(0, options_.altitude_m);
+  // An outlook knows the winds to come: the mean over its samples at the vehicle, home and the
+  // goals.
+  double hold_mean_w = 0;
+  if (outlook_) {
+    std::vector<Eigen::Vector2d> places = where;
+    for (const Tracked* g : candidates) places.push_back(frame_.ToEnu(g->goal.target).head<2>());
+    const std::vector<double> speeds =
+        outlook_->HoldWindSpeedsMps(places, now, std::max(now, options_.mission_end_s));
+    assert(!speeds.empty());
+    for (double v : speeds) hold_mean_w += profile_.HoldPowerW(v, options_.altitude_m);
+    hold_mean_w /= static_cast<double>(speeds.size());
+  } else {
+    const double prior_samples = options_.forecast_weight_s / options_.wind_sample_interval_s;
+    hold_mean_w = wind_samples_ + prior_samples > 0
+                      ? (hold_power_sum_w_ + prior_samples * ForecastHoldPowerW()) /
+                            (static_cast<double>(wind_samples_) + prior_samples)
+                      : profile_.HoldPowerW(0, options_.altitude_m);
+  }
   const double hold_w = std::max(0.0, hold_mean_w + routine_w - rtg);
   const double cruise_extra_w = std::max(0.0, traverse.CruisePowerW() + routine_w - rtg - hold_w);
   const double energy_now_wh = state_->battery_soc * profile_.battery_capacity_wh;
@@ -781,8 +794,15 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   // The reserve cannot be kept even by the plan with no goal (straight home, or holding where
   // it is, until the end): a fault, or a model error beyond the margin. Safe mode.
   double home_wh = 0;
+  // The wind of a leg: the estimate, or what the outlook knows along it.
+  const auto leg_wind = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return outlook_ ? outlook_->LegWindEnMps(a, b, now, std::max(now, options_.mission_end_s))
+                    : wind_en_mps_;
+  };
   if (options_.home) {
-    const TraverseEstimate leg = traverse.Leg(where[kRouteStartNode], where[kRouteEndNode]);
+    const TraverseEstimate leg =
+        traverse.Leg(where[kRouteStartNode], where[kRouteEndNode],
+                     leg_wind(where[kRouteStartNode], where[kRouteEndNode]));
     home_wh = leg.reachable ? cruise_extra_w * leg.duration_s / 3600.0
                             : std::numeric_limits<double>::infinity();
   }
@@ -821,10 +841,6 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   p.travel_s.assign(static_cast<std::size_t>(n) * n, 0.0);
   p.travel_energy_wh.assign(static_cast<std::size_t>(n) * n, 0.0);
   std::vector<double> expected_travel_wh(static_cast<std::size_t>(n) * n, 0.0);
-  const TraverseModel stronger(profile_, options_.airspeed_mps, options_.altitude_m,
-                               (1 + options_.wind_uncertainty_fraction) * wind_en_mps_);
-  const TraverseModel weaker(profile_, options_.airspeed_mps, options_.altitude_m,
-                             (1 - options_.wind_uncertainty_fraction) * wind_en_mps_);
   // A leg the wind makes impossible gets a time past the mission's end instead of infinity, so the
   // problem stays finite and the optimizer simply never uses it.
   const double unreachable_s = 10.0 * (options_.mission_end_s - now) + 1e6;
@@ -833,7 +849,8 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       if (a == b || b == kRouteStartNode || a == kRouteEndNode) continue;
       if (b == kRouteEndNode && !options_.home)
         continue;  // free end: finish where the last goal is
-      const TraverseEstimate leg = traverse.Leg(where[a], where[b]);
+      const Eigen::Vector2d wind = leg_wind(where[a], where[b]);
+      const TraverseEstimate leg = traverse.Leg(where[a], where[b], wind);
       const double s = leg.reachable ? leg.duration_s : unreachable_s;
       const auto at = static_cast<std::size_t>(a) * n + b;
       p.travel_s[at] = s;
@@ -841,8 +858,9 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       // Energy is a hard limit: it is budgeted for the slower of a stronger and a weaker wind
       // than estimated (a headwind leg with more of it, a tailwind leg with less).
       double budget_s = s;
-      for (const TraverseModel* m : {&stronger, &weaker}) {
-        const TraverseEstimate l = m->Leg(where[a], where[b]);
+      for (const double scale :
+           {1 + options_.wind_uncertainty_fraction, 1 - options_.wind_uncertainty_fraction}) {
+        const TraverseEstimate l = traverse.Leg(where[a], where[b], scale * wind);
         budget_s = std::max(budget_s, l.reachable ? l.duration_s : unreachable_s);
       }
       p.travel_energy_wh[at] = cruise_extra_w * budget_s / 3600.0;

@@ -23,13 +23,19 @@ double TraverseModel::StationKeepPowerW() const {
 
 TraverseEstimate TraverseModel::Leg(const Eigen::Vector2d& from_en_m,
                                     const Eigen::Vector2d& to_en_m) const {
+  return Leg(from_en_m, to_en_m, wind_en_mps_);
+}
+
+TraverseEstimate TraverseModel::Leg(const Eigen::Vector2d& from_en_m,
+                                    const Eigen::Vector2d& to_en_m,
+                                    const Eigen::Vector2d& wind_en_mps) const {
   TraverseEstimate e;
   const Eigen::Vector2d d = to_en_m - from_en_m;
   const double length = d.norm();
   if (length < 1e-9) return e;
   const Eigen::Vector2d u = d / length;
-  const double along = wind_en_mps_.dot(u);
-  const double cross2 = wind_en_mps_.squaredNorm() - along * along;
+  const double along = wind_en_mps.dot(u);
+  const double cross2 = wind_en_mps.squaredNorm() - along * along;
   const double v2 = airspeed_mps_ * airspeed_mps_;
   e.ground_speed_mps = cross2 < v2 ? along + std::sqrt(v2 - cross2) : 0.0;
   if (e.ground_speed_mps < kMinGroundSpeedMps) {

@@ -15,20 +15,17 @@
 namespace aeroasis {
 namespace {
 
-// Counts what the oracle asks and answers a fixed wind.
+// Answers a fixed wind and counts what the oracle is asked.
 class FixedWorld final : public WorldKnowledge {
  public:
-  Eigen::Vector2d MeanWindAhead(const std::vector<Eigen::Vector2d>& places, MissionTime from_s,
-                                MissionTime to_s) const override {
-    ++calls;
-    last_places = places.size();
-    last_from_s = from_s;
-    last_to_s = to_s;
+  Eigen::Vector2d LegWindEnMps(const Eigen::Vector2d&, const Eigen::Vector2d&, MissionTime,
+                               MissionTime) const override {
     return {3, -1};
   }
-  mutable int calls = 0;
-  mutable std::size_t last_places = 0;
-  mutable double last_from_s = -1, last_to_s = -1;
+  std::vector<double> HoldWindSpeedsMps(const std::vector<Eigen::Vector2d>& places, MissionTime,
+                                        MissionTime) const override {
+    return std::vector<double>(places.size(), 2.0);
+  }
 };
 
 TEST(PlanningStrategies, TheContinuousPlannerStepsOnEveryUpdateAndIntervalWithTheFiltersWind) {
@@ -38,7 +35,8 @@ TEST(PlanningStrategies, TheContinuousPlannerStepsOnEveryUpdateAndIntervalWithTh
   EXPECT_TRUE(s->PlannerDue(true, false, true));
   EXPECT_TRUE(s->PlannerDue(false, true, true));
   EXPECT_FALSE(s->PlannerDue(false, false, true));
-  EXPECT_FALSE(s->PlanningWind(100, {}, 3600).has_value());
+  EXPECT_FALSE(s->PlanningWind(100).has_value());
+  EXPECT_EQ(s->outlook(), nullptr);
 }
 
 TEST(PlanningStrategies, TheStaticPlanIsMadeOnceWithTheForecast) {
@@ -46,25 +44,21 @@ TEST(PlanningStrategies, TheStaticPlanIsMadeOnceWithTheForecast) {
   EXPECT_TRUE(s->open_loop());
   EXPECT_TRUE(s->PlannerDue(false, false, false));
   EXPECT_FALSE(s->PlannerDue(true, true, true));
-  const auto wind = s->PlanningWind(0, {}, 3600);
+  const auto wind = s->PlanningWind(0);
   ASSERT_TRUE(wind);
   EXPECT_DOUBLE_EQ(wind->x(), 2);
   EXPECT_DOUBLE_EQ(wind->y(), 5);
 }
 
-TEST(PlanningStrategies, TheOracleReplansLikeTheContinuousPlannerWithTheTrueWindAhead) {
+TEST(PlanningStrategies, TheOracleReplansLikeTheContinuousPlannerToldTheTrueWindsAhead) {
   FixedWorld world;
   const auto s = MakeOracleStrategy(world);
   EXPECT_FALSE(s->open_loop());
   EXPECT_TRUE(s->PlannerDue(true, false, true));
   EXPECT_FALSE(s->PlannerDue(false, false, true));
-  const auto wind = s->PlanningWind(600, {{1, 2}, {3, 4}}, 3600);
-  ASSERT_TRUE(wind);
-  EXPECT_DOUBLE_EQ(wind->x(), 3);
-  EXPECT_EQ(world.calls, 1);
-  EXPECT_EQ(world.last_places, 2u);
-  EXPECT_DOUBLE_EQ(world.last_from_s, 600);  // the wind ahead, not the mission's past
-  EXPECT_DOUBLE_EQ(world.last_to_s, 3600);
+  // The planner is told the winds (the outlook); the executive's estimate is not overridden.
+  EXPECT_FALSE(s->PlanningWind(600).has_value());
+  EXPECT_EQ(s->outlook(), &world);
 }
 
 Scenario ShortFieldDemo(double duration_s) {

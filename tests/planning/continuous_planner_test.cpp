@@ -199,6 +199,50 @@ TEST_F(PlannerTest, HeadwindShedsTheLowestPriorityGoalAndTailwindAddsItBack) {
   EXPECT_EQ(StateOf("low"), ObservationState::kPending);
 }
 
+// Winds the planner is told: a headwind on every leg flown east, calm on the others, and one
+// speed wherever it holds.
+class EastHeadwindOutlook final : public WindOutlook {
+ public:
+  explicit EastHeadwindOutlook(double hold_speed_mps) : hold_speed_mps_(hold_speed_mps) {}
+  Eigen::Vector2d LegWindEnMps(const Eigen::Vector2d& from, const Eigen::Vector2d& to, MissionTime,
+                               MissionTime) const override {
+    return to.x() > from.x() ? Eigen::Vector2d(-8, 0) : Eigen::Vector2d(0, 0);
+  }
+  std::vector<double> HoldWindSpeedsMps(const std::vector<Eigen::Vector2d>& places, MissionTime,
+                                        MissionTime) const override {
+    return std::vector<double>(places.size(), hold_speed_mps_);
+  }
+
+ private:
+  double hold_speed_mps_;
+};
+
+TEST_F(PlannerTest, WithAWindOutlookEachLegIsCostedInItsOwnWindAndHoldingInTheWindsAhead) {
+  // Only one of two goals 3.6 km apart fits in 420 s: in the calm the estimate gives, the one
+  // worth more (east).
+  const auto plan_with = [&](const WindOutlook* outlook) {
+    now_ = 0;
+    MakePlanner(420, false);
+    planner_->SetWindOutlook(outlook);
+    AddGoal("east", 1800, 0, 5);
+    AddGoal("west", -1800, 0, 3);
+    State(0, 0, {0, 0});
+    planner_->Step(now_);
+    ExpectPlanFeasible();
+    return Planned();
+  };
+  EXPECT_EQ(plan_with(nullptr), std::vector<std::string>{"east"});
+  // Told of an 8 m/s headwind on the legs east (2 m/s over the ground: 900 s to get there), the
+  // plan takes the goal west, which the calm along its own leg lets it reach.
+  const EastHeadwindOutlook calm_hold(0);
+  EXPECT_EQ(plan_with(&calm_hold), std::vector<std::string>{"west"});
+  const double calm_end_wh = planner_->energy().projected().back().value;
+  // Holding in 8 m/s winds costs more than holding in calm: the same plan ends with less.
+  const EastHeadwindOutlook windy_hold(8);
+  EXPECT_EQ(plan_with(&windy_hold), std::vector<std::string>{"west"});
+  EXPECT_LT(planner_->energy().projected().back().value, calm_end_wh - 1.0);
+}
+
 TEST_F(PlannerTest, NeverPlansPastTheEnergyReserve) {
   MakePlanner(3000, true);
   for (int i = 0; i < 30; ++i) {

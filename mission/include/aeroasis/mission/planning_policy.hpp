@@ -10,18 +10,13 @@
 
 #include "aeroasis/core/clock.hpp"
 #include "aeroasis/core/planning_policy.hpp"
+#include "aeroasis/planning/wind_outlook.hpp"
 
 namespace aeroasis {
 
-// What the oracle knows that the aerobot cannot: the true wind ahead.
-class WorldKnowledge {
- public:
-  virtual ~WorldKnowledge() = default;
-  // The true mean wind (east, north; m/s) over [from_s, to_s] at the aerobot's true position and
-  // over the goals' places (local ENU, metres).
-  virtual Eigen::Vector2d MeanWindAhead(const std::vector<Eigen::Vector2d>& places_en_m,
-                                        MissionTime from_s, MissionTime to_s) const = 0;
-};
+// What the oracle knows that the aerobot cannot: the true winds ahead, along each leg and where it
+// will hold station.
+class WorldKnowledge : public WindOutlook {};
 
 class PlanningStrategy {
  public:
@@ -34,9 +29,9 @@ class PlanningStrategy {
   virtual bool PlannerDue(bool update, bool interval, bool planned) const = 0;
   // The wind (east, north; m/s) the plan about to be made at `t` is made with; none: the
   // navigation filter's estimate, as the executive reports it.
-  virtual std::optional<Eigen::Vector2d> PlanningWind(
-      MissionTime t, const std::vector<Eigen::Vector2d>& goal_places_en_m,
-      MissionTime end_s) const = 0;
+  virtual std::optional<Eigen::Vector2d> PlanningWind(MissionTime t) const = 0;
+  // The winds the planner is told instead of estimating them (the oracle's); null: none.
+  virtual const WindOutlook* outlook() const { return nullptr; }
 };
 
 std::unique_ptr<PlanningStrategy> MakeContinuousStrategy();

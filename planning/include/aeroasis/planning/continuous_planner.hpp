@@ -20,6 +20,7 @@
 #include "aeroasis/planning/goal.hpp"
 #include "aeroasis/planning/route_problem.hpp"
 #include "aeroasis/planning/timeline.hpp"
+#include "aeroasis/planning/wind_outlook.hpp"
 #include "aeroasis/vehicle/profile.hpp"
 
 namespace aeroasis {
@@ -231,6 +232,9 @@ class ContinuousPlanner {
   void RecordDownlink(MissionTime t, double bytes);
   // One pass of the Figure 5 loop at mission time `now`.
   PlannerOutput Step(MissionTime now);
+  // From now on, plan in these winds rather than the executive's estimate (the oracle baseline);
+  // `outlook` must outlive the planner. Null: back to the estimate.
+  void SetWindOutlook(const WindOutlook* outlook) { outlook_ = outlook; }
 
   // The activity that executes a goal, as Step would commit it (a static plan flown open-loop
   // commits its whole route at once), or, for kEndActivityId, the end of the current plan;
@@ -309,6 +313,7 @@ class ContinuousPlanner {
   std::vector<ObservationTransition> pending_transitions_;  // from messages, reported next Step
   std::optional<VehicleStateUpdate> state_;
   Eigen::Vector2d wind_en_mps_ = Eigen::Vector2d::Zero();
+  const WindOutlook* outlook_ = nullptr;
   double storage_used_bytes_ = 0;
   Plan plan_;
   std::vector<std::string> plan_order_;  // goal ids of the plan, the warm start of the next Step

@@ -26,6 +26,9 @@ class TraverseModel {
   // Ground speed along the direction from `from` to `to` when crabbing into the crosswind so the
   // track stays on the leg: w.u + sqrt(V^2 - |w x u|^2).
   TraverseEstimate Leg(const Eigen::Vector2d& from_en_m, const Eigen::Vector2d& to_en_m) const;
+  // The same leg in another wind than the model's (a wind known along that leg).
+  TraverseEstimate Leg(const Eigen::Vector2d& from_en_m, const Eigen::Vector2d& to_en_m,
+                       const Eigen::Vector2d& wind_en_mps) const;
   // Power drawn while holding station over a point in this wind (flying into it at wind speed).
   double StationKeepPowerW() const;
   double CruisePowerW() const;
