@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "test_world.hpp"
@@ -115,6 +116,8 @@ TEST(SimulatedAerobot, HoldingStationDrawsTheProfilesHoldPowerInGustyWinds) {
   }
   truth_w /= static_cast<double>(samples);
   model_w /= static_cast<double>(samples);
+  std::printf("holding: truth %.2f W, the profile's hold power %.2f W (ratio %.4f)\n", truth_w,
+              model_w, model_w / truth_w);
   EXPECT_NEAR(model_w / truth_w, 1.0, 0.02)
       << "truth " << truth_w << " W, model " << model_w << " W";
 }
