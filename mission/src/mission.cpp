@@ -110,8 +110,8 @@ NavigationEstimate ToEstimate(const NavigationSolution& s) {
 }
 
 // The simulator's wind, as the oracle's knowledge: sampled over the window (every 30 s, or 60
-// samples on a long one) along each leg (its ends and three points between) and at the places it
-// may hold, at the aerobot's altitude.
+// samples on a long one) along each leg (its ends and three points between) and where it holds,
+// at the aerobot's altitude.
 class SimulatedWorld final : public WorldKnowledge {
  public:
   explicit SimulatedWorld(const SimulatedAerobot& vehicle) : vehicle_(vehicle) {}
@@ -131,7 +131,6 @@ class SimulatedWorld final : public WorldKnowledge {
                                         MissionTime from_s, MissionTime to_s) const override {
     std::vector<double> speeds;
     ForEachSample(from_s, to_s, [&](MissionTime t) {
-      speeds.push_back(Wind(vehicle_.truth().position_enu_m.head<2>(), t).norm());
       for (const Eigen::Vector2d& p : places_en_m) speeds.push_back(Wind(p, t).norm());
     });
     return speeds;

@@ -764,14 +764,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
   const double routine_w = profile_.power.capture_energy_j * options_.routine_capture_rate_hz;
   // Holding is most of the mission's remaining time, in winds still to come: it is costed at the
   // mean wind speed seen so far (the best forecast onboard), not at the last estimate.
-  // An outlook knows the winds to come: the mean over its samples at the vehicle, home and the
-  // goals.
+  // An outlook knows the winds to come where the plan ends and holds (home, or here without one).
   double hold_mean_w = 0;
   if (outlook_) {
-    std::vector<Eigen::Vector2d> places = where;
-    for (const Tracked* g : candidates) places.push_back(frame_.ToEnu(g->goal.target).head<2>());
-    const std::vector<double> speeds =
-        outlook_->HoldWindSpeedsMps(places, now, std::max(now, options_.mission_end_s));
+    const std::vector<double> speeds = outlook_->HoldWindSpeedsMps(
+        {where[kRouteEndNode]}, now, std::max(now, options_.mission_end_s));
     assert(!speeds.empty());
     for (double v : speeds) hold_mean_w += profile_.HoldPowerW(v, options_.altitude_m);
     hold_mean_w /= static_cast<double>(speeds.size());
@@ -856,10 +853,11 @@ PlannerOutput ContinuousPlanner::Step(MissionTime now) {
       p.travel_s[at] = s;
       expected_travel_wh[at] = cruise_extra_w * s / 3600.0;
       // Energy is a hard limit: it is budgeted for the slower of a stronger and a weaker wind
-      // than estimated (a headwind leg with more of it, a tailwind leg with less).
+      // than estimated (a headwind leg with more of it, a tailwind leg with less). An outlook's
+      // wind is known, not estimated.
       double budget_s = s;
-      for (const double scale :
-           {1 + options_.wind_uncertainty_fraction, 1 - options_.wind_uncertainty_fraction}) {
+      const double band = outlook_ ? 0.0 : options_.wind_uncertainty_fraction;
+      for (const double scale : {1 + band, 1 - band}) {
         const TraverseEstimate l = traverse.Leg(where[a], where[b], scale * wind);
         budget_s = std::max(budget_s, l.reachable ? l.duration_s : unreachable_s);
       }

@@ -1,7 +1,8 @@
 #pragma once
 // The winds ahead, for a planner that is told them rather than estimating them: the campaign's
-// clairvoyant oracle. With an outlook the planner costs each leg in the wind along it and holding
-// station in the winds it will meet, in place of the executive's one smoothed estimate.
+// clairvoyant oracle. With an outlook the planner costs each leg in the wind along it (with no
+// band for the wind's uncertainty: it is known) and holding station in the winds where the plan
+// ends, in place of the executive's one smoothed estimate.
 #include <Eigen/Core>
 #include <vector>
 
