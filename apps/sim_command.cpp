@@ -5,7 +5,7 @@
 
 #include "aeroasis/core/run_folder.hpp"
 #include "aeroasis/mission/flight_recording.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
 

@@ -34,7 +34,7 @@ endforeach()
 target_include_directories(data_crash_stress PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 # Trains and scores signatures on views the simulator renders of its generated terrains.
-target_link_libraries(analysis_terrain_signatures PRIVATE aeroasis::sim)
+target_link_libraries(analysis_terrain_signatures PRIVATE aeroasis::sim aeroasis::mission)
 
 # Renders the simulated cameras' frames in-process, on the simulator's own renderer.
-target_link_libraries(sim_render PRIVATE aeroasis::sim)
+target_link_libraries(sim_render PRIVATE aeroasis::sim aeroasis::mission)

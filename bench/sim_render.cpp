@@ -19,7 +19,7 @@
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/core/statistics.hpp"
 #include "aeroasis/sim/camera.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/terrain.hpp"
 
 namespace {

@@ -5,7 +5,7 @@
 #
 # Two uses:
 # - as a script, `cmake -DOUTPUT=x.cpp -DINPUTS="a.yaml b.yaml" -DFUNCTION=Name -P this_file`,
-#   writes OUTPUT (used as a function by sim/ and vehicle/);
+#   writes OUTPUT (used as a function by mission/, analysis/ and vehicle/);
 # - included, it defines aeroasis_embed_texts(<target> <function> <glob>...) (globs relative to the
 #   calling CMakeLists.txt's folder), which regenerates the table whenever a matching file is
 #   added, removed or changed, and adds it to the target's sources.

@@ -10,7 +10,7 @@ function(aeroasis_fuzzer name)
   set_property(GLOBAL APPEND PROPERTY AEROASIS_FUZZERS fuzz_${name})
 endfunction()
 
-aeroasis_fuzzer(scenario aeroasis::sim aeroasis::planning)
+aeroasis_fuzzer(scenario aeroasis::mission)
 aeroasis_fuzzer(goals aeroasis::planning)
 aeroasis_fuzzer(signatures aeroasis::analysis)
 aeroasis_fuzzer(orienteering aeroasis::planning)

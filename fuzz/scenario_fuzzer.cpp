@@ -2,7 +2,7 @@
 // file's text with ParseScenario), then its mission goals as the mission reads them
 // (apps/mission.cpp: ParseGoalFile of mission.goals).
 #include "aeroasis/planning/goal.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

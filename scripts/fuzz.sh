@@ -41,7 +41,7 @@ link_seeds() {  # harness, files...
   done
   return 0
 }
-link_seeds scenario sim/scenarios/*.yaml
+link_seeds scenario mission/scenarios/*.yaml
 link_seeds goals fuzz/corpus/goals/*
 link_seeds signatures analysis/signatures/*.yaml
 link_seeds image fuzz/corpus/exif/*

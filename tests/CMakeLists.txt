@@ -38,7 +38,7 @@ aeroasis_test_suite(perception aeroasis::perception aeroasis::sim ${OpenCV_LIBS}
 # The descriptor-matching kernels are internal to the perception library; their test checks that
 # every kernel the CPU runs agrees with the portable one.
 target_include_directories(aeroasis_perception_tests PRIVATE ${PROJECT_SOURCE_DIR}/perception/src)
-aeroasis_test_suite(analysis aeroasis::analysis aeroasis::sim ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+aeroasis_test_suite(analysis aeroasis::analysis aeroasis::sim aeroasis::mission ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The chord bound of the pairwise distance tests is internal to the analysis library.
 target_include_directories(aeroasis_analysis_tests PRIVATE ${PROJECT_SOURCE_DIR}/analysis/src)
 aeroasis_test_suite(data aeroasis::data SQLite::SQLite3 nlohmann_json::nlohmann_json)
@@ -48,7 +48,7 @@ aeroasis_test_suite(mission aeroasis::mission)
 target_include_directories(aeroasis_mission_tests PRIVATE ${PROJECT_SOURCE_DIR}/mission/src)
 aeroasis_test_suite(replay aeroasis::replay)
 aeroasis_test_suite(report aeroasis::report aeroasis::vehicle ${OpenCV_LIBS})
-aeroasis_test_suite(apps aeroasis::vehicle aeroasis::sim aeroasis::data aeroasis::report GDAL::GDAL)
+aeroasis_test_suite(apps aeroasis::vehicle aeroasis::sim aeroasis::mission aeroasis::data aeroasis::report GDAL::GDAL)
 if(TARGET aeroasis_apps_tests)
   add_dependencies(aeroasis_apps_tests aeroasis_cli)
 endif()

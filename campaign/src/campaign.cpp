@@ -8,7 +8,7 @@
 
 #include "aeroasis/campaign/engines.hpp"
 #include "aeroasis/campaign/results.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 
 namespace aeroasis::campaign {
 

@@ -387,4 +387,12 @@ std::vector<ConfigNode> ConfigNode::List(std::string_view key, bool required) co
   return items;
 }
 
+GeoPoint ReadGeoPoint(const ConfigNode& node, double default_alt_m) {
+  GeoPoint p;
+  p.lat_deg = node.Number("lat_deg", -90, 90);
+  p.lon_deg = node.Number("lon_deg", -180, 180);
+  p.alt_m = node.Number("alt_m", -1000, 20000, default_alt_m);
+  return p;
+}
+
 }  // namespace aeroasis

@@ -64,9 +64,7 @@ Result<std::vector<ObservationGoal>> ParseGoalFile(std::string_view yaml_text,
     g.id = n.String("id");
     if (!g.id.empty() && !ids.insert(g.id).second)
       n.Reject("id", "a unique id", "'" + g.id + "' again");
-    g.target.lat_deg = n.Number("lat_deg", -90, 90);
-    g.target.lon_deg = n.Number("lon_deg", -180, 180);
-    g.target.alt_m = n.Number("alt_m", -1000, 20000, 0.0);
+    g.target = ReadGeoPoint(n, 0.0);
     g.priority = n.Number("priority", 1e-9, 1e9);
     g.tolerance_m = n.Number("tolerance_m", 0.1, 1e6, 30.0);
     const std::string kind = n.Choice("kind", {"image", "survey", "sonde"}, "image");

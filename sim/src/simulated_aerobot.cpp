@@ -26,7 +26,7 @@ std::size_t CameraIndex(CameraId id) { return id == CameraId::kScience ? 1 : 0; 
 }  // namespace
 
 Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
-    const Scenario& scenario, std::shared_ptr<const Terrain> terrain,
+    const ScenarioWorld& scenario, std::shared_ptr<const Terrain> terrain,
     SimulatedAerobotOptions options) {
   auto profile = VehicleProfile::Named(scenario.vehicle_profile);
   if (!profile)
@@ -37,7 +37,7 @@ Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
   return std::make_unique<SimulatedAerobot>(*profile, scenario, std::move(terrain), options);
 }
 
-SimulatedAerobot::SimulatedAerobot(VehicleProfile profile, const Scenario& scenario,
+SimulatedAerobot::SimulatedAerobot(VehicleProfile profile, const ScenarioWorld& scenario,
                                    std::shared_ptr<const Terrain> terrain,
                                    SimulatedAerobotOptions options)
     : profile_(std::move(profile)),

@@ -16,7 +16,7 @@
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 #include "aeroasis/sim/camera.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/terrain.hpp"
 #include "common/temp_dir.hpp"
 

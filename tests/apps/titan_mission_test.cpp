@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "aeroasis/core/geodesy.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/terrain.hpp"
 #include "common/run_cli.hpp"
 #include "common/temp_dir.hpp"

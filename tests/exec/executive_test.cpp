@@ -15,7 +15,7 @@ using testing::MakeAerobot;
 // Runs the executive against a simulated aerobot at its tick rate, recording what it says and the
 // truth at every capture.
 struct Harness {
-  explicit Harness(const Scenario& s, std::unique_ptr<SimulatedAerobot> aerobot = nullptr)
+  explicit Harness(const ScenarioWorld& s, std::unique_ptr<SimulatedAerobot> aerobot = nullptr)
       : vehicle(aerobot ? std::move(aerobot) : MakeAerobot(s, 8000)),
         nav(vehicle->frame()),
         exec(
@@ -77,7 +77,7 @@ CommittedActivity Image(const ActivityId& id, const GeoPoint& target, double tol
 }
 
 TEST(Executive, FiresWithinToleranceOnAGustyFlight) {
-  Scenario s = FlatWorldScenario(5.0, 250.0);
+  ScenarioWorld s = FlatWorldScenario(5.0, 250.0);
   s.wind.gust_stddev_mps = 1.5;
   s.wind.gust_timescale_s = 15.0;
   s.wind.spatial_variation_mps = 1.0;
@@ -322,7 +322,7 @@ TEST(Executive, SurveysASiteFromLowAltitudeAndClimbsBack) {
 }
 
 TEST(Executive, ReleasesASondeOverItsTargetAndFailsTheNextWhenNoneAreLeft) {
-  Scenario s = FlatWorldScenario(4.0, 270.0);
+  ScenarioWorld s = FlatWorldScenario(4.0, 270.0);
   VehicleProfile profile = VehicleProfile::JplFieldAerobot();
   profile.sonde_count = 1;
   profile.sonde_descent_rate_mps = 5.0;
@@ -400,7 +400,7 @@ TEST(Executive, ReportsTheEstimatedStateToThePlannerNotTheTruth) {
 }
 
 TEST(TelemetryNavigator, DeadReckonsThroughAGpsOutage) {
-  Scenario s = FlatWorldScenario(4.0, 300.0);
+  ScenarioWorld s = FlatWorldScenario(4.0, 300.0);
   s.sensors.gps_noise_m = 1.0;
   auto v = MakeAerobot(s, 8000);
   TelemetryNavigator nav(v->frame());

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 
 namespace aeroasis {
 namespace {

@@ -23,7 +23,7 @@
 
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/sim/camera.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/terrain.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
 #include "common/shared_data.hpp"

@@ -14,7 +14,7 @@
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/perception/frame_pose.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/sim/terrain.hpp"
 
@@ -23,8 +23,8 @@ namespace aeroasis::testing {
 // 1.2 km of generated desert, 120 m below the aerobot, a light westerly; a 400x300 camera (about
 // 0.28 m a pixel on the ground).
 inline std::string MappingScenarioYaml(double relief_m, double gps_noise_m) {
-  return "name: mapping-test\nvehicle: jpl-field-aerobot\nseed: 11\nduration_s: 200\n"
-         "nav_frame_interval_s: 2\norigin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}\n"
+  return "name: mapping-test\nvehicle: jpl-field-aerobot\nseed: 11\n"
+         "origin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}\n"
          "start: {alt_m: 970, heading_deg: 90, airspeed_mps: 8}\n"
          "terrain: {source: generated, style: mojave, seed: 6, extent_m: 1200, resolution_m: 1.0, "
          "base_elevation_m: 850, relief_m: " +
@@ -35,7 +35,7 @@ inline std::string MappingScenarioYaml(double relief_m, double gps_noise_m) {
          std::to_string(gps_noise_m) +
          ", gps_dropout_rate_per_s: 0}\n"
          "cameras:\n  navigation: {width_px: 400, height_px: 300, hfov_deg: 50}\n"
-         "  science: {width_px: 160, height_px: 120}\nroute: []\n";
+         "  science: {width_px: 160, height_px: 120}\n";
 }
 
 struct MappingFrame {
@@ -64,7 +64,8 @@ struct SurveySpec {
 // Flies the survey east then back west and runs the navigator over its frames.
 inline MappingRun FlySurvey(const SurveySpec& spec) {
   MappingRun run;
-  auto scenario = ParseScenario(MappingScenarioYaml(spec.relief_m, spec.gps_noise_m), "mapping");
+  auto scenario =
+      ParseScenarioWorld(MappingScenarioYaml(spec.relief_m, spec.gps_noise_m), "mapping");
   EXPECT_TRUE(scenario) << scenario.error().message;
   if (!scenario) return run;
   run.frame = LocalFrame(scenario->origin, scenario->body);

@@ -11,7 +11,7 @@
 
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/perception/image_registration.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 
 namespace aeroasis {
@@ -22,8 +22,6 @@ namespace {
 constexpr const char* kScenario = R"(name: ibme-test
 vehicle: jpl-field-aerobot
 seed: 5
-duration_s: 120
-nav_frame_interval_s: 2
 origin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}
 start: {alt_m: 970, heading_deg: 60, airspeed_mps: 8}
 terrain: {source: generated, style: mojave, seed: 3, extent_m: 1200, resolution_m: 1.5, base_elevation_m: 850, relief_m: 5}
@@ -31,7 +29,6 @@ wind: {mean_speed_mps: 3, from_direction_deg: 250, gust_stddev_mps: 0.3}
 cameras:
   navigation: {width_px: 400, height_px: 300, hfov_deg: 50}
   science: {width_px: 160, height_px: 120}
-route: []
 )";
 
 struct SimFrame {
@@ -43,7 +40,7 @@ struct SimFrame {
 // Flies toward a point off the start heading (so the flight turns, then runs straight), climbing
 // when asked, and captures a frame every 2 s.
 std::vector<SimFrame> FlySimulatedFlight(int frames, double climb_m) {
-  auto scenario = ParseScenario(kScenario, "ibme-test");
+  auto scenario = ParseScenarioWorld(kScenario, "ibme-test");
   EXPECT_TRUE(scenario) << scenario.error().message;
   const LocalFrame frame(scenario->origin, scenario->body);
   auto terrain = MakeTerrain(scenario->terrain, frame, "ibme-test");

@@ -15,7 +15,7 @@
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/perception/trajectory_smoother.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 
 namespace aeroasis {
@@ -25,8 +25,6 @@ namespace {
 constexpr const char* kScenario = R"(name: nav-test
 vehicle: jpl-field-aerobot
 seed: 9
-duration_s: 400
-nav_frame_interval_s: 2
 origin: {lat_deg: 34.6, lon_deg: -117.38, alt_m: 850}
 start: {alt_m: 970, heading_deg: 0, airspeed_mps: 8}
 terrain: {source: generated, style: mojave, seed: 4, extent_m: 1100, resolution_m: 2, base_elevation_m: 850, relief_m: 5}
@@ -35,7 +33,6 @@ sensors: {gps_noise_m: 1.5}
 cameras:
   navigation: {width_px: 400, height_px: 300, hfov_deg: 50}
   science: {width_px: 160, height_px: 120}
-route: []
 )";
 
 struct World {
@@ -44,7 +41,7 @@ struct World {
 };
 
 World MakeWorld() {
-  auto scenario = ParseScenario(kScenario, "nav-test");
+  auto scenario = ParseScenarioWorld(kScenario, "nav-test");
   EXPECT_TRUE(scenario) << scenario.error().message;
   const LocalFrame frame(scenario->origin, scenario->body);
   auto terrain = MakeTerrain(scenario->terrain, frame, "nav-test");

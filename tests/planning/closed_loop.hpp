@@ -16,7 +16,7 @@
 #include "aeroasis/exec/executive.hpp"
 #include "aeroasis/mission/scenario_planner_options.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/sim/terrain.hpp"
 

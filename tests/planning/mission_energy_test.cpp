@@ -8,7 +8,7 @@
 #include <cstdlib>
 
 #include "aeroasis/core/random.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "planning/closed_loop.hpp"
 
 namespace aeroasis {

@@ -27,9 +27,9 @@ double FlyLeg(SimulatedAerobot& v, double heading_deg, double distance_m, double
 
 TEST(SimulatedAerobot, HeadwindLegTakesLongerByTheGroundSpeedRatio) {
   // The same 2 km leg with a 4 m/s wind behind and then against, at 8 m/s airspeed.
-  Scenario tail = FlatWorldScenario(4.0, 270.0);  // from the west: eastbound is downwind
+  ScenarioWorld tail = FlatWorldScenario(4.0, 270.0);  // from the west: eastbound is downwind
   tail.start_heading_deg = 90.0;
-  Scenario head = tail;
+  ScenarioWorld head = tail;
   head.start_heading_deg = 270.0;
   auto downwind = MakeAerobot(tail, 6000);
   auto upwind = MakeAerobot(head, 6000);
@@ -43,7 +43,7 @@ TEST(SimulatedAerobot, HeadwindLegTakesLongerByTheGroundSpeedRatio) {
 }
 
 TEST(SimulatedAerobot, CrabsIntoACrosswindAndStillArrives) {
-  Scenario s = FlatWorldScenario(4.0, 180.0);  // from the south, flying east
+  ScenarioWorld s = FlatWorldScenario(4.0, 180.0);  // from the south, flying east
   auto v = MakeAerobot(s, 6000);
   const double t = FlyLeg(*v, 90.0, 1500.0, 8.0);
   ASSERT_GT(t, 0);
@@ -53,7 +53,7 @@ TEST(SimulatedAerobot, CrabsIntoACrosswindAndStillArrives) {
 }
 
 TEST(SimulatedAerobot, LandedItStaysWhereItLandedDrawsNothingAndRefusesCommands) {
-  Scenario s = FlatWorldScenario(5.0, 270.0);
+  ScenarioWorld s = FlatWorldScenario(5.0, 270.0);
   auto v = MakeAerobot(s, 6000);
   ASSERT_TRUE(v->Hold().accepted);
   v->AdvanceTo(60.0);
@@ -71,7 +71,7 @@ TEST(SimulatedAerobot, LandedItStaysWhereItLandedDrawsNothingAndRefusesCommands)
 }
 
 TEST(SimulatedAerobot, EnergyDrawnMatchesThePowerModel) {
-  Scenario s = FlatWorldScenario(0.0, 0.0);
+  ScenarioWorld s = FlatWorldScenario(0.0, 0.0);
   auto v = MakeAerobot(s, 20000);
   ASSERT_TRUE(v->Hold().accepted);  // steady 8 m/s, level
   v->AdvanceTo(600.0);
@@ -88,7 +88,7 @@ TEST(SimulatedAerobot, EnergyDrawnMatchesThePowerModel) {
 }
 
 TEST(SimulatedAerobot, TitanRadioisotopePowerChargesAtCruiseAndBatteryCoversSprints) {
-  Scenario s = FlatWorldScenario(0.0, 0.0);
+  ScenarioWorld s = FlatWorldScenario(0.0, 0.0);
   s.vehicle_profile = "titan-aerobot";
   s.body = Ellipsoid::Titan();
   s.origin = {-10.0, 167.0, 0.0};
@@ -182,7 +182,7 @@ TEST(SimulatedAerobot, SensorsMeasureTheTrueStateWithinTheirNoise) {
 }
 
 TEST(SimulatedAerobot, SameSeedFliesTheSameFlight) {
-  Scenario s = FlatWorldScenario(5.0, 250.0);
+  ScenarioWorld s = FlatWorldScenario(5.0, 250.0);
   s.wind.gust_stddev_mps = 1.0;
   auto a = MakeAerobot(s), b = MakeAerobot(s);
   const GeoPoint target{34.605, -117.372, 0.0};

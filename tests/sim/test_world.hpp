@@ -3,14 +3,14 @@
 // files and run in milliseconds.
 #include <memory>
 
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/sim/terrain.hpp"
 
 namespace aeroasis::testing {
 
-inline Scenario FlatWorldScenario(double wind_speed_mps, double wind_from_deg) {
-  Scenario s;
+inline ScenarioWorld FlatWorldScenario(double wind_speed_mps, double wind_from_deg) {
+  ScenarioWorld s;
   s.name = "test";
   s.source = "test";
   s.vehicle_profile = "jpl-field-aerobot";
@@ -42,7 +42,8 @@ inline std::shared_ptr<const Terrain> FlatTerrain(const LocalFrame& frame, doubl
   return t;
 }
 
-inline std::unique_ptr<SimulatedAerobot> MakeAerobot(const Scenario& s, double extent_m = 2000) {
+inline std::unique_ptr<SimulatedAerobot> MakeAerobot(const ScenarioWorld& s,
+                                                     double extent_m = 2000) {
   const LocalFrame frame(s.origin, s.body);
   auto aerobot = SimulatedAerobot::FromScenario(s, FlatTerrain(frame, extent_m, extent_m / 200));
   return std::move(*aerobot);

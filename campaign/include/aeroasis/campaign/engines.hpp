@@ -11,7 +11,7 @@
 #include "aeroasis/campaign/layout.hpp"
 #include "aeroasis/campaign/slurm.hpp"
 #include "aeroasis/core/run_outcome.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 
 namespace aeroasis::campaign {
 

@@ -12,7 +12,7 @@
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/core/run_outcome.hpp"
 #include "aeroasis/mission/mission.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 
 namespace aeroasis::campaign {
 

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/result.hpp"
 
 namespace YAML {
@@ -84,5 +85,9 @@ class ConfigNode {
   std::shared_ptr<YAML::Node> node_;
   std::string path_;
 };
+
+// A place in a configuration file: lat_deg, lon_deg and alt_m (ellipsoidal; default_alt_m when
+// absent), each range-checked.
+GeoPoint ReadGeoPoint(const ConfigNode& node, double default_alt_m);
 
 }  // namespace aeroasis

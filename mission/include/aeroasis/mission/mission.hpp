@@ -22,7 +22,7 @@
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/mission/planning_policy.hpp"
 #include "aeroasis/mission/uplink_inbox.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/vehicle/image.hpp"
 

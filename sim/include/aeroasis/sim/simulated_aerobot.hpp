@@ -12,7 +12,7 @@
 
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/sim/camera.hpp"
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/terrain.hpp"
 #include "aeroasis/sim/wind.hpp"
 #include "aeroasis/vehicle/profile.hpp"
@@ -50,10 +50,10 @@ class SimulatedAerobot final : public Vehicle {
   // Builds the aerobot of a scenario: its profile, wind, sensors and cameras, starting at the
   // scenario's start altitude over the origin. The terrain is shared with whoever else needs it.
   static Result<std::unique_ptr<SimulatedAerobot>> FromScenario(
-      const Scenario& scenario, std::shared_ptr<const Terrain> terrain,
+      const ScenarioWorld& scenario, std::shared_ptr<const Terrain> terrain,
       SimulatedAerobotOptions options = {});
 
-  SimulatedAerobot(VehicleProfile profile, const Scenario& scenario,
+  SimulatedAerobot(VehicleProfile profile, const ScenarioWorld& scenario,
                    std::shared_ptr<const Terrain> terrain, SimulatedAerobotOptions options);
 
   CommandAck GoTo(const GoToCommand& command) override;

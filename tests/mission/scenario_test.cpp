@@ -1,4 +1,4 @@
-#include "aeroasis/sim/scenario.hpp"
+#include "aeroasis/mission/scenario.hpp"
 
 #include <gtest/gtest.h>
 
@@ -71,6 +71,10 @@ TEST(Scenario, RejectsBadFieldsNamingFileAndField) {
       {"tolerance_m: 20", "tolerance_m: -5", "route[0].tolerance_m"},
       {"kind: image", "kind: dance", "route[0].kind"},
       {"width_px: 320", "width_px: 32.5", "cameras.navigation.width_px"},
+      {"route:", "mission: {home_tolerance_m: 0}\nroute:", "mission.home_tolerance_m"},
+      {"route:", "mission: {downlink: [{start_s: 5, end_s: 5, rate_kbps: 8}]}\nroute:",
+       "mission.downlink[0].end_s"},
+      {"route:", "goals: []\nmissions: {}\nroute:", "missions"},
   };
   for (const auto& c : cases) {
     auto s = ParseScenario(With(c.from, c.to), "bad.yaml");

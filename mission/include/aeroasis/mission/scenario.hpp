@@ -1,9 +1,11 @@
 #pragma once
-// A mission scenario: the world (terrain, wind), the vehicle, its cameras and sensors, and what is
-// asked of it. Plain data, validated at load; the simulator builds its world from it, the mission
-// and the apps interpret the rest.
-#include <cstdint>
+// A mission scenario: the world it is flown in (sim's ScenarioWorld: terrain, wind, the vehicle,
+// its cameras and sensors) and what the onboard autonomy is asked to do there: for how long, at
+// what navigation-frame cadence, the scripted route (`sim`) or the mission (`fly`). One file holds
+// both; the world's fields are read by sim/, the rest here, and a key neither asks for is an
+// unknown field. Plain data, validated at load; an error names the file and the field.
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -11,7 +13,7 @@
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/exec/scripted_route.hpp"
-#include "aeroasis/sim/world_spec.hpp"
+#include "aeroasis/sim/scenario_world.hpp"
 
 namespace aeroasis {
 
@@ -47,30 +49,15 @@ struct MissionSpec {
 inline constexpr double kMinMissionDurationS = 1;
 inline constexpr double kMaxMissionDurationS = 1e7;
 
-struct Scenario {
-  std::string name;
-  std::string description;
-  std::string source;  // file path or "embedded:<name>", for messages
-  std::string vehicle_profile = "jpl-field-aerobot";
-  Ellipsoid body;   // `body: earth` (WGS84, the default) or `body: titan`
-  GeoPoint origin;  // ENU origin, on the ground (alt_m: ellipsoidal height of the ground there)
-  double start_altitude_m = 0;  // ellipsoidal altitude at mission start, above the origin
-  double start_heading_deg = 0;
-  double start_airspeed_mps = 0;
-  std::string start_utc = "2008-11-15T18:00:00Z";
-  std::uint64_t seed = 1;
+struct Scenario : ScenarioWorld {
   double duration_s = 1800;
-  double nav_frame_interval_s = 2.0;
-  TerrainSpec terrain;
-  WindSpec wind;
-  SensorSpec sensors;
-  CameraSpec nav_camera;
-  CameraSpec science_camera;
+  double nav_frame_interval_s = 2.0;    // the navigation camera's cadence, whatever the plan
   std::vector<ScriptedActivity> route;  // flown by `sim` (exec/scripted_route.hpp)
   MissionSpec mission;                  // flown by `fly`
 };
 
-// Loads a scenario file, or the embedded scenario of that name when `name_or_path` names one.
+// Loads a scenario file, or the embedded scenario of that name (mission/scenarios/*.yaml) when
+// `name_or_path` names one.
 Result<Scenario> LoadScenario(const std::string& name_or_path);
 Result<Scenario> ParseScenario(std::string_view yaml_text, const std::string& source_name);
 std::vector<std::string> EmbeddedScenarioNames();
