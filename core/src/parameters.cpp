@@ -64,7 +64,10 @@ Status CheckParameter(std::string_view source, std::string_view name, const Para
 std::string ParameterTableMarkdown(const std::vector<ParameterInfo>& parameters) {
   std::string out = "| name | default | range | unit | description |\n|---|---|---|---|---|\n";
   for (const ParameterInfo& p : parameters) {
-    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", p.name, p.default_value, p.range, p.unit,
+    const std::string default_value =
+        p.unset_meaning.empty() ? p.default_value
+                                : fmt::format("{} ({})", p.default_value, p.unset_meaning);
+    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", p.name, default_value, p.range, p.unit,
                        p.description);
   }
   return out;

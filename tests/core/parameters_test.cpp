@@ -92,5 +92,49 @@ TEST(ParameterTable, DescribeGivesTheEffectiveValuesAndListTheDefaults) {
       << table;
 }
 
+// An optional parameter: unset by default, with its meaning; range and unit apply once it is set.
+struct ClipOptions {
+  std::optional<int> first_frame;
+  std::optional<double> focal_px;
+
+  static const ParameterTable<ClipOptions>& Parameters() {
+    static const ParameterTable<ClipOptions> table({
+        {"first_frame", &ClipOptions::first_frame, ParameterRange::Closed(0, 1000), "frame index",
+         "where the clip starts", "the first recorded"},
+        {"focal_px", &ClipOptions::focal_px, ParameterRange::Closed(1, 1e6), "px",
+         "the focal length", "the camera's own"},
+    });
+    return table;
+  }
+};
+
+TEST(ParameterTable, AnOptionalParameterIsUnsetByDefaultCheckedOnceSetAndListedWithItsMeaning) {
+  ClipOptions o;
+  EXPECT_TRUE(ClipOptions::Parameters().Validate(o, "clip"));
+  EXPECT_EQ(ClipOptions::Parameters().Describe(o), "first_frame=none focal_px=none");
+  o.first_frame = -1;
+  auto s = ClipOptions::Parameters().Validate(o, "clip");
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error().message, "clip.first_frame: expected [0, 1000] frame index, got -1");
+  o.first_frame = 12;
+  o.focal_px = 0.5;
+  s = ClipOptions::Parameters().Validate(o, "clip");
+  ASSERT_FALSE(s);
+  EXPECT_EQ(s.error().message, "clip.focal_px: expected [1, 1000000] px, got 0.5");
+  o.focal_px = 600;
+  EXPECT_TRUE(ClipOptions::Parameters().Validate(o, "clip"));
+  EXPECT_EQ(ClipOptions::Parameters().Describe(o), "first_frame=12 focal_px=600");
+  const std::vector<ParameterInfo> list = ClipOptions::Parameters().List("");
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].default_value, "none");
+  EXPECT_EQ(list[0].range, "[0, 1000]");
+  EXPECT_EQ(list[0].unset_meaning, "the first recorded");
+  EXPECT_NE(ParameterTableMarkdown(list).find(
+                "| `first_frame` | none (the first recorded) | [0, 1000] | frame index | where the "
+                "clip starts |"),
+            std::string::npos)
+      << ParameterTableMarkdown(list);
+}
+
 }  // namespace
 }  // namespace aeroasis

@@ -12,6 +12,7 @@
 //     });
 //     return table;
 //   }
+#include <cassert>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -70,6 +71,7 @@ struct ParameterInfo {
   std::string range;  // empty for a flag or a text
   std::string unit;   // empty: unitless
   std::string description;
+  std::string unset_meaning;  // an optional field's: what is done while it is unset
 };
 
 // A Markdown table of declarations (name, default, range, unit, description): for a module's
@@ -80,29 +82,41 @@ std::string ParameterTableMarkdown(const std::vector<ParameterInfo>& parameters)
 Status CheckParameter(std::string_view source, std::string_view name, const ParameterRange& range,
                       std::string_view unit, const ParameterValue& value);
 
-// One field's declaration. Flags and texts have no range; an optional number is checked only
-// when set.
+// One field's declaration. Flags and texts have no range. An optional number is unset by default
+// (its std::optional is empty) and checked against its range and unit only when set;
+// `unset_meaning` says what is done while it is unset ("the flight's own"), for a listing and
+// `--help`.
+template <class Field>
+struct IsOptional : std::false_type {};
+template <class Value>
+struct IsOptional<std::optional<Value>> : std::true_type {};
+
 template <class Owner>
 struct Parameter {
   using Member =
       std::variant<double Owner::*, int Owner::*, std::int64_t Owner::*, std::uint64_t Owner::*,
                    bool Owner::*, std::string Owner::*, std::optional<double> Owner::*,
-                   std::optional<std::uint64_t> Owner::*>;
+                   std::optional<int> Owner::*, std::optional<std::uint64_t> Owner::*>;
   template <class Field>
   Parameter(std::string_view name_in, Field Owner::*member_in, ParameterRange range_in,
-            std::string_view unit_in, std::string_view description_in)
+            std::string_view unit_in, std::string_view description_in,
+            std::string_view unset_meaning_in = {})
       : name(name_in),
         member(member_in),
         range(range_in),
         unit(unit_in),
         description(description_in),
-        read_(&ReadAs<Field>) {}
+        unset_meaning(unset_meaning_in),
+        read_(&ReadAs<Field>) {
+    assert(unset_meaning.empty() || IsOptional<Field>::value);  // only an optional can be unset
+  }
 
   std::string_view name;
   Member member;
   ParameterRange range;
   std::string_view unit;
   std::string_view description;
+  std::string_view unset_meaning;  // empty for a field that always has a value
 
   ParameterValue Read(const Owner& owner) const { return read_(owner, member); }
 
@@ -112,8 +126,11 @@ struct Parameter {
   template <class Field>
   static ParameterValue ReadAs(const Owner& owner, const Member& member) {
     const Field& field = owner.*std::get<Field Owner::*>(member);
-    if constexpr (std::is_same_v<Field, std::optional<double>> ||
-                  std::is_same_v<Field, std::optional<std::uint64_t>>) {
+    if constexpr (std::is_same_v<Field, std::optional<int>>) {
+      if (!field) return std::monostate{};
+      return static_cast<std::int64_t>(*field);
+    } else if constexpr (std::is_same_v<Field, std::optional<double>> ||
+                         std::is_same_v<Field, std::optional<std::uint64_t>>) {
       if (!field) return std::monostate{};
       return *field;
     } else if constexpr (std::is_same_v<Field, int>) {
@@ -159,7 +176,7 @@ class ParameterTable {
       out.push_back(
           {prefix.empty() ? std::string(p.name) : std::string(prefix) + "." + std::string(p.name),
            FormatParameterValue(v), ranged ? p.range.Text() : std::string(), std::string(p.unit),
-           std::string(p.description)});
+           std::string(p.description), std::string(p.unset_meaning)});
     }
     return out;
   }
