@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cassert>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -92,22 +95,34 @@ void RegisterReplayCommand(CLI::App& app) {
                 "use GPS only for the first two frames (start position and heading)");
   cmd->add_option("--out", o.out_dir, "output folder (default: out/replay/<folder name>)");
   AddOverwriteFlag(cmd, &o.overwrite);
-  for (const ReplayTunable& t : ReplayOptions::Tunables()) {
-    const std::string help = t.unset_meaning
-                                 ? fmt::format("{} (default: {})", t.description, t.unset_meaning)
-                                 : std::string(t.description);
+  // The numeric tunables, from their declarations: --fx-px for fx_px, and so on.
+  for (const Parameter<ReplayOptions>& p : ReplayOptions::Parameters().parameters()) {
+    std::string flag = "--" + std::string(p.name);
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    const std::string help = p.unset_meaning.empty()
+                                 ? std::string(p.description)
+                                 : fmt::format("{} (default: {})", p.description, p.unset_meaning);
     std::visit(
-        [&](auto field) {
-          CLI::Option* option = cmd->add_option(fmt::format("--{}", t.name), o.*field, help);
-          if (!t.unset_meaning) option->capture_default_str();
-          if constexpr (std::is_same_v<decltype(field), int ReplayOptions::*>) {
-            option->check(
-                WholeNumberIn(static_cast<std::int64_t>(t.min), static_cast<std::int64_t>(t.max)));
+        [&](auto member) {
+          using Field = std::remove_reference_t<decltype(o.*member)>;
+          CLI::Option* option = nullptr;
+          if constexpr (std::is_same_v<Field, double>) {
+            option = cmd->add_option(flag, o.*member, help)->capture_default_str();
+            option->check(NumberIn(p.range.min, p.range.max, std::string(p.unit)));
+          } else if constexpr (std::is_same_v<Field, std::optional<double>>) {
+            option = cmd->add_option_function<double>(
+                flag, [&o, member](double v) { o.*member = v; }, help);
+            option->check(NumberIn(p.range.min, p.range.max, std::string(p.unit)));
+          } else if constexpr (std::is_same_v<Field, std::optional<int>>) {
+            option = cmd->add_option_function<int>(
+                flag, [&o, member](int v) { o.*member = v; }, help);
+            option->check(WholeNumberIn(static_cast<std::int64_t>(p.range.min),
+                                        static_cast<std::int64_t>(p.range.max)));
           } else {
-            option->check(NumberIn(t.min, t.max, t.unit));
+            assert(false && "a replay tunable of a type the command line does not take");
           }
         },
-        t.field);
+        p.member);
   }
   cmd->add_option("--stabilized-camera", args->stabilized,
                   "camera on a stabilising gimbal: auto (poses.csv has gimbal angles), yes, no")

@@ -141,8 +141,12 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
   options.overwrite = true;
   options.gps_denied = !args.with_gps;
   options.use_compass = !args.no_compass;
-  options.leave_out_first = args.drop_first >= 0 ? args.drop_first : config.drop_first;
-  options.leave_out_last = args.drop_first >= 0 ? args.drop_last : config.drop_last;
+  const int drop_first = args.drop_first >= 0 ? args.drop_first : config.drop_first;
+  const int drop_last = args.drop_first >= 0 ? args.drop_last : config.drop_last;
+  if (drop_first >= 0) {
+    options.leave_out_first = drop_first;
+    options.leave_out_last = drop_last;
+  }
   options.mosaic = false;
   options.terrain = false;
   auto replay = ReplayFlight(options);
@@ -175,7 +179,7 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
   }
   const int expected_frames =
       static_cast<int>(flight.frames.size()) -
-      (options.leave_out_first >= 0 ? options.leave_out_last - options.leave_out_first + 1 : 0);
+      (options.leave_out_first ? *options.leave_out_last - *options.leave_out_first + 1 : 0);
   const std::vector<TrajectoryPoint>& trajectory = replay->trajectory;
 
   FlightResult r;

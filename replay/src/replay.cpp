@@ -30,10 +30,6 @@ namespace fs = std::filesystem;
 
 constexpr double kMaxWhole = std::numeric_limits<int>::max();
 
-double ValueOf(const ReplayOptions& o, const ReplayTunable& t) {
-  return std::visit([&](auto field) { return static_cast<double>(o.*field); }, t.field);
-}
-
 // The run's figures against the recorded GPS.
 struct GpsScore {
   std::vector<double> error_m;         // smoothed, per frame
@@ -71,7 +67,7 @@ struct FoundIntrinsics {
 // (focal_self_calibration.hpp); otherwise refused, naming what each source lacked.
 Result<FoundIntrinsics> FindIntrinsics(const ReplayVehicle& vehicle, const ReplayOptions& o) {
   const RecordedFlight& flight = vehicle.flight();
-  if (o.fx_px > 0 && flight.intrinsics_source == IntrinsicsSource::kCameraYaml) {
+  if (o.fx_px && flight.intrinsics_source == IntrinsicsSource::kCameraYaml) {
     return Fail(fmt::format("--fx-px: {} has camera.yaml, which comes first; remove one of them",
                             o.flight_dir));
   }
@@ -216,59 +212,57 @@ VisualNavigatorOptions NavigatorOptions(const ReplayOptions& o, bool yaw_is_cour
         "not used as a compass with --gps-denied",
         o.flight_dir);
   }
-  if (o.compass_sigma_deg > 0) nav.filter.compass_sigma_deg = o.compass_sigma_deg;
+  if (o.compass_sigma_deg) nav.filter.compass_sigma_deg = *o.compass_sigma_deg;
   nav.camera_stabilized = o.camera_mount == ReplayOptions::CameraMount::kStabilized ||
                           (o.camera_mount == ReplayOptions::CameraMount::kAuto && gimbal);
-  nav.motion.tilt_prior_sigma_deg =
-      o.tilt_sigma_deg > 0 ? o.tilt_sigma_deg : (nav.camera_stabilized ? 1.0 : 3.0);
+  nav.motion.tilt_prior_sigma_deg = o.tilt_sigma_deg.value_or(nav.camera_stabilized ? 1.0 : 3.0);
   return nav;
 }
 
 }  // namespace
 
-const std::vector<ReplayTunable>& ReplayOptions::Tunables() {
-  static const std::vector<ReplayTunable> tunables = {
-      {"fx-px", &ReplayOptions::fx_px, 1, 1e6, "px",
+const ParameterTable<ReplayOptions>& ReplayOptions::Parameters() {
+  static const ParameterTable<ReplayOptions> table({
+      {"fx_px", &ReplayOptions::fx_px, ParameterRange::Closed(1, 1e6), "px",
        "focal length in pixels of the stored images, for a flight without camera.yaml",
        "the flight's own: camera.yaml; else EXIF (35 mm equivalent, focal plane resolution, the "
-       "camera's crop factor); else a self-calibration from the first frames",
-       0},
-      {"tilt-sigma-deg", &ReplayOptions::tilt_sigma_deg, 0.01, 90, "deg",
-       "how well pitch/roll describe the camera tilt", "1 on a gimbal, else 3", 0},
-      {"compass-sigma-deg", &ReplayOptions::compass_sigma_deg, 0.01, 180, "deg",
+       "camera's crop factor); else a self-calibration from the first frames"},
+      {"tilt_sigma_deg", &ReplayOptions::tilt_sigma_deg, ParameterRange::Closed(0.01, 90), "deg",
+       "how well pitch/roll describe the camera tilt", "1 on a gimbal, else 3"},
+      {"compass_sigma_deg", &ReplayOptions::compass_sigma_deg, ParameterRange::Closed(0.01, 180),
+       "deg",
        "one-sigma error of the recorded heading as the camera's; a heading that is the GPS course "
        "is not used with --gps-denied",
-       "the filter's default", 0},
-      {"max-frames", &ReplayOptions::max_frames, 1, kMaxWhole, "frames",
-       "process only the first N frames", "all", 0},
-      {"leave-out-first", &ReplayOptions::leave_out_first, 0, kMaxWhole, "frame index",
+       "the filter's default"},
+      {"max_frames", &ReplayOptions::max_frames, ParameterRange::Closed(1, kMaxWhole), "frames",
+       "process only the first N frames", "all"},
+      {"leave_out_first", &ReplayOptions::leave_out_first, ParameterRange::Closed(0, kMaxWhole),
+       "frame index",
        "first of the frames left out, as if the camera had not fired (an imaging gap made from a "
        "real flight; with --leave-out-last)",
-       "none", -1},
-      {"leave-out-last", &ReplayOptions::leave_out_last, 0, kMaxWhole, "frame index",
-       "last of the frames left out (inclusive)", "none", -1},
-      {"science-interval", &ReplayOptions::science_interval_s, 0, 3600, "s",
+       "none"},
+      {"leave_out_last", &ReplayOptions::leave_out_last, ParameterRange::Closed(0, kMaxWhole),
+       "frame index", "last of the frames left out (inclusive)", "none"},
+      {"science_interval", &ReplayOptions::science_interval_s, ParameterRange::Closed(0, 3600), "s",
        "flight seconds from one frame the onboard science analyses to the next (0: every frame; "
        "survey frames a few seconds apart overlap)"},
-  };
-  return tunables;
+  });
+  return table;
 }
 
 Status ReplayOptions::Validate() const {
   if (flight_dir.empty()) return Fail("replay options: flight_dir: no flight given");
   if (out_dir.empty()) return Fail("replay options: out_dir: no output folder given");
-  for (const ReplayTunable& t : Tunables()) {
-    const double v = ValueOf(*this, t);
-    if (t.unset_meaning && v == t.unset) continue;
-    if (!(std::isfinite(v) && v >= t.min && v <= t.max)) {
-      return Fail(fmt::format("--{}: expected a number in [{}, {}] {}, got {}", t.name, t.min,
-                              t.max, t.unit, v));
-    }
-  }
-  if ((leave_out_first < 0) != (leave_out_last < 0) || leave_out_last < leave_out_first) {
+  if (Status s = Parameters().Validate(*this, "replay options"); !s) return s;
+  if (leave_out_first.has_value() != leave_out_last.has_value() ||
+      (leave_out_first && *leave_out_last < *leave_out_first)) {
+    const auto text = [](const std::optional<int>& v) {
+      return v ? std::to_string(*v) : std::string("none");
+    };
     return Fail(fmt::format(
-        "--leave-out-first/--leave-out-last: expected both, first <= last, got {} and {}",
-        leave_out_first, leave_out_last));
+        "replay options: leave_out_first/leave_out_last: expected both, first <= last, got {} and "
+        "{}",
+        text(leave_out_first), text(leave_out_last)));
   }
   return Ok();
 }
@@ -286,19 +280,16 @@ const char* CameraMountName(ReplayOptions::CameraMount mount) {
 }
 
 std::string ReplayOptions::Describe() const {
-  std::string text = fmt::format(
-      "gps_denied={} use_compass={} stabilized_camera={} signatures={} mosaic={} terrain={}",
-      gps_denied, use_compass, CameraMountName(camera_mount), signatures, mosaic, terrain);
-  for (const ReplayTunable& t : Tunables()) {
-    text += fmt::format(" {}={}", t.name, ValueOf(*this, t));
-  }
-  return text;
+  return fmt::format(
+      "gps_denied={} use_compass={} stabilized_camera={} signatures={} mosaic={} terrain={} {}",
+      gps_denied, use_compass, CameraMountName(camera_mount), signatures, mosaic, terrain,
+      Parameters().Describe(*this));
 }
 
 Result<ReplayResult> ReplayFlight(const ReplayOptions& o, const ReplayHooks& hooks) {
   if (auto valid = o.Validate(); !valid) return tl::unexpected(valid.error());
   RecordedFlightOptions flight_options;
-  if (o.fx_px > 0) flight_options.focal_length_px = o.fx_px;
+  if (o.fx_px) flight_options.focal_length_px = *o.fx_px;
   auto vehicle = ReplayVehicle::Open(o.flight_dir, flight_options);
   if (!vehicle) return Fail(fmt::format("refusing the flight: {}", vehicle.error().message));
   const RecordedFlight& flight = vehicle->flight();
@@ -358,8 +349,8 @@ Result<ReplayResult> ReplayFlight(const ReplayOptions& o, const ReplayHooks& hoo
     cost_of.push_back(&ReplayFrame::science_ms);
   }
 
-  const std::size_t total = o.max_frames > 0
-                                ? std::min<std::size_t>(o.max_frames, vehicle->frame_count())
+  const std::size_t total = o.max_frames
+                                ? std::min<std::size_t>(*o.max_frames, vehicle->frame_count())
                                 : vehicle->frame_count();
   const auto progress = [&](std::size_t done, const std::string& what) {
     if (hooks.progress) hooks.progress(done, total, what);
@@ -371,8 +362,8 @@ Result<ReplayResult> ReplayFlight(const ReplayOptions& o, const ReplayHooks& hoo
   };
   for (std::size_t i = 0; i < total; ++i) {
     const std::string& name = flight.frames[i].filename;
-    if (o.leave_out_first >= 0 && static_cast<int>(i) >= o.leave_out_first &&
-        static_cast<int>(i) <= o.leave_out_last) {
+    if (o.leave_out_first && static_cast<int>(i) >= *o.leave_out_first &&
+        static_cast<int>(i) <= *o.leave_out_last) {
       progress(i + 1, name + " left out");
       continue;
     }

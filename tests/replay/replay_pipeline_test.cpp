@@ -9,7 +9,10 @@
 // the requirement the floor says so.
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <string>
+#include <type_traits>
+#include <variant>
 
 #include "aeroasis/replay/replay.hpp"
 #include "common/shared_data.hpp"
@@ -24,8 +27,9 @@ struct GpsDeniedRun {
   int relocalized = 0;
 };
 
-GpsDeniedRun ReplayGpsDenied(const std::string& flight, int leave_out_first = -1,
-                             int leave_out_last = -1) {
+GpsDeniedRun ReplayGpsDenied(const std::string& flight,
+                             std::optional<int> leave_out_first = std::nullopt,
+                             std::optional<int> leave_out_last = std::nullopt) {
   const testing::UniqueTempDir tmp("replay_pipeline");
   ReplayOptions o;
   o.flight_dir = testing::SharedDataPath("aerial/" + flight);
@@ -93,26 +97,36 @@ TEST(ReplayPipeline, OptionsOutOfRangeAreRefusedNamingTheOption) {
   o.flight_dir = "flight";
   o.out_dir = "out";
   ASSERT_TRUE(o.Validate());
-  for (const ReplayTunable& t : ReplayOptions::Tunables()) {
+  for (const Parameter<ReplayOptions>& p : ReplayOptions::Parameters().parameters()) {
+    // Every option is described in the log line, an unset one as such.
+    const std::string described = o.Describe();
+    EXPECT_NE(described.find(std::string(p.name) + "="), std::string::npos) << p.name;
+    if (!p.unset_meaning.empty()) {
+      EXPECT_NE(described.find(std::string(p.name) + "=none"), std::string::npos) << described;
+    }
+    if (std::string(p.name).starts_with("leave_out")) continue;  // the pair is checked below
     ReplayOptions bad = o;
-    std::visit([&](auto field) { bad.*field = static_cast<int>(t.min) - 1; }, t.field);
-    if (t.unset_meaning && t.min - 1 == t.unset) {
-      std::visit([&](auto field) { bad.*field = static_cast<int>(t.min) - 2; }, t.field);
-    }
-    if (std::string(t.name).starts_with("leave-out")) {
-      continue;  // the pair is checked below
-    }
+    std::visit(
+        [&](auto member) {
+          using Field = std::remove_reference_t<decltype(bad.*member)>;
+          if constexpr (std::is_same_v<Field, std::optional<int>>) {
+            bad.*member = static_cast<int>(p.range.min) - 1;
+          } else if constexpr (std::is_same_v<Field, double> ||
+                               std::is_same_v<Field, std::optional<double>>) {
+            bad.*member = p.range.min - 1;
+          } else {
+            ADD_FAILURE() << p.name << ": a replay tunable of another type";
+          }
+        },
+        p.member);
     const Status s = bad.Validate();
-    ASSERT_FALSE(s) << t.name;
-    EXPECT_NE(s.error().message.find(std::string("--") + t.name), std::string::npos)
-        << s.error().message;
-    // Every option is described in the log line.
-    EXPECT_NE(o.Describe().find(std::string(t.name) + "="), std::string::npos) << t.name;
+    ASSERT_FALSE(s) << p.name;
+    EXPECT_NE(s.error().message.find(std::string(p.name)), std::string::npos) << s.error().message;
   }
   ReplayOptions half = o;
   half.leave_out_first = 3;
   ASSERT_FALSE(half.Validate());
-  EXPECT_NE(half.Validate().error().message.find("--leave-out-last"), std::string::npos);
+  EXPECT_NE(half.Validate().error().message.find("leave_out_last"), std::string::npos);
   half.leave_out_last = 2;
   EXPECT_FALSE(half.Validate());
   half.leave_out_last = 5;

@@ -17,34 +17,18 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "aeroasis/analysis/site_selection.hpp"
 #include "aeroasis/core/geodesy.hpp"
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/result.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/vehicle/image.hpp"
 
 namespace aeroasis {
-
-struct ReplayOptions;
-
-// One numeric tunable of ReplayOptions, declared once: the command line, Validate() and Describe()
-// all read this table (ReplayOptions::Tunables()). The default is the field's initial value.
-struct ReplayTunable {
-  const char* name;  // the option's name on the command line, without "--"
-  std::variant<double ReplayOptions::*, int ReplayOptions::*> field;
-  double min;
-  double max;
-  const char* unit;         // "" where it has none
-  const char* description;  // what it does
-  // The value that leaves the choice to the flight (e.g. 0: its own intrinsics), allowed outside
-  // [min, max]; `unset_meaning` says what it does then. nullptr: every value must be in range.
-  const char* unset_meaning = nullptr;
-  double unset = 0;
-};
 
 struct ReplayOptions {
   std::string flight_dir;   // the recorded flight (poses.csv + images, or EXIF)
@@ -56,20 +40,21 @@ struct ReplayOptions {
   CameraMount camera_mount =
       CameraMount::kAuto;  // auto: stabilised when poses.csv has gimbal angles
 
-  // The numeric tunables (their ranges, units and meanings in Tunables()).
-  double fx_px = 0;
-  double tilt_sigma_deg = 0;
-  double compass_sigma_deg = 0;
-  int max_frames = 0;
-  int leave_out_first = -1;
-  int leave_out_last = -1;
+  // The numeric tunables: ranges, units, meanings and what an unset one leaves to the flight in
+  // Parameters(), which the command line, Validate() and Describe() read.
+  std::optional<double> fx_px;
+  std::optional<double> tilt_sigma_deg;
+  std::optional<double> compass_sigma_deg;
+  std::optional<int> max_frames;
+  std::optional<int> leave_out_first;
+  std::optional<int> leave_out_last;
   double science_interval_s = 10;
 
   std::string signatures = "mojave-units";  // the onboard science's set: embedded name or file
   bool mosaic = true;                       // build and write the mosaic
   bool terrain = true;                      // build and write the terrain
 
-  static const std::vector<ReplayTunable>& Tunables();
+  static const ParameterTable<ReplayOptions>& Parameters();
   // Errors name the field and its range.
   Status Validate() const;
   // "name=value ..." of every option, for the log.
