@@ -251,12 +251,15 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   }
   ContinuousPlanner planner(vehicle.profile(), frame, planner_options);
 
-  // --- Navigation: the EKF over IBME and the sensors --------------------------------------------
-  VisualNavigatorOptions nav_options;
-  auto navigator = VisualNavigator::Create(frame, nav_options);
-  if (!navigator) return tl::unexpected(navigator.error());
-  TelemetryNavigator telemetry_navigator(frame);
+  // --- Navigation: the EKF over IBME and the sensors, or the telemetry alone ----------------------
   const bool onboard_navigation = options.navigation == MissionNavigation::kOnboard;
+  std::optional<VisualNavigator> navigator;  // the onboard navigation's only
+  if (onboard_navigation) {
+    auto created = VisualNavigator::Create(frame, VisualNavigatorOptions{});
+    if (!created) return tl::unexpected(created.error());
+    navigator.emplace(std::move(*created));
+  }
+  TelemetryNavigator telemetry_navigator(frame);
 
   // --- Onboard science: analysis, the product store, site selection ------------------------------
   std::unique_ptr<OnboardScience> science;
