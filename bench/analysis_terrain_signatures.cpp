@@ -45,9 +45,9 @@
 #include "aeroasis/core/geodesy.hpp"
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/random.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/perception/feature_extraction.hpp"
 #include "aeroasis/sim/camera.hpp"
-#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/terrain.hpp"
 
 using namespace aeroasis;

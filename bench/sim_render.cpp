@@ -18,8 +18,8 @@
 
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/core/statistics.hpp"
-#include "aeroasis/sim/camera.hpp"
 #include "aeroasis/mission/scenario.hpp"
+#include "aeroasis/sim/camera.hpp"
 #include "aeroasis/sim/terrain.hpp"
 
 namespace {

@@ -1,8 +1,8 @@
 // A scenario file as `aeroasis fly|sim --scenario FILE.yaml` reads it (LoadScenario parses the
 // file's text with ParseScenario), then its mission goals as the mission reads them
-// (apps/mission.cpp: ParseGoalFile of mission.goals).
-#include "aeroasis/planning/goal.hpp"
+// (mission/src/mission.cpp: ParseGoalFile of the scenario's goals).
 #include "aeroasis/mission/scenario.hpp"
+#include "aeroasis/planning/goal.hpp"
 #include "fuzz_support.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -251,7 +251,7 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   }
   ContinuousPlanner planner(vehicle.profile(), frame, planner_options);
 
-  // --- Navigation: the EKF over IBME and the sensors, or the telemetry alone ----------------------
+  // --- Navigation: the EKF over IBME and the sensors, or the telemetry alone ---------------------
   const bool onboard_navigation = options.navigation == MissionNavigation::kOnboard;
   std::optional<VisualNavigator> navigator;  // the onboard navigation's only
   if (onboard_navigation) {

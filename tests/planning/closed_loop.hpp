@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "aeroasis/exec/executive.hpp"
+#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/mission/scenario_planner_options.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
-#include "aeroasis/mission/scenario.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/sim/terrain.hpp"
 

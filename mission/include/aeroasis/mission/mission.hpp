@@ -21,8 +21,8 @@
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/mission/planning_policy.hpp"
-#include "aeroasis/mission/uplink_inbox.hpp"
 #include "aeroasis/mission/scenario.hpp"
+#include "aeroasis/mission/uplink_inbox.hpp"
 #include "aeroasis/sim/simulated_aerobot.hpp"
 #include "aeroasis/vehicle/image.hpp"
 

@@ -1,6 +1,6 @@
 #pragma once
-#include "aeroasis/planning/continuous_planner.hpp"
 #include "aeroasis/mission/scenario.hpp"
+#include "aeroasis/planning/continuous_planner.hpp"
 
 namespace aeroasis {
 
