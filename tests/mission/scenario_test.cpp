@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "common/edited_text.hpp"
 #include "common/temp_dir.hpp"
 
 namespace aeroasis {
@@ -25,10 +26,7 @@ route:
 )";
 
 std::string With(const std::string& from, const std::string& to) {
-  std::string s = kMinimal;
-  const auto pos = s.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  return s.replace(pos, from.size(), to);
+  return testing::EditedText(kMinimal, from, to);
 }
 
 TEST(Scenario, EmbeddedScenariosAllLoad) {

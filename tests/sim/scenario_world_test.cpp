@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "common/edited_text.hpp"
+
 namespace aeroasis {
 namespace {
 
@@ -21,10 +23,7 @@ cameras:
 )";
 
 std::string With(const std::string& from, const std::string& to) {
-  std::string s = kWorld;
-  const auto pos = s.find(from);
-  EXPECT_NE(pos, std::string::npos) << from;
-  return s.replace(pos, from.size(), to);
+  return testing::EditedText(kWorld, from, to);
 }
 
 TEST(ScenarioWorld, AWorldFileGetsTheFieldsItGivesAndTheDocumentedDefaults) {
