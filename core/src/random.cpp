@@ -2,13 +2,6 @@
 
 namespace aeroasis {
 
-std::uint64_t Mix64(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
-
 Rng::Rng(std::uint64_t seed) : seed_(seed), engine_(Mix64(seed)) {}
 
 Rng Rng::Fork(std::string_view stream_name) const {

@@ -26,6 +26,12 @@ class Rng {
 };
 
 // Deterministic 64-bit mixing (splitmix64), for hashing coordinates into reproducible noise.
-std::uint64_t Mix64(std::uint64_t x);
+// Inline: the terrain generator and the cameras' pixel noise call it millions of times a frame.
+inline std::uint64_t Mix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
 
 }  // namespace aeroasis
