@@ -426,6 +426,8 @@ void FeatureComputer::ComputeHog() {
     const cv::Mat& img = pyramid_[static_cast<std::size_t>(level)];
     hog_mag_[h].create(img.size(), CV_32F);
     hog_bin_[h].create(img.size(), CV_32F);
+    hog_cos_[h].create(img.size(), CV_64F);
+    hog_sin_[h].create(img.size(), CV_64F);
     const int w = img.cols, hh = img.rows;
     for (int y = 0; y < hh; ++y) {
       const float* up = img.ptr<float>(std::max(0, y - 1));
@@ -433,6 +435,8 @@ void FeatureComputer::ComputeHog() {
       const float* down = img.ptr<float>(std::min(hh - 1, y + 1));
       float* mag = hog_mag_[h].ptr<float>(y);
       float* bin = hog_bin_[h].ptr<float>(y);
+      double* cos_t = hog_cos_[h].ptr<double>(y);
+      double* sin_t = hog_sin_[h].ptr<double>(y);
       for (int x = 0; x < w; ++x) {
         const float gx = 0.5F * (row[std::min(w - 1, x + 1)] - row[std::max(0, x - 1)]);
         const float gy = 0.5F * (down[x] - up[x]);
@@ -443,6 +447,9 @@ void FeatureComputer::ComputeHog() {
         float b = a * static_cast<float>(kHogBins / M_PI);
         if (b >= kHogBins) b -= kHogBins;
         bin[x] = b;
+        const double t = b * (M_PI / kHogBins);
+        cos_t[x] = std::cos(t);
+        sin_t[x] = std::sin(t);
       }
     }
     if (has_nodata_) cv::bitwise_not(LevelNodata(level, kFilledMarginPx), hog_valid_[h]);
@@ -962,6 +969,8 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const std::uint8_t* ok = has_nodata_ ? hog_valid_[h].ptr<std::uint8_t>(y) : nullptr;
       const float* mag = hog_mag_[h].ptr<float>(y);
       const float* bin = hog_bin_[h].ptr<float>(y);
+      const double* cos_t = hog_cos_[h].ptr<double>(y);
+      const double* sin_t = hog_sin_[h].ptr<double>(y);
       for (int x = 0; x < hog_mag_[h].cols; ++x) {
         if (ok != nullptr && !ok[x]) continue;
         const int l = label_at(lab, x);
@@ -977,8 +986,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
         s.hog_m2[h] += m2;
         s.hog_m4[h] += m2 * m2;
         // Doubled-angle tensor components from the orientation: (m cos t, m sin t).
-        const double t = bin[x] * (M_PI / kHogBins);
-        const double c = std::cos(t), sn = std::sin(t);
+        const double c = cos_t[x], sn = sin_t[x];
         s.hog_jxx[h] += m2 * c * c;
         s.hog_jxy[h] += m2 * c * sn;
         s.hog_jyy[h] += m2 * sn * sn;

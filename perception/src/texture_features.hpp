@@ -116,6 +116,9 @@ class FeatureComputer {
   // Per HOG level: gradient magnitude (reflectance per level pixel) and orientation in bins
   // [0, kHogBins) (CV_32F), and usable pixels (CV_8U 255, when has_nodata_).
   cv::Mat hog_mag_[kHogLevels], hog_bin_[kHogLevels], hog_valid_[kHogLevels];
+  // The orientation's cosine and sine (CV_64F), for the doubled-angle tensor: computed once here
+  // rather than in each accumulation (regions and whole frame).
+  cv::Mat hog_cos_[kHogLevels], hog_sin_[kHogLevels];
   // Each Gabor scale has its own intermediates: levels differ in size, and a buffer resized
   // every frame costs page faults comparable to the filtering itself.
   cv::Mat gabor_scratch_[kGaborScales][12];
