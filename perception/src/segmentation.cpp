@@ -1,6 +1,7 @@
 #include "segmentation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <iterator>
@@ -37,6 +38,17 @@ struct Candidate {
     return std::tie(distance, a, b) > std::tie(o.distance, o.a, o.b);
   }
 };
+
+// The level holding the element of 0-based rank `rank` among the counted values.
+int RankedLevel(const std::array<int, 256>& count_of, int rank) {
+  int seen = 0;
+  for (int level = 0; level < 256; ++level) {
+    seen += count_of[level];
+    if (seen > rank) return level;
+  }
+  assert(false && "rank beyond the counted values");
+  return 255;
+}
 
 }  // namespace
 
@@ -302,17 +314,32 @@ int Segmenter::Run(const cv::Mat& image, const cv::Mat& nodata,
     const int begin = cell_start_[i], end = cell_start_[i + 1];
     node.n = end - begin;
     values_.resize(static_cast<std::size_t>(end - begin));
+    const int rank = (end - begin) / 2;  // the median's rank, as std::nth_element picks it
     for (int k = 0; k <= ic; ++k) {
-      for (int p = begin; p < end; ++p) {
-        const int index = pixel_order_[p];
-        values_[p - begin] = k < ic ? static_cast<float>(intensity[index * ic + k]) : fine[index];
+      double median = 0, mad = 0;
+      if (k < ic) {
+        // Intensities are whole grey levels, and so are their deviations from a median: counts
+        // per level select the same values as sorting, without the sort.
+        std::array<int, 256> count_of{};
+        for (int p = begin; p < end; ++p) ++count_of[intensity[pixel_order_[p] * ic + k]];
+        const int median_level = RankedLevel(count_of, rank);
+        std::array<int, 256> deviation_count{};
+        for (int d = 0; d < 256; ++d) {
+          if (median_level + d < 256) deviation_count[d] += count_of[median_level + d];
+          if (d > 0 && median_level - d >= 0) deviation_count[d] += count_of[median_level - d];
+        }
+        median = median_level;
+        mad = RankedLevel(deviation_count, rank);
+      } else {
+        for (int p = begin; p < end; ++p) values_[p - begin] = fine[pixel_order_[p]];
+        const auto mid = values_.begin() + rank;
+        std::nth_element(values_.begin(), mid, values_.end());
+        median = *mid;
+        for (float& v : values_) v = std::abs(v - static_cast<float>(median));
+        std::nth_element(values_.begin(), mid, values_.end());
+        mad = *mid;
       }
-      const auto mid = values_.begin() + static_cast<std::ptrdiff_t>(values_.size() / 2);
-      std::nth_element(values_.begin(), mid, values_.end());
-      const double median = *mid;
-      for (float& v : values_) v = std::abs(v - static_cast<float>(median));
-      std::nth_element(values_.begin(), mid, values_.end());
-      const double sigma = kMadToSigma * *mid;
+      const double sigma = kMadToSigma * mad;
       node.sum[k] = node.n * median;
       node.sum_sq[k] = node.n * (sigma * sigma + median * median);
     }
