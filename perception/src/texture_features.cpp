@@ -750,7 +750,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   const int gl = options_.glcm_levels;
   sums_.assign(static_cast<std::size_t>(n), Sums{});
   hist_.assign(static_cast<std::size_t>(n) * nb * 2 * 256, 0);
-  glcm_.assign(static_cast<std::size_t>(n) * 2 * gl * gl, 0);
+  glcm_pairs_.assign(static_cast<std::size_t>(n) * 2 * kGlcmPartners * gl * gl, 0);
   glcm_lut_.resize(static_cast<std::size_t>(n) * 256);
   otsu_.assign(static_cast<std::size_t>(n), 0);
   adjacency_.clear();
@@ -1046,7 +1046,8 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       if constexpr (!kSingle) below[di].lab = labels->ptr<std::int32_t>(y2);
       if (has_nodata_) below[di].val = valid_.ptr<std::uint8_t>(y2);
     }
-    for (int x = 0; x < width_; ++x) {
+    const int width = width_;  // a local: the counts' stores could otherwise alias width_
+    for (int x = 0; x < width; ++x) {
       const int l = label_at(lab, x);
       Sums& s = sums_[l];
       if ((tex == nullptr || tex[x]) && lbp[x] != 255 && (kSingle || depth[x] >= need_full[l])) {
@@ -1066,24 +1067,36 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const int qa = lut[grey[x]];
       for (int di = 0; di < 2; ++di) {
         const int d = kGlcmDistances[di];
-        std::uint32_t* m = &glcm_[(static_cast<std::size_t>(l) * 2 + di) * gl * gl];
-        auto pair = [&](const std::int32_t* lab2, const std::uint8_t* grey2,
+        std::uint32_t* m =
+            &glcm_pairs_[(static_cast<std::size_t>(l) * 2 + di) * kGlcmPartners * gl * gl];
+        auto pair = [&](int partner, const std::int32_t* lab2, const std::uint8_t* grey2,
                         const std::uint8_t* val2, int x2) {
-          if (x2 < 0 || x2 >= width_) return;
+          if (x2 < 0 || x2 >= width) return;
           if constexpr (!kSingle) {
             if (lab2[x2] != l) return;
           }
           if (val2 != nullptr && !val2[x2]) return;
           const int qb = lut[grey2[x2]];
-          ++m[qa * gl + qb];
-          ++m[qb * gl + qa];
+          ++m[(partner * gl + qa) * gl + qb];
         };
-        pair(lab, grey, val, x + d);
+        pair(0, lab, grey, val, x + d);
         const Rows& r = below[di];
         if (r.grey == nullptr) continue;
-        pair(r.lab, r.grey, r.val, x);
-        pair(r.lab, r.grey, r.val, x + d);
-        pair(r.lab, r.grey, r.val, x - d);
+        pair(1, r.lab, r.grey, r.val, x);
+        pair(2, r.lab, r.grey, r.val, x + d);
+        pair(3, r.lab, r.grey, r.val, x - d);
+      }
+    }
+  }
+  // The symmetric co-occurrence matrices: each pair counted both ways, over the partners.
+  glcm_.assign(static_cast<std::size_t>(n) * 2 * gl * gl, 0);
+  for (std::size_t block = 0; block < static_cast<std::size_t>(n) * 2; ++block) {
+    const std::uint32_t* pairs = &glcm_pairs_[block * kGlcmPartners * gl * gl];
+    std::uint32_t* m = &glcm_[block * gl * gl];
+    for (int partner = 0; partner < kGlcmPartners; ++partner) {
+      const std::uint32_t* c = pairs + static_cast<std::size_t>(partner) * gl * gl;
+      for (int a = 0; a < gl; ++a) {
+        for (int b = 0; b < gl; ++b) m[a * gl + b] += c[a * gl + b] + c[b * gl + a];
       }
     }
   }

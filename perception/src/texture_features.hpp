@@ -173,9 +173,14 @@ class FeatureComputer {
   std::vector<Sums> sums_;
   // [region][band][kind][256]; kind 0: valid pixels, 1: the others (no-data and its margin).
   std::vector<std::uint32_t> hist_;
-  std::vector<std::uint32_t> glcm_;     // [region][distance][levels][levels]
-  std::vector<std::uint8_t> glcm_lut_;  // [region][256] quantised level of each grey value
-  std::vector<int> otsu_;               // [region] dark phase is grey <= this, DN
+  // Co-occurrences are counted as ordered pairs (level here, level at the partner), one matrix
+  // per partner direction, so that runs of alike pixels add to different counters rather than
+  // queue on one; glcm_ folds them into the symmetric matrices (whole counts, so the same).
+  static constexpr int kGlcmPartners = 4;  // (d, 0), (0, d), (d, d), (-d, d)
+  std::vector<std::uint32_t> glcm_pairs_;  // [region][distance][partner][levels][levels]
+  std::vector<std::uint32_t> glcm_;        // [region][distance][levels][levels]
+  std::vector<std::uint8_t> glcm_lut_;     // [region][256] quantised level of each grey value
+  std::vector<int> otsu_;                  // [region] dark phase is grey <= this, DN
   std::vector<double> centroid_x_, centroid_y_;
   int structure_level_whole_ = 0;  // structure level of the whole frame (the deepest needed)
   std::vector<std::uint64_t> adjacency_;
