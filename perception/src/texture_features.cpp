@@ -773,10 +773,22 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       }
     }
     cv::distanceTransform(boundary_, depth_, cv::DIST_L2, 3, CV_32F);
+    // Along a run of one label the maximum is kept in a register and stored once per run.
     for (int y = 0; y < height_; ++y) {
       const std::int32_t* lab = labels->ptr<std::int32_t>(y);
       const float* d = depth_.ptr<float>(y);
-      for (int x = 0; x < width_; ++x) max_depth[lab[x]] = std::max(max_depth[lab[x]], d[x]);
+      int run_label = lab[0];
+      float run_max = d[0];
+      for (int x = 1; x < width_; ++x) {
+        if (lab[x] != run_label) {
+          max_depth[run_label] = std::max(max_depth[run_label], run_max);
+          run_label = lab[x];
+          run_max = d[x];
+        } else {
+          run_max = std::max(run_max, d[x]);
+        }
+      }
+      max_depth[run_label] = std::max(max_depth[run_label], run_max);
     }
   }
   // The depth a pixel needs for a filter of the given reach (full-resolution pixels).
