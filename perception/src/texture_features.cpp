@@ -426,6 +426,8 @@ void FeatureComputer::ComputeHog() {
     const cv::Mat& img = pyramid_[static_cast<std::size_t>(level)];
     hog_mag_[h].create(img.size(), CV_32F);
     hog_bin_[h].create(img.size(), CV_32F);
+    hog_cos_[h].create(img.size(), CV_64F);
+    hog_sin_[h].create(img.size(), CV_64F);
     const int w = img.cols, hh = img.rows;
     for (int y = 0; y < hh; ++y) {
       const float* up = img.ptr<float>(std::max(0, y - 1));
@@ -433,6 +435,8 @@ void FeatureComputer::ComputeHog() {
       const float* down = img.ptr<float>(std::min(hh - 1, y + 1));
       float* mag = hog_mag_[h].ptr<float>(y);
       float* bin = hog_bin_[h].ptr<float>(y);
+      double* cos_t = hog_cos_[h].ptr<double>(y);
+      double* sin_t = hog_sin_[h].ptr<double>(y);
       for (int x = 0; x < w; ++x) {
         const float gx = 0.5F * (row[std::min(w - 1, x + 1)] - row[std::max(0, x - 1)]);
         const float gy = 0.5F * (down[x] - up[x]);
@@ -443,6 +447,9 @@ void FeatureComputer::ComputeHog() {
         float b = a * static_cast<float>(kHogBins / M_PI);
         if (b >= kHogBins) b -= kHogBins;
         bin[x] = b;
+        const double t = b * (M_PI / kHogBins);
+        cos_t[x] = std::cos(t);
+        sin_t[x] = std::sin(t);
       }
     }
     if (has_nodata_) cv::bitwise_not(LevelNodata(level, kFilledMarginPx), hog_valid_[h]);
@@ -743,7 +750,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   const int gl = options_.glcm_levels;
   sums_.assign(static_cast<std::size_t>(n), Sums{});
   hist_.assign(static_cast<std::size_t>(n) * nb * 2 * 256, 0);
-  glcm_.assign(static_cast<std::size_t>(n) * 2 * gl * gl, 0);
+  glcm_pairs_.assign(static_cast<std::size_t>(n) * 2 * kGlcmPartners * gl * gl, 0);
   glcm_lut_.resize(static_cast<std::size_t>(n) * 256);
   otsu_.assign(static_cast<std::size_t>(n), 0);
   adjacency_.clear();
@@ -766,10 +773,22 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       }
     }
     cv::distanceTransform(boundary_, depth_, cv::DIST_L2, 3, CV_32F);
+    // Along a run of one label the maximum is kept in a register and stored once per run.
     for (int y = 0; y < height_; ++y) {
       const std::int32_t* lab = labels->ptr<std::int32_t>(y);
       const float* d = depth_.ptr<float>(y);
-      for (int x = 0; x < width_; ++x) max_depth[lab[x]] = std::max(max_depth[lab[x]], d[x]);
+      int run_label = lab[0];
+      float run_max = d[0];
+      for (int x = 1; x < width_; ++x) {
+        if (lab[x] != run_label) {
+          max_depth[run_label] = std::max(max_depth[run_label], run_max);
+          run_label = lab[x];
+          run_max = d[x];
+        } else {
+          run_max = std::max(run_max, d[x]);
+        }
+      }
+      max_depth[run_label] = std::max(max_depth[run_label], run_max);
     }
   }
   // The depth a pixel needs for a filter of the given reach (full-resolution pixels).
@@ -962,6 +981,8 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const std::uint8_t* ok = has_nodata_ ? hog_valid_[h].ptr<std::uint8_t>(y) : nullptr;
       const float* mag = hog_mag_[h].ptr<float>(y);
       const float* bin = hog_bin_[h].ptr<float>(y);
+      const double* cos_t = hog_cos_[h].ptr<double>(y);
+      const double* sin_t = hog_sin_[h].ptr<double>(y);
       for (int x = 0; x < hog_mag_[h].cols; ++x) {
         if (ok != nullptr && !ok[x]) continue;
         const int l = label_at(lab, x);
@@ -977,8 +998,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
         s.hog_m2[h] += m2;
         s.hog_m4[h] += m2 * m2;
         // Doubled-angle tensor components from the orientation: (m cos t, m sin t).
-        const double t = bin[x] * (M_PI / kHogBins);
-        const double c = std::cos(t), sn = std::sin(t);
+        const double c = cos_t[x], sn = sin_t[x];
         s.hog_jxx[h] += m2 * c * c;
         s.hog_jxy[h] += m2 * c * sn;
         s.hog_jyy[h] += m2 * sn * sn;
@@ -1038,7 +1058,8 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       if constexpr (!kSingle) below[di].lab = labels->ptr<std::int32_t>(y2);
       if (has_nodata_) below[di].val = valid_.ptr<std::uint8_t>(y2);
     }
-    for (int x = 0; x < width_; ++x) {
+    const int width = width_;  // a local: the counts' stores could otherwise alias width_
+    for (int x = 0; x < width; ++x) {
       const int l = label_at(lab, x);
       Sums& s = sums_[l];
       if ((tex == nullptr || tex[x]) && lbp[x] != 255 && (kSingle || depth[x] >= need_full[l])) {
@@ -1058,24 +1079,36 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const int qa = lut[grey[x]];
       for (int di = 0; di < 2; ++di) {
         const int d = kGlcmDistances[di];
-        std::uint32_t* m = &glcm_[(static_cast<std::size_t>(l) * 2 + di) * gl * gl];
-        auto pair = [&](const std::int32_t* lab2, const std::uint8_t* grey2,
+        std::uint32_t* m =
+            &glcm_pairs_[(static_cast<std::size_t>(l) * 2 + di) * kGlcmPartners * gl * gl];
+        auto pair = [&](int partner, const std::int32_t* lab2, const std::uint8_t* grey2,
                         const std::uint8_t* val2, int x2) {
-          if (x2 < 0 || x2 >= width_) return;
+          if (x2 < 0 || x2 >= width) return;
           if constexpr (!kSingle) {
             if (lab2[x2] != l) return;
           }
           if (val2 != nullptr && !val2[x2]) return;
           const int qb = lut[grey2[x2]];
-          ++m[qa * gl + qb];
-          ++m[qb * gl + qa];
+          ++m[(partner * gl + qa) * gl + qb];
         };
-        pair(lab, grey, val, x + d);
+        pair(0, lab, grey, val, x + d);
         const Rows& r = below[di];
         if (r.grey == nullptr) continue;
-        pair(r.lab, r.grey, r.val, x);
-        pair(r.lab, r.grey, r.val, x + d);
-        pair(r.lab, r.grey, r.val, x - d);
+        pair(1, r.lab, r.grey, r.val, x);
+        pair(2, r.lab, r.grey, r.val, x + d);
+        pair(3, r.lab, r.grey, r.val, x - d);
+      }
+    }
+  }
+  // The symmetric co-occurrence matrices: each pair counted both ways, over the partners.
+  glcm_.assign(static_cast<std::size_t>(n) * 2 * gl * gl, 0);
+  for (std::size_t block = 0; block < static_cast<std::size_t>(n) * 2; ++block) {
+    const std::uint32_t* pairs = &glcm_pairs_[block * kGlcmPartners * gl * gl];
+    std::uint32_t* m = &glcm_[block * gl * gl];
+    for (int partner = 0; partner < kGlcmPartners; ++partner) {
+      const std::uint32_t* c = pairs + static_cast<std::size_t>(partner) * gl * gl;
+      for (int a = 0; a < gl; ++a) {
+        for (int b = 0; b < gl; ++b) m[a * gl + b] += c[a * gl + b] + c[b * gl + a];
       }
     }
   }
