@@ -95,7 +95,7 @@ TEST(SimulatedAerobot, HoldingStationDrawsTheProfilesHoldPowerInGustyWinds) {
   double truth_w = 0, model_w = 0;
   long samples = 0;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
-    Scenario s = FlatWorldScenario(5.0, 265.0);
+    ScenarioWorld s = FlatWorldScenario(5.0, 265.0);
     s.wind.gust_stddev_mps = 1.2;
     s.wind.gust_timescale_s = 25;
     s.wind.spatial_variation_mps = 1.0;
