@@ -25,6 +25,26 @@ std::size_t CameraIndex(CameraId id) { return id == CameraId::kScience ? 1 : 0; 
 
 }  // namespace
 
+const ParameterTable<SimulatedAerobotOptions>& SimulatedAerobotOptions::Parameters() {
+  using O = SimulatedAerobotOptions;
+  using R = ParameterRange;
+  static const ParameterTable<O> table({
+      {"integration_step_s", &O::integration_step_s, R::OpenClosed(0, 1), "s",
+       "the dynamics' integration step"},
+      {"heading_gain_per_s", &O::heading_gain_per_s, R::OpenClosed(0, 100), "1/s",
+       "the autopilot's heading loop gain"},
+      {"station_keep_gain_per_s", &O::station_keep_gain_per_s, R::OpenClosed(0, 100), "1/s",
+       "the autopilot's station-keeping loop gain (four times it outside the radius)"},
+      {"wind_estimate_timescale_s", &O::wind_estimate_timescale_s, R::Closed(0, 3600), "s",
+       "the autopilot's low-pass of the measured wind"},
+  });
+  return table;
+}
+
+Status SimulatedAerobotOptions::Validate(std::string_view source) const {
+  return Parameters().Validate(*this, source);
+}
+
 Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
     const ScenarioWorld& scenario, std::shared_ptr<const Terrain> terrain,
     SimulatedAerobotOptions options) {
@@ -33,6 +53,7 @@ Result<std::unique_ptr<SimulatedAerobot>> SimulatedAerobot::FromScenario(
     return Fail(fmt::format("{}: vehicle: {}", scenario.source, profile.error().message));
   if (auto valid = profile->Validate(); !valid)
     return Fail(fmt::format("{}: vehicle: {}", scenario.source, valid.error().message));
+  if (auto valid = options.Validate(); !valid) return tl::unexpected(valid.error());
   assert(terrain);
   return std::make_unique<SimulatedAerobot>(*profile, scenario, std::move(terrain), options);
 }

@@ -71,6 +71,17 @@ TEST(SimulatedAerobot, LandedItStaysWhereItLandedDrawsNothingAndRefusesCommands)
   EXPECT_FALSE(v->Land().accepted);
 }
 
+TEST(SimulatedAerobot, RefusesOptionsOutOfRangeNamingTheField) {
+  const ScenarioWorld s = FlatWorldScenario(0.0, 0.0);
+  SimulatedAerobotOptions o;
+  o.integration_step_s = 0;
+  const auto made =
+      SimulatedAerobot::FromScenario(s, testing::FlatTerrain(LocalFrame(s.origin, s.body)), o);
+  ASSERT_FALSE(made);
+  EXPECT_NE(made.error().message.find("integration_step_s"), std::string::npos)
+      << made.error().message;
+}
+
 TEST(SimulatedAerobot, EnergyDrawnMatchesThePowerModel) {
   ScenarioWorld s = FlatWorldScenario(0.0, 0.0);
   auto v = MakeAerobot(s, 20000);

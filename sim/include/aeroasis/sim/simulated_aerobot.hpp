@@ -8,9 +8,12 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "aeroasis/core/parameters.hpp"
 #include "aeroasis/core/random.hpp"
+#include "aeroasis/core/result.hpp"
 #include "aeroasis/sim/camera.hpp"
 #include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/terrain.hpp"
@@ -37,12 +40,16 @@ struct TrueVehicleState {
   bool battery_depleted = false;
 };
 
+// Ranges, units and descriptions: Parameters() (simulated_aerobot.cpp).
 struct SimulatedAerobotOptions {
   double integration_step_s = 0.05;
   // Proportional gains of the autopilot's inner loops.
   double heading_gain_per_s = 0.8;
   double station_keep_gain_per_s = 0.02;
   double wind_estimate_timescale_s = 3.0;  // the autopilot's low-pass of the measured wind
+  static const ParameterTable<SimulatedAerobotOptions>& Parameters();
+  Status Validate(std::string_view source = "simulated aerobot") const;
+  std::string Describe() const { return Parameters().Describe(*this); }
 };
 
 class SimulatedAerobot final : public Vehicle {
