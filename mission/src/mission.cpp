@@ -205,7 +205,10 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
                           : ParseGoalFile(spec.goals_yaml, scenario.source);
   if (!ground_goals) return tl::unexpected(ground_goals.error());
   std::map<std::string, double> uplink_at;
-  for (const auto& [id, at] : spec.uplink_at_s) {
+  for (const auto& uplink_entry : spec.uplink_at_s) {
+    // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+    const std::string& id = uplink_entry.first;
+    const double at = uplink_entry.second;
     const bool known = std::any_of(ground_goals->begin(), ground_goals->end(),
                                    [&](const ObservationGoal& g) { return g.id == id; });
     if (!known) {
