@@ -15,8 +15,8 @@
 namespace aeroasis {
 
 // What the oracle knows that the aerobot cannot: the true winds ahead, along each leg and where it
-// will hold station.
-class WorldKnowledge : public WindOutlook {};
+// will hold station, in the form the planner is told them.
+using WorldKnowledge = WindOutlook;
 
 class PlanningStrategy {
  public:
