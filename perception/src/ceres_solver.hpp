@@ -5,9 +5,12 @@
 
 namespace aeroasis::perception_internal {
 
-// max_time_s defaults to Ceres's own default (effectively no limit).
+// Ceres's own default time limit: effectively none.
+inline constexpr double kNoSolverTimeLimit = 1e9;
+
 inline ceres::Solver::Options QuietSolverOptions(ceres::LinearSolverType linear_solver,
-                                                 int max_iterations, double max_time_s = 1e9) {
+                                                 int max_iterations,
+                                                 double max_time_s = kNoSolverTimeLimit) {
   ceres::Solver::Options o;
   o.linear_solver_type = linear_solver;
   o.max_num_iterations = max_iterations;

@@ -48,7 +48,8 @@ const ParameterTable<SmootherOptions>& SmootherOptions::Parameters() {
       {"max_iterations", &SmootherOptions::max_iterations, ParameterRange::Closed(1, 10000), "",
        "per solve"},
       {"max_solver_time_s", &SmootherOptions::max_solver_time_s, ParameterRange::OpenClosed(0, 60),
-       "s", "per solve"},
+       "s", "wall-clock limit per solve",
+       "none: each solve stops at max_iterations, so a run is reproducible at any load"},
       {"motion_huber_sigma", &SmootherOptions::motion_huber_sigma, ParameterRange::Above(0),
        "sigma", "robust loss scale of consecutive IBME factors"},
       {"loop_closure_huber_sigma", &SmootherOptions::loop_closure_huber_sigma,
@@ -346,7 +347,8 @@ SmootherSummary TrajectorySmoother::Solve() {
   const double scale_before = m.log_scale;
 
   const ceres::Solver::Options solver_options = perception_internal::QuietSolverOptions(
-      ceres::SPARSE_NORMAL_CHOLESKY, options_.max_iterations, options_.max_solver_time_s);
+      ceres::SPARSE_NORMAL_CHOLESKY, options_.max_iterations,
+      options_.max_solver_time_s.value_or(perception_internal::kNoSolverTimeLimit));
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   out.message = summary.BriefReport();

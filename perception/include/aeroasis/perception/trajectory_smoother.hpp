@@ -27,9 +27,11 @@
 namespace aeroasis {
 
 struct SmootherOptions {
-  int window_keyframes = 60;       // keyframes kept as variables
-  int max_iterations = 50;         // per solve
-  double max_solver_time_s = 0.2;  // per solve
+  int window_keyframes = 60;  // keyframes kept as variables
+  int max_iterations = 50;    // per solve
+  // A wall-clock limit per solve, unset by default: a limit read off the host's clock makes a
+  // run depend on the machine's load, where the same frames must give the same trajectory.
+  std::optional<double> max_solver_time_s;
   // Robust (Huber) loss scales, in standard deviations of each factor: consecutive IBME, loop
   // closures (which may pair similar-looking but different ground), compass headings.
   double motion_huber_sigma = 3.0;
