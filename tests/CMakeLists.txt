@@ -29,6 +29,8 @@ aeroasis_test_suite(core aeroasis::core)
 # exiv2: the intrinsics tests write EXIF focal-length tags into their test images.
 aeroasis_test_suite(vehicle aeroasis::vehicle ${OpenCV_LIBS} exiv2lib)
 aeroasis_test_suite(sim aeroasis::sim ${OpenCV_LIBS})
+# The renderer's lane kernels are tested against its scalar code (sim/src/render_lanes.hpp).
+target_include_directories(aeroasis_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 # The executive, the planner, perception and analysis are tested in flights of the simulator; the
 # planner's closed loop takes its options from the scenario as the mission does (mission/).
 aeroasis_test_suite(exec aeroasis::exec aeroasis::sim)

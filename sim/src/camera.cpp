@@ -5,12 +5,17 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
 
+#include "render_lanes.hpp"
+
 namespace aeroasis {
+
+using render_internal::RenderKernel;
 
 CameraModel CameraModel::DownLooking(const CameraSpec& spec) {
   // The scenario loader validates camera specs; reaching here with a bad one is a bug.
@@ -288,10 +293,10 @@ class SurfaceCells {
                          (kAlbedo + terrain.bands())]),
         tile_ready_(static_cast<std::size_t>(tile_cols_) * tile_rows_, false) {}
 
-  static constexpr int kElevation = 0;
-  static constexpr int kSlopeEast = 1;
-  static constexpr int kSlopeNorth = 2;
-  static constexpr int kAlbedo = 3;
+  static constexpr int kElevation = render_internal::kCellElevation;
+  static constexpr int kSlopeEast = render_internal::kCellSlopeEast;
+  static constexpr int kSlopeNorth = render_internal::kCellSlopeNorth;
+  static constexpr int kAlbedo = render_internal::kCellAlbedo;
 
   // Fills the tiles covering the cells [col0, col1) x [row0, row1) that are not filled yet, and
   // makes them the ones sampled until the next call: samples clamp to the tiles covered, so no
@@ -314,6 +319,22 @@ class SurfaceCells {
   }
 
   int bands() const { return bands_; }
+
+  // The prepared cells as the lane kernels read them; false where their offsets do not fit the
+  // kernels' 32-bit lanes.
+  bool Describe(render_internal::LaneFrame* frame) const {
+    if (static_cast<double>(cols_) * rows_ * stride_ >= std::numeric_limits<std::int32_t>::max()) {
+      return false;
+    }
+    frame->cells = cells_.get();
+    frame->cell_stride = stride_;
+    frame->row_stride = cols_ * stride_;
+    frame->lo_col = lo_col_;
+    frame->lo_row = lo_row_;
+    frame->hi_col = hi_col_;
+    frame->hi_row = hi_row_;
+    return true;
+  }
 
   // Bilinear taps of a point in base-cell units (x = (east - west) / res), clamped like
   // Terrain's samplers (and to the prepared tiles, which every hit lies within).
@@ -467,6 +488,8 @@ double PixelFootprintM(double t, const Eigen::Vector3d& d, const Eigen::Vector3d
 // of dependent steps; past their first pixels the rows are independent, so the steps of this many
 // rows interleave and their latencies overlap. Each row's arithmetic is unchanged.
 constexpr int kRowsInFlight = 4;
+// Rows of a block: the scalar lock-step's, or a lane kernel's (at most eight).
+constexpr int kMaxRowsInFlight = 8;
 
 // One pixel's ray and the state of its search for the ground.
 struct PixelRay {
@@ -482,26 +505,8 @@ struct PixelRay {
   Eigen::Vector3d point;
 };
 
-}  // namespace
-
-struct TerrainRenderer::Impl {
-  explicit Impl(const Terrain& t) : terrain(t), surface(t) {}
-  const Terrain& terrain;
-  SurfaceCells surface;
-};
-
-TerrainRenderer::TerrainRenderer(const Terrain& terrain) : impl_(std::make_unique<Impl>(terrain)) {}
-TerrainRenderer::~TerrainRenderer() = default;
-TerrainRenderer::TerrainRenderer(TerrainRenderer&&) noexcept = default;
-
-Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
-                 Rng* noise) {
-  return TerrainRenderer(terrain).Render(camera, vehicle_pose, noise);
-}
-
-Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pose, Rng* noise) {
-  const Terrain& terrain = impl_->terrain;
-  SurfaceCells& surface = impl_->surface;
+Image RenderFrame(const Terrain& terrain, SurfaceCells& surface, const CameraModel& camera,
+                  const Pose& vehicle_pose, Rng* noise, RenderKernel kernel) {
   const CameraIntrinsics& k = camera.intrinsics;
   assert(k.width_px > 0 && k.height_px > 0 && k.fx_px > 0.0 && k.fy_px > 0.0);
   assert(camera.channels == 1 || camera.channels == 3);
@@ -768,12 +773,38 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
     }
   };
 
-  // Rows go kRowsInFlight at a time: cast and shaded in lock-step into `values`, then noise is
-  // added in raster order, the order the deviates are drawn in.
+  // Rows go a block at a time: cast and shaded in lock-step into `values`, then noise is added in
+  // raster order, the order the deviates are drawn in. Without a pyramid a lane kernel casts and
+  // shades the block's rows past their first pixels, one row per lane.
+  render_internal::LaneFrame lanes;
+  const bool use_lanes = kernel != RenderKernel::kScalar && !pyramid && surface.Describe(&lanes);
+  const int rows_in_flight = use_lanes ? render_internal::RowsInFlight(kernel) : kRowsInFlight;
+  if (use_lanes) {
+    lanes.width = width;
+    for (int i = 0; i < 3; ++i) {
+      lanes.origin[i] = origin[i];
+      lanes.d0[i] = d0[i];
+      lanes.d_du[i] = d_du[i];
+      lanes.d_dv[i] = d_dv[i];
+      lanes.sun[i] = sun[i];
+    }
+    lanes.west = west;
+    lanes.north = north;
+    lanes.east = east;
+    lanes.south = south;
+    lanes.inv_res = inv_res;
+    lanes.tolerance_m = tolerance_m;
+    lanes.bands = bands;
+    lanes.channels = camera.channels;
+    lanes.ambient = kAmbient;
+    lanes.diffuse = diffuse;
+    lanes.shade_norm = shade_norm;
+    lanes.terrain = &terrain;
+  }
   const int channels = camera.channels;
-  std::vector<double> values(static_cast<std::size_t>(kRowsInFlight) * width * channels);
-  std::vector<std::uint8_t> hits(static_cast<std::size_t>(kRowsInFlight) * width);
-  std::array<PixelRay, kRowsInFlight> rays;
+  std::vector<double> values(static_cast<std::size_t>(rows_in_flight) * width * channels);
+  std::vector<std::uint8_t> hits(static_cast<std::size_t>(rows_in_flight) * width);
+  std::array<PixelRay, kMaxRowsInFlight> rays;
   auto keep = [&](int lane, int u, double* guess_z) {
     const PixelRay& r = rays[lane];
     const std::size_t index = static_cast<std::size_t>(lane) * width + u;
@@ -783,9 +814,9 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
     shade_pixel(r, &values[index * channels]);
   };
   double row_guess_z = plane_z;
-  for (int v0 = 0; v0 < height; v0 += kRowsInFlight) {
-    const int n = std::min(kRowsInFlight, height - v0);
-    std::array<double, kRowsInFlight> guess_z;
+  for (int v0 = 0; v0 < height; v0 += rows_in_flight) {
+    const int n = std::min(rows_in_flight, height - v0);
+    std::array<double, kMaxRowsInFlight> guess_z;
     // A row's first pixel starts from the first hit of the row above, so these go one by one.
     for (int i = 0; i < n; ++i) {
       guess_z[i] = row_guess_z;
@@ -793,9 +824,14 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
       keep(i, 0, guess_z.data());
       if (rays[i].hit) row_guess_z = guess_z[i];
     }
-    for (int u = 1; u < width; ++u) {
-      cast(u, v0, n, guess_z.data(), rays.data());
-      for (int i = 0; i < n; ++i) keep(i, u, guess_z.data());
+    if (use_lanes && n == rows_in_flight) {
+      render_internal::CastAndShadeRows(kernel, lanes, v0, guess_z.data(), values.data(),
+                                        hits.data());
+    } else {
+      for (int u = 1; u < width; ++u) {
+        cast(u, v0, n, guess_z.data(), rays.data());
+        for (int i = 0; i < n; ++i) keep(i, u, guess_z.data());
+      }
     }
     for (int i = 0; i < n; ++i) {
       for (int u = 0; u < width; ++u) {
@@ -813,6 +849,39 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
     }
   }
   return image;
+}
+
+RenderKernel FastestKernel() {
+  static const RenderKernel kernel = render_internal::AvailableRenderKernels().front();
+  return kernel;
+}
+
+}  // namespace
+
+struct TerrainRenderer::Impl {
+  explicit Impl(const Terrain& t) : terrain(t), surface(t) {}
+  const Terrain& terrain;
+  SurfaceCells surface;
+};
+
+TerrainRenderer::TerrainRenderer(const Terrain& terrain) : impl_(std::make_unique<Impl>(terrain)) {}
+TerrainRenderer::~TerrainRenderer() = default;
+TerrainRenderer::TerrainRenderer(TerrainRenderer&&) noexcept = default;
+
+Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pose, Rng* noise) {
+  return RenderFrame(impl_->terrain, impl_->surface, camera, vehicle_pose, noise, FastestKernel());
+}
+
+Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
+                 Rng* noise) {
+  return TerrainRenderer(terrain).Render(camera, vehicle_pose, noise);
+}
+
+Image render_internal::RenderViewWithKernel(const Terrain& terrain, const CameraModel& camera,
+                                            const Pose& vehicle_pose, Rng* noise,
+                                            RenderKernel kernel) {
+  SurfaceCells surface(terrain);
+  return RenderFrame(terrain, surface, camera, vehicle_pose, noise, kernel);
 }
 
 }  // namespace aeroasis

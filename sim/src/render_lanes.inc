@@ -1,0 +1,208 @@
+// The lane kernel of render_lanes.hpp, compiled once per instruction set: render_lanes.cpp includes
+// this file inside a target region with AEROASIS_LANES (4 or 8) defined. Every line does, per lane,
+// the scalar renderer's operations in the scalar order (camera.cpp: the gap, cast and shade_pixel
+// lambdas of TerrainRenderer::Render); selects stand in for its branches.
+
+constexpr int kLanes = AEROASIS_LANES;
+typedef double VD __attribute__((vector_size(8 * kLanes)));
+typedef std::int64_t VM __attribute__((vector_size(8 * kLanes)));  // masks of VD: 0 or -1
+typedef float VF __attribute__((vector_size(4 * kLanes)));
+typedef std::int32_t VI __attribute__((vector_size(4 * kLanes)));
+
+[[gnu::always_inline]] inline VD Splat(double x) {
+  VD v;
+  for (int l = 0; l < kLanes; ++l) v[l] = x;
+  return v;
+}
+
+[[gnu::always_inline]] inline VI SplatInt(int x) {
+  VI v;
+  for (int l = 0; l < kLanes; ++l) v[l] = x;
+  return v;
+}
+
+[[gnu::always_inline]] inline bool Any(VM m) {
+#if AEROASIS_LANES == 4
+  return _mm256_movemask_pd(reinterpret_cast<__m256d>(m)) != 0;
+#else
+  return _mm512_test_epi64_mask(reinterpret_cast<__m512i>(m), reinterpret_cast<__m512i>(m)) != 0;
+#endif
+}
+
+[[gnu::always_inline]] inline VD Sqrt(VD x) {
+#if AEROASIS_LANES == 4
+  return reinterpret_cast<VD>(_mm256_sqrt_pd(reinterpret_cast<__m256d>(x)));
+#else
+  // The masked form: the plain one's undefined pass-through trips GCC 12's -Wmaybe-uninitialized.
+  const __m512d v = reinterpret_cast<__m512d>(x);
+  return reinterpret_cast<VD>(_mm512_mask_sqrt_pd(v, 0xFF, v));
+#endif
+}
+
+// std::abs: the sign bit cleared.
+[[gnu::always_inline]] inline VD Abs(VD x) {
+  return reinterpret_cast<VD>(reinterpret_cast<VM>(x) & std::numeric_limits<std::int64_t>::max());
+}
+
+// std::clamp(x, lo, hi), including which operand it returns (so signed zeros come out the same).
+[[gnu::always_inline]] inline VD Clamp(VD x, double lo, double hi) {
+  const VD vlo = Splat(lo), vhi = Splat(hi);
+  return x < vlo ? vlo : (vhi < x ? vhi : x);
+}
+
+// SurfaceCells::TapsOf: the four cells around a point in base-cell units (as float offsets into
+// the cells) and the bilinear weights.
+struct LaneTaps {
+  VI p00, p10, p01, p11;
+  VF fc, fr;
+};
+
+[[gnu::always_inline]] inline LaneTaps TapsOf(const LaneFrame& f, VD x, VD y) {
+  const VD xc = Clamp(x - 0.5, f.lo_col, f.hi_col);
+  const VD yc = Clamp(y - 0.5, f.lo_row, f.hi_row);
+  const VI c0 = __builtin_convertvector(xc, VI);
+  const VI r0 = __builtin_convertvector(yc, VI);
+  const VI hi_col = SplatInt(f.hi_col), hi_row = SplatInt(f.hi_row);
+  // std::min(c0 + 1, hi): hi only where it is less.
+  const VI c1 = hi_col < c0 + 1 ? hi_col : c0 + 1;
+  const VI r1 = hi_row < r0 + 1 ? hi_row : r0 + 1;
+  LaneTaps t;
+  const VI col0 = c0 * f.cell_stride, col1 = c1 * f.cell_stride;
+  const VI row0 = r0 * f.row_stride, row1 = r1 * f.row_stride;
+  t.p00 = row0 + col0;
+  t.p10 = row0 + col1;
+  t.p01 = row1 + col0;
+  t.p11 = row1 + col1;
+  t.fc = __builtin_convertvector(xc - __builtin_convertvector(c0, VD), VF);
+  t.fr = __builtin_convertvector(yc - __builtin_convertvector(r0, VD), VF);
+  return t;
+}
+
+[[gnu::always_inline]] inline VF Gather(const float* cells, VI offset, int channel) {
+  VF v;
+  for (int l = 0; l < kLanes; ++l) v[l] = cells[offset[l] + channel];
+  return v;
+}
+
+// One channel of the cells, bilinearly, in float as the scalar samplers blend it.
+[[gnu::always_inline]] inline VF Blend(const LaneFrame& f, const LaneTaps& t, int channel) {
+  const VF p00 = Gather(f.cells, t.p00, channel);
+  const VF p10 = Gather(f.cells, t.p10, channel);
+  const VF p01 = Gather(f.cells, t.p01, channel);
+  const VF p11 = Gather(f.cells, t.p11, channel);
+  const VF top = p00 + t.fc * (p10 - p00);
+  const VF bottom = p01 + t.fc * (p11 - p01);
+  return top + t.fr * (bottom - top);
+}
+
+struct LaneRays {
+  VD dx, dy, dz;
+};
+
+// Height of the rays above the surface at depth t (finite in every lane).
+[[gnu::always_inline]] inline VD Gap(const LaneFrame& f, const LaneRays& r, VD t) {
+  const VD e = f.origin[0] + t * r.dx;
+  const VD n = f.origin[1] + t * r.dy;
+  const VD x = (e - f.west) * f.inv_res;
+  const VD y = (f.north - n) * f.inv_res;
+  const VD ground = __builtin_convertvector(Blend(f, TapsOf(f, x, y), kCellElevation), VD);
+  return f.origin[2] + t * r.dz - ground;
+}
+
+void CastAndShade(const LaneFrame& f, int v0, double* guess_z, double* values, std::uint8_t* hits) {
+  VD v, gz;
+  for (int l = 0; l < kLanes; ++l) {
+    v[l] = static_cast<double>(v0 + l);
+    gz[l] = guess_z[l];
+  }
+  const VD zero = Splat(0.0);
+  const VD infinity = Splat(std::numeric_limits<double>::infinity());
+  const double tol = f.tolerance_m;
+  for (int u = 1; u < f.width; ++u) {
+    const double ud = u;
+    LaneRays r;
+    r.dx = (f.d0[0] + ud * f.d_du[0]) + v * f.d_dv[0];
+    r.dy = (f.d0[1] + ud * f.d_du[1]) + v * f.d_dv[1];
+    r.dz = (f.d0[2] + ud * f.d_du[2]) + v * f.d_dv[2];
+    const VM cast = r.dz <= -1e-9;  // at or above the horizon: black
+
+    // First guess: where the ray meets the level of the neighbouring pixel's hit; then the
+    // fixed-point step and up to four secant steps, lane by lane where each is still searching.
+    // Lanes not searching keep finite depths, so every lane's samples stay on the map.
+    VD t0 = cast ? (gz - f.origin[2]) / r.dz : zero;
+    VD g0 = Gap(f, r, t0);
+    const VM first_guess = cast & (Abs(g0) < tol);
+    VM converged = first_guess;
+    VD t = t0;
+    VM searching = cast & ~first_guess;
+    VD t1 = searching ? t0 - g0 / r.dz : zero;
+    VD g1 = Any(searching) ? Gap(f, r, t1) : zero;
+    for (int step = 0; step < 4 && Any(searching); ++step) {
+      const VM close = searching & (Abs(g1) < tol);
+      converged |= close;
+      t = close ? t1 : t;
+      searching &= ~close;
+      const VD slope = (g1 - g0) / (t1 - t0);
+      searching &= (slope < 0.25 * r.dz) & (Abs(slope) < infinity);
+      // The scalar renderer samples the last step's gap too, but never reads it.
+      if (step == 3 || !Any(searching)) break;
+      t0 = searching ? t1 : t0;
+      g0 = searching ? g1 : g0;
+      t1 = searching ? t1 - g1 / slope : t1;
+      g1 = Gap(f, r, t1);
+    }
+    converged &= ~(~first_guess & (t <= 0.0));
+
+    VD px = f.origin[0] + t * r.dx;
+    VD py = f.origin[1] + t * r.dy;
+    VD pz = f.origin[2] + t * r.dz;
+    VM found = converged;
+    const VM exact = cast & ~converged;
+    if (Any(exact)) {
+      const Eigen::Vector3d origin(f.origin[0], f.origin[1], f.origin[2]);
+      for (int l = 0; l < kLanes; ++l) {
+        if (!exact[l]) continue;
+        const auto point = f.terrain->IntersectRay(origin, {r.dx[l], r.dy[l], r.dz[l]});
+        if (!point) continue;
+        px[l] = point->x();
+        py[l] = point->y();
+        pz[l] = point->z();
+        found[l] = -1;
+      }
+    }
+    const VM hit = found & (px >= f.west) & (px <= f.east) & (py >= f.south) & (py <= f.north);
+    for (int l = 0; l < kLanes; ++l) hits[static_cast<std::size_t>(l) * f.width + u] = hit[l] != 0;
+    if (!Any(hit)) continue;
+    gz = hit ? pz : gz;
+
+    // Shading at the full resolution: albedo and the cells' slope, bilinearly.
+    const VD x = hit ? (px - f.west) * f.inv_res : zero;
+    const VD y = hit ? (f.north - py) * f.inv_res : zero;
+    const LaneTaps taps = TapsOf(f, x, y);
+    const VD gx = __builtin_convertvector(Blend(f, taps, kCellSlopeEast), VD);
+    const VD gy = __builtin_convertvector(Blend(f, taps, kCellSlopeNorth), VD);
+    const VD facing = (-gx * f.sun[0] - gy * f.sun[1] + f.sun[2]) / Sqrt(gx * gx + gy * gy + 1.0);
+    const VD lambert = zero < facing ? facing : zero;  // std::max(0.0, facing)
+    const VD shade = 255.0 * (f.ambient + f.diffuse * lambert) * f.shade_norm;
+    VD channel[3];
+    if (f.channels == 3) {
+      for (int c = 0; c < 3; ++c) {
+        channel[c] = shade * __builtin_convertvector(
+                                 Blend(f, taps, kCellAlbedo + (f.bands == 3 ? c : 0)), VD);
+      }
+    } else if (f.bands == 3) {
+      const VD a0 = __builtin_convertvector(Blend(f, taps, kCellAlbedo), VD);
+      const VD a1 = __builtin_convertvector(Blend(f, taps, kCellAlbedo + 1), VD);
+      const VD a2 = __builtin_convertvector(Blend(f, taps, kCellAlbedo + 2), VD);
+      channel[0] = shade * (0.114 * a0 + 0.587 * a1 + 0.299 * a2);
+    } else {
+      channel[0] = shade * __builtin_convertvector(Blend(f, taps, kCellAlbedo), VD);
+    }
+    for (int l = 0; l < kLanes; ++l) {
+      if (!hit[l]) continue;
+      double* out = &values[(static_cast<std::size_t>(l) * f.width + u) * f.channels];
+      for (int c = 0; c < f.channels; ++c) out[c] = channel[c][l];
+    }
+  }
+  for (int l = 0; l < kLanes; ++l) guess_z[l] = gz[l];
+}
