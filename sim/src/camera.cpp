@@ -427,44 +427,31 @@ void SampleBaseAlbedo(const Terrain& terrain, double x, double y, float* out) {
   }
 }
 
-// Standard normal deviates by Marsaglia's polar method from a splitmix64 stream seeded by one draw
-// of the caller's Rng: a render needs up to a million of them, and this is several times cheaper
-// than std::normal_distribution on the Mersenne Twister while staying reproducible per seed.
-// Drawn a batch at a time: the rejections first, then the accepted pairs' scale factors, whose
-// logarithms and roots do not wait on one another.
+// The pixel noise's standard normal deviates (render_internal::DrawNormalPairs) from a stream
+// seeded by one draw of the caller's Rng: a render needs up to a million of them, and this is
+// several times cheaper than std::normal_distribution on the Mersenne Twister while staying
+// reproducible per seed. Drawn a batch at a time, handed out in contiguous runs.
 class GaussianSource {
  public:
-  explicit GaussianSource(Rng& rng) : counter_(rng.engine()()) {}
-  double Next() {
-    if (next_ == deviates_.size()) Refill();
-    return deviates_[next_++];
+  GaussianSource(Rng& rng, RenderKernel kernel) : counter_(rng.engine()()), kernel_(kernel) {}
+
+  // The next deviates, at most n (n > 0) and at least one, contiguous; *taken says how many.
+  const double* Take(int n, int* taken) {
+    assert(n > 0);
+    if (next_ == deviates_.size()) {
+      render_internal::DrawNormalPairs(kernel_, &counter_, kPairs, deviates_.data());
+      next_ = 0;
+    }
+    *taken = std::min(n, static_cast<int>(deviates_.size() - next_));
+    const double* run = &deviates_[next_];
+    next_ += *taken;
+    return run;
   }
 
  private:
-  static constexpr int kPairs = 256;
-
-  void Refill() {
-    std::array<double, kPairs> xs, ys, ss;
-    // Every candidate is written and the count advances only past accepted ones: no branch on the
-    // (random) rejection, same pairs in the same order.
-    for (int i = 0; i < kPairs;) {
-      const double x = static_cast<double>(Mix64(counter_) >> 11) * 0x1.0p-52 - 1.0;
-      const double y = static_cast<double>(Mix64(counter_ + 1) >> 11) * 0x1.0p-52 - 1.0;
-      counter_ += 2;
-      const double s = x * x + y * y;
-      xs[i] = x;
-      ys[i] = y;
-      ss[i] = s;
-      i += static_cast<int>(s < 1.0) & static_cast<int>(s != 0.0);
-    }
-    for (int i = 0; i < kPairs; ++i) {
-      const double f = std::sqrt(-2.0 * std::log(ss[i]) / ss[i]);
-      deviates_[2 * i] = xs[i] * f;
-      deviates_[2 * i + 1] = ys[i] * f;
-    }
-    next_ = 0;
-  }
+  static constexpr int kPairs = render_internal::kMaxNormalPairs;
   std::uint64_t counter_;
+  RenderKernel kernel_;
   std::array<double, 2 * kPairs> deviates_;
   std::size_t next_ = 2 * kPairs;
 };
@@ -610,7 +597,7 @@ Image RenderFrame(const Terrain& terrain, SurfaceCells& surface, const CameraMod
           : 1;
   const bool add_noise = noise != nullptr && camera.noise_stddev > 0.0;
   std::optional<GaussianSource> gauss;
-  if (add_noise) gauss.emplace(*noise);
+  if (add_noise) gauss.emplace(*noise, kernel);
   if (region_c0 >= region_c1 || region_r0 >= region_r1) return image;  // the map is out of view
   surface.Prepare(region_c0, region_r0, region_c1, region_r1);
   std::optional<GroundPyramid> pyramid;
@@ -834,17 +821,27 @@ Image RenderFrame(const Terrain& terrain, SurfaceCells& surface, const CameraMod
       }
     }
     for (int i = 0; i < n; ++i) {
-      for (int u = 0; u < width; ++u) {
-        const std::size_t index = static_cast<std::size_t>(i) * width + u;
-        if (!hits[index]) continue;
-        const double* value = &values[index * channels];
+      const std::uint8_t* row_hits = &hits[static_cast<std::size_t>(i) * width];
+      for (int u = 0; u < width;) {
+        if (!row_hits[u]) {
+          ++u;
+          continue;
+        }
+        int end = u + 1;
+        while (end < width && row_hits[end]) ++end;
+        // A run of pixels that hit: their channels lie side by side, and so do their deviates.
+        const double* value = &values[(static_cast<std::size_t>(i) * width + u) * channels];
         std::uint8_t* out =
             &image.pixels[(static_cast<std::size_t>(v0 + i) * width + u) * channels];
-        for (int c = 0; c < channels; ++c) {
-          double level = value[c];
-          if (add_noise) level += camera.noise_stddev * gauss->Next();
-          out[c] = static_cast<std::uint8_t>(std::clamp(level, 0.0, 255.0) + 0.5);
+        for (int count = (end - u) * channels; count > 0;) {
+          int taken = count;
+          const double* deviates = add_noise ? gauss->Take(count, &taken) : nullptr;
+          render_internal::QuantiseLevels(kernel, value, deviates, camera.noise_stddev, taken, out);
+          value += taken;
+          out += taken;
+          count -= taken;
         }
+        u = end;
       }
     }
   }

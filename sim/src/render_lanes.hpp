@@ -1,10 +1,11 @@
 #pragma once
-// The camera renderer's ray casts and shading for several rows of a frame at once, one row per
-// SIMD lane, internal to camera.cpp (and its test). Each lane performs the scalar renderer's IEEE
-// operations in the scalar order (no fused multiply-adds: camera.cpp and render_lanes.cpp are
-// built with -ffp-contract=off), so every kernel renders the same frames, bit for bit, as the
-// scalar one. The kernel is chosen at run time from what the CPU has: AVX-512 (eight rows), AVX2
-// (four).
+// The camera renderer's per-pixel work in SIMD lanes, internal to camera.cpp (and its test): the
+// ray casts and shading of several rows at once (one row per lane), the pixel noise's deviates and
+// the quantisation of levels to 8 bits. Each lane performs the scalar renderer's IEEE operations in
+// the scalar order (no fused multiply-adds: camera.cpp and render_lanes.cpp are built with
+// -ffp-contract=off; logarithms stay libm's), so every kernel renders the same frames, bit for bit,
+// as the scalar one. The kernel is chosen at run time from what the CPU has: AVX-512 (eight lanes),
+// AVX2 (four).
 #include <cstdint>
 #include <vector>
 
@@ -59,6 +60,18 @@ struct LaneFrame {
 // kernel must be one of AvailableRenderKernels() other than kScalar.
 void CastAndShadeRows(RenderKernel kernel, const LaneFrame& frame, int v0, double* guess_z,
                       double* values, std::uint8_t* hits);
+
+// Standard normal deviates by Marsaglia's polar method from a splitmix64 stream: the candidate
+// pairs from *counter on (two counts each) until `pairs` are accepted, *counter left past the last
+// one used, giving 2 * pairs deviates (x then y of each pair); pairs <= kMaxNormalPairs. Every
+// kernel draws the same ones.
+constexpr int kMaxNormalPairs = 256;
+void DrawNormalPairs(RenderKernel kernel, std::uint64_t* counter, int pairs, double* deviates);
+
+// Pixel levels of n channel values, plus stddev times a deviate each where deviates is not null,
+// clamped to [0, 255] and rounded to 8 bits.
+void QuantiseLevels(RenderKernel kernel, const double* values, const double* deviates,
+                    double stddev, int n, std::uint8_t* out);
 
 // One frame rendered with the given kernel (kScalar: the scalar renderer throughout), for the
 // test that every kernel renders the scalar renderer's frames.

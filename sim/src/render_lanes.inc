@@ -206,3 +206,75 @@ void CastAndShade(const LaneFrame& f, int v0, double* guess_z, double* values, s
   }
   for (int l = 0; l < kLanes; ++l) guess_z[l] = gz[l];
 }
+
+typedef std::uint64_t VU __attribute__((vector_size(8 * kLanes)));
+
+template <typename V>
+[[gnu::always_inline]] inline V Load(const double* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// Mix64 (core/random.hpp) in every lane.
+[[gnu::always_inline]] inline VU Mix64Lanes(VU x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// DrawNormalPairsScalar with the candidates drawn kLanes at a time; they are kept in stream order,
+// each advancing the count past it, until `pairs` are accepted. The logarithms stay libm's.
+void DrawPolar(std::uint64_t* counter, int pairs, double* deviates) {
+  assert(pairs <= kMaxNormalPairs);
+  std::array<double, kMaxNormalPairs> xs, ys, ss, logs;
+  VU offsets;
+  for (int l = 0; l < kLanes; ++l) offsets[l] = 2 * static_cast<std::uint64_t>(l);
+  std::uint64_t c = *counter;
+  for (int i = 0; i < pairs;) {
+    const VU counts = c + offsets;
+    const VD x = __builtin_convertvector(Mix64Lanes(counts) >> 11, VD) * 0x1.0p-52 - 1.0;
+    const VD y = __builtin_convertvector(Mix64Lanes(counts + 1) >> 11, VD) * 0x1.0p-52 - 1.0;
+    const VD s = x * x + y * y;
+    const VM accepted = (s < 1.0) & (s != 0.0);
+    for (int l = 0; l < kLanes && i < pairs; ++l) {
+      xs[i] = x[l];
+      ys[i] = y[l];
+      ss[i] = s[l];
+      i -= static_cast<int>(accepted[l]);  // -1 where accepted
+      c += 2;
+    }
+  }
+  for (int i = 0; i < pairs; ++i) logs[i] = std::log(ss[i]);
+  int i = 0;
+  for (; i + kLanes <= pairs; i += kLanes) {
+    const VD f = Sqrt(-2.0 * Load<VD>(&logs[i]) / Load<VD>(&ss[i]));
+    const VD dx = Load<VD>(&xs[i]) * f;
+    const VD dy = Load<VD>(&ys[i]) * f;
+    for (int l = 0; l < kLanes; ++l) {
+      deviates[2 * (i + l)] = dx[l];
+      deviates[2 * (i + l) + 1] = dy[l];
+    }
+  }
+  for (; i < pairs; ++i) {
+    const double f = std::sqrt(-2.0 * logs[i] / ss[i]);
+    deviates[2 * i] = xs[i] * f;
+    deviates[2 * i + 1] = ys[i] * f;
+  }
+  *counter = c;
+}
+
+// QuantiseLevels, kLanes values at a time.
+void QuantiseLanes(const double* values, const double* deviates, double stddev, int n,
+                   std::uint8_t* out) {
+  int j = 0;
+  for (; j + kLanes <= n; j += kLanes) {
+    VD level = Load<VD>(values + j);
+    if (deviates != nullptr) level += stddev * Load<VD>(deviates + j);
+    const VI rounded = __builtin_convertvector(Clamp(level, 0.0, 255.0) + 0.5, VI);
+    for (int l = 0; l < kLanes; ++l) out[j + l] = static_cast<std::uint8_t>(rounded[l]);
+  }
+  for (; j < n; ++j)
+    out[j] = Level(values[j], deviates != nullptr ? &deviates[j] : nullptr, stddev);
+}

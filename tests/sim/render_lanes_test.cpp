@@ -1,13 +1,15 @@
 // The camera renderer's lane kernels (sim/src/render_lanes.hpp): every kernel this CPU runs renders
 // the scalar renderer's frames bit for bit -- grey and colour cameras over one- and three-band
 // terrain, frame sizes that do not fill the kernels' blocks of rows, steep relief where searches
-// fall back to the exact march, rays above the horizon and off the map, and pixel noise.
+// fall back to the exact march, rays above the horizon and off the map, and pixel noise -- and
+// draws the scalar noise deviates and quantises levels as the scalar code does.
 #include "render_lanes.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -95,6 +97,60 @@ TEST(RenderLanes, EveryKernelRendersTheScalarFrames) {
           EXPECT_EQ(image.pixels, scalar.pixels)
               << KernelName(kernel) << ", " << bands << " bands, " << spec.width_px << "x"
               << spec.height_px << "x" << spec.channels << ", pose " << p;
+        }
+      }
+    }
+  }
+}
+
+TEST(RenderLanes, EveryKernelDrawsTheScalarDeviates) {
+  for (const int pairs : {1, 13, kMaxNormalPairs}) {
+    std::uint64_t scalar_counter = 0x1234567890abcdefULL;
+    std::vector<double> scalar(2 * static_cast<std::size_t>(pairs));
+    DrawNormalPairs(RenderKernel::kScalar, &scalar_counter, pairs, scalar.data());
+    for (const RenderKernel kernel : AvailableRenderKernels()) {
+      std::uint64_t counter = 0x1234567890abcdefULL;
+      std::vector<double> deviates(scalar.size());
+      DrawNormalPairs(kernel, &counter, pairs, deviates.data());
+      EXPECT_EQ(counter, scalar_counter) << KernelName(kernel) << ", " << pairs << " pairs";
+      EXPECT_EQ(deviates, scalar) << KernelName(kernel) << ", " << pairs << " pairs";
+    }
+  }
+  // The draws are standard normal: mean 0 and spread 1 within their sampling error.
+  std::uint64_t counter = 7;
+  std::vector<double> deviates(2 * kMaxNormalPairs);
+  double sum = 0.0, sum_sq = 0.0;
+  const int batches = 200;
+  for (int b = 0; b < batches; ++b) {
+    DrawNormalPairs(AvailableRenderKernels().front(), &counter, kMaxNormalPairs, deviates.data());
+    for (const double d : deviates) {
+      sum += d;
+      sum_sq += d * d;
+    }
+  }
+  const double n = static_cast<double>(batches) * deviates.size();
+  EXPECT_NEAR(sum / n, 0.0, 0.01);
+  EXPECT_NEAR(std::sqrt(sum_sq / n), 1.0, 0.01);
+}
+
+TEST(RenderLanes, EveryKernelQuantisesTheScalarLevels) {
+  // Levels below 0, above 255, at the rounding boundaries and in between, runs of every length up
+  // to past two blocks of eight.
+  std::vector<double> values, deviates;
+  for (int i = 0; i < 41; ++i) {
+    values.push_back(-20.0 + 7.0 * i + (i % 4 == 0 ? 0.5 : 0.0));
+    deviates.push_back(std::sin(1.7 * i) * 3.0);
+  }
+  for (const double stddev : {0.0, 2.0}) {
+    for (int n = 1; n <= static_cast<int>(values.size()); ++n) {
+      for (const bool noisy : {false, true}) {
+        const double* d = noisy ? deviates.data() : nullptr;
+        std::vector<std::uint8_t> scalar(n);
+        QuantiseLevels(RenderKernel::kScalar, values.data(), d, stddev, n, scalar.data());
+        for (const RenderKernel kernel : AvailableRenderKernels()) {
+          std::vector<std::uint8_t> out(n);
+          QuantiseLevels(kernel, values.data(), d, stddev, n, out.data());
+          EXPECT_EQ(out, scalar) << KernelName(kernel) << ", n " << n;
         }
       }
     }
