@@ -238,6 +238,19 @@ void DrawPolar(std::uint64_t* counter, int pairs, double* deviates) {
     const VD y = __builtin_convertvector(Mix64Lanes(counts + 1) >> 11, VD) * 0x1.0p-52 - 1.0;
     const VD s = x * x + y * y;
     const VM accepted = (s < 1.0) & (s != 0.0);
+#if AEROASIS_LANES == 8
+    // Room for every lane: the accepted ones packed in order (a register compress, then one store).
+    if (i + kLanes <= pairs) {
+      const __mmask8 keep = _mm512_test_epi64_mask(reinterpret_cast<__m512i>(accepted),
+                                                   reinterpret_cast<__m512i>(accepted));
+      _mm512_storeu_pd(&xs[i], _mm512_maskz_compress_pd(keep, reinterpret_cast<__m512d>(x)));
+      _mm512_storeu_pd(&ys[i], _mm512_maskz_compress_pd(keep, reinterpret_cast<__m512d>(y)));
+      _mm512_storeu_pd(&ss[i], _mm512_maskz_compress_pd(keep, reinterpret_cast<__m512d>(s)));
+      i += __builtin_popcount(keep);
+      c += 2 * kLanes;
+      continue;
+    }
+#endif
     for (int l = 0; l < kLanes && i < pairs; ++l) {
       xs[i] = x[l];
       ys[i] = y[l];
