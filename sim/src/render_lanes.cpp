@@ -129,8 +129,10 @@ int RowsInFlight(RenderKernel kernel) {
   return 4;
 }
 
-void CastAndShadeRows(RenderKernel kernel, const LaneFrame& frame, int v0, double* guess_z,
-                      double* values, std::uint8_t* hits) {
+// Without the vector kernels (see above) the arguments go unused.
+void CastAndShadeRows(RenderKernel kernel, [[maybe_unused]] const LaneFrame& frame,
+                      [[maybe_unused]] int v0, [[maybe_unused]] double* guess_z,
+                      [[maybe_unused]] double* values, [[maybe_unused]] std::uint8_t* hits) {
   switch (kernel) {
 #ifdef AEROASIS_RENDER_LANES
     case RenderKernel::kAvx512:
