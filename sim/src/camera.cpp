@@ -290,7 +290,8 @@ class SurfaceCells {
         tile_cols_((terrain.cols() + kTile - 1) / kTile),
         tile_rows_((terrain.rows() + kTile - 1) / kTile),
         cells_(new float[static_cast<std::size_t>(terrain.cols()) * terrain.rows() *
-                         (kAlbedo + terrain.bands())]),
+                             (kAlbedo + terrain.bands()) +
+                         render_internal::kCellPadding]),
         tile_ready_(static_cast<std::size_t>(tile_cols_) * tile_rows_, false) {}
 
   static constexpr int kElevation = render_internal::kCellElevation;

@@ -23,6 +23,9 @@ constexpr int kCellElevation = 0;
 constexpr int kCellSlopeEast = 1;
 constexpr int kCellSlopeNorth = 2;
 constexpr int kCellAlbedo = 3;
+// Floats past the last cell that a lane kernel may read (and ignore): the surface's allocation
+// holds them.
+constexpr int kCellPadding = 16;
 
 // The kernels this CPU can run, the fastest first (kScalar always, last).
 std::vector<RenderKernel> AvailableRenderKernels();

@@ -84,15 +84,86 @@ struct LaneTaps {
   return v;
 }
 
-// One channel of the cells, bilinearly, in float as the scalar samplers blend it.
-[[gnu::always_inline]] inline VF Blend(const LaneFrame& f, const LaneTaps& t, int channel) {
-  const VF p00 = Gather(f.cells, t.p00, channel);
-  const VF p10 = Gather(f.cells, t.p10, channel);
-  const VF p01 = Gather(f.cells, t.p01, channel);
-  const VF p11 = Gather(f.cells, t.p11, channel);
+// Blend's arithmetic on the four corners' values.
+[[gnu::always_inline]] inline VF Bilinear(const LaneTaps& t, VF p00, VF p10, VF p01, VF p11) {
   const VF top = p00 + t.fc * (p10 - p00);
   const VF bottom = p01 + t.fc * (p11 - p01);
   return top + t.fr * (bottom - top);
+}
+
+// One channel of the cells, bilinearly, in float as the scalar samplers blend it.
+[[gnu::always_inline]] inline VF Blend(const LaneFrame& f, const LaneTaps& t, int channel) {
+  return Bilinear(t, Gather(f.cells, t.p00, channel), Gather(f.cells, t.p10, channel),
+                  Gather(f.cells, t.p01, channel), Gather(f.cells, t.p11, channel));
+}
+
+#if AEROASIS_NATIVE == 8
+// r[k][l] = r[l][k] for an 8 x 8 block of floats.
+[[gnu::always_inline]] inline void Transpose8(__m256* r) {
+  const __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]);
+  const __m256 t1 = _mm256_unpackhi_ps(r[0], r[1]);
+  const __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]);
+  const __m256 t3 = _mm256_unpackhi_ps(r[2], r[3]);
+  const __m256 t4 = _mm256_unpacklo_ps(r[4], r[5]);
+  const __m256 t5 = _mm256_unpackhi_ps(r[4], r[5]);
+  const __m256 t6 = _mm256_unpacklo_ps(r[6], r[7]);
+  const __m256 t7 = _mm256_unpackhi_ps(r[6], r[7]);
+  const __m256 s0 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s1 = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s2 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s3 = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s4 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s5 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(3, 2, 3, 2));
+  const __m256 s6 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(1, 0, 1, 0));
+  const __m256 s7 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(3, 2, 3, 2));
+  r[0] = _mm256_permute2f128_ps(s0, s4, 0x20);
+  r[1] = _mm256_permute2f128_ps(s1, s5, 0x20);
+  r[2] = _mm256_permute2f128_ps(s2, s6, 0x20);
+  r[3] = _mm256_permute2f128_ps(s3, s7, 0x20);
+  r[4] = _mm256_permute2f128_ps(s0, s4, 0x31);
+  r[5] = _mm256_permute2f128_ps(s1, s5, 0x31);
+  r[6] = _mm256_permute2f128_ps(s2, s6, 0x31);
+  r[7] = _mm256_permute2f128_ps(s3, s7, 0x31);
+}
+
+// Channels 1 .. 5 of the cell at each lane's offset (left) and of the next cell along the row
+// (right), for three-band cells (six floats): the two cells' twelve floats are read with two
+// loads a lane and transposed, instead of a load per lane, channel and cell.
+[[gnu::always_inline]] inline void CellPairChannels(const float* cells, VI offset, VF* left,
+                                                    VF* right) {
+  __m256 lo[8], hi[8];
+  for (int l = 0; l < 8; ++l) {
+    lo[l] = _mm256_loadu_ps(cells + offset[l]);
+    hi[l] = _mm256_loadu_ps(cells + offset[l] + 8);
+  }
+  Transpose8(lo);
+  Transpose8(hi);
+  for (int k = 1; k <= 5; ++k) left[k] = reinterpret_cast<VF>(lo[k]);
+  right[1] = reinterpret_cast<VF>(lo[7]);
+  for (int k = 2; k <= 5; ++k) right[k] = reinterpret_cast<VF>(hi[k - 2]);
+}
+#endif
+
+// The shading's channels (the slopes, then the albedo bands) blended at the taps, indexed by cell
+// channel.
+[[gnu::always_inline]] inline void BlendShading(const LaneFrame& f, const LaneTaps& t, VF* out) {
+#if AEROASIS_NATIVE == 8
+  static_assert(kLanes == 8);
+  if (f.cell_stride == 6) {
+    VF p00[6], p10[6], p01[6], p11[6];
+    CellPairChannels(f.cells, t.p00, p00, p10);
+    CellPairChannels(f.cells, t.p01, p01, p11);
+    // At the map's (or the prepared tiles') last column both taps are the same cell: the floats
+    // read past it may be anything (even not a number), so they are not used.
+    const VI same_cell = t.p10 == t.p00;
+    for (int k = 1; k <= 5; ++k) {
+      out[k] =
+          Bilinear(t, p00[k], same_cell ? p00[k] : p10[k], p01[k], same_cell ? p01[k] : p11[k]);
+    }
+    return;
+  }
+#endif
+  for (int ch = kCellSlopeEast; ch < kCellAlbedo + f.bands; ++ch) out[ch] = Blend(f, t, ch);
 }
 
 struct LaneRays {
@@ -178,25 +249,26 @@ void CastAndShade(const LaneFrame& f, int v0, double* guess_z, double* values, s
     // Shading at the full resolution: albedo and the cells' slope, bilinearly.
     const VD x = hit ? (px - f.west) * f.inv_res : zero;
     const VD y = hit ? (f.north - py) * f.inv_res : zero;
-    const LaneTaps taps = TapsOf(f, x, y);
-    const VD gx = __builtin_convertvector(Blend(f, taps, kCellSlopeEast), VD);
-    const VD gy = __builtin_convertvector(Blend(f, taps, kCellSlopeNorth), VD);
+    VF blended[kCellAlbedo + 3];
+    BlendShading(f, TapsOf(f, x, y), blended);
+    const VD gx = __builtin_convertvector(blended[kCellSlopeEast], VD);
+    const VD gy = __builtin_convertvector(blended[kCellSlopeNorth], VD);
     const VD facing = (-gx * f.sun[0] - gy * f.sun[1] + f.sun[2]) / Sqrt(gx * gx + gy * gy + 1.0);
     const VD lambert = zero < facing ? facing : zero;  // std::max(0.0, facing)
     const VD shade = 255.0 * (f.ambient + f.diffuse * lambert) * f.shade_norm;
     VD channel[3];
     if (f.channels == 3) {
       for (int c = 0; c < 3; ++c) {
-        channel[c] = shade * __builtin_convertvector(
-                                 Blend(f, taps, kCellAlbedo + (f.bands == 3 ? c : 0)), VD);
+        channel[c] =
+            shade * __builtin_convertvector(blended[kCellAlbedo + (f.bands == 3 ? c : 0)], VD);
       }
     } else if (f.bands == 3) {
-      const VD a0 = __builtin_convertvector(Blend(f, taps, kCellAlbedo), VD);
-      const VD a1 = __builtin_convertvector(Blend(f, taps, kCellAlbedo + 1), VD);
-      const VD a2 = __builtin_convertvector(Blend(f, taps, kCellAlbedo + 2), VD);
+      const VD a0 = __builtin_convertvector(blended[kCellAlbedo], VD);
+      const VD a1 = __builtin_convertvector(blended[kCellAlbedo + 1], VD);
+      const VD a2 = __builtin_convertvector(blended[kCellAlbedo + 2], VD);
       channel[0] = shade * (0.114 * a0 + 0.587 * a1 + 0.299 * a2);
     } else {
-      channel[0] = shade * __builtin_convertvector(Blend(f, taps, kCellAlbedo), VD);
+      channel[0] = shade * __builtin_convertvector(blended[kCellAlbedo], VD);
     }
     for (int l = 0; l < kLanes; ++l) {
       if (!hit[l]) continue;

@@ -78,8 +78,10 @@ TEST(RenderLanes, EveryKernelRendersTheScalarFrames) {
       PoseAt({70.0, 0.0, 35.0}, 90.0, -30.0, 0.0),
       PoseAt({70.0, 0.0, 35.0}, 90.0, 0.0, 30.0),
       PoseAt({70.0, 0.0, 35.0}, 90.0, 0.0, -30.0),
-      PoseAt({370.0, 350.0, 90.0}, 45.0, 5.0, 0.0),  // at the map's corner: rays off the map
-      PoseAt({0.0, 0.0, 3000.0}, 0.0, 0.0, 0.0),     // pixels wider than a cell (the pyramid)
+      PoseAt({370.0, 350.0, 90.0}, 45.0, 5.0, 0.0),   // at the map's corner: rays off the map
+      PoseAt({392.0, -100.0, 30.0}, 0.0, 0.0, 0.0),   // over the east edge: its last cells
+      PoseAt({-100.0, -392.0, 30.0}, 0.0, 0.0, 0.0),  // over the south edge
+      PoseAt({0.0, 0.0, 3000.0}, 0.0, 0.0, 0.0),      // pixels wider than a cell (the pyramid)
   };
   for (const int bands : {1, 3}) {
     const Terrain terrain = RidgedTerrain(bands);
