@@ -129,20 +129,39 @@ struct LaneTaps {
 // Channels 1 .. 5 of the cell at each lane's offset (left) and of the next cell along the row
 // (right), for three-band cells (six floats): the two cells' twelve floats are read with two
 // loads a lane and transposed, instead of a load per lane, channel and cell.
+[[gnu::always_inline]] inline void LoadTransposed(const float* cells, VI offset, int skip,
+                                                  __m256* out) {
+  for (int l = 0; l < 8; ++l) out[l] = _mm256_loadu_ps(cells + offset[l] + skip);
+  Transpose8(out);
+}
+
 [[gnu::always_inline]] inline void CellPairChannels(const float* cells, VI offset, VF* left,
                                                     VF* right) {
   __m256 lo[8], hi[8];
-  for (int l = 0; l < 8; ++l) {
-    lo[l] = _mm256_loadu_ps(cells + offset[l]);
-    hi[l] = _mm256_loadu_ps(cells + offset[l] + 8);
-  }
-  Transpose8(lo);
-  Transpose8(hi);
+  LoadTransposed(cells, offset, 0, lo);
+  LoadTransposed(cells, offset, 8, hi);
   for (int k = 1; k <= 5; ++k) left[k] = reinterpret_cast<VF>(lo[k]);
   right[1] = reinterpret_cast<VF>(lo[7]);
   for (int k = 2; k <= 5; ++k) right[k] = reinterpret_cast<VF>(hi[k - 2]);
 }
 #endif
+
+// The elevation blended at the taps: Blend(f, t, kCellElevation).
+[[gnu::always_inline]] inline VF BlendElevation(const LaneFrame& f, const LaneTaps& t) {
+#if AEROASIS_NATIVE == 8
+  if (f.cell_stride == 6) {
+    // A lane's two cells of a row lie in one load of eight floats (elevations at 0 and 6).
+    __m256 row0[8], row1[8];
+    LoadTransposed(f.cells, t.p00, 0, row0);
+    LoadTransposed(f.cells, t.p01, 0, row1);
+    const VI same_cell = t.p10 == t.p00;  // as in BlendShading
+    const VF p00 = reinterpret_cast<VF>(row0[0]), p01 = reinterpret_cast<VF>(row1[0]);
+    return Bilinear(t, p00, same_cell ? p00 : reinterpret_cast<VF>(row0[6]), p01,
+                    same_cell ? p01 : reinterpret_cast<VF>(row1[6]));
+  }
+#endif
+  return Blend(f, t, kCellElevation);
+}
 
 // The shading's channels (the slopes, then the albedo bands) blended at the taps, indexed by cell
 // channel.
@@ -176,7 +195,7 @@ struct LaneRays {
   const VD n = f.origin[1] + t * r.dy;
   const VD x = (e - f.west) * f.inv_res;
   const VD y = (f.north - n) * f.inv_res;
-  const VD ground = __builtin_convertvector(Blend(f, TapsOf(f, x, y), kCellElevation), VD);
+  const VD ground = __builtin_convertvector(BlendElevation(f, TapsOf(f, x, y)), VD);
   return f.origin[2] + t * r.dz - ground;
 }
 
