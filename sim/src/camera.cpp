@@ -5,12 +5,17 @@
 #include <cassert>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <utility>
 #include <vector>
 
+#include "render_lanes.hpp"
+
 namespace aeroasis {
+
+using render_internal::RenderKernel;
 
 CameraModel CameraModel::DownLooking(const CameraSpec& spec) {
   // The scenario loader validates camera specs; reaching here with a bad one is a bug.
@@ -285,13 +290,14 @@ class SurfaceCells {
         tile_cols_((terrain.cols() + kTile - 1) / kTile),
         tile_rows_((terrain.rows() + kTile - 1) / kTile),
         cells_(new float[static_cast<std::size_t>(terrain.cols()) * terrain.rows() *
-                         (kAlbedo + terrain.bands())]),
+                             (kAlbedo + terrain.bands()) +
+                         render_internal::kCellPadding]),
         tile_ready_(static_cast<std::size_t>(tile_cols_) * tile_rows_, false) {}
 
-  static constexpr int kElevation = 0;
-  static constexpr int kSlopeEast = 1;
-  static constexpr int kSlopeNorth = 2;
-  static constexpr int kAlbedo = 3;
+  static constexpr int kElevation = render_internal::kCellElevation;
+  static constexpr int kSlopeEast = render_internal::kCellSlopeEast;
+  static constexpr int kSlopeNorth = render_internal::kCellSlopeNorth;
+  static constexpr int kAlbedo = render_internal::kCellAlbedo;
 
   // Fills the tiles covering the cells [col0, col1) x [row0, row1) that are not filled yet, and
   // makes them the ones sampled until the next call: samples clamp to the tiles covered, so no
@@ -314,6 +320,22 @@ class SurfaceCells {
   }
 
   int bands() const { return bands_; }
+
+  // The prepared cells as the lane kernels read them; false where their offsets do not fit the
+  // kernels' 32-bit lanes.
+  bool Describe(render_internal::LaneFrame* frame) const {
+    if (static_cast<double>(cols_) * rows_ * stride_ >= std::numeric_limits<std::int32_t>::max()) {
+      return false;
+    }
+    frame->cells = cells_.get();
+    frame->cell_stride = stride_;
+    frame->row_stride = cols_ * stride_;
+    frame->lo_col = lo_col_;
+    frame->lo_row = lo_row_;
+    frame->hi_col = hi_col_;
+    frame->hi_row = hi_row_;
+    return true;
+  }
 
   // Bilinear taps of a point in base-cell units (x = (east - west) / res), clamped like
   // Terrain's samplers (and to the prepared tiles, which every hit lies within).
@@ -406,44 +428,31 @@ void SampleBaseAlbedo(const Terrain& terrain, double x, double y, float* out) {
   }
 }
 
-// Standard normal deviates by Marsaglia's polar method from a splitmix64 stream seeded by one draw
-// of the caller's Rng: a render needs up to a million of them, and this is several times cheaper
-// than std::normal_distribution on the Mersenne Twister while staying reproducible per seed.
-// Drawn a batch at a time: the rejections first, then the accepted pairs' scale factors, whose
-// logarithms and roots do not wait on one another.
+// The pixel noise's standard normal deviates (render_internal::DrawNormalPairs) from a stream
+// seeded by one draw of the caller's Rng: a render needs up to a million of them, and this is
+// several times cheaper than std::normal_distribution on the Mersenne Twister while staying
+// reproducible per seed. Drawn a batch at a time, handed out in contiguous runs.
 class GaussianSource {
  public:
-  explicit GaussianSource(Rng& rng) : counter_(rng.engine()()) {}
-  double Next() {
-    if (next_ == deviates_.size()) Refill();
-    return deviates_[next_++];
+  GaussianSource(Rng& rng, RenderKernel kernel) : counter_(rng.engine()()), kernel_(kernel) {}
+
+  // The next deviates, at most n (n > 0) and at least one, contiguous; *taken says how many.
+  const double* Take(int n, int* taken) {
+    assert(n > 0);
+    if (next_ == deviates_.size()) {
+      render_internal::DrawNormalPairs(kernel_, &counter_, kPairs, deviates_.data());
+      next_ = 0;
+    }
+    *taken = std::min(n, static_cast<int>(deviates_.size() - next_));
+    const double* run = &deviates_[next_];
+    next_ += *taken;
+    return run;
   }
 
  private:
-  static constexpr int kPairs = 256;
-
-  void Refill() {
-    std::array<double, kPairs> xs, ys, ss;
-    // Every candidate is written and the count advances only past accepted ones: no branch on the
-    // (random) rejection, same pairs in the same order.
-    for (int i = 0; i < kPairs;) {
-      const double x = static_cast<double>(Mix64(counter_) >> 11) * 0x1.0p-52 - 1.0;
-      const double y = static_cast<double>(Mix64(counter_ + 1) >> 11) * 0x1.0p-52 - 1.0;
-      counter_ += 2;
-      const double s = x * x + y * y;
-      xs[i] = x;
-      ys[i] = y;
-      ss[i] = s;
-      i += static_cast<int>(s < 1.0) & static_cast<int>(s != 0.0);
-    }
-    for (int i = 0; i < kPairs; ++i) {
-      const double f = std::sqrt(-2.0 * std::log(ss[i]) / ss[i]);
-      deviates_[2 * i] = xs[i] * f;
-      deviates_[2 * i + 1] = ys[i] * f;
-    }
-    next_ = 0;
-  }
+  static constexpr int kPairs = render_internal::kMaxNormalPairs;
   std::uint64_t counter_;
+  RenderKernel kernel_;
   std::array<double, 2 * kPairs> deviates_;
   std::size_t next_ = 2 * kPairs;
 };
@@ -467,6 +476,8 @@ double PixelFootprintM(double t, const Eigen::Vector3d& d, const Eigen::Vector3d
 // of dependent steps; past their first pixels the rows are independent, so the steps of this many
 // rows interleave and their latencies overlap. Each row's arithmetic is unchanged.
 constexpr int kRowsInFlight = 4;
+// Rows of a block: the scalar lock-step's, or a lane kernel's (at most eight).
+constexpr int kMaxRowsInFlight = 8;
 
 // One pixel's ray and the state of its search for the ground.
 struct PixelRay {
@@ -482,26 +493,8 @@ struct PixelRay {
   Eigen::Vector3d point;
 };
 
-}  // namespace
-
-struct TerrainRenderer::Impl {
-  explicit Impl(const Terrain& t) : terrain(t), surface(t) {}
-  const Terrain& terrain;
-  SurfaceCells surface;
-};
-
-TerrainRenderer::TerrainRenderer(const Terrain& terrain) : impl_(std::make_unique<Impl>(terrain)) {}
-TerrainRenderer::~TerrainRenderer() = default;
-TerrainRenderer::TerrainRenderer(TerrainRenderer&&) noexcept = default;
-
-Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
-                 Rng* noise) {
-  return TerrainRenderer(terrain).Render(camera, vehicle_pose, noise);
-}
-
-Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pose, Rng* noise) {
-  const Terrain& terrain = impl_->terrain;
-  SurfaceCells& surface = impl_->surface;
+Image RenderFrame(const Terrain& terrain, SurfaceCells& surface, const CameraModel& camera,
+                  const Pose& vehicle_pose, Rng* noise, RenderKernel kernel) {
   const CameraIntrinsics& k = camera.intrinsics;
   assert(k.width_px > 0 && k.height_px > 0 && k.fx_px > 0.0 && k.fy_px > 0.0);
   assert(camera.channels == 1 || camera.channels == 3);
@@ -605,7 +598,7 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
           : 1;
   const bool add_noise = noise != nullptr && camera.noise_stddev > 0.0;
   std::optional<GaussianSource> gauss;
-  if (add_noise) gauss.emplace(*noise);
+  if (add_noise) gauss.emplace(*noise, kernel);
   if (region_c0 >= region_c1 || region_r0 >= region_r1) return image;  // the map is out of view
   surface.Prepare(region_c0, region_r0, region_c1, region_r1);
   std::optional<GroundPyramid> pyramid;
@@ -768,12 +761,38 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
     }
   };
 
-  // Rows go kRowsInFlight at a time: cast and shaded in lock-step into `values`, then noise is
-  // added in raster order, the order the deviates are drawn in.
+  // Rows go a block at a time: cast and shaded in lock-step into `values`, then noise is added in
+  // raster order, the order the deviates are drawn in. Without a pyramid a lane kernel casts and
+  // shades the block's rows past their first pixels, one row per lane.
+  render_internal::LaneFrame lanes;
+  const bool use_lanes = kernel != RenderKernel::kScalar && !pyramid && surface.Describe(&lanes);
+  const int rows_in_flight = use_lanes ? render_internal::RowsInFlight(kernel) : kRowsInFlight;
+  if (use_lanes) {
+    lanes.width = width;
+    for (int i = 0; i < 3; ++i) {
+      lanes.origin[i] = origin[i];
+      lanes.d0[i] = d0[i];
+      lanes.d_du[i] = d_du[i];
+      lanes.d_dv[i] = d_dv[i];
+      lanes.sun[i] = sun[i];
+    }
+    lanes.west = west;
+    lanes.north = north;
+    lanes.east = east;
+    lanes.south = south;
+    lanes.inv_res = inv_res;
+    lanes.tolerance_m = tolerance_m;
+    lanes.bands = bands;
+    lanes.channels = camera.channels;
+    lanes.ambient = kAmbient;
+    lanes.diffuse = diffuse;
+    lanes.shade_norm = shade_norm;
+    lanes.terrain = &terrain;
+  }
   const int channels = camera.channels;
-  std::vector<double> values(static_cast<std::size_t>(kRowsInFlight) * width * channels);
-  std::vector<std::uint8_t> hits(static_cast<std::size_t>(kRowsInFlight) * width);
-  std::array<PixelRay, kRowsInFlight> rays;
+  std::vector<double> values(static_cast<std::size_t>(rows_in_flight) * width * channels);
+  std::vector<std::uint8_t> hits(static_cast<std::size_t>(rows_in_flight) * width);
+  std::array<PixelRay, kMaxRowsInFlight> rays;
   auto keep = [&](int lane, int u, double* guess_z) {
     const PixelRay& r = rays[lane];
     const std::size_t index = static_cast<std::size_t>(lane) * width + u;
@@ -783,9 +802,9 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
     shade_pixel(r, &values[index * channels]);
   };
   double row_guess_z = plane_z;
-  for (int v0 = 0; v0 < height; v0 += kRowsInFlight) {
-    const int n = std::min(kRowsInFlight, height - v0);
-    std::array<double, kRowsInFlight> guess_z;
+  for (int v0 = 0; v0 < height; v0 += rows_in_flight) {
+    const int n = std::min(rows_in_flight, height - v0);
+    std::array<double, kMaxRowsInFlight> guess_z;
     // A row's first pixel starts from the first hit of the row above, so these go one by one.
     for (int i = 0; i < n; ++i) {
       guess_z[i] = row_guess_z;
@@ -793,26 +812,74 @@ Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pos
       keep(i, 0, guess_z.data());
       if (rays[i].hit) row_guess_z = guess_z[i];
     }
-    for (int u = 1; u < width; ++u) {
-      cast(u, v0, n, guess_z.data(), rays.data());
-      for (int i = 0; i < n; ++i) keep(i, u, guess_z.data());
+    if (use_lanes && n == rows_in_flight) {
+      render_internal::CastAndShadeRows(kernel, lanes, v0, guess_z.data(), values.data(),
+                                        hits.data());
+    } else {
+      for (int u = 1; u < width; ++u) {
+        cast(u, v0, n, guess_z.data(), rays.data());
+        for (int i = 0; i < n; ++i) keep(i, u, guess_z.data());
+      }
     }
     for (int i = 0; i < n; ++i) {
-      for (int u = 0; u < width; ++u) {
-        const std::size_t index = static_cast<std::size_t>(i) * width + u;
-        if (!hits[index]) continue;
-        const double* value = &values[index * channels];
+      const std::uint8_t* row_hits = &hits[static_cast<std::size_t>(i) * width];
+      for (int u = 0; u < width;) {
+        if (!row_hits[u]) {
+          ++u;
+          continue;
+        }
+        int end = u + 1;
+        while (end < width && row_hits[end]) ++end;
+        // A run of pixels that hit: their channels lie side by side, and so do their deviates.
+        const double* value = &values[(static_cast<std::size_t>(i) * width + u) * channels];
         std::uint8_t* out =
             &image.pixels[(static_cast<std::size_t>(v0 + i) * width + u) * channels];
-        for (int c = 0; c < channels; ++c) {
-          double level = value[c];
-          if (add_noise) level += camera.noise_stddev * gauss->Next();
-          out[c] = static_cast<std::uint8_t>(std::clamp(level, 0.0, 255.0) + 0.5);
+        for (int count = (end - u) * channels; count > 0;) {
+          int taken = count;
+          const double* deviates = add_noise ? gauss->Take(count, &taken) : nullptr;
+          render_internal::QuantiseLevels(kernel, value, deviates, camera.noise_stddev, taken, out);
+          value += taken;
+          out += taken;
+          count -= taken;
         }
+        u = end;
       }
     }
   }
   return image;
+}
+
+RenderKernel FastestKernel() {
+  static const RenderKernel kernel = render_internal::AvailableRenderKernels().front();
+  return kernel;
+}
+
+}  // namespace
+
+struct TerrainRenderer::Impl {
+  explicit Impl(const Terrain& t) : terrain(t), surface(t) {}
+  const Terrain& terrain;
+  SurfaceCells surface;
+};
+
+TerrainRenderer::TerrainRenderer(const Terrain& terrain) : impl_(std::make_unique<Impl>(terrain)) {}
+TerrainRenderer::~TerrainRenderer() = default;
+TerrainRenderer::TerrainRenderer(TerrainRenderer&&) noexcept = default;
+
+Image TerrainRenderer::Render(const CameraModel& camera, const Pose& vehicle_pose, Rng* noise) {
+  return RenderFrame(impl_->terrain, impl_->surface, camera, vehicle_pose, noise, FastestKernel());
+}
+
+Image RenderView(const Terrain& terrain, const CameraModel& camera, const Pose& vehicle_pose,
+                 Rng* noise) {
+  return TerrainRenderer(terrain).Render(camera, vehicle_pose, noise);
+}
+
+Image render_internal::RenderViewWithKernel(const Terrain& terrain, const CameraModel& camera,
+                                            const Pose& vehicle_pose, Rng* noise,
+                                            RenderKernel kernel) {
+  SurfaceCells surface(terrain);
+  return RenderFrame(terrain, surface, camera, vehicle_pose, noise, kernel);
 }
 
 }  // namespace aeroasis
