@@ -367,7 +367,8 @@ Result<FeatureExtractionResult> FeatureExtractor::Extract(const Image& image,
   FeatureExtractionResult out;
   out.channels = image.channels;
   const int nf = m.computer.feature_count();
-  m.computer.Accumulate(m.labels, count, &m.values, &m.geometry);
+  feature_detail::RegionGeometry whole;
+  m.computer.Accumulate(m.labels, count, &m.values, &m.geometry, &out.image_features, &whole);
   out.regions.resize(static_cast<std::size_t>(count));
   for (int i = 0; i < count; ++i) {
     RegionFeatures& r = out.regions[i];
@@ -383,8 +384,6 @@ Result<FeatureExtractionResult> FeatureExtractor::Extract(const Image& image,
     r.values.assign(m.values.begin() + static_cast<std::ptrdiff_t>(i) * nf,
                     m.values.begin() + static_cast<std::ptrdiff_t>(i + 1) * nf);
   }
-  feature_detail::RegionGeometry whole;
-  m.computer.AccumulateWhole(&out.image_features, &whole);
 
   if (const std::optional<CameraGeometry> camera =
           ResolveCamera(image, metadata, frame, &out.geolocation, &out.geolocation_note)) {

@@ -729,37 +729,49 @@ const cv::Mat& FeatureComputer::LevelLabels(const cv::Mat& labels, int level, cv
 }
 
 void FeatureComputer::Accumulate(const cv::Mat& labels, int region_count,
-                                 std::vector<double>* values,
-                                 std::vector<RegionGeometry>* geometry) {
+                                 std::vector<double>* values, std::vector<RegionGeometry>* geometry,
+                                 std::vector<double>* whole_values,
+                                 RegionGeometry* whole_geometry) {
   assert(labels.type() == CV_32S && labels.rows == height_ && labels.cols == width_);
-  AccumulateImpl<false>(&labels, region_count, values, geometry);
+  std::vector<RegionGeometry> g;
+  AccumulateImpl<true>(&labels, region_count, values, &g, whole_values);
+  *whole_geometry = std::move(g.back());
+  g.pop_back();
+  *geometry = std::move(g);
 }
 
 void FeatureComputer::AccumulateWhole(std::vector<double>* values, RegionGeometry* geometry) {
   std::vector<RegionGeometry> g;
-  AccumulateImpl<true>(nullptr, 1, values, &g);
+  std::vector<double> none;
+  AccumulateImpl<false>(nullptr, 0, &none, &g, values);
   *geometry = std::move(g.front());
 }
 
-template <bool kSingle>
+template <bool kRegions>
 void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
                                      std::vector<double>* values,
-                                     std::vector<RegionGeometry>* geometry) {
+                                     std::vector<RegionGeometry>* geometry,
+                                     std::vector<double>* whole_values) {
+  // Blocks 0..n-1 are the regions, block n the whole frame: one pass over each map feeds both,
+  // and every block adds its pixels in raster order, as a pass of its own would.
   const int n = region_count;
+  const int wi = n;
+  const int blocks = n + 1;
   const int nb = band_count_;
   const int gl = options_.glcm_levels;
-  sums_.assign(static_cast<std::size_t>(n), Sums{});
-  hist_.assign(static_cast<std::size_t>(n) * nb * 2 * 256, 0);
-  glcm_pairs_.assign(static_cast<std::size_t>(n) * 2 * kGlcmPartners * gl * gl, 0);
-  glcm_lut_.resize(static_cast<std::size_t>(n) * 256);
-  otsu_.assign(static_cast<std::size_t>(n), 0);
+  sums_.assign(static_cast<std::size_t>(blocks), Sums{});
+  hist_.assign(static_cast<std::size_t>(blocks) * nb * 2 * 256, 0);
+  glcm_pairs_.assign(static_cast<std::size_t>(blocks) * 2 * kGlcmPartners * gl * gl, 0);
+  glcm_lut_.resize(static_cast<std::size_t>(blocks) * 256);
+  otsu_.assign(static_cast<std::size_t>(blocks), 0);
   adjacency_.clear();
   // Interior distance: how far each pixel is from its region's boundary. A filter window that
   // reaches across the boundary measures the edge between two units, not either unit's texture
   // (a lake's shore would make the lake look rough), so texture statistics use only the pixels
-  // at least a window's reach inside -- or, for a region too thin for that, its inner half.
+  // at least a window's reach inside -- or, for a region too thin for that, its inner half. The
+  // whole frame has no boundary inside it.
   std::vector<float> max_depth(static_cast<std::size_t>(n), 0.0F);
-  if constexpr (!kSingle) {
+  if constexpr (kRegions) {
     boundary_.create(height_, width_, CV_8U);
     boundary_.setTo(255);
     for (int y = 0; y < height_; ++y) {
@@ -791,6 +803,18 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       max_depth[run_label] = std::max(max_depth[run_label], run_max);
     }
   }
+  if constexpr (kRegions) {
+    // Labels at every pyramid level, depths at those of the texture maps: sampled once here
+    // for all the passes below.
+    const int levels = static_cast<int>(pyramid_.size());
+    const int depth_levels = std::max({3, texture_level_ + kGaborScales, kHogLevels + 1});
+    level_labels_.resize(static_cast<std::size_t>(levels));
+    level_depth_.resize(static_cast<std::size_t>(depth_levels));
+    level_labels_[0] = *labels;
+    level_depth_[0] = depth_;
+    for (int l = 1; l < levels; ++l) LevelLabels(*labels, l, &level_labels_[l]);
+    for (int l = 1; l < depth_levels; ++l) LevelLabels(depth_, l, &level_depth_[l]);
+  }
   // The depth a pixel needs for a filter of the given reach (full-resolution pixels).
   auto depth_needed = [&](float reach_px) {
     std::vector<float> need(static_cast<std::size_t>(n));
@@ -803,15 +827,6 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   const std::vector<float> need_rim = depth_needed(kRimPx);
   const int sat = options_.saturation_level;
   const int black = options_.black_level;
-  auto label_at = [&](const std::int32_t* row, int x) -> int {
-    if constexpr (kSingle) {
-      (void)row;
-      (void)x;
-      return 0;
-    } else {
-      return row[x];
-    }
-  };
 
   // Shared edges give the adjacency; a boundary runs for many pixels between the same two
   // regions, so repeats of the last pair seen in each direction are skipped.
@@ -825,11 +840,25 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   };
   (void)link;
 
+  Sums& whole = sums_[wi];
+  auto band_hist = [&](int block, bool valid) {
+    return &hist_[(static_cast<std::size_t>(block) * nb * 2 + (valid ? 0 : 1)) * 256];
+  };
+  // The whole frame's shape moments, a row at a time (whole numbers, so exactly the per-pixel
+  // sums).
+  const std::int64_t row_sx = static_cast<std::int64_t>(width_) * (width_ - 1) / 2;
+  const std::int64_t row_sxx =
+      static_cast<std::int64_t>(width_) * (width_ - 1) * (2 * width_ - 1) / 6;
+  whole.x0 = 0;
+  whole.x1 = width_ - 1;
+  whole.y0 = 0;
+  whole.y1 = height_ - 1;
+
   // Pass 1 at full resolution: counts, histograms, moments, gradients, LBP, perimeter.
   for (int y = 0; y < height_; ++y) {
     const std::int32_t* lab = nullptr;
     const std::int32_t* lab_down = nullptr;
-    if constexpr (!kSingle) {
+    if constexpr (kRegions) {
       lab = labels->ptr<std::int32_t>(y);
       lab_down = y + 1 < height_ ? labels->ptr<std::int32_t>(y + 1) : nullptr;
     }
@@ -843,23 +872,33 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
     const float* lap = lap_.ptr<float>(y);
     const float* coh = coherence_.ptr<float>(y);
     const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
-    const float* depth = kSingle ? nullptr : depth_.ptr<float>(y);
+    const float* depth = kRegions ? depth_.ptr<float>(y) : nullptr;
+    whole.count_all += width_;
+    whole.sx += row_sx;
+    whole.sy += static_cast<std::int64_t>(y) * width_;
+    whole.sxx += row_sxx;
+    whole.sxy += row_sx * y;
+    whole.syy += static_cast<std::int64_t>(y) * y * width_;
     for (int x = 0; x < width_; ++x) {
-      const int l = label_at(lab, x);
-      Sums& s = sums_[l];
-      ++s.count_all;
-      s.sx += x;
-      s.sy += y;
-      s.sxx += static_cast<double>(x) * x;
-      s.sxy += static_cast<double>(x) * y;
-      s.syy += static_cast<double>(y) * y;
-      if (s.count_all == 1) {
-        s.x0 = s.x1 = x;
-        s.y0 = s.y1 = y;
-      } else {
-        s.x0 = std::min(s.x0, x);
-        s.x1 = std::max(s.x1, x);
-        s.y1 = y;  // raster order: rows only grow
+      Sums* s = nullptr;
+      int l = 0;
+      if constexpr (kRegions) {
+        l = lab[x];
+        s = &sums_[l];
+        ++s->count_all;
+        s->sx += x;
+        s->sy += y;
+        s->sxx += static_cast<std::int64_t>(x) * x;
+        s->sxy += static_cast<std::int64_t>(x) * y;
+        s->syy += static_cast<std::int64_t>(y) * y;
+        if (s->count_all == 1) {
+          s->x0 = s->x1 = x;
+          s->y0 = s->y1 = y;
+        } else {
+          s->x0 = std::min(s->x0, x);
+          s->x1 = std::max(s->x1, x);
+          s->y1 = y;  // raster order: rows only grow
+        }
       }
       // Saturation and clipping look at the recorded bands, not the derived grey.
       int hi = band[0][x], lo = band[0][x];
@@ -867,48 +906,81 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
         hi = std::max({band[1][x], band[2][x], band[3][x]});
         lo = std::min({band[1][x], band[2][x], band[3][x]});
       }
-      s.count_saturated += hi >= sat;
-      s.count_black += hi <= black;
-      if (nod != nullptr && nod[x]) ++s.count_nodata;
-      const bool valid = (val == nullptr || val[x] != 0) && (kSingle || depth[x] >= need_rim[l]);
-      std::uint32_t* h = &hist_[(static_cast<std::size_t>(l) * nb * 2 + (valid ? 0 : 1)) * 256];
-      for (int b = 0; b < nb; ++b) ++h[b * 512 + band[b][x]];
-      if (valid) {
-        ++s.count_valid;
+      const bool saturated = hi >= sat, clipped = hi <= black;
+      const bool fill = nod != nullptr && nod[x];
+      whole.count_saturated += saturated;
+      whole.count_black += clipped;
+      whole.count_nodata += fill;
+      const bool valid_whole = val == nullptr || val[x] != 0;
+      std::uint32_t* hw = band_hist(wi, valid_whole);
+      for (int b = 0; b < nb; ++b) ++hw[b * 512 + band[b][x]];
+      bool valid_region = false;
+      if constexpr (kRegions) {
+        s->count_saturated += saturated;
+        s->count_black += clipped;
+        s->count_nodata += fill;
+        valid_region = valid_whole && depth[x] >= need_rim[l];
+        std::uint32_t* h = band_hist(l, valid_region);
+        for (int b = 0; b < nb; ++b) ++h[b * 512 + band[b][x]];
+      }
+      if (valid_whole) {
+        ++whole.count_valid;
+        if constexpr (kRegions) s->count_valid += valid_region;
         if (nb == 4) {
           const int sum = band[1][x] + band[2][x] + band[3][x];
+          double chroma[3] = {1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0};
+          double saturation = 0.0;
           if (sum > 0) {
-            for (int b = 0; b < 3; ++b) s.chroma[b] += static_cast<double>(band[b + 1][x]) / sum;
-            s.chroma_saturation += static_cast<double>(hi - lo) / hi;
-          } else {
-            for (double& c : s.chroma) c += 1.0 / 3.0;
+            for (int b = 0; b < 3; ++b) chroma[b] = static_cast<double>(band[b + 1][x]) / sum;
+            saturation = static_cast<double>(hi - lo) / hi;
+          }
+          for (int b = 0; b < 3; ++b) whole.chroma[b] += chroma[b];
+          if (sum > 0) whole.chroma_saturation += saturation;
+          if constexpr (kRegions) {
+            if (valid_region) {
+              for (int b = 0; b < 3; ++b) s->chroma[b] += chroma[b];
+              if (sum > 0) s->chroma_saturation += saturation;
+            }
           }
         }
       }
-      if ((tex == nullptr || tex[x]) && lbp[x] != 255 && (kSingle || depth[x] >= need_full[l])) {
-        ++s.count_tex;
-        const double g2 = static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
-        s.grad_abs += std::sqrt(g2);
-        s.grad_sq += g2;
-        s.lap_sq += static_cast<double>(lap[x]) * lap[x];
-        s.jxx += static_cast<double>(gx[x]) * gx[x];
-        s.jxy += static_cast<double>(gx[x]) * gy[x];
-        s.jyy += static_cast<double>(gy[x]) * gy[x];
-        s.coherence += coh[x];
-        ++s.lbp1[lbp[x]];
+      if ((tex == nullptr || tex[x]) && lbp[x] != 255) {
+        const double gxx = static_cast<double>(gx[x]) * gx[x];
+        const double gxy = static_cast<double>(gx[x]) * gy[x];
+        const double gyy = static_cast<double>(gy[x]) * gy[x];
+        const double g2 = gxx + gyy;
+        const double g = std::sqrt(g2);
+        const double lap2 = static_cast<double>(lap[x]) * lap[x];
+        auto add = [&](Sums& t) {
+          ++t.count_tex;
+          t.grad_abs += g;
+          t.grad_sq += g2;
+          t.lap_sq += lap2;
+          t.jxx += gxx;
+          t.jxy += gxy;
+          t.jyy += gyy;
+          t.coherence += coh[x];
+          ++t.lbp1[lbp[x]];
+        };
+        add(whole);
+        if constexpr (kRegions) {
+          if (depth[x] >= need_full[l]) add(*s);
+        }
       }
       // Perimeter in pixel edges.
-      int border = (x == 0) + (x == width_ - 1) + (y == 0) + (y == height_ - 1);
-      s.border_edges += border;
-      s.perimeter_edges += border;
-      if constexpr (!kSingle) {
+      const int border = (x == 0) + (x == width_ - 1) + (y == 0) + (y == height_ - 1);
+      whole.border_edges += border;
+      whole.perimeter_edges += border;
+      if constexpr (kRegions) {
+        s->border_edges += border;
+        s->perimeter_edges += border;
         if (x + 1 < width_ && lab[x + 1] != l) {
-          ++s.perimeter_edges;
+          ++s->perimeter_edges;
           ++sums_[lab[x + 1]].perimeter_edges;
           link(l, lab[x + 1], &last_right);
         }
         if (lab_down != nullptr && lab_down[x] != l) {
-          ++s.perimeter_edges;
+          ++s->perimeter_edges;
           ++sums_[lab_down[x]].perimeter_edges;
           link(l, lab_down[x], &last_down);
         }
@@ -920,35 +992,39 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   for (const int level : {1, 2}) {
     const cv::Mat& codes = level == 1 ? lbp2_ : lbp4_;
     const cv::Mat& valid = level == 1 ? lbp2_valid_ : lbp4_valid_;
-    const cv::Mat* lab_l = kSingle ? nullptr : &LevelLabels(*labels, level, &level_labels_);
-    const cv::Mat* depth_l = kSingle ? nullptr : &LevelLabels(depth_, level, &level_depth_);
+    const cv::Mat* lab_l = kRegions ? &level_labels_[level] : nullptr;
+    const cv::Mat* depth_l = kRegions ? &level_depth_[level] : nullptr;
     const std::vector<float> need = depth_needed(static_cast<float>(2 << level));
+    std::int64_t* whole_bins = level == 1 ? whole.lbp2 : whole.lbp4;
     for (int y = 0; y < codes.rows; ++y) {
-      const std::int32_t* lab = kSingle ? nullptr : lab_l->ptr<std::int32_t>(y);
-      const float* depth = kSingle ? nullptr : depth_l->ptr<float>(y);
+      const std::int32_t* lab = kRegions ? lab_l->ptr<std::int32_t>(y) : nullptr;
+      const float* depth = kRegions ? depth_l->ptr<float>(y) : nullptr;
       const std::uint8_t* code = codes.ptr<std::uint8_t>(y);
       const std::uint8_t* ok = has_nodata_ ? valid.ptr<std::uint8_t>(y) : nullptr;
       for (int x = 0; x < codes.cols; ++x) {
         if (code[x] == 255 || (ok != nullptr && !ok[x])) continue;
-        const int l = label_at(lab, x);
-        if (!kSingle && depth[x] < need[l]) continue;
-        std::int64_t* bins = level == 1 ? sums_[l].lbp2 : sums_[l].lbp4;
-        ++bins[code[x]];
+        ++whole_bins[code[x]];
+        if constexpr (kRegions) {
+          const int l = lab[x];
+          if (depth[x] < need[l]) continue;
+          std::int64_t* bins = level == 1 ? sums_[l].lbp2 : sums_[l].lbp4;
+          ++bins[code[x]];
+        }
       }
     }
   }
   // Gabor energies on their pyramid levels.
   for (int sc = 0; sc < kGaborScales; ++sc) {
     const int level = texture_level_ + sc;
-    const cv::Mat* lab_l = kSingle ? nullptr : &LevelLabels(*labels, level, &level_labels_);
-    const cv::Mat* depth_l = kSingle ? nullptr : &LevelLabels(depth_, level, &level_depth_);
+    const cv::Mat* lab_l = kRegions ? &level_labels_[level] : nullptr;
+    const cv::Mat* depth_l = kRegions ? &level_depth_[level] : nullptr;
     // Half the Gabor window (1.5 sigma, which holds most of its weight) at this level.
     const std::vector<float> need = depth_needed(static_cast<float>(
         1.5 * options_.gabor_sigma_per_wavelength * kGaborBaseWavelengthPx * (1 << level)));
     const cv::Mat* e = gabor_energy_[sc];
     for (int y = 0; y < e[0].rows; ++y) {
-      const std::int32_t* lab = kSingle ? nullptr : lab_l->ptr<std::int32_t>(y);
-      const float* depth = kSingle ? nullptr : depth_l->ptr<float>(y);
+      const std::int32_t* lab = kRegions ? lab_l->ptr<std::int32_t>(y) : nullptr;
+      const float* depth = kRegions ? depth_l->ptr<float>(y) : nullptr;
       const std::uint8_t* ok = has_nodata_ ? gabor_valid_[sc].ptr<std::uint8_t>(y) : nullptr;
       const float* e0 = e[0].ptr<float>(y);
       const float* e1 = e[1].ptr<float>(y);
@@ -956,14 +1032,18 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const float* e3 = e[3].ptr<float>(y);
       for (int x = 0; x < e[0].cols; ++x) {
         if (ok != nullptr && !ok[x]) continue;
-        const int l = label_at(lab, x);
-        if (!kSingle && depth[x] < need[l]) continue;
-        Sums& s = sums_[l];
-        ++s.gabor_count[sc];
-        s.gabor[sc][0] += e0[x];
-        s.gabor[sc][1] += e1[x];
-        s.gabor[sc][2] += e2[x];
-        s.gabor[sc][3] += e3[x];
+        auto add = [&](Sums& t) {
+          ++t.gabor_count[sc];
+          t.gabor[sc][0] += e0[x];
+          t.gabor[sc][1] += e1[x];
+          t.gabor[sc][2] += e2[x];
+          t.gabor[sc][3] += e3[x];
+        };
+        add(whole);
+        if constexpr (kRegions) {
+          const int l = lab[x];
+          if (depth[x] >= need[l]) add(sums_[l]);
+        }
       }
     }
   }
@@ -971,13 +1051,13 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   // Gradient orientation histograms and magnitude moments on the HOG levels.
   for (int h = 0; h < kHogLevels; ++h) {
     const int level = h + 1;
-    const cv::Mat* lab_l = kSingle ? nullptr : &LevelLabels(*labels, level, &level_labels_);
-    const cv::Mat* depth_l = kSingle ? nullptr : &LevelLabels(depth_, level, &level_depth_);
+    const cv::Mat* lab_l = kRegions ? &level_labels_[level] : nullptr;
+    const cv::Mat* depth_l = kRegions ? &level_depth_[level] : nullptr;
     // The central difference reaches one level pixel; pyrDown's 5-tap kernel two more.
     const std::vector<float> need = depth_needed(static_cast<float>(3 << level));
     for (int y = 0; y < hog_mag_[h].rows; ++y) {
-      const std::int32_t* lab = kSingle ? nullptr : lab_l->ptr<std::int32_t>(y);
-      const float* depth = kSingle ? nullptr : depth_l->ptr<float>(y);
+      const std::int32_t* lab = kRegions ? lab_l->ptr<std::int32_t>(y) : nullptr;
+      const float* depth = kRegions ? depth_l->ptr<float>(y) : nullptr;
       const std::uint8_t* ok = has_nodata_ ? hog_valid_[h].ptr<std::uint8_t>(y) : nullptr;
       const float* mag = hog_mag_[h].ptr<float>(y);
       const float* bin = hog_bin_[h].ptr<float>(y);
@@ -985,32 +1065,39 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const double* sin_t = hog_sin_[h].ptr<double>(y);
       for (int x = 0; x < hog_mag_[h].cols; ++x) {
         if (ok != nullptr && !ok[x]) continue;
-        const int l = label_at(lab, x);
-        if (!kSingle && depth[x] < need[l]) continue;
-        Sums& s = sums_[l];
         const double m = mag[x];
         const int b0 = static_cast<int>(bin[x]);
+        const int b1 = (b0 + 1) % kHogBins;
         const double frac = bin[x] - b0;
-        s.hog[h][b0] += m * (1.0 - frac);
-        s.hog[h][(b0 + 1) % kHogBins] += m * frac;
+        const double low = m * (1.0 - frac), high = m * frac;
         const double m2 = m * m;
-        s.hog_m1[h] += m;
-        s.hog_m2[h] += m2;
-        s.hog_m4[h] += m2 * m2;
+        const double m4 = m2 * m2;
         // Doubled-angle tensor components from the orientation: (m cos t, m sin t).
         const double c = cos_t[x], sn = sin_t[x];
-        s.hog_jxx[h] += m2 * c * c;
-        s.hog_jxy[h] += m2 * c * sn;
-        s.hog_jyy[h] += m2 * sn * sn;
-        ++s.hog_count[h];
+        const double txx = m2 * c * c, txy = m2 * c * sn, tyy = m2 * sn * sn;
+        auto add = [&](Sums& t) {
+          t.hog[h][b0] += low;
+          t.hog[h][b1] += high;
+          t.hog_m1[h] += m;
+          t.hog_m2[h] += m2;
+          t.hog_m4[h] += m4;
+          t.hog_jxx[h] += txx;
+          t.hog_jxy[h] += txy;
+          t.hog_jyy[h] += tyy;
+          ++t.hog_count[h];
+        };
+        add(whole);
+        if constexpr (kRegions) {
+          const int l = lab[x];
+          if (depth[x] >= need[l]) add(sums_[l]);
+        }
       }
     }
   }
 
-  // Per-region GLCM quantisation over the region's own 2nd-98th percentile grey range.
-  for (int l = 0; l < n; ++l) {
-    const int kind = sums_[l].count_valid > 0 ? 0 : 1;
-    const std::uint32_t* h = &hist_[(static_cast<std::size_t>(l) * nb * 2 + kind) * 256];
+  // Per-block GLCM quantisation over the block's own 2nd-98th percentile grey range.
+  for (int l = 0; l < blocks; ++l) {
+    const std::uint32_t* h = band_hist(l, sums_[l].count_valid > 0);
     const double total = std::accumulate(h, h + 256, 0.0);
     int lo = 0, hi = 255;
     if (total > 0) {
@@ -1025,18 +1112,21 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   }
 
   // Pass 2 at full resolution: radial gradient alignment and co-occurrences, which need each
-  // region's centroid and quantisation from pass 1.
-  centroid_x_.assign(static_cast<std::size_t>(n), 0.0);
-  centroid_y_.assign(static_cast<std::size_t>(n), 0.0);
-  for (int l = 0; l < n; ++l) {
+  // block's centroid and quantisation from pass 1.
+  centroid_x_.assign(static_cast<std::size_t>(blocks), 0.0);
+  centroid_y_.assign(static_cast<std::size_t>(blocks), 0.0);
+  for (int l = 0; l < blocks; ++l) {
     const Sums& s = sums_[l];
-    centroid_x_[l] = s.count_all > 0 ? s.sx / s.count_all : 0.0;
-    centroid_y_[l] = s.count_all > 0 ? s.sy / s.count_all : 0.0;
+    centroid_x_[l] = s.count_all > 0 ? static_cast<double>(s.sx) / s.count_all : 0.0;
+    centroid_y_[l] = s.count_all > 0 ? static_cast<double>(s.sy) / s.count_all : 0.0;
   }
   const std::vector<double>& cx = centroid_x_;
   const std::vector<double>& cy = centroid_y_;
+  const std::uint8_t* whole_lut = &glcm_lut_[static_cast<std::size_t>(wi) * 256];
+  std::uint32_t* whole_glcm =
+      &glcm_pairs_[static_cast<std::size_t>(wi) * 2 * kGlcmPartners * gl * gl];
   for (int y = 0; y < height_; ++y) {
-    const std::int32_t* lab = kSingle ? nullptr : labels->ptr<std::int32_t>(y);
+    const std::int32_t* lab = kRegions ? labels->ptr<std::int32_t>(y) : nullptr;
     const std::uint8_t* grey = bands_[0].ptr<std::uint8_t>(y);
     const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
     const std::uint8_t* tex = has_nodata_ ? tex_valid_.ptr<std::uint8_t>(y) : nullptr;
@@ -1044,7 +1134,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
     const float* gy = gy_.ptr<float>(y);
     const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
     const float* lap_row = lap_.ptr<float>(y);
-    const float* depth = kSingle ? nullptr : depth_.ptr<float>(y);
+    const float* depth = kRegions ? depth_.ptr<float>(y) : nullptr;
     // Rows of the co-occurrence partners: (d, 0) on this row, (0, d), (d, d), (-d, d) on row y+d.
     struct Rows {
       const std::int32_t* lab = nullptr;
@@ -1055,54 +1145,66 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       const int y2 = y + kGlcmDistances[di];
       if (y2 >= height_) continue;
       below[di].grey = bands_[0].ptr<std::uint8_t>(y2);
-      if constexpr (!kSingle) below[di].lab = labels->ptr<std::int32_t>(y2);
+      if constexpr (kRegions) below[di].lab = labels->ptr<std::int32_t>(y2);
       if (has_nodata_) below[di].val = valid_.ptr<std::uint8_t>(y2);
     }
     const int width = width_;  // a local: the counts' stores could otherwise alias width_
     for (int x = 0; x < width; ++x) {
-      const int l = label_at(lab, x);
-      Sums& s = sums_[l];
-      if ((tex == nullptr || tex[x]) && lbp[x] != 255 && (kSingle || depth[x] >= need_full[l])) {
-        const int phase = grey[x] <= otsu_[l] ? 0 : 1;
-        s.phase_lap_sq[phase] += static_cast<double>(lap_row[x]) * lap_row[x];
-        ++s.phase_count[phase];
-        const double rx = x - cx[l], ry = y - cy[l];
-        const double r2 = rx * rx + ry * ry;
-        if (r2 >= 1.0) {
-          const double dot = gx[x] * rx + gy[x] * ry;
-          s.radial_num += dot * dot / r2;
-          s.radial_den += static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
+      const int l = kRegions ? lab[x] : wi;
+      if ((tex == nullptr || tex[x]) && lbp[x] != 255) {
+        const double lap2 = static_cast<double>(lap_row[x]) * lap_row[x];
+        const double g2 = static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
+        auto add = [&](Sums& t, int block) {
+          const int phase = grey[x] <= otsu_[block] ? 0 : 1;
+          t.phase_lap_sq[phase] += lap2;
+          ++t.phase_count[phase];
+          const double rx = x - cx[block], ry = y - cy[block];
+          const double r2 = rx * rx + ry * ry;
+          if (r2 >= 1.0) {
+            const double dot = gx[x] * rx + gy[x] * ry;
+            t.radial_num += dot * dot / r2;
+            t.radial_den += g2;
+          }
+        };
+        add(whole, wi);
+        if constexpr (kRegions) {
+          if (depth[x] >= need_full[l]) add(sums_[l], l);
         }
       }
       if (val != nullptr && !val[x]) continue;
-      const std::uint8_t* lut = &glcm_lut_[static_cast<std::size_t>(l) * 256];
-      const int qa = lut[grey[x]];
-      for (int di = 0; di < 2; ++di) {
-        const int d = kGlcmDistances[di];
-        std::uint32_t* m =
-            &glcm_pairs_[(static_cast<std::size_t>(l) * 2 + di) * kGlcmPartners * gl * gl];
-        auto pair = [&](int partner, const std::int32_t* lab2, const std::uint8_t* grey2,
-                        const std::uint8_t* val2, int x2) {
-          if (x2 < 0 || x2 >= width) return;
-          if constexpr (!kSingle) {
-            if (lab2[x2] != l) return;
-          }
-          if (val2 != nullptr && !val2[x2]) return;
-          const int qb = lut[grey2[x2]];
-          ++m[(partner * gl + qa) * gl + qb];
-        };
-        pair(0, lab, grey, val, x + d);
-        const Rows& r = below[di];
-        if (r.grey == nullptr) continue;
-        pair(1, r.lab, r.grey, r.val, x);
-        pair(2, r.lab, r.grey, r.val, x + d);
-        pair(3, r.lab, r.grey, r.val, x - d);
+      // Co-occurrences with the partners of the same block: for the whole frame every partner
+      // inside the frame, for a region those of the same label.
+      auto count_pairs = [&](const std::uint8_t* lut, std::uint32_t* pairs, bool same_label) {
+        const int qa = lut[grey[x]];
+        for (int di = 0; di < 2; ++di) {
+          const int d = kGlcmDistances[di];
+          std::uint32_t* m = pairs + static_cast<std::size_t>(di) * kGlcmPartners * gl * gl;
+          auto pair = [&](int partner, const std::int32_t* lab2, const std::uint8_t* grey2,
+                          const std::uint8_t* val2, int x2) {
+            if (x2 < 0 || x2 >= width) return;
+            if (same_label && lab2[x2] != l) return;
+            if (val2 != nullptr && !val2[x2]) return;
+            const int qb = lut[grey2[x2]];
+            ++m[(partner * gl + qa) * gl + qb];
+          };
+          pair(0, lab, grey, val, x + d);
+          const Rows& r = below[di];
+          if (r.grey == nullptr) continue;
+          pair(1, r.lab, r.grey, r.val, x);
+          pair(2, r.lab, r.grey, r.val, x + d);
+          pair(3, r.lab, r.grey, r.val, x - d);
+        }
+      };
+      count_pairs(whole_lut, whole_glcm, false);
+      if constexpr (kRegions) {
+        count_pairs(&glcm_lut_[static_cast<std::size_t>(l) * 256],
+                    &glcm_pairs_[static_cast<std::size_t>(l) * 2 * kGlcmPartners * gl * gl], true);
       }
     }
   }
   // The symmetric co-occurrence matrices: each pair counted both ways, over the partners.
-  glcm_.assign(static_cast<std::size_t>(n) * 2 * gl * gl, 0);
-  for (std::size_t block = 0; block < static_cast<std::size_t>(n) * 2; ++block) {
+  glcm_.assign(static_cast<std::size_t>(blocks) * 2 * gl * gl, 0);
+  for (std::size_t block = 0; block < static_cast<std::size_t>(blocks) * 2; ++block) {
     const std::uint32_t* pairs = &glcm_pairs_[block * kGlcmPartners * gl * gl];
     std::uint32_t* m = &glcm_[block * gl * gl];
     for (int partner = 0; partner < kGlcmPartners; ++partner) {
@@ -1112,11 +1214,14 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       }
     }
   }
-  AccumulateStructure(kSingle ? nullptr : labels, n);
+  if constexpr (kRegions) AccumulateStructure(labels, 0, n);
+  AccumulateStructure(nullptr, wi, 1);
   values->assign(static_cast<std::size_t>(n) * feature_count_, 0.0);
-  geometry->assign(static_cast<std::size_t>(n), RegionGeometry{});
-  for (int l = 0; l < n; ++l) {
-    Finalise(l, values->data() + static_cast<std::size_t>(l) * feature_count_);
+  whole_values->assign(static_cast<std::size_t>(feature_count_), 0.0);
+  geometry->assign(static_cast<std::size_t>(blocks), RegionGeometry{});
+  for (int l = 0; l < blocks; ++l) {
+    Finalise(l, l < n ? values->data() + static_cast<std::size_t>(l) * feature_count_
+                      : whole_values->data());
     const Sums& s = sums_[l];
     RegionGeometry& g = (*geometry)[l];
     g.area_px = static_cast<int>(s.count_all);

@@ -57,16 +57,20 @@ class FeatureComputer {
   int feature_count() const { return feature_count_; }
 
   // Features of every region of `labels` (CV_32S, ids 0..region_count-1, the image's size):
-  // `values` becomes region_count rows of feature_count() values, row-major.
+  // `values` becomes region_count rows of feature_count() values, row-major; and, from the same
+  // passes over the maps, those of the whole frame as one region (what AccumulateWhole gives).
   void Accumulate(const cv::Mat& labels, int region_count, std::vector<double>* values,
-                  std::vector<RegionGeometry>* geometry);
-  // The same over the whole frame as one region.
+                  std::vector<RegionGeometry>* geometry, std::vector<double>* whole_values,
+                  RegionGeometry* whole_geometry);
+  // The features of the whole frame alone.
   void AccumulateWhole(std::vector<double>* values, RegionGeometry* geometry);
 
  private:
-  template <bool kSingle>
+  // Accumulator blocks 0..region_count-1 are the regions (none without kRegions), the next one
+  // the whole frame; `geometry` gets every block's.
+  template <bool kRegions>
   void AccumulateImpl(const cv::Mat* labels, int region_count, std::vector<double>* values,
-                      std::vector<RegionGeometry>* geometry);
+                      std::vector<RegionGeometry>* geometry, std::vector<double>* whole_values);
   // Nearest sample of a full-resolution map of 4-byte elements (labels, depths) at a pyramid
   // level's pixel centres.
   const cv::Mat& LevelLabels(const cv::Mat& labels, int level, cv::Mat* out) const;
@@ -83,9 +87,10 @@ class FeatureComputer {
     return {(width_ + (1 << level) - 1) >> level, (height_ + (1 << level) - 1) >> level};
   }
   void Finalise(int region, double* out) const;
-  // Radial models and dark/bright blobs (texture_features_structure.cpp); labels == nullptr
-  // means the whole frame is region 0.
-  void AccumulateStructure(const cv::Mat* labels, int region_count);
+  // Radial models and dark/bright blobs (texture_features_structure.cpp) into accumulator
+  // blocks first..first+region_count-1, label l going to block first + l; labels == nullptr
+  // means the whole frame is the one region.
+  void AccumulateStructure(const cv::Mat* labels, int first, int region_count);
 
   FeatureExtractionOptions options_;
   int channels_ = 0;
@@ -107,7 +112,7 @@ class FeatureComputer {
   cv::Mat grey_f_, grey_filled_, gx_, gy_, lap_, jxx_, jxy_, jyy_, coherence_;
   cv::Mat lbp1_;  // riu2 codes at full resolution (255 = border, unused)
   cv::Mat grey_half_, lbp2_, lbp2_valid_, grey_quarter_, lbp4_, lbp4_valid_;
-  cv::Mat structure_labels_, dark_mask_, bright_mask_, blob_labels_, blob_stats_, blob_centroids_;
+  cv::Mat dark_mask_, bright_mask_, blob_labels_, blob_stats_, blob_centroids_;
   int texture_level_ = 0;         // pyramid level of the finest Gabor scale
   std::vector<cv::Mat> pyramid_;  // grey reflectance, CV_32F, level 0 = full resolution
   cv::Mat gabor_energy_[kGaborScales][kGaborOrientations];  // 4 |response|^2, CV_32F
@@ -122,7 +127,9 @@ class FeatureComputer {
   // Each Gabor scale has its own intermediates: levels differ in size, and a buffer resized
   // every frame costs page faults comparable to the filtering itself.
   cv::Mat gabor_scratch_[kGaborScales][12];
-  cv::Mat level_labels_, level_depth_;
+  // The region labels at each pyramid level, and their interior depths at the levels of the
+  // texture maps (level 0 views the full-resolution ones): sampled once per Accumulate.
+  std::vector<cv::Mat> level_labels_, level_depth_;
   cv::Mat boundary_, depth_;  // region boundary mask and distance from it (regions only)
   cv::Mat cc_labels_, cc_stats_, cc_centroids_;
 
@@ -130,7 +137,8 @@ class FeatureComputer {
   struct Sums {
     std::int64_t count_all = 0, count_nodata = 0, count_valid = 0, count_tex = 0;
     std::int64_t count_saturated = 0, count_black = 0;
-    double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
+    // Sums of x, y and their products over the pixels: whole numbers, exact in 64 bits.
+    std::int64_t sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
     std::int64_t perimeter_edges = 0, border_edges = 0;
     double chroma[3] = {0, 0, 0}, chroma_saturation = 0;

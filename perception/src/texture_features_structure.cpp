@@ -18,12 +18,12 @@ constexpr int kMinBlobPx = 4;
 
 }  // namespace
 
-void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int region_count) {
+void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int first, int region_count) {
   const int n = region_count;
   std::vector<int> level(static_cast<std::size_t>(n), 0);
   std::vector<int> used;
   for (int l = 0; l < n; ++l) {
-    const Sums& s = sums_[l];
+    const Sums& s = sums_[first + l];
     if (s.count_all == 0) continue;
     int side = std::max(s.x1 - s.x0 + 1, s.y1 - s.y0 + 1);
     int lv = 0;
@@ -38,15 +38,16 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int region_coun
   std::vector<double> cx(static_cast<std::size_t>(n)), cy(static_cast<std::size_t>(n));
   std::vector<double> r_max(static_cast<std::size_t>(n));
   for (int l = 0; l < n; ++l) {
-    const Sums& s = sums_[l];
+    const Sums& s = sums_[first + l];
+    const double centre_x = centroid_x_[first + l], centre_y = centroid_y_[first + l];
     const double scale = 1.0 / (1 << level[l]);
     // Pixel centres of level L sit at (x + 0.5) 2^L - 0.5 in full-resolution pixels.
-    cx[l] = (centroid_x_[l] + 0.5) * scale - 0.5;
-    cy[l] = (centroid_y_[l] + 0.5) * scale - 0.5;
+    cx[l] = (centre_x + 0.5) * scale - 0.5;
+    cy[l] = (centre_y + 0.5) * scale - 0.5;
     double r = 0;
     for (const double x : {s.x0 - 0.5, s.x1 + 0.5}) {
       for (const double y : {s.y0 - 0.5, s.y1 + 0.5}) {
-        r = std::max(r, std::hypot(x - centroid_x_[l], y - centroid_y_[l]) * scale);
+        r = std::max(r, std::hypot(x - centre_x, y - centre_y) * scale);
       }
     }
     r_max[l] = std::max(r, 1.0);
@@ -56,8 +57,7 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int region_coun
   std::vector<int> bregion;
   for (const int lv : used) {
     const cv::Mat& grey = pyramid_[lv];
-    const cv::Mat* lab_l =
-        labels != nullptr ? &LevelLabels(*labels, lv, &structure_labels_) : nullptr;
+    const cv::Mat* lab_l = labels != nullptr ? &level_labels_[lv] : nullptr;
     const cv::Mat affected = has_nodata_ ? LevelNodata(lv, 1) : cv::Mat();
     dark_mask_.create(grey.size(), CV_8U);
     bright_mask_.create(grey.size(), CV_8U);
@@ -72,7 +72,7 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int region_coun
       for (int x = 0; x < grey.cols; ++x) {
         const int l = lab != nullptr ? lab[x] : 0;
         if (level[l] != lv || (bad != nullptr && bad[x])) continue;
-        Sums& s = sums_[l];
+        Sums& s = sums_[first + l];
         s.structure_px += 1;
         const double v = g[x];
         const double dx = x - cx[l], dy = y - cy[l];
@@ -81,7 +81,7 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int region_coun
         s.ring[bin].Add(r > 0 ? dx / r : 1.0, r > 0 ? dy / r : 0.0, v);
         s.plane.Add(dx, dy, v);
         // The Otsu threshold is a grey level; the pyramid holds reflectance.
-        if (v * 255.0 <= otsu_[l] + 0.5) {
+        if (v * 255.0 <= otsu_[first + l] + 0.5) {
           dark[x] = 255;
         } else {
           bright[x] = 255;
@@ -113,7 +113,7 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int region_coun
       }
       for (int c = 1; c < count; ++c) {
         if (barea[c] < kMinBlobPx) continue;
-        Sums& s = sums_[bregion[c]];
+        Sums& s = sums_[first + bregion[c]];
         const double a = barea[c];
         const double mx = bsx[c] / a, my = bsy[c] / a;
         const double vxx = bsxx[c] / a - mx * mx + 1.0 / 12.0;
