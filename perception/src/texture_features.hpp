@@ -112,7 +112,7 @@ class FeatureComputer {
   cv::Mat grey_f_, grey_filled_, gx_, gy_, lap_, jxx_, jxy_, jyy_, coherence_;
   cv::Mat lbp1_;  // riu2 codes at full resolution (255 = border, unused)
   cv::Mat grey_half_, lbp2_, lbp2_valid_, grey_quarter_, lbp4_, lbp4_valid_;
-  cv::Mat dark_mask_, bright_mask_, blob_labels_, blob_stats_, blob_centroids_;
+  cv::Mat dark_mask_, bright_mask_, blob_labels_;
   int texture_level_ = 0;         // pyramid level of the finest Gabor scale
   std::vector<cv::Mat> pyramid_;  // grey reflectance, CV_32F, level 0 = full resolution
   cv::Mat gabor_energy_[kGaborScales][kGaborOrientations];  // 4 |response|^2, CV_32F

@@ -91,9 +91,10 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int first, int 
     // Blobs of each phase. A blob that crosses into a neighbouring region of the same level is
     // counted once, for the region of its first pixel in raster order.
     for (int phase = 0; phase < 2; ++phase) {
+      // Labels alone (the same as connectedComponentsWithStats gives): the moments below are
+      // the statistics used.
       const int count =
-          cv::connectedComponentsWithStats(phase == 0 ? dark_mask_ : bright_mask_, blob_labels_,
-                                           blob_stats_, blob_centroids_, 8, CV_32S);
+          cv::connectedComponents(phase == 0 ? dark_mask_ : bright_mask_, blob_labels_, 8, CV_32S);
       for (auto* v : {&bsx, &bsy, &bsxx, &bsxy, &bsyy, &barea}) v->assign(count, 0.0);
       bregion.assign(static_cast<std::size_t>(count), -1);
       for (int y = 0; y < blob_labels_.rows; ++y) {
