@@ -39,10 +39,11 @@ struct Candidate {
   }
 };
 
-// The level holding the element of 0-based rank `rank` among the counted values.
-int RankedLevel(const std::array<int, 256>& count_of, int rank) {
+// The level holding the element of 0-based rank `rank` among the counted values, all of which
+// lie in levels first..last.
+int RankedLevel(const std::array<int, 256>& count_of, int first, int last, int rank) {
   int seen = 0;
-  for (int level = 0; level < 256; ++level) {
+  for (int level = first; level <= last; ++level) {
     seen += count_of[level];
     if (seen > rank) return level;
   }
@@ -320,16 +321,24 @@ int Segmenter::Run(const cv::Mat& image, const cv::Mat& nodata,
       if (k < ic) {
         // Intensities are whole grey levels, and so are their deviations from a median: counts
         // per level select the same values as sorting, without the sort.
+        // Only the levels the cell holds (lo..hi) are scanned.
         std::array<int, 256> count_of{};
-        for (int p = begin; p < end; ++p) ++count_of[intensity[pixel_order_[p] * ic + k]];
-        const int median_level = RankedLevel(count_of, rank);
-        std::array<int, 256> deviation_count{};
-        for (int d = 0; d < 256; ++d) {
-          if (median_level + d < 256) deviation_count[d] += count_of[median_level + d];
-          if (d > 0 && median_level - d >= 0) deviation_count[d] += count_of[median_level - d];
+        int lo = 255, hi = 0;
+        for (int p = begin; p < end; ++p) {
+          const int v = intensity[pixel_order_[p] * ic + k];
+          ++count_of[v];
+          lo = std::min(lo, v);
+          hi = std::max(hi, v);
+        }
+        const int median_level = RankedLevel(count_of, lo, hi, rank);
+        const int reach = std::max(hi - median_level, median_level - lo);
+        std::array<int, 256> deviation_count;
+        for (int d = 0; d <= reach; ++d) {
+          deviation_count[d] = median_level + d <= hi ? count_of[median_level + d] : 0;
+          if (d > 0 && median_level - d >= lo) deviation_count[d] += count_of[median_level - d];
         }
         median = median_level;
-        mad = RankedLevel(deviation_count, rank);
+        mad = RankedLevel(deviation_count, 0, reach, rank);
       } else {
         for (int p = begin; p < end; ++p) values_[p - begin] = fine[pixel_order_[p]];
         const auto mid = values_.begin() + rank;
