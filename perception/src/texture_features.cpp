@@ -561,9 +561,20 @@ void FeatureComputer::ComputeGradients() {
   cv::Sobel(grey_f_, gx_, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Sobel(grey_f_, gy_, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
   cv::Laplacian(grey_f_, lap_, CV_32F, 1, 1.0, 0.0, cv::BORDER_REPLICATE);
-  cv::multiply(gx_, gx_, tensor_[0]);
-  cv::multiply(gx_, gy_, tensor_[1]);
-  cv::multiply(gy_, gy_, tensor_[2]);
+  // The structure tensor's products in one pass (the same float products cv::multiply gives).
+  for (cv::Mat& t : tensor_) t.create(height_, width_, CV_32F);
+  for (int y = 0; y < height_; ++y) {
+    const float* a = gx_.ptr<float>(y);
+    const float* b = gy_.ptr<float>(y);
+    float* xx = tensor_[0].ptr<float>(y);
+    float* xy = tensor_[1].ptr<float>(y);
+    float* yy = tensor_[2].ptr<float>(y);
+    for (int x = 0; x < width_; ++x) {
+      xx[x] = a[x] * a[x];
+      xy[x] = a[x] * b[x];
+      yy[x] = b[x] * b[x];
+    }
+  }
   const cv::Size window(kTensorWindowPx, kTensorWindowPx);
   cv::boxFilter(tensor_[0], jxx_, CV_32F, window, {-1, -1}, true, cv::BORDER_REPLICATE);
   cv::boxFilter(tensor_[1], jxy_, CV_32F, window, {-1, -1}, true, cv::BORDER_REPLICATE);
