@@ -97,9 +97,14 @@ struct LaneTaps {
                   Gather(f.cells, t.p01, channel), Gather(f.cells, t.p11, channel));
 }
 
-#if AEROASIS_NATIVE == 8
-// r[k][l] = r[l][k] for an 8 x 8 block of floats.
-[[gnu::always_inline]] inline void Transpose8(__m256* r) {
+// The eight floats from each lane's offset on (plus skip), transposed: out[k][l] is
+// cells[offset[l] + skip + k]. Two loads a lane and a transpose instead of a load per lane and
+// float.
+#if AEROASIS_LANES == 8
+[[gnu::always_inline]] inline void LoadTransposed(const float* cells, VI offset, int skip,
+                                                  VF* out) {
+  __m256 r[8];
+  for (int l = 0; l < 8; ++l) r[l] = _mm256_loadu_ps(cells + offset[l] + skip);
   const __m256 t0 = _mm256_unpacklo_ps(r[0], r[1]);
   const __m256 t1 = _mm256_unpackhi_ps(r[0], r[1]);
   const __m256 t2 = _mm256_unpacklo_ps(r[2], r[3]);
@@ -116,58 +121,61 @@ struct LaneTaps {
   const __m256 s5 = _mm256_shuffle_ps(t4, t6, _MM_SHUFFLE(3, 2, 3, 2));
   const __m256 s6 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(1, 0, 1, 0));
   const __m256 s7 = _mm256_shuffle_ps(t5, t7, _MM_SHUFFLE(3, 2, 3, 2));
-  r[0] = _mm256_permute2f128_ps(s0, s4, 0x20);
-  r[1] = _mm256_permute2f128_ps(s1, s5, 0x20);
-  r[2] = _mm256_permute2f128_ps(s2, s6, 0x20);
-  r[3] = _mm256_permute2f128_ps(s3, s7, 0x20);
-  r[4] = _mm256_permute2f128_ps(s0, s4, 0x31);
-  r[5] = _mm256_permute2f128_ps(s1, s5, 0x31);
-  r[6] = _mm256_permute2f128_ps(s2, s6, 0x31);
-  r[7] = _mm256_permute2f128_ps(s3, s7, 0x31);
+  out[0] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s0, s4, 0x20));
+  out[1] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s1, s5, 0x20));
+  out[2] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s2, s6, 0x20));
+  out[3] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s3, s7, 0x20));
+  out[4] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s0, s4, 0x31));
+  out[5] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s1, s5, 0x31));
+  out[6] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s2, s6, 0x31));
+  out[7] = reinterpret_cast<VF>(_mm256_permute2f128_ps(s3, s7, 0x31));
 }
-
-// Channels 1 .. 5 of the cell at each lane's offset (left) and of the next cell along the row
-// (right), for three-band cells (six floats): the two cells' twelve floats are read with two
-// loads a lane and transposed, instead of a load per lane, channel and cell.
+#else
 [[gnu::always_inline]] inline void LoadTransposed(const float* cells, VI offset, int skip,
-                                                  __m256* out) {
-  for (int l = 0; l < 8; ++l) out[l] = _mm256_loadu_ps(cells + offset[l] + skip);
-  Transpose8(out);
-}
-
-[[gnu::always_inline]] inline void CellPairChannels(const float* cells, VI offset, VF* left,
-                                                    VF* right) {
-  __m256 lo[8], hi[8];
-  LoadTransposed(cells, offset, 0, lo);
-  LoadTransposed(cells, offset, 8, hi);
-  for (int k = 1; k <= 5; ++k) left[k] = reinterpret_cast<VF>(lo[k]);
-  right[1] = reinterpret_cast<VF>(lo[7]);
-  for (int k = 2; k <= 5; ++k) right[k] = reinterpret_cast<VF>(hi[k - 2]);
+                                                  VF* out) {
+  __m128 a[4], b[4];
+  for (int l = 0; l < 4; ++l) {
+    a[l] = _mm_loadu_ps(cells + offset[l] + skip);
+    b[l] = _mm_loadu_ps(cells + offset[l] + skip + 4);
+  }
+  _MM_TRANSPOSE4_PS(a[0], a[1], a[2], a[3]);
+  _MM_TRANSPOSE4_PS(b[0], b[1], b[2], b[3]);
+  for (int k = 0; k < 4; ++k) {
+    out[k] = reinterpret_cast<VF>(a[k]);
+    out[4 + k] = reinterpret_cast<VF>(b[k]);
+  }
 }
 #endif
+
+// Channels 1 .. 5 of the three-band cell (six floats) at each lane's offset (left) and of the next
+// cell along the row (right): the two cells' twelve floats.
+[[gnu::always_inline]] inline void CellPairChannels(const float* cells, VI offset, VF* left,
+                                                    VF* right) {
+  VF lo[8], hi[8];
+  LoadTransposed(cells, offset, 0, lo);
+  LoadTransposed(cells, offset, 8, hi);
+  for (int k = 1; k <= 5; ++k) left[k] = lo[k];
+  right[1] = lo[7];
+  for (int k = 2; k <= 5; ++k) right[k] = hi[k - 2];
+}
 
 // The elevation blended at the taps: Blend(f, t, kCellElevation).
 [[gnu::always_inline]] inline VF BlendElevation(const LaneFrame& f, const LaneTaps& t) {
-#if AEROASIS_NATIVE == 8
   if (f.cell_stride == 6) {
     // A lane's two cells of a row lie in one load of eight floats (elevations at 0 and 6).
-    __m256 row0[8], row1[8];
+    VF row0[8], row1[8];
     LoadTransposed(f.cells, t.p00, 0, row0);
     LoadTransposed(f.cells, t.p01, 0, row1);
     const VI same_cell = t.p10 == t.p00;  // as in BlendShading
-    const VF p00 = reinterpret_cast<VF>(row0[0]), p01 = reinterpret_cast<VF>(row1[0]);
-    return Bilinear(t, p00, same_cell ? p00 : reinterpret_cast<VF>(row0[6]), p01,
-                    same_cell ? p01 : reinterpret_cast<VF>(row1[6]));
+    return Bilinear(t, row0[0], same_cell ? row0[0] : row0[6], row1[0],
+                    same_cell ? row1[0] : row1[6]);
   }
-#endif
   return Blend(f, t, kCellElevation);
 }
 
 // The shading's channels (the slopes, then the albedo bands) blended at the taps, indexed by cell
 // channel.
 [[gnu::always_inline]] inline void BlendShading(const LaneFrame& f, const LaneTaps& t, VF* out) {
-#if AEROASIS_NATIVE == 8
-  static_assert(kLanes == 8);
   if (f.cell_stride == 6) {
     VF p00[6], p10[6], p01[6], p11[6];
     CellPairChannels(f.cells, t.p00, p00, p10);
@@ -181,7 +189,6 @@ struct LaneTaps {
     }
     return;
   }
-#endif
   for (int ch = kCellSlopeEast; ch < kCellAlbedo + f.bands; ++ch) out[ch] = Blend(f, t, ch);
 }
 
@@ -268,7 +275,7 @@ void CastAndShade(const LaneFrame& f, int v0, double* guess_z, double* values, s
     // Shading at the full resolution: albedo and the cells' slope, bilinearly.
     const VD x = hit ? (px - f.west) * f.inv_res : zero;
     const VD y = hit ? (f.north - py) * f.inv_res : zero;
-    VF blended[kCellAlbedo + 3];
+    VF blended[kCellAlbedo + 3] = {};
     BlendShading(f, TapsOf(f, x, y), blended);
     const VD gx = __builtin_convertvector(blended[kCellSlopeEast], VD);
     const VD gy = __builtin_convertvector(blended[kCellSlopeNorth], VD);
