@@ -322,6 +322,39 @@ template <typename V>
   return x ^ (x >> 31);
 }
 
+// A count's 53 high bits as a double, exactly (the conversion of PolarCoordinate). AVX2 has no
+// 64-bit integer conversion: the two 32-bit halves go through the mantissa of 2^52 (exact), and
+// their sum is exact below 2^53.
+[[gnu::always_inline]] inline VD HighBitsToDouble(VU bits) {
+  const VU v = bits >> 11;
+#if AEROASIS_LANES == 8
+  return __builtin_convertvector(v, VD);
+#else
+  const VU exponent = reinterpret_cast<VU>(Splat(0x1.0p52));
+  const VD hi = reinterpret_cast<VD>((v >> 32) | exponent) - 0x1.0p52;
+  const VD lo = reinterpret_cast<VD>((v & 0xffffffffULL) | exponent) - 0x1.0p52;
+  return hi * 0x1.0p32 + lo;
+#endif
+}
+
+#if AEROASIS_LANES == 4
+// For each pattern of accepted lanes (bit l: lane l), the 32-bit halves of the accepted doubles
+// first, in lane order.
+constexpr auto kPack = [] {
+  std::array<std::array<std::int32_t, 8>, 16> table{};
+  for (int pattern = 0; pattern < 16; ++pattern) {
+    int next = 0;
+    for (int l = 0; l < 4; ++l) {
+      if ((pattern >> l & 1) == 0) continue;
+      table[pattern][2 * next] = 2 * l;
+      table[pattern][2 * next + 1] = 2 * l + 1;
+      ++next;
+    }
+  }
+  return table;
+}();
+#endif
+
 // DrawNormalPairsScalar with the candidates drawn kLanes at a time; they are kept in stream order,
 // each advancing the count past it, until `pairs` are accepted. The logarithms stay libm's.
 void DrawPolar(std::uint64_t* counter, int pairs, double* deviates) {
@@ -332,8 +365,8 @@ void DrawPolar(std::uint64_t* counter, int pairs, double* deviates) {
   std::uint64_t c = *counter;
   for (int i = 0; i < pairs;) {
     const VU counts = c + offsets;
-    const VD x = __builtin_convertvector(Mix64Lanes(counts) >> 11, VD) * 0x1.0p-52 - 1.0;
-    const VD y = __builtin_convertvector(Mix64Lanes(counts + 1) >> 11, VD) * 0x1.0p-52 - 1.0;
+    const VD x = HighBitsToDouble(Mix64Lanes(counts)) * 0x1.0p-52 - 1.0;
+    const VD y = HighBitsToDouble(Mix64Lanes(counts + 1)) * 0x1.0p-52 - 1.0;
     const VD s = x * x + y * y;
     const VM accepted = (s < 1.0) & (s != 0.0);
 #if AEROASIS_LANES == 8
@@ -344,6 +377,23 @@ void DrawPolar(std::uint64_t* counter, int pairs, double* deviates) {
       _mm512_storeu_pd(&xs[i], _mm512_maskz_compress_pd(keep, reinterpret_cast<__m512d>(x)));
       _mm512_storeu_pd(&ys[i], _mm512_maskz_compress_pd(keep, reinterpret_cast<__m512d>(y)));
       _mm512_storeu_pd(&ss[i], _mm512_maskz_compress_pd(keep, reinterpret_cast<__m512d>(s)));
+      i += __builtin_popcount(keep);
+      c += 2 * kLanes;
+      continue;
+    }
+#else
+    // The same with a permutation per acceptance pattern (AVX2 has no compress).
+    if (i + kLanes <= pairs) {
+      const int keep = _mm256_movemask_pd(reinterpret_cast<__m256d>(accepted));
+      const __m256i order =
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kPack[keep].data()));
+      auto pack = [&](VD v, double* to) {
+        _mm256_storeu_pd(to, _mm256_castps_pd(_mm256_permutevar8x32_ps(
+                                 _mm256_castpd_ps(reinterpret_cast<__m256d>(v)), order)));
+      };
+      pack(x, &xs[i]);
+      pack(y, &ys[i]);
+      pack(s, &ss[i]);
       i += __builtin_popcount(keep);
       c += 2 * kLanes;
       continue;
