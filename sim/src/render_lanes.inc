@@ -1,7 +1,8 @@
 // The lane kernel of render_lanes.hpp, compiled once per instruction set: render_lanes.cpp includes
 // this file inside a target region with AEROASIS_LANES (4 or 8) defined. Every line does, per lane,
 // the scalar renderer's operations in the scalar order (camera.cpp: the gap, cast and shade_pixel
-// lambdas of TerrainRenderer::Render); selects stand in for its branches.
+// lambdas of RenderFrame; render_lanes.cpp: DrawNormalPairsScalar and Level); selects stand in for
+// its branches.
 
 constexpr int kLanes = AEROASIS_LANES;
 typedef double VD __attribute__((vector_size(8 * kLanes)));
