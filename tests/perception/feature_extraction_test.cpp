@@ -646,6 +646,45 @@ TEST(FeatureExtraction, IsDeterministicAndSegmentMatchesExtract) {
   EXPECT_EQ(picture.pixels.size(), v.image.pixels.size());
 }
 
+// Extract featurises the regions and the whole frame in the same passes over the maps; its
+// whole-frame vector must be the one ExtractImageFeatures computes alone, bit for bit, also where
+// no-data fill changes which pixels count (colour and grey frames with a fill border).
+TEST(FeatureExtraction, WholeFrameFeaturesAreTheSameWithOrWithoutTheRegions) {
+  const Terrain t = DunesPlainsLake();
+  const View v = Look(t, PoseAt({20, -10, 300}, 50, 2, 2), 320, 240, 3, 2.0);
+  Image bordered = v.image;
+  for (int y = 0; y < bordered.height; ++y) {
+    for (int x = 250; x < bordered.width; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        bordered.pixels[(static_cast<std::size_t>(y) * bordered.width + x) * 3 + c] = 0;
+      }
+    }
+  }
+  Image grey{v.image.width, v.image.height, 1, {}};
+  grey.pixels.resize(static_cast<std::size_t>(grey.width) * grey.height);
+  for (int y = 0; y < grey.height; ++y) {
+    for (int x = 0; x < grey.width; ++x) {
+      grey.pixels[static_cast<std::size_t>(y) * grey.width + x] =
+          x < 40 ? 255 : bordered.at(x, y, 1);
+    }
+  }
+  FeatureExtractor fx = MakeExtractor();
+  for (const Image* image : std::vector<const Image*>{&v.image, &bordered, &grey}) {
+    auto r = fx.Extract(*image, nullptr, nullptr);
+    auto whole = fx.ExtractImageFeatures(*image);
+    ASSERT_TRUE(r && whole);
+    EXPECT_GE(r->regions.size(), 2U);
+    EXPECT_EQ(r->image_features, *whole) << image->channels << " channels";
+  }
+  // The fill is seen as such (so the no-data paths ran).
+  auto f = fx.ExtractImageFeatures(bordered);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_NEAR(Feature(*f, 3, "nodata_fraction"), 70.0 / 320.0, 0.01);
+  f = fx.ExtractImageFeatures(grey);
+  ASSERT_TRUE(f.has_value());
+  EXPECT_GT(Feature(*f, 1, "nodata_fraction"), 0.1);
+}
+
 // A full-size science frame is segmented into terrain units and every region featurised (its
 // cost on one core is bench/perception_features's, against its target).
 TEST(FeatureExtraction, SegmentsAndFeaturisesAFullSizeScienceFrame) {
