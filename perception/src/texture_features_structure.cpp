@@ -63,13 +63,24 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int first, int 
     bright_mask_.create(grey.size(), CV_8U);
     dark_mask_.setTo(0);
     bright_mask_.setTo(0);
-    for (int y = 0; y < grey.rows; ++y) {
+    // Only the level's pixels inside the boxes of its regions can be theirs (nor, then, hold a
+    // blob): the scans below skip the rest, which they would pass over.
+    cv::Rect box;
+    for (int l = 0; l < n; ++l) {
+      const Sums& s = sums_[first + l];
+      if (s.count_all == 0 || level[l] != lv) continue;
+      const cv::Rect r(cv::Point(s.x0 >> lv, s.y0 >> lv),
+                       cv::Point((s.x1 >> lv) + 1, (s.y1 >> lv) + 1));
+      box = box.empty() ? r : (box | r);
+    }
+    box &= cv::Rect(0, 0, grey.cols, grey.rows);
+    for (int y = box.y; y < box.y + box.height; ++y) {
       const std::int32_t* lab = lab_l != nullptr ? lab_l->ptr<std::int32_t>(y) : nullptr;
       const std::uint8_t* bad = has_nodata_ ? affected.ptr<std::uint8_t>(y) : nullptr;
       const float* g = grey.ptr<float>(y);
       std::uint8_t* dark = dark_mask_.ptr<std::uint8_t>(y);
       std::uint8_t* bright = bright_mask_.ptr<std::uint8_t>(y);
-      for (int x = 0; x < grey.cols; ++x) {
+      for (int x = box.x; x < box.x + box.width; ++x) {
         const int l = lab != nullptr ? lab[x] : 0;
         if (level[l] != lv || (bad != nullptr && bad[x])) continue;
         Sums& s = sums_[first + l];
@@ -97,10 +108,10 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int first, int 
           cv::connectedComponents(phase == 0 ? dark_mask_ : bright_mask_, blob_labels_, 8, CV_32S);
       for (auto* v : {&bsx, &bsy, &bsxx, &bsxy, &bsyy, &barea}) v->assign(count, 0.0);
       bregion.assign(static_cast<std::size_t>(count), -1);
-      for (int y = 0; y < blob_labels_.rows; ++y) {
+      for (int y = box.y; y < box.y + box.height; ++y) {
         const std::int32_t* cc = blob_labels_.ptr<std::int32_t>(y);
         const std::int32_t* lab = lab_l != nullptr ? lab_l->ptr<std::int32_t>(y) : nullptr;
-        for (int x = 0; x < blob_labels_.cols; ++x) {
+        for (int x = box.x; x < box.x + box.width; ++x) {
           const int c = cc[x];
           if (c == 0) continue;
           if (bregion[c] < 0) bregion[c] = lab != nullptr ? lab[x] : 0;
