@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "aeroasis/core/json_text.hpp"
 #include "surface_chord.hpp"
@@ -42,17 +44,27 @@ Image Downscale(const Image& image, int max_side_px) {
   out.width = std::max(1, image.width / f);
   out.height = std::max(1, image.height / f);
   out.channels = image.channels;
-  out.pixels.resize(static_cast<std::size_t>(out.width) * out.height * out.channels);
+  const int ch = out.channels;
+  const std::size_t out_row = static_cast<std::size_t>(out.width) * ch;
+  out.pixels.resize(out_row * out.height);
+  // Each output row sums its f x f blocks a source row at a time.
+  std::vector<int> sums(out_row);
   for (int y = 0; y < out.height; ++y) {
-    for (int x = 0; x < out.width; ++x) {
-      for (int c = 0; c < out.channels; ++c) {
-        int sum = 0;
-        for (int dy = 0; dy < f; ++dy) {
-          for (int dx = 0; dx < f; ++dx) sum += image.at(x * f + dx, y * f + dy, c);
+    std::fill(sums.begin(), sums.end(), 0);
+    for (int dy = 0; dy < f; ++dy) {
+      const std::uint8_t* in =
+          &image.pixels[static_cast<std::size_t>(y * f + dy) * image.width * ch];
+      for (int x = 0; x < out.width; ++x) {
+        int* sum = &sums[static_cast<std::size_t>(x) * ch];
+        const std::uint8_t* block = in + static_cast<std::size_t>(x) * f * ch;
+        for (int dx = 0; dx < f; ++dx) {
+          for (int c = 0; c < ch; ++c) sum[c] += block[dx * ch + c];
         }
-        out.pixels[(static_cast<std::size_t>(y) * out.width + x) * out.channels + c] =
-            static_cast<std::uint8_t>((sum + f * f / 2) / (f * f));
       }
+    }
+    std::uint8_t* o = &out.pixels[static_cast<std::size_t>(y) * out_row];
+    for (std::size_t i = 0; i < out_row; ++i) {
+      o[i] = static_cast<std::uint8_t>((sums[i] + f * f / 2) / (f * f));
     }
   }
   return out;

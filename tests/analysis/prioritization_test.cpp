@@ -144,6 +144,38 @@ TEST(Prioritizer, PreviewsAreSmallAndGoFirst) {
   EXPECT_EQ(products[2].image->pixels[0], 100);
 }
 
+// A preview's pixel is the rounded mean of its f x f block of the frame (f the smallest whole
+// factor that fits the side), for every band; the rows and columns past the last whole block
+// are dropped.
+TEST(Prioritizer, DownscaleAveragesWholeBlocks) {
+  for (const int channels : {1, 3}) {
+    Image image{203, 117, channels, {}};
+    image.pixels.resize(static_cast<std::size_t>(image.width) * image.height * channels);
+    for (std::size_t i = 0; i < image.pixels.size(); ++i) {
+      image.pixels[i] = static_cast<std::uint8_t>((i * 2654435761U) >> 24);
+    }
+    for (const int max_side : {300, 100, 64, 25}) {
+      const Image out = Downscale(image, max_side);
+      const int f = (image.width + max_side - 1) / max_side;
+      ASSERT_EQ(out.width, image.width / f) << max_side;
+      ASSERT_EQ(out.height, image.height / f) << max_side;
+      ASSERT_EQ(out.channels, channels);
+      for (int y = 0; y < out.height; ++y) {
+        for (int x = 0; x < out.width; ++x) {
+          for (int c = 0; c < channels; ++c) {
+            int sum = 0;
+            for (int dy = 0; dy < f; ++dy) {
+              for (int dx = 0; dx < f; ++dx) sum += image.at(x * f + dx, y * f + dy, c);
+            }
+            ASSERT_EQ(out.at(x, y, c), (sum + f * f / 2) / (f * f))
+                << max_side << " " << x << "," << y << "," << c;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(Summary, CountsAreasAndLocationsPerUnitAndGoesFirst) {
   const SignatureSet set = TwoSignatures();
   SummaryBuilder summary(set);
