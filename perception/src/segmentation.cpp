@@ -320,8 +320,8 @@ int Segmenter::Run(const cv::Mat& image, const cv::Mat& nodata,
       double median = 0, mad = 0;
       if (k < ic) {
         // Intensities are whole grey levels, and so are their deviations from a median: counts
-        // per level select the same values as sorting, without the sort.
-        // Only the levels the cell holds (lo..hi) are scanned.
+        // per level select the same values as sorting, without the sort; only the levels the
+        // cell holds (lo..hi) are scanned.
         std::array<int, 256> count_of{};
         int lo = 255, hi = 0;
         for (int p = begin; p < end; ++p) {

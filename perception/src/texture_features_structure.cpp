@@ -63,8 +63,8 @@ void FeatureComputer::AccumulateStructure(const cv::Mat* labels, int first, int 
     bright_mask_.create(grey.size(), CV_8U);
     dark_mask_.setTo(0);
     bright_mask_.setTo(0);
-    // Only the level's pixels inside the boxes of its regions can be theirs (nor, then, hold a
-    // blob): the scans below skip the rest, which they would pass over.
+    // The level's pixels outside the boxes of the regions measured there belong to none of them
+    // and hold no blob: the scans below leave them out rather than pass over them.
     cv::Rect box;
     for (int l = 0; l < n; ++l) {
       const Sums& s = sums_[first + l];
