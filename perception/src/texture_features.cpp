@@ -865,6 +865,10 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   whole.y0 = 0;
   whole.y1 = height_ - 1;
 
+  // Without no-data every pixel is a valid one of the whole frame, whose histograms are then
+  // the sums of the regions' (valid and rim pixels alike): counted once, per region.
+  const bool whole_histograms_per_pixel = !kRegions || has_nodata_;
+
   // Pass 1 at full resolution: counts, histograms, moments, gradients, LBP, perimeter.
   for (int y = 0; y < height_; ++y) {
     const std::int32_t* lab = nullptr;
@@ -923,8 +927,10 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
       whole.count_black += clipped;
       whole.count_nodata += fill;
       const bool valid_whole = val == nullptr || val[x] != 0;
-      std::uint32_t* hw = band_hist(wi, valid_whole);
-      for (int b = 0; b < nb; ++b) ++hw[b * 512 + band[b][x]];
+      if (whole_histograms_per_pixel) {
+        std::uint32_t* hw = band_hist(wi, valid_whole);
+        for (int b = 0; b < nb; ++b) ++hw[b * 512 + band[b][x]];
+      }
       bool valid_region = false;
       if constexpr (kRegions) {
         s->count_saturated += saturated;
@@ -995,6 +1001,17 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
           ++sums_[lab_down[x]].perimeter_edges;
           link(l, lab_down[x], &last_down);
         }
+      }
+    }
+  }
+
+  if (!whole_histograms_per_pixel) {
+    for (int b = 0; b < nb; ++b) {
+      std::uint32_t* hw = band_hist(wi, true) + b * 512;
+      for (int l = 0; l < n; ++l) {
+        const std::uint32_t* valid = band_hist(l, true) + b * 512;
+        const std::uint32_t* rim = band_hist(l, false) + b * 512;
+        for (int v = 0; v < 256; ++v) hw[v] += valid[v] + rim[v];
       }
     }
   }
