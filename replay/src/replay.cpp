@@ -392,7 +392,10 @@ Result<ReplayResult> ReplayFlight(const ReplayOptions& o, const ReplayHooks& hoo
                              {"inliers", report->registration.inliers},
                              {"registered", report->registered},
                              {"loop_closures", report->loop_closures},
-                             {"processing_ms", report->processing_ms}};
+                             {"processing_ms", report->processing_ms},
+                             {"ibme_ms", report->ibme_ms},
+                             {"mosaic_ms", record.mosaic_ms},
+                             {"terrain_ms", record.terrain_ms}};
     if (!report->registered && !result.frames.empty()) {
       fields["registration"] = report->registration.reason;
     }
