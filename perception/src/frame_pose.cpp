@@ -187,6 +187,7 @@ std::vector<FramePoseStream::Ready> FramePoseStream::Push(const CapturedImage& i
   Ready r;
   r.image = image;
   r.to_previous = report.registration;
+  r.closures = report.closures;
   r.previous_handed_out = previous_out;
   if (!(report.height_agl_m > 0)) {
     held_ = std::move(r);

@@ -422,16 +422,18 @@ struct MosaicBuilder::Impl {
   }
 
   // Registers the new frame with older frames whose footprints overlap its own.
+  // The shorter side of a frame's footprint on the ground, metres.
+  static double FootprintSideM(const FramePose& p) {
+    const CameraIntrinsics& k = p.view.intrinsics;
+    return p.GroundSampleDistanceM() * std::min(k.width_px, k.height_px);
+  }
+
   void RegisterOverlaps(std::size_t index, const FrameKeypoints& current,
                         MosaicFrameReport* report) {
     const FramePose& pose = frames[index].pose;
     const auto centre_of = [](const FramePose& p) {
       const CameraIntrinsics& k = p.view.intrinsics;
       return p.GroundPoint({k.cx_px, k.cy_px}, 1).value_or(p.position_enu_m.head<2>());
-    };
-    const auto side_of = [](const FramePose& p) {
-      const CameraIntrinsics& k = p.view.intrinsics;
-      return p.GroundSampleDistanceM() * std::min(k.width_px, k.height_px);
     };
     const Eigen::Vector2d centre = centre_of(pose);
     struct Candidate {
@@ -443,49 +445,55 @@ struct MosaicBuilder::Impl {
       if (k.index + 1 == index) continue;  // the predecessor: registered already
       const FramePose& other = frames[k.index].pose;
       const double d = (centre_of(other) - centre).norm();
-      if (d < options.overlap_fraction * std::min(side_of(other), side_of(pose))) {
+      if (d < options.overlap_fraction * std::min(FootprintSideM(other), FootprintSideM(pose))) {
         candidates.push_back({&k, d});
       }
     }
     std::sort(candidates.begin(), candidates.end(),
               [](const Candidate& a, const Candidate& b) { return a.distance_m < b.distance_m; });
-    int accepted = 0;
     for (const Candidate& c : candidates) {
-      if (accepted >= options.max_overlap_registrations_per_frame) break;
+      if (report->overlap_registrations >= options.max_overlap_registrations_per_frame) break;
       const Registration r = RegisterFrames(c.entry->keypoints, current, options.registration);
-      if (!r.accepted()) continue;
-      // Where the registration puts the two frames against where the poses do: the ground
-      // points of the inlier centroid in each.
-      Eigen::Vector2d mean_a = Eigen::Vector2d::Zero(), mean_b = Eigen::Vector2d::Zero();
-      for (std::size_t i = 0; i < r.points_a.size(); ++i) {
-        mean_a += r.points_a[i];
-        mean_b += r.points_b[i];
-      }
-      mean_a /= static_cast<double>(r.points_a.size());
-      mean_b /= static_cast<double>(r.points_b.size());
-      const FramePose& older = frames[c.entry->index].pose;
-      const auto ga = older.GroundPoint(mean_a, 1);
-      const auto gb = pose.GroundPoint(mean_b, 1);
-      const double tolerance = options.overlap_consistency_sigmas *
-                                   std::hypot(older.position_sigma_m, pose.position_sigma_m) +
-                               0.1 * std::min(side_of(older), side_of(pose));
-      if (!ga || !gb || (*ga - *gb).norm() > tolerance) {
-        ++report->overlap_rejected;
-        ++summary.overlap_pairs_rejected;
-        continue;
-      }
-      PairConstraint pair;
-      pair.a = c.entry->index;
-      pair.b = index;
-      pair.consecutive = false;
-      KeepEvenly(r.points_a, r.points_b, options.correspondences_per_pair, &pair);
-      pairs.push_back(std::move(pair));
-      ++frames[c.entry->index].pairs;
-      ++frames[index].pairs;
-      ++accepted;
-      ++summary.overlap_pairs_registered;
+      if (r.accepted()) AddOverlapPair(c.entry->index, index, r, report);
     }
-    report->overlap_registrations = accepted;
+  }
+
+  // Keeps an accepted registration of an older frame to frame `index` as an overlap pair, unless
+  // the ground shift it implies between the two poses is beyond the consistency tolerance.
+  void AddOverlapPair(std::size_t older_index, std::size_t index, const Registration& r,
+                      MosaicFrameReport* report) {
+    assert(r.accepted() && !r.points_a.empty() && older_index < index);
+    const FramePose& pose = frames[index].pose;
+    // Where the registration puts the two frames against where the poses do: the ground
+    // points of the inlier centroid in each.
+    Eigen::Vector2d mean_a = Eigen::Vector2d::Zero(), mean_b = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < r.points_a.size(); ++i) {
+      mean_a += r.points_a[i];
+      mean_b += r.points_b[i];
+    }
+    mean_a /= static_cast<double>(r.points_a.size());
+    mean_b /= static_cast<double>(r.points_b.size());
+    const FramePose& older = frames[older_index].pose;
+    const auto ga = older.GroundPoint(mean_a, 1);
+    const auto gb = pose.GroundPoint(mean_b, 1);
+    const double tolerance = options.overlap_consistency_sigmas *
+                                 std::hypot(older.position_sigma_m, pose.position_sigma_m) +
+                             0.1 * std::min(FootprintSideM(older), FootprintSideM(pose));
+    if (!ga || !gb || (*ga - *gb).norm() > tolerance) {
+      ++report->overlap_rejected;
+      ++summary.overlap_pairs_rejected;
+      return;
+    }
+    PairConstraint pair;
+    pair.a = older_index;
+    pair.b = index;
+    pair.consecutive = false;
+    KeepEvenly(r.points_a, r.points_b, options.correspondences_per_pair, &pair);
+    pairs.push_back(std::move(pair));
+    ++frames[older_index].pairs;
+    ++frames[index].pairs;
+    ++report->overlap_registrations;
+    ++summary.overlap_pairs_registered;
   }
 
   void FillTileFigures() {
@@ -545,7 +553,8 @@ bool MosaicBuilder::UpdatePose(std::size_t index, const FramePose& pose) {
 }
 
 Result<MosaicFrameReport> MosaicBuilder::AddFrame(const Image& image, const FramePose& pose,
-                                                  const Registration* to_previous) {
+                                                  const Registration* to_previous,
+                                                  const std::vector<Overlap>& overlaps) {
   Impl& m = *impl_;
   const double start = ThreadCpuMs();
   if (m.finished) return Fail(fmt::format("{}: the mosaic is finished already", pose.frame_name));
@@ -626,6 +635,12 @@ Result<MosaicFrameReport> MosaicBuilder::AddFrame(const Image& image, const Fram
       ++m.frames[index].pairs;
       report.registered_to_previous = true;
       ++m.summary.consecutive_pairs_registered;
+    }
+  }
+  for (const Overlap& o : overlaps) {
+    if (o.index < index && o.registration && o.registration->accepted() &&
+        !o.registration->points_a.empty()) {
+      m.AddOverlapPair(o.index, index, *o.registration, &report);
     }
   }
   if (keypoints && m.options.max_overlap_registrations_per_frame > 0) {

@@ -526,7 +526,8 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
         EstimateGroundMotion(r, c.keyframe->view, f.view, c.keyframe->height_agl_m, options.motion);
     if (!motion) continue;
     f.local_closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
-    report.closures.push_back({c.keyframe->id, r.inliers, *motion});
+    report.closures.push_back(
+        {c.keyframe->id, points[c.keyframe->id].frame_name, r.inliers, *motion, r});
   }
 }
 
@@ -574,7 +575,7 @@ void VisualNavigator::Impl::RecognizePlace(FrameInProcess& f) {
         Pose2D{older->position_en_m + smoother.scale() * motion->DisplacementEn(older->heading_deg),
                WrapDeg360(older->heading_deg + motion->heading_change_deg)},
         rot * motion->covariance.topLeftCorner<2, 2>() * rot.transpose() + kf->position_cov};
-    report.closures.push_back({kf->id, r.inliers, *motion});
+    report.closures.push_back({kf->id, points[kf->id].frame_name, r.inliers, *motion, r});
     f.recognized.push_back({&*kf, *motion, r.homography_b_from_a});
     if (!best || v.inliers > best->inliers) best = v;
   }

@@ -21,6 +21,13 @@ namespace aeroasis {
 namespace {
 
 namespace fs = std::filesystem;
+// The navigator's loop closures are the mosaic's overlap pairs: it registers no frame itself
+// (the navigator registered every consecutive pair already).
+MosaicOptions ReplayMosaicOptions() {
+  MosaicOptions o;
+  o.max_overlap_registrations_per_frame = 0;
+  return o;
+}
 
 // What both products share: the frames turned into poses as they come (FramePoseStream holds
 // back a frame whose height the navigator learns only from the next one), the smoothed
@@ -120,7 +127,7 @@ class MosaicObserver final : public FrameProduct {
   MosaicObserver(const LocalFrame& frame, const VisualNavigatorOptions& options)
       : FrameProduct(options),
         frame_(frame),
-        mosaic_(Made(MosaicBuilder::Create(frame, MosaicOptions{}))) {}
+        mosaic_(Made(MosaicBuilder::Create(frame, ReplayMosaicOptions()))) {}
   std::string name() const override { return "mosaic"; }
 
   void AddToReport(MapFigure& map, HtmlReport& report) const override {
@@ -173,8 +180,14 @@ class MosaicObserver final : public FrameProduct {
 
  private:
   Status Add(const FramePoseStream::Ready& frame) override {
-    auto r = mosaic_->AddFrame(frame.image.image, frame.pose, frame.PairRegistration());
+    std::vector<MosaicBuilder::Overlap> overlaps;
+    for (const LoopClosureReport& c : frame.closures) {
+      const auto older = index_of_.find(c.keyframe_name);
+      if (older != index_of_.end()) overlaps.push_back({older->second, &c.registration});
+    }
+    auto r = mosaic_->AddFrame(frame.image.image, frame.pose, frame.PairRegistration(), overlaps);
     if (!r) return tl::unexpected(r.error());
+    index_of_[frame.pose.frame_name] = mosaic_->frame_count() - 1;
     return Ok();
   }
   void UpdatePose(std::size_t index, const FramePose& pose) override {
@@ -203,7 +216,8 @@ class MosaicObserver final : public FrameProduct {
 
   LocalFrame frame_;
   std::optional<MosaicBuilder> mosaic_;
-  Image overview_;  // for the report
+  std::map<std::string, std::size_t> index_of_;  // frame name -> index in the mosaic
+  Image overview_;                               // for the report
   MosaicGeoreference georeference_;
 };
 

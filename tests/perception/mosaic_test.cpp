@@ -1,7 +1,8 @@
 // The georeferenced mosaic on a simulated survey with known truth: a landmark painted on the
 // simulated ground lands within a few pixels of its true latitude and longitude; the refinement
-// pulls badly placed frames together; every frame is kept across a gap with no overlap; the tile
-// cache and the mosaic size stay within their limits; the products parse.
+// pulls badly placed frames together; registrations handed in (the navigator's loop closures)
+// become overlap pairs when they agree with the poses; every frame is kept across a gap with no
+// overlap; the tile cache and the mosaic size stay within their limits; the products parse.
 #include "aeroasis/perception/mosaic.hpp"
 
 #include <gtest/gtest.h>
@@ -144,6 +145,52 @@ TEST(Mosaic, LandmarkLandsWithinThreePixelsOfItsTrueLatLon) {
   EXPECT_GE(s.overlap_pairs_registered, 3);
   EXPECT_LE(s.pair_rms_after_m, s.pair_rms_before_m);
   EXPECT_LT(s.pair_rms_after_m, 0.5);
+}
+
+TEST(Mosaic, KeepsRegistrationsHandedInAsOverlapPairsWhenTheyAgreeWithThePoses) {
+  const MappingRun& run = Survey();
+  // The replay's way: the navigator's loop closures are the overlaps; the mosaic registers none.
+  MosaicOptions options;
+  options.max_overlap_registrations_per_frame = 0;
+  auto mosaic = MosaicBuilder::Create(run.frame, options);
+  ASSERT_TRUE(mosaic);
+  int handed = 0;
+  int rejected_expected = 0;
+  std::vector<Registration> shifted;  // one closure moved 150 px: not where the poses put it
+  shifted.reserve(run.frames.size());
+  for (std::size_t i = 0; i < run.frames.size(); ++i) {
+    const FrameReport& report = run.frames[i].report;
+    std::vector<MosaicBuilder::Overlap> overlaps;
+    for (const LoopClosureReport& c : report.closures) {
+      ASSERT_TRUE(c.registration.accepted());
+      ASSERT_LT(c.keyframe_id, static_cast<int>(i));
+      EXPECT_EQ(c.keyframe_name,
+                run.frames[static_cast<std::size_t>(c.keyframe_id)].report.frame_name);
+      overlaps.push_back({static_cast<std::size_t>(c.keyframe_id), &c.registration});
+      ++handed;
+      if (rejected_expected == 0) {
+        Registration moved = c.registration;
+        for (Eigen::Vector2d& p : moved.points_b) p.x() += 150;
+        shifted.push_back(std::move(moved));
+        overlaps.push_back({static_cast<std::size_t>(c.keyframe_id), &shifted.back()});
+        ++rejected_expected;
+      }
+    }
+    const Registration* previous = i > 0 ? &report.registration : nullptr;
+    auto added = mosaic->AddFrame(run.frames[i].image.image, PoseOf(run, i), previous, overlaps);
+    ASSERT_TRUE(added) << added.error().message;
+  }
+  auto s = mosaic->Finish();
+  ASSERT_TRUE(s) << s.error().message;
+  std::cout << handed << " closures handed in: " << s->overlap_pairs_registered << " kept, "
+            << s->overlap_pairs_rejected << " rejected; pair RMS " << s->pair_rms_before_m
+            << " m -> " << s->pair_rms_after_m << " m\n";
+  ASSERT_GE(handed, 3);
+  EXPECT_EQ(rejected_expected, 1);
+  EXPECT_EQ(s->overlap_pairs_rejected, 1);
+  EXPECT_EQ(s->overlap_pairs_registered, handed);
+  EXPECT_TRUE(s->refined) << s->refinement_message;
+  EXPECT_LT(s->pair_rms_after_m, 0.5);
 }
 
 TEST(Mosaic, RefinementPullsMisplacedFramesTogether) {

@@ -82,6 +82,9 @@ class FramePoseStream {
     FramePose pose;
     Registration to_previous;          // the navigator's registration to the frame before
     bool previous_handed_out = false;  // the frame before was handed out just before this one
+    // The navigator's registrations of older keyframes to this frame (its loop closures and
+    // place matches), naming the keyframes.
+    std::vector<LoopClosureReport> closures;
     // What a consumer registering the pair (this frame, the one handed out before it) is told of
     // it: the navigator's registration, accepted or rejected (it tried the pair with stronger
     // keypoints than a consumer would: a rejected pair is not worth trying again); nullptr when

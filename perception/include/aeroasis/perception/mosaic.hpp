@@ -198,15 +198,25 @@ class MosaicBuilder {
 
   const MosaicOptions& options() const;
 
+  // A registration from an older frame (its index among the frames added) to the new one,
+  // computed already (the navigator's loop closures).
+  struct Overlap {
+    std::size_t index = 0;
+    const Registration* registration = nullptr;
+  };
   // Adds a frame at its pose estimate and blends it into the incremental mosaic.
   // `to_previous`: a registration from the previously added frame to this one computed already
   // (the navigator's), used instead of registering the pair again; a rejected one says the pair
   // was tried and failed, and the mosaic does not try it again (the navigator's keypoints are the
-  // stronger); nullptr: the mosaic registers them itself. Errors: an unusable image or pose, naming
+  // stronger); nullptr: the mosaic registers them itself. `overlaps`: registrations to older
+  // frames computed already, kept as overlap pairs when accepted and consistent with the poses,
+  // as the mosaic's own overlap registrations are (which max_overlap_registrations_per_frame 0
+  // turns off when these are all there is to use). Errors: an unusable image or pose, naming
   // the frame (the frame is not added); a frame too oblique to project is added but not rendered
   // (see the report).
   Result<MosaicFrameReport> AddFrame(const Image& image, const FramePose& pose,
-                                     const Registration* to_previous = nullptr);
+                                     const Registration* to_previous = nullptr,
+                                     const std::vector<Overlap>& overlaps = {});
   std::size_t frame_count() const;
 
   // Replaces the pose estimate (the prior of the refinement) of frame `index`, e.g. with the

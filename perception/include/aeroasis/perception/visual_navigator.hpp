@@ -99,8 +99,10 @@ struct VisualNavigatorOptions {
 // A loop closure the navigator registered (for diagnostics).
 struct LoopClosureReport {
   int keyframe_id = 0;  // the older keyframe (its index among processed frames)
+  std::string keyframe_name;
   int inliers = 0;
-  GroundMotion motion;  // from the older keyframe to this frame
+  GroundMotion motion;        // from the older keyframe to this frame
+  Registration registration;  // the older keyframe to this frame (the mosaic's overlap pairs)
 };
 
 // What happened to one frame.
