@@ -421,13 +421,13 @@ struct MosaicBuilder::Impl {
     return bgra(cv::Rect(x0, y0, g.width_px, g.height_px));
   }
 
-  // Registers the new frame with older frames whose footprints overlap its own.
   // The shorter side of a frame's footprint on the ground, metres.
   static double FootprintSideM(const FramePose& p) {
     const CameraIntrinsics& k = p.view.intrinsics;
     return p.GroundSampleDistanceM() * std::min(k.width_px, k.height_px);
   }
 
+  // Registers the new frame with older frames whose footprints overlap its own.
   void RegisterOverlaps(std::size_t index, const FrameKeypoints& current,
                         MosaicFrameReport* report) {
     const FramePose& pose = frames[index].pose;

@@ -21,6 +21,7 @@ namespace aeroasis {
 namespace {
 
 namespace fs = std::filesystem;
+
 // The navigator's loop closures are the mosaic's overlap pairs: it registers no frame itself
 // (the navigator registered every consecutive pair already).
 MosaicOptions ReplayMosaicOptions() {
