@@ -18,6 +18,7 @@
 #include "aeroasis/mission/events.hpp"
 #include "aeroasis/mission/onboard_science.hpp"
 #include "aeroasis/mission/scenario_planner_options.hpp"
+#include "aeroasis/perception/image_registration.hpp"
 #include "aeroasis/perception/visual_navigator.hpp"
 #include "aeroasis/planning/continuous_planner.hpp"
 #include "aeroasis/report/html_report.hpp"
@@ -280,6 +281,9 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
     if (!created) return tl::unexpected(created.error());
     navigator.emplace(std::move(*created));
   }
+  // Navigation and science each run on their own thread, as on the flight computer; OpenCV's
+  // worker pool would only add its hand-offs to every call (a campaign runs a mission a core).
+  SetRegistrationThreads(1);
   TelemetryNavigator telemetry_navigator(frame);
 
   // --- Onboard science: analysis, the product store, site selection ------------------------------
