@@ -30,12 +30,15 @@ TEST_F(StoreCrashTest, EveryReportedProductSurvivesSigkillAtRandomMoments) {
   int kills_mid_run = 0;
   std::int64_t interrupted = 0;
   for (int run = 0; run < kKills; ++run) {
-    // Mostly anywhere in a run of a few Puts; now and then right at the start (while opening,
-    // and in run 0 while the store is being made).
-    // (A durable Put takes a few fsyncs: about 10 to 20 ms on an ordinary disk.)
-    const double delay_ms = run % 8 == 0 ? rng.Uniform(0, 5) : rng.Uniform(5, 250);
+    // Mostly anywhere in a run of a few Puts, counted from the writer's first report so that a
+    // loaded machine, slow to open the store, does not turn them into kills at the start; now
+    // and then right at the start (while opening, and in run 0 while the store is being made).
+    // (A durable Put takes a few fsyncs: a few ms here, 10 to 20 ms on an ordinary disk.)
+    const bool at_start = run % 8 == 0;
+    const double delay_ms = at_start ? rng.Uniform(0, 5) : rng.Uniform(0, 100);
     const crash::Kill kill = crash::RunWriterAndKill(
-        store_dir(), next_k, Mix64(static_cast<std::uint64_t>(run)), delay_ms, kMaxPayloadBytes);
+        store_dir(), next_k, Mix64(static_cast<std::uint64_t>(run)), delay_ms, kMaxPayloadBytes,
+        at_start ? crash::KillFrom::kFork : crash::KillFrom::kFirstReport);
     ASSERT_TRUE(kill.error.empty()) << kill.error;
     ASSERT_TRUE(kill.by_sigkill) << "the writer stopped by itself (exit " << kill.exit_status
                                  << ") in run " << run;

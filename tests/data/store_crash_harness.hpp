@@ -76,11 +76,13 @@ inline void Report(int fd, int k) {
   }
 }
 
-// Reads what the pipe has until `deadline`, or to EOF.
+// Reads what the pipe has until `deadline`, or to EOF; with `until_first_report`, only until a
+// whole report has come.
 inline void ReadReportsUntil(int fd, std::chrono::steady_clock::time_point deadline,
-                             std::string* text) {
+                             std::string* text, bool until_first_report = false) {
   char buffer[4096];
   for (;;) {
+    if (until_first_report && text->find('\n') != std::string::npos) return;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return;
@@ -108,10 +110,15 @@ struct Kill {
   std::string error;  // a harness failure (fork, pipe, kill)
 };
 
-// Forks a writer on `dir` starting at product `first_k`, kills it with SIGKILL after `delay_ms`,
-// and returns what it reported.
+// When the kill's delay starts: at the fork (it may land while the store opens), or at the
+// writer's first report, so that a loaded machine, slow to open the store, still kills it mid-run.
+enum class KillFrom { kFork, kFirstReport };
+
+// Forks a writer on `dir` starting at product `first_k`, kills it with SIGKILL `delay_ms` after
+// `from`, and returns what it reported.
 inline Kill RunWriterAndKill(const std::string& dir, int first_k, std::uint64_t seed,
-                             double delay_ms, int max_payload_bytes) {
+                             double delay_ms, int max_payload_bytes,
+                             KillFrom from = KillFrom::kFork) {
   Kill out;
   int fds[2];
   if (::pipe(fds) != 0) return {{}, false, 0, "pipe failed"};
@@ -123,6 +130,11 @@ inline Kill RunWriterAndKill(const std::string& dir, int first_k, std::uint64_t 
   }
   ::close(fds[1]);
   std::string text;
+  if (from == KillFrom::kFirstReport) {
+    // Bounded: a writer that never reports is killed all the same, and the test sees no Put.
+    ReadReportsUntil(fds[0], std::chrono::steady_clock::now() + std::chrono::seconds(60), &text,
+                     /*until_first_report=*/true);
+  }
   ReadReportsUntil(fds[0],
                    std::chrono::steady_clock::now() +
                        std::chrono::microseconds(static_cast<std::int64_t>(delay_ms * 1000)),
