@@ -149,7 +149,8 @@ RefinementResult RefinePoses(const std::vector<FramePose>& priors,
     }
   }
   const ceres::Solver::Options solver_options = perception_internal::QuietSolverOptions(
-      ceres::SPARSE_NORMAL_CHOLESKY, options.max_iterations, options.max_solver_time_s);
+      ceres::SPARSE_NORMAL_CHOLESKY, options.max_iterations,
+      options.max_solver_time_s.value_or(perception_internal::kNoSolverTimeLimit));
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   result.message = summary.BriefReport();

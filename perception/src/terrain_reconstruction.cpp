@@ -180,7 +180,8 @@ const ParameterTable<TerrainOptions>& TerrainOptions::Parameters() {
       {"max_iterations", &TerrainOptions::max_iterations, ParameterRange::Closed(1, 10000), "",
        "of the adjustment"},
       {"max_solver_time_s", &TerrainOptions::max_solver_time_s, ParameterRange::OpenClosed(0, 3600),
-       "s", "of the adjustment"},
+       "s", "wall-clock limit of the adjustment",
+       "none: the adjustment stops at max_iterations, so a run is reproducible at any load"},
       {"outlier_neighbours", &TerrainOptions::outlier_neighbours, ParameterRange::Closed(2, 1000),
        "", "PCL StatisticalOutlierRemoval mean-k"},
       {"outlier_stddev", &TerrainOptions::outlier_stddev, ParameterRange::Above(0), "",
@@ -408,7 +409,7 @@ struct TerrainReconstructor::Impl {
         static_cast<int>(std::count(in_problem.begin(), in_problem.end(), true));
     const ceres::Solver::Options solver_options = perception_internal::QuietSolverOptions(
         camera_count <= 100 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR, options.max_iterations,
-        options.max_solver_time_s);
+        options.max_solver_time_s.value_or(perception_internal::kNoSolverTimeLimit));
     std::vector<CameraState> before = cameras;
     ceres::Solver::Summary s;
     ceres::Solve(solver_options, &problem, &s);

@@ -98,7 +98,9 @@ struct MosaicOptions {
   double pixel_sigma_px = 1.0;  // correspondence noise, in pixels of the frame
   double huber_sigmas = 2.0;    // robust loss scale of a correspondence, in sigmas
   int max_iterations = 100;
-  double max_solver_time_s = 20;
+  // A wall-clock limit, unset by default: one read off the host's clock would make the result
+  // depend on the machine's load (see SmootherOptions).
+  std::optional<double> max_solver_time_s;
 
   // --- Blending --------------------------------------------------------------------------------
   // Feathering: a frame's weight falls from its centre to its edges as (tent x * tent y)^p; a

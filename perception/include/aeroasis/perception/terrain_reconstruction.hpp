@@ -77,7 +77,9 @@ struct TerrainOptions {
   double huber_px = 1.5;
   int max_bundle_points = 4000;  // points in the adjustment (the rest follow the refined poses)
   int max_iterations = 50;
-  double max_solver_time_s = 10;
+  // A wall-clock limit, unset by default: one read off the host's clock would make the result
+  // depend on the machine's load (see SmootherOptions).
+  std::optional<double> max_solver_time_s;
   // --- Outliers and memory ----------------------------------------------------------------------
   int outlier_neighbours = 16;  // PCL StatisticalOutlierRemoval mean-k
   double outlier_stddev = 2.0;  // and its standard-deviation multiplier
