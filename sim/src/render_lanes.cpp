@@ -70,16 +70,6 @@ namespace {
 #include "render_lanes.inc"
 #undef AEROASIS_LANES
 }  // namespace
-void Run(const LaneFrame& frame, int v0, double* guess_z, double* values, std::uint8_t* hits) {
-  CastAndShade(frame, v0, guess_z, values, hits);
-}
-void Draw(std::uint64_t* counter, int pairs, double* deviates) {
-  DrawPolar(counter, pairs, deviates);
-}
-void Quantise(const double* values, const double* deviates, double stddev, int n,
-              std::uint8_t* out) {
-  QuantiseLanes(values, deviates, stddev, n, out);
-}
 }  // namespace lanes4
 #pragma GCC pop_options
 
@@ -91,16 +81,6 @@ namespace {
 #include "render_lanes.inc"
 #undef AEROASIS_LANES
 }  // namespace
-void Run(const LaneFrame& frame, int v0, double* guess_z, double* values, std::uint8_t* hits) {
-  CastAndShade(frame, v0, guess_z, values, hits);
-}
-void Draw(std::uint64_t* counter, int pairs, double* deviates) {
-  DrawPolar(counter, pairs, deviates);
-}
-void Quantise(const double* values, const double* deviates, double stddev, int n,
-              std::uint8_t* out) {
-  QuantiseLanes(values, deviates, stddev, n, out);
-}
 }  // namespace lanes8
 #pragma GCC pop_options
 #endif
@@ -136,10 +116,10 @@ void CastAndShadeRows(RenderKernel kernel, [[maybe_unused]] const LaneFrame& fra
   switch (kernel) {
 #ifdef AEROASIS_RENDER_LANES
     case RenderKernel::kAvx512:
-      lanes8::Run(frame, v0, guess_z, values, hits);
+      lanes8::CastAndShade(frame, v0, guess_z, values, hits);
       return;
     case RenderKernel::kAvx2:
-      lanes4::Run(frame, v0, guess_z, values, hits);
+      lanes4::CastAndShade(frame, v0, guess_z, values, hits);
       return;
 #else
     case RenderKernel::kAvx512:
@@ -155,10 +135,10 @@ void DrawNormalPairs(RenderKernel kernel, std::uint64_t* counter, int pairs, dou
   switch (kernel) {
 #ifdef AEROASIS_RENDER_LANES
     case RenderKernel::kAvx512:
-      lanes8::Draw(counter, pairs, deviates);
+      lanes8::DrawPolar(counter, pairs, deviates);
       return;
     case RenderKernel::kAvx2:
-      lanes4::Draw(counter, pairs, deviates);
+      lanes4::DrawPolar(counter, pairs, deviates);
       return;
 #else
     case RenderKernel::kAvx512:
@@ -175,10 +155,10 @@ void QuantiseLevels(RenderKernel kernel, const double* values, const double* dev
   switch (kernel) {
 #ifdef AEROASIS_RENDER_LANES
     case RenderKernel::kAvx512:
-      lanes8::Quantise(values, deviates, stddev, n, out);
+      lanes8::QuantiseLanes(values, deviates, stddev, n, out);
       return;
     case RenderKernel::kAvx2:
-      lanes4::Quantise(values, deviates, stddev, n, out);
+      lanes4::QuantiseLanes(values, deviates, stddev, n, out);
       return;
 #else
     case RenderKernel::kAvx512:
