@@ -26,6 +26,7 @@
 #include "aeroasis/sim/scenario_world.hpp"
 #include "aeroasis/sim/terrain.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
+#include "common/pose_at.hpp"
 #include "common/shared_data.hpp"
 
 namespace aeroasis {
@@ -164,13 +165,7 @@ Terrain DunesPlainsLake() {
   });
 }
 
-Pose PoseAt(const Eigen::Vector3d& position_enu_m, double yaw_deg, double pitch_deg,
-            double roll_deg) {
-  Pose pose;
-  pose.position_enu_m = position_enu_m;
-  pose.attitude = {yaw_deg, pitch_deg, roll_deg};
-  return pose;
-}
+using testing::PoseAt;
 
 // The region holding the most pixels of `unit`, and the share of its pixels that are that unit.
 std::pair<int, double> RegionOfUnit(const FeatureExtractionResult& r, const std::vector<int>& units,

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "aeroasis/sim/terrain.hpp"
+#include "common/pose_at.hpp"
 
 namespace aeroasis {
 namespace {
@@ -18,13 +19,7 @@ CameraModel TestCamera(int width, int height, double hfov_deg, int channels = 1,
   return CameraModel::DownLooking(CameraSpec{width, height, hfov_deg, channels, noise});
 }
 
-Pose PoseAt(const Eigen::Vector3d& position_enu_m, double yaw_deg, double pitch_deg,
-            double roll_deg) {
-  Pose pose;
-  pose.position_enu_m = position_enu_m;
-  pose.attitude = {yaw_deg, pitch_deg, roll_deg};
-  return pose;
-}
+using testing::PoseAt;
 
 // A 1 m grid centred on the origin with one band of uniform albedo, flat at `elevation_m`.
 Terrain UniformTerrain(int cells, float albedo, float elevation_m = 0.0F) {

@@ -15,6 +15,7 @@
 
 #include "aeroasis/sim/camera.hpp"
 #include "aeroasis/sim/terrain.hpp"
+#include "common/pose_at.hpp"
 
 namespace aeroasis::render_internal {
 namespace {
@@ -54,13 +55,7 @@ Terrain RidgedTerrain(int bands) {
   return t;
 }
 
-Pose PoseAt(const Eigen::Vector3d& position_enu_m, double yaw_deg, double pitch_deg,
-            double roll_deg) {
-  Pose pose;
-  pose.position_enu_m = position_enu_m;
-  pose.attitude = {yaw_deg, pitch_deg, roll_deg};
-  return pose;
-}
+using testing::PoseAt;
 
 TEST(RenderLanes, TheScalarKernelIsAlwaysAvailableAndLast) {
   const std::vector<RenderKernel> kernels = AvailableRenderKernels();
