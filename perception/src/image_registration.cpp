@@ -37,6 +37,20 @@ const char* KeypointMethodName(KeypointMethod method) {
   return "unknown";
 }
 
+const char* KeypointTierName(KeypointTier tier) {
+  switch (tier) {
+    case KeypointTier::kOrb:
+      return "orb";
+    case KeypointTier::kSift:
+      return "sift";
+    case KeypointTier::kCoarseSift:
+      return "coarse-sift";
+    case KeypointTier::kAffineSift:
+      return "affine-sift";
+  }
+  return "unknown";
+}
+
 const char* RegistrationStatusName(RegistrationStatus status) {
   switch (status) {
     case RegistrationStatus::kAccepted:
@@ -87,6 +101,11 @@ const ParameterTable<RegistrationOptions>& RegistrationOptions::Parameters() {
        {},
        "",
        "fine SIFT as the last resort"},
+      {"coarse_sift_attempt",
+       &RegistrationOptions::coarse_sift_attempt,
+       {},
+       "",
+       "try the coarse SIFT tier (else straight from ORB to fine SIFT)"},
       {"affine_tilts", &RegistrationOptions::affine_tilts, ParameterRange::Closed(0, 6), "",
        "ASIFT tilt levels of sqrt(2)"},
       {"ratio_test", &RegistrationOptions::ratio_test, ParameterRange::OpenClosed(0, 1), "",
@@ -158,53 +177,42 @@ struct KeypointSet {
   cv::Mat descriptors;           // one row per point; CV_8U (binary, ORB) or CV_32F (SIFT)
 };
 
-enum class Kind { kOrb = 0, kSift = 1, kCoarseSift = 2, kAffineSift = 3 };
 constexpr int kKinds = 4;
 
-const char* KindName(Kind kind) {
+KeypointMethod MethodOf(KeypointTier kind) {
   switch (kind) {
-    case Kind::kOrb:
-      return "orb";
-    case Kind::kSift:
-      return "sift";
-    case Kind::kCoarseSift:
-      return "coarse-sift";
-    case Kind::kAffineSift:
-      return "affine-sift";
-  }
-  return "unknown";
-}
-
-KeypointMethod MethodOf(Kind kind) {
-  switch (kind) {
-    case Kind::kOrb:
+    case KeypointTier::kOrb:
       return KeypointMethod::kOrb;
-    case Kind::kSift:
-    case Kind::kCoarseSift:
+    case KeypointTier::kSift:
+    case KeypointTier::kCoarseSift:
       return KeypointMethod::kSift;
-    case Kind::kAffineSift:
+    case KeypointTier::kAffineSift:
       return KeypointMethod::kAffineSift;
   }
   return KeypointMethod::kOrb;
 }
 
 // The kinds a method tries, in order.
-std::vector<Kind> KindsOf(KeypointMethod method, double coarse_scale, bool fine_sift) {
+std::vector<KeypointTier> KindsOf(KeypointMethod method, double coarse_scale, bool fine_sift,
+                                  bool coarse_sift = true) {
   switch (method) {
     case KeypointMethod::kOrb:
-      return {Kind::kOrb};
+      return {KeypointTier::kOrb};
     case KeypointMethod::kSift:
-      return {Kind::kSift};
-    case KeypointMethod::kOrbThenSift:
+      return {KeypointTier::kSift};
+    case KeypointMethod::kOrbThenSift: {
       // The coarse copy first: it costs a fraction as much and registers what fine SIFT does on
       // all but the faintest fields.
-      if (coarse_scale > 0 && fine_sift) return {Kind::kOrb, Kind::kCoarseSift, Kind::kSift};
-      if (coarse_scale > 0) return {Kind::kOrb, Kind::kCoarseSift};
-      return {Kind::kOrb, Kind::kSift};
+      std::vector<KeypointTier> tiers{KeypointTier::kOrb};
+      if (coarse_scale > 0 && coarse_sift) tiers.push_back(KeypointTier::kCoarseSift);
+      // Without a coarse copy at all, fine SIFT is the method's only SIFT.
+      if (fine_sift || !(coarse_scale > 0)) tiers.push_back(KeypointTier::kSift);
+      return tiers;
+    }
     case KeypointMethod::kAffineSift:
-      return {Kind::kAffineSift};
+      return {KeypointTier::kAffineSift};
   }
-  return {Kind::kSift};
+  return {KeypointTier::kSift};
 }
 
 }  // namespace
@@ -224,10 +232,10 @@ FrameKeypoints& FrameKeypoints::operator=(FrameKeypoints&&) noexcept = default;
 int FrameKeypoints::width_px() const { return impl_->width; }
 int FrameKeypoints::height_px() const { return impl_->height; }
 int FrameKeypoints::orb_count() const {
-  return static_cast<int>(impl_->sets[static_cast<int>(Kind::kOrb)].points.size());
+  return static_cast<int>(impl_->sets[static_cast<int>(KeypointTier::kOrb)].points.size());
 }
 int FrameKeypoints::sift_count() const {
-  return static_cast<int>(impl_->sets[static_cast<int>(Kind::kSift)].points.size());
+  return static_cast<int>(impl_->sets[static_cast<int>(KeypointTier::kSift)].points.size());
 }
 std::size_t FrameKeypoints::memory_bytes() const {
   std::size_t bytes = impl_->shrunk.total() * impl_->shrunk.elemSize();
@@ -245,23 +253,23 @@ struct RegistrationAccess {
 namespace {
 
 // Extracts one kind of keypoints on the shrunk frame, storing positions in full-resolution pixels.
-void Extract(FrameKeypoints::Impl& f, Kind kind, const RegistrationOptions& options) {
+void Extract(FrameKeypoints::Impl& f, KeypointTier kind, const RegistrationOptions& options) {
   KeypointSet& set = f.sets[static_cast<int>(kind)];
   if (set.extracted) return;
   assert(!f.shrunk.empty());
   cv::Ptr<cv::Feature2D> detector;
   switch (kind) {
-    case Kind::kOrb:
+    case KeypointTier::kOrb:
       // A low FAST threshold keeps corners on faint field texture; the Harris score then keeps
       // the strongest max_orb_keypoints of them.
       detector = cv::ORB::create(options.max_orb_keypoints, 1.2F, 8, 31, 0, 2,
                                  cv::ORB::HARRIS_SCORE, 31, 10);
       break;
-    case Kind::kSift:
-    case Kind::kCoarseSift:
+    case KeypointTier::kSift:
+    case KeypointTier::kCoarseSift:
       detector = cv::SIFT::create(options.max_sift_keypoints, 3, options.sift_contrast_threshold);
       break;
-    case Kind::kAffineSift:
+    case KeypointTier::kAffineSift:
       detector = cv::AffineFeature::create(
           cv::SIFT::create(options.max_sift_keypoints, 3, options.sift_contrast_threshold),
           options.affine_tilts, 0);
@@ -269,10 +277,10 @@ void Extract(FrameKeypoints::Impl& f, Kind kind, const RegistrationOptions& opti
   }
   std::vector<cv::KeyPoint> keypoints;
   double scale = f.scale;
-  const double relative = kind == Kind::kOrb          ? options.orb_scale
-                          : kind == Kind::kCoarseSift ? options.coarse_sift_scale
-                          : kind == Kind::kSift       ? options.fine_sift_scale
-                                                      : 1.0;
+  const double relative = kind == KeypointTier::kOrb          ? options.orb_scale
+                          : kind == KeypointTier::kCoarseSift ? options.coarse_sift_scale
+                          : kind == KeypointTier::kSift       ? options.fine_sift_scale
+                                                              : 1.0;
   if (relative < 1.0) {
     cv::Mat smaller;
     cv::resize(f.shrunk, smaller, cv::Size(), relative, relative, cv::INTER_AREA);
@@ -301,7 +309,7 @@ bool MayNeedShrunk(const FrameKeypoints::Impl& f, const RegistrationOptions& opt
   const KeypointMethod widest = options.method == KeypointMethod::kAffineSift
                                     ? KeypointMethod::kAffineSift
                                     : KeypointMethod::kOrbThenSift;
-  for (Kind kind : KindsOf(widest, options.coarse_sift_scale, true)) {
+  for (KeypointTier kind : KindsOf(widest, options.coarse_sift_scale, true)) {
     if (!f.sets[static_cast<int>(kind)].extracted) return true;
   }
   return false;
@@ -317,7 +325,7 @@ Eigen::Matrix3d ToEigen(const cv::Mat& m) {
 }  // namespace
 
 std::vector<std::uint64_t> StrongestBinaryDescriptors(const FrameKeypoints& frame, int max_count) {
-  const KeypointSet& set = RegistrationAccess::Of(frame).sets[static_cast<int>(Kind::kOrb)];
+  const KeypointSet& set = RegistrationAccess::Of(frame).sets[static_cast<int>(KeypointTier::kOrb)];
   std::vector<std::uint64_t> words;
   if (!set.extracted || set.descriptors.rows == 0 || max_count <= 0) return words;
   assert(set.descriptors.type() == CV_8U && set.descriptors.cols == 32);
@@ -573,20 +581,21 @@ std::vector<double> TransferErrors(const Eigen::Matrix3d& h, const Matches& m) {
   return e;
 }
 
-Registration FitAndGate(const Matches& m, Kind kind, int width, int height,
+Registration FitAndGate(const Matches& m, KeypointTier kind, int width, int height,
                         const RegistrationOptions& options);
 
 // One registration attempt with one keypoint kind.
-Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kind, int width,
-                          int height, const RegistrationOptions& options) {
+Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, KeypointTier kind,
+                          int width, int height, const RegistrationOptions& options) {
   const int na = static_cast<int>(ka.points.size());
   const int nb = static_cast<int>(kb.points.size());
   if (std::min(na, nb) < options.min_matches) {
     Registration r;
     r.method_used = MethodOf(kind);
+    r.tier_used = kind;
     r.status = RegistrationStatus::kTooFewKeypoints;
-    r.reason = fmt::format("{}: too few keypoints ({} and {}, need {})", KindName(kind), na, nb,
-                           options.min_matches);
+    r.reason = fmt::format("{}: too few keypoints ({} and {}, need {})", KeypointTierName(kind), na,
+                           nb, options.min_matches);
     return r;
   }
   const Matches m = Bucket(MatchKeypoints(ka, kb, options.ratio_test), width, height,
@@ -595,13 +604,14 @@ Registration RegisterWith(const KeypointSet& ka, const KeypointSet& kb, Kind kin
 }
 
 // Robust homography, refinement and the quality gate over a set of matches.
-Registration FitAndGate(const Matches& m, Kind kind, int width, int height,
+Registration FitAndGate(const Matches& m, KeypointTier kind, int width, int height,
                         const RegistrationOptions& options) {
   Registration r;
   r.method_used = MethodOf(kind);
+  r.tier_used = kind;
   const auto reject = [&](RegistrationStatus status, std::string why) {
     r.status = status;
-    r.reason = fmt::format("{}: {}", KindName(kind), why);
+    r.reason = fmt::format("{}: {}", KeypointTierName(kind), why);
     return r;
   };
   r.matches = static_cast<int>(m.a.size());
@@ -777,15 +787,17 @@ Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints&
   Registration r;
   r.guided = true;
   r.method_used = KeypointMethod::kSift;
-  auto& sa = fa.sets[static_cast<int>(Kind::kSift)];
-  auto& sb = fb.sets[static_cast<int>(Kind::kSift)];
+  r.tier_used = KeypointTier::kSift;
+  r.tiers_tried = {KeypointTier::kSift};
+  auto& sa = fa.sets[static_cast<int>(KeypointTier::kSift)];
+  auto& sb = fb.sets[static_cast<int>(KeypointTier::kSift)];
   if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) {
     r.status = RegistrationStatus::kTooFewKeypoints;
     r.reason = "guided: fine SIFT keypoints are not available on both frames";
     return r;
   }
-  Extract(fa, Kind::kSift, options);
-  Extract(fb, Kind::kSift, options);
+  Extract(fa, KeypointTier::kSift, options);
+  Extract(fb, KeypointTier::kSift, options);
   if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
   if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
   const Matches m =
@@ -795,7 +807,7 @@ Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints&
   RegistrationOptions gate = options;
   gate.min_inliers = options.guided_min_inliers;
   gate.min_inlier_ratio = options.guided_min_inlier_ratio;
-  r = FitAndGate(m, Kind::kSift, fa.width, fa.height, gate);
+  r = FitAndGate(m, KeypointTier::kSift, fa.width, fa.height, gate);
   r.guided = true;
   if (!r.accepted()) {
     r.reason = "guided " + r.reason;
@@ -835,7 +847,9 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
   FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
   Registration result;
   std::string reasons;
-  for (Kind kind : KindsOf(options.method, options.coarse_sift_scale, options.fine_sift_fallback)) {
+  std::vector<KeypointTier> tried;
+  for (KeypointTier kind : KindsOf(options.method, options.coarse_sift_scale,
+                                   options.fine_sift_fallback, options.coarse_sift_attempt)) {
     auto& sa = fa.sets[static_cast<int>(kind)];
     auto& sb = fb.sets[static_cast<int>(kind)];
     // A frame whose shrunk copy was released can no longer grow a new kind: it was made with a
@@ -856,6 +870,8 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
     if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
     if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
     result = RegisterWith(sa, sb, kind, fa.width, fa.height, options);
+    tried.push_back(kind);
+    result.tiers_tried = tried;
     if (result.accepted()) return result;
     reasons += (reasons.empty() ? "" : "; ") + result.reason;
   }

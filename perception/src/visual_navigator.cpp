@@ -13,6 +13,7 @@
 
 #include "aeroasis/core/pose.hpp"
 #include "aeroasis/core/statistics.hpp"
+#include "registration_tier_record.hpp"
 
 namespace aeroasis {
 namespace {
@@ -56,6 +57,14 @@ const ParameterTable<VisualNavigatorOptions>& VisualNavigatorOptions::Parameters
        {},
        "",
        "and while tracked"},
+      {"coarse_tier_min_rescue_rate", &VisualNavigatorOptions::coarse_tier_min_rescue_rate,
+       ParameterRange::Closed(0, 1), "",
+       "the coarse SIFT tier is left out below this rescue rate of ORB's failures (0: never)"},
+      {"coarse_tier_window", &VisualNavigatorOptions::coarse_tier_window,
+       ParameterRange::Closed(1, 1000), "pairs", "the rate is over this many latest tries"},
+      {"coarse_tier_probe_every", &VisualNavigatorOptions::coarse_tier_probe_every,
+       ParameterRange::Closed(1, 1000), "pairs",
+       "a left-out tier is still tried on every this-many-th pair ORB rejects"},
       {"guided_reregistration",
        &VisualNavigatorOptions::guided_reregistration,
        {},
@@ -119,7 +128,11 @@ struct VisualNavigator::Impl {
         options(std::move(o)),
         filter(f, options.filter),
         smoother(options.smoother),
-        places(options.places) {}
+        places(options.places),
+        consecutive_coarse_tier(options.coarse_tier_min_rescue_rate, options.coarse_tier_window,
+                                options.coarse_tier_probe_every),
+        closure_coarse_tier(options.coarse_tier_min_rescue_rate, options.coarse_tier_window,
+                            options.coarse_tier_probe_every) {}
 
   LocalFrame frame;
   VisualNavigatorOptions options;
@@ -128,6 +141,10 @@ struct VisualNavigator::Impl {
   SmootherSummary last_summary;
   std::deque<Keyframe> keyframes;  // the ones still in the smoother's window
   PlaceIndex places;               // the same keyframes, by appearance
+  // Whether the coarse SIFT tier earns its cost on this flight, for frame-to-frame registration
+  // and for loop closures.
+  registration_internal::TierRecord consecutive_coarse_tier;
+  registration_internal::TierRecord closure_coarse_tier;
   // Every registration that entered the smoother (consecutive pairs and loop closures) between
   // frames still in its window: the image evidence a guided re-registration composes its
   // prediction from.
@@ -221,6 +238,12 @@ struct VisualNavigator::Impl {
   // Closures are optional and may be many: they stop short of fine SIFT, and use ORB only when
   // so configured (or while tracked, if closures are to stay cheap).
   RegistrationOptions ClosureRegistration(const FrameReport& report) const;
+  // RegisterFrames with the coarse SIFT tier left out where `record` says it does not earn its
+  // cost, and its outcome recorded; a note in `report` when the tier is left out or taken back.
+  Registration RegisterRecorded(const FrameKeypoints& a, const FrameKeypoints& b,
+                                RegistrationOptions registration,
+                                registration_internal::TierRecord& record, const char* what,
+                                FrameReport& report);
   // Registrations against older keyframes near the estimate.
   void CloseLocalLoops(FrameInProcess& f);
   // Place recognition when the track is lost, and the re-anchoring on its best match.
@@ -377,7 +400,9 @@ void VisualNavigator::Impl::RegisterToPreviousKeyframe(FrameInProcess& f) {
   Keyframe* previous = f.previous;
   if (previous) {
     const double t0 = ThreadCpuMs();
-    report.registration = RegisterFrames(previous->keypoints, f.keypoints, options.registration);
+    report.registration =
+        RegisterRecorded(previous->keypoints, f.keypoints, options.registration,
+                         consecutive_coarse_tier, "frame-to-frame registration", report);
     if (report.registration.accepted()) {
       double height_a = previous->height_agl_m;
       std::optional<double> baseline_height;
@@ -491,6 +516,36 @@ RegistrationOptions VisualNavigator::Impl::ClosureRegistration(const FrameReport
   return closure;
 }
 
+Registration VisualNavigator::Impl::RegisterRecorded(const FrameKeypoints& a,
+                                                     const FrameKeypoints& b,
+                                                     RegistrationOptions registration,
+                                                     registration_internal::TierRecord& record,
+                                                     const char* what, FrameReport& report) {
+  const bool recorded = options.coarse_tier_min_rescue_rate > 0 &&
+                        registration.method == KeypointMethod::kOrbThenSift &&
+                        registration.coarse_sift_scale > 0;
+  if (!recorded) return RegisterFrames(a, b, registration);
+  registration.coarse_sift_attempt = record.WouldTry();
+  Registration r = RegisterFrames(a, b, registration);
+  const std::vector<KeypointTier>& tried = r.tiers_tried;
+  const bool orb_rejected = !tried.empty() && tried.front() == KeypointTier::kOrb &&
+                            !(r.accepted() && r.tier_used == KeypointTier::kOrb);
+  if (!orb_rejected) return r;
+  const bool was_left_out = record.LeftOut();
+  if (std::find(tried.begin(), tried.end(), KeypointTier::kCoarseSift) != tried.end()) {
+    record.Tried(r.accepted() && r.tier_used == KeypointTier::kCoarseSift);
+  } else {
+    record.Skipped();
+  }
+  if (record.LeftOut() != was_left_out) {
+    report.notes.push_back(fmt::format(
+        "{}: coarse SIFT tier {}: it rescued {:.0f} % of the last {} pairs ORB rejected", what,
+        record.LeftOut() ? "left out" : "taken back", 100.0 * record.recent_rescue_rate(),
+        record.window_tries()));
+  }
+  return r;
+}
+
 void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
   FrameReport& report = f.report;
   const int attempts = report.registered ? options.max_loop_closures_per_frame
@@ -520,7 +575,8 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
   }
   for (const Candidate& c : candidates) {
     const Registration r =
-        RegisterFrames(c.keyframe->keypoints, f.keypoints, f.closure_registration);
+        RegisterRecorded(c.keyframe->keypoints, f.keypoints, f.closure_registration,
+                         closure_coarse_tier, "loop closures", report);
     if (!r.accepted()) continue;
     auto motion =
         EstimateGroundMotion(r, c.keyframe->view, f.view, c.keyframe->height_agl_m, options.motion);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "aeroasis/core/random.hpp"
 #include "aeroasis/vehicle/image_io.hpp"
@@ -228,15 +229,38 @@ TEST(ImageRegistration, SenecaFaintPairRegistersOnlyWithFineSiftAtItsDefaultScal
   ASSERT_TRUE(r) << r.error().message;
   ASSERT_TRUE(r->accepted()) << r->reason;
   EXPECT_EQ(r->method_used, KeypointMethod::kSift);
+  EXPECT_EQ(r->tier_used, KeypointTier::kSift);
+  EXPECT_EQ(r->tiers_tried,
+            (std::vector<KeypointTier>{KeypointTier::kOrb, KeypointTier::kCoarseSift,
+                                       KeypointTier::kSift}));
   EXPECT_GE(r->inliers, options.min_inliers);
   // Down-looking frames one second apart: nearly the same scale.
   EXPECT_NEAR(r->scale, 1.0, 0.15);
+
+  // Without the coarse tier the pair goes from ORB straight to fine SIFT, to the same result.
+  RegistrationOptions no_coarse = options;
+  no_coarse.coarse_sift_attempt = false;
+  auto direct = RegisterImages(*a, *b, no_coarse);
+  ASSERT_TRUE(direct) << direct.error().message;
+  ASSERT_TRUE(direct->accepted()) << direct->reason;
+  EXPECT_EQ(direct->tiers_tried,
+            (std::vector<KeypointTier>{KeypointTier::kOrb, KeypointTier::kSift}));
+  EXPECT_EQ(direct->inliers, r->inliers);
+  EXPECT_TRUE(direct->homography_b_from_a.isApprox(r->homography_b_from_a, 1e-12));
 
   options.fine_sift_fallback = false;
   auto without = RegisterImages(*a, *b, options);
   ASSERT_TRUE(without) << without.error().message;
   EXPECT_FALSE(without->accepted());
   EXPECT_NE(without->reason.find("coarse-sift"), std::string::npos) << without->reason;
+
+  // Neither fallback: ORB alone, named as the only attempt.
+  options.coarse_sift_attempt = false;
+  auto orb_only = RegisterImages(*a, *b, options);
+  ASSERT_TRUE(orb_only) << orb_only.error().message;
+  EXPECT_FALSE(orb_only->accepted());
+  EXPECT_EQ(orb_only->tiers_tried, std::vector<KeypointTier>{KeypointTier::kOrb});
+  EXPECT_EQ(orb_only->reason.find("sift"), std::string::npos) << orb_only->reason;
 }
 
 TEST(ImageRegistration, OptionsValidationNamesTheField) {

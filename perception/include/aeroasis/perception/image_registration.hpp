@@ -34,6 +34,15 @@ enum class KeypointMethod {
 };
 const char* KeypointMethodName(KeypointMethod method);
 
+// One keypoint kind a method registers with (kOrbThenSift tries several, cheapest first).
+enum class KeypointTier {
+  kOrb = 0,
+  kSift = 1,        // fine SIFT (fine_sift_scale)
+  kCoarseSift = 2,  // SIFT on the coarser copy (coarse_sift_scale)
+  kAffineSift = 3,
+};
+const char* KeypointTierName(KeypointTier tier);
+
 // Every tunable of registration with its default. Pixel quantities are in pixels of the
 // full-resolution input images unless the name says otherwise.
 struct RegistrationOptions {
@@ -67,6 +76,10 @@ struct RegistrationOptions {
   // kOrbThenSift's last resort, fine SIFT, may be skipped where its cost is not worth it
   // (loop-closure attempts, which are many and optional).
   bool fine_sift_fallback = true;
+  // kOrbThenSift's coarse SIFT tier may be left out for one call (straight from ORB to fine SIFT,
+  // or to nothing without the fallback): the navigator does so on a flight where that tier has
+  // not been rescuing the pairs ORB rejected.
+  bool coarse_sift_attempt = true;
   // Rotations (tilts) simulated by ASIFT: 1 + this many tilt levels of sqrt(2).
   int affine_tilts = 3;
 
@@ -181,6 +194,8 @@ struct Registration {
   RegistrationStatus status = RegistrationStatus::kNoHomography;
   std::string reason;  // what failed, with the measured value and the bound; empty if accepted
   KeypointMethod method_used = KeypointMethod::kOrb;  // the kind the result comes from
+  KeypointTier tier_used = KeypointTier::kOrb;        // the tier the result comes from
+  std::vector<KeypointTier> tiers_tried;              // in order, tier_used last
   // Maps full-resolution pixels of the first image to the second: x_b ~ H x_a. Identity when no
   // model was found.
   Eigen::Matrix3d homography_b_from_a = Eigen::Matrix3d::Identity();

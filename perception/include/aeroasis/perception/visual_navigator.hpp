@@ -57,6 +57,17 @@ struct VisualNavigatorOptions {
   // frame; these trade that back for time.
   bool loop_closure_orb_only = false;
   bool loop_closure_orb_only_when_tracked = false;
+  // The coarse SIFT tier is left out where it does not earn its cost: once it has tried
+  // coarse_tier_window pairs that ORB rejected and rescued fewer than coarse_tier_min_rescue_rate
+  // of the latest that many, it is tried only on every coarse_tier_probe_every-th such pair,
+  // until its rate is back above the floor. Frame-to-frame registration (which then goes on to
+  // fine SIFT) and loop closures keep separate records. On the real flights the tier rescues a
+  // third or more of ORB's failures and stays on; over a simulated mission's ground, where ORB
+  // fails on frames that barely overlap or show no texture, it rescued 24 of 765 (3 %).
+  // 0: the tier is always tried.
+  double coarse_tier_min_rescue_rate = 0.1;
+  int coarse_tier_window = 32;
+  int coarse_tier_probe_every = 8;
   // When the pair to the previous keyframe failed but loop closures placed the frame, register
   // that pair again (RegisterFramesGuided) around the homography composed of OTHER
   // registrations: this frame's closure to an older keyframe and the shortest chain of stored
