@@ -61,9 +61,9 @@ struct VisualNavigatorOptions {
   // coarse_tier_window pairs that ORB rejected and rescued fewer than coarse_tier_min_rescue_rate
   // of the latest that many, it is tried only on every coarse_tier_probe_every-th such pair,
   // until its rate is back above the floor. Frame-to-frame registration (which then goes on to
-  // fine SIFT) and loop closures keep separate records. On the real flights the tier rescues a
-  // third or more of ORB's failures and stays on; over a simulated mission's ground, where ORB
-  // fails on frames that barely overlap or show no texture, it rescued 24 of 765 (3 %).
+  // fine SIFT) and loop closures keep separate records. The real flights never leave it out;
+  // over a simulated mission's ground, where ORB fails on frames that barely overlap or show no
+  // texture, it rescued 24 of the 765 pairs it tried (3 %).
   // 0: the tier is always tried.
   double coarse_tier_min_rescue_rate = 0.1;
   int coarse_tier_window = 32;
