@@ -241,11 +241,12 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
     if (args.verbose) {
       fmt::print(
           "  {:>3} {:14} {:8} inl {:4} ovl {:5} err {:6.1f} m (causal {:6.1f}) h {:5.1f} "
-          "hdg {:6.1f} ibme {:5.1f} ms lc {} k {:.3f} w {:4.1f},{:4.1f} {}{}\n",
+          "hdg {:6.1f} ibme {:5.1f} ms frame {:5.1f} ms lc {} k {:.3f} w {:4.1f},{:4.1f} {}{}\n",
           i, rep.frame_name, NavigationStatusName(trajectory[i].status), rep.registration.inliers,
           overlap_text, error, error_causal, rep.height_agl_m, trajectory[i].heading_deg,
-          rep.ibme_ms, rep.loop_closures, rep.solution.ibme_scale, rep.solution.wind_en_mps.x(),
-          rep.solution.wind_en_mps.y(), rep.registered || i == 0 ? "" : rep.registration.reason,
+          rep.ibme_ms, rep.processing_ms, rep.loop_closures, rep.solution.ibme_scale,
+          rep.solution.wind_en_mps.x(), rep.solution.wind_en_mps.y(),
+          rep.registered || i == 0 ? "" : rep.registration.reason,
           rep.notes.empty() ? "" : " | " + fmt::format("{}", fmt::join(rep.notes, " | ")));
     }
   }
@@ -294,12 +295,14 @@ std::optional<FlightResult> RunFlight(const FlightConfig& config, const Args& ar
             scale * EnFromLevel(trajectory[j].heading_deg) * c.motion.displacement_level_m;
         const double implied_heading_j = GpsImpliedHeadingDeg(gc, c.motion.displacement_level_m);
         fmt::print(
-            "        closure {:2}->{:2}: inl {:3} GPS {:5.1f} m @{:6.1f} closure {:5.1f} m "
+            "        closure {:2}->{:2}: {}{} inl {:3} GPS {:5.1f} m @{:6.1f} closure {:5.1f} m "
             "@{:6.1f} "
             "(miss {:5.1f} m) dpsi {:7.1f} (smoothed {:7.1f}) hr {:.4f}; hdg {} GPS-implied err "
             "{:6.1f}\n",
-            j, i, c.inliers, gc.norm(), WrapDeg360(HeadingDegOf(gc)), ec.norm(),
-            WrapDeg360(HeadingDegOf(ec)), (ec - gc).norm(), c.motion.heading_change_deg,
+            j, i, c.registration.guided ? "guided " : "",
+            KeypointTierName(c.registration.tier_used), c.inliers, gc.norm(),
+            WrapDeg360(HeadingDegOf(gc)), ec.norm(), WrapDeg360(HeadingDegOf(ec)), (ec - gc).norm(),
+            c.motion.heading_change_deg,
             WrapDeg180(trajectory[i].heading_deg - trajectory[j].heading_deg),
             c.motion.height_ratio, j,
             gc.norm() > 3 ? WrapDeg180(trajectory[j].heading_deg - implied_heading_j) : 0.0);

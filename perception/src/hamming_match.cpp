@@ -164,7 +164,30 @@ __attribute__((target("avx2"))) void Avx2(const std::uint64_t* query, int nq,
 }
 #endif
 
+[[gnu::always_inline]] inline int Distance(const std::uint64_t* a, const std::uint64_t* b) {
+  return __builtin_popcountll(a[0] ^ b[0]) + __builtin_popcountll(a[1] ^ b[1]) +
+         __builtin_popcountll(a[2] ^ b[2]) + __builtin_popcountll(a[3] ^ b[3]);
+}
+
+int PortableDistance(const std::uint64_t* a, const std::uint64_t* b) { return Distance(a, b); }
+
+#ifdef AEROASIS_HAVE_X86_DISPATCH
+__attribute__((target("popcnt"))) int PopcntDistance(const std::uint64_t* a,
+                                                     const std::uint64_t* b) {
+  return Distance(a, b);
+}
+#endif
+
 }  // namespace
+
+int HammingDistance(const std::uint64_t* a, const std::uint64_t* b) {
+#ifdef AEROASIS_HAVE_X86_DISPATCH
+  static const auto distance = __builtin_cpu_supports("popcnt") ? PopcntDistance : PortableDistance;
+  return distance(a, b);
+#else
+  return PortableDistance(a, b);
+#endif
+}
 
 std::vector<HammingKernel> AvailableHammingKernels() {
   std::vector<HammingKernel> kernels;

@@ -29,4 +29,8 @@ std::vector<HammingKernel> AvailableHammingKernels();
 void HammingTwoNearest(const std::uint64_t* query, int nq, const std::uint64_t* train, int nt,
                        TwoNearest* out, HammingKernel kernel);
 
+// The distance between two descriptors (four words each), with the CPU's popcount instruction
+// where it has one: for matching within a search window, one pair at a time.
+int HammingDistance(const std::uint64_t* a, const std::uint64_t* b);
+
 }  // namespace aeroasis::registration_internal

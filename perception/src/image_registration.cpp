@@ -708,13 +708,30 @@ Registration FitAndGate(const Matches& m, KeypointTier kind, int width, int heig
 }
 
 // Matches each keypoint of a among the keypoints of b within `radius` of where the prediction
-// maps it (L2 on SIFT descriptors, ratio test among those candidates), each b point used once.
+// maps it (L2 on SIFT descriptors, Hamming on ORB's; the ratio test among those candidates),
+// each b point used once.
 Matches MatchGuided(const KeypointSet& a, const KeypointSet& b, const Eigen::Matrix3d& predicted,
                     int width_b, int height_b, double radius, double ratio) {
   Matches out;
-  if (a.descriptors.rows < 2 || b.descriptors.rows < 2 || a.descriptors.type() != CV_32F) {
+  if (a.descriptors.rows < 2 || b.descriptors.rows < 2 ||
+      a.descriptors.type() != b.descriptors.type()) {
     return out;
   }
+  const bool binary = a.descriptors.type() == CV_8U;
+  assert(binary || a.descriptors.type() == CV_32F);
+  const std::vector<std::uint64_t> words_a =
+      binary ? PackBinary(a.descriptors) : std::vector<std::uint64_t>();
+  const std::vector<std::uint64_t> words_b =
+      binary ? PackBinary(b.descriptors) : std::vector<std::uint64_t>();
+  // SIFT's distances are squared (the ratio test squared with them), ORB's plain.
+  const auto distance = [&](std::size_t i, int j) -> double {
+    if (binary) {
+      return registration_internal::HammingDistance(
+          words_a.data() + 4 * i, words_b.data() + 4 * static_cast<std::size_t>(j));
+    }
+    return cv::norm(a.descriptors.row(static_cast<int>(i)), b.descriptors.row(j), cv::NORM_L2SQR);
+  };
+  const double ratio_of_distances = binary ? ratio : ratio * ratio;
   // b's points in grid cells of the search radius: a query looks at its 3x3 neighbourhood.
   const int cols = std::max(1, static_cast<int>(std::ceil(width_b / radius)));
   const int rows = std::max(1, static_cast<int>(std::ceil(height_b / radius)));
@@ -728,7 +745,6 @@ Matches MatchGuided(const KeypointSet& a, const KeypointSet& b, const Eigen::Mat
   std::vector<int> best_for_b(b.points.size(), -1);
   std::vector<double> best_distance(b.points.size(), std::numeric_limits<double>::infinity());
   std::vector<double> quality_of_a(a.points.size(), 1.0);
-  std::vector<int> match_of_a(a.points.size(), -1);
   for (std::size_t i = 0; i < a.points.size(); ++i) {
     const Eigen::Vector2d q =
         ApplyHomography(predicted, Eigen::Vector2d(a.points[i].x, a.points[i].y));
@@ -743,8 +759,7 @@ Matches MatchGuided(const KeypointSet& a, const KeypointSet& b, const Eigen::Mat
         for (int j : cells[static_cast<std::size_t>(y * cols + x)]) {
           const cv::Point2f& p = b.points[static_cast<std::size_t>(j)];
           if ((p.x - q.x()) * (p.x - q.x()) + (p.y - q.y()) * (p.y - q.y()) > r2) continue;
-          const double d = cv::norm(a.descriptors.row(static_cast<int>(i)), b.descriptors.row(j),
-                                    cv::NORM_L2SQR);
+          const double d = distance(i, j);
           if (d < d2) {
             if (d < d1) {
               d2 = d1;
@@ -757,13 +772,12 @@ Matches MatchGuided(const KeypointSet& a, const KeypointSet& b, const Eigen::Mat
         }
       }
     }
-    // Squared distances: the ratio test on distances is the square root of theirs.
-    if (best < 0 || !std::isfinite(d2) || !(d1 < ratio * ratio * d2)) continue;
+    if (best < 0 || !std::isfinite(d2) || !(d1 < ratio_of_distances * d2)) continue;
     const auto jb = static_cast<std::size_t>(best);
     if (d1 < best_distance[jb]) {
       best_distance[jb] = d1;
       best_for_b[jb] = static_cast<int>(i);
-      quality_of_a[i] = d2 > 0 ? std::sqrt(d1 / d2) : 0.0;
+      quality_of_a[i] = d2 > 0 ? (binary ? d1 / d2 : std::sqrt(d1 / d2)) : 0.0;
     }
   }
   for (std::size_t j = 0; j < best_for_b.size(); ++j) {
@@ -776,68 +790,105 @@ Matches MatchGuided(const KeypointSet& a, const KeypointSet& b, const Eigen::Mat
   return out;
 }
 
-}  // namespace
-
-Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints& b,
-                                  const Eigen::Matrix3d& predicted_b_from_a,
-                                  const RegistrationOptions& options) {
-  assert(options.Validate());
-  FrameKeypoints::Impl& fa = RegistrationAccess::Of(a);
-  FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
-  Registration r;
-  r.guided = true;
-  r.method_used = KeypointMethod::kSift;
-  r.tier_used = KeypointTier::kSift;
-  r.tiers_tried = {KeypointTier::kSift};
-  auto& sa = fa.sets[static_cast<int>(KeypointTier::kSift)];
-  auto& sb = fb.sets[static_cast<int>(KeypointTier::kSift)];
-  if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) {
-    r.status = RegistrationStatus::kTooFewKeypoints;
-    r.reason = "guided: fine SIFT keypoints are not available on both frames";
-    return r;
-  }
-  Extract(fa, KeypointTier::kSift, options);
-  Extract(fb, KeypointTier::kSift, options);
-  if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
-  if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
-  const Matches m =
-      Bucket(MatchGuided(sa, sb, predicted_b_from_a, fb.width, fb.height, options.guided_radius_px,
-                         options.guided_ratio_test),
-             fa.width, fa.height, options.bucket_grid, options.max_matches_per_bucket);
-  RegistrationOptions gate = options;
-  gate.min_inliers = options.guided_min_inliers;
-  gate.min_inlier_ratio = options.guided_min_inlier_ratio;
-  r = FitAndGate(m, KeypointTier::kSift, fa.width, fa.height, gate);
-  r.guided = true;
-  if (!r.accepted()) {
-    r.reason = "guided " + r.reason;
-    return r;
-  }
-  // The fit must stay near the prediction over the predicted overlap, not only at its inliers
-  // (which the search window put there).
+// The largest distance, over a 7x7 grid of a's pixels that the prediction maps into b, between
+// where the fit and the prediction put them; infinity when the prediction maps none into b.
+double DepartureFromPrediction(const Eigen::Matrix3d& fit, const Eigen::Matrix3d& predicted,
+                               int width_a, int height_a, int width_b, int height_b) {
   double worst = 0;
   int samples = 0;
   for (int gy = 0; gy <= 6; ++gy) {
     for (int gx = 0; gx <= 6; ++gx) {
-      const Eigen::Vector2d p(gx * (fa.width - 1) / 6.0, gy * (fa.height - 1) / 6.0);
-      const Eigen::Vector3d qp = predicted_b_from_a * p.homogeneous();
+      const Eigen::Vector2d p(gx * (width_a - 1) / 6.0, gy * (height_a - 1) / 6.0);
+      const Eigen::Vector3d qp = predicted * p.homogeneous();
       if (!(qp.z() > 0)) continue;
       const Eigen::Vector2d q = qp.hnormalized();
-      if (!(q.x() >= 0 && q.x() < fb.width && q.y() >= 0 && q.y() < fb.height)) continue;
-      const Eigen::Vector3d hp = r.homography_b_from_a * p.homogeneous();
+      if (!(q.x() >= 0 && q.x() < width_b && q.y() >= 0 && q.y() < height_b)) continue;
+      const Eigen::Vector3d hp = fit * p.homogeneous();
       const double e =
           hp.z() > 0 ? (hp.hnormalized() - q).norm() : std::numeric_limits<double>::infinity();
       worst = std::max(worst, e);
       ++samples;
     }
   }
-  if (samples == 0 || worst > options.guided_radius_px) {
+  return samples == 0 ? std::numeric_limits<double>::infinity() : worst;
+}
+
+// One guided attempt with one tier (its keypoints extracted on first need where the frames still
+// can) and the gate of `gate`; the fit must stay within the search radius of the prediction over
+// the predicted overlap, not only at its inliers (which the search window put there).
+Registration GuidedWith(FrameKeypoints::Impl& fa, FrameKeypoints::Impl& fb, KeypointTier tier,
+                        const Eigen::Matrix3d& predicted_b_from_a,
+                        const RegistrationOptions& gate) {
+  Registration r;
+  r.guided = true;
+  r.method_used = MethodOf(tier);
+  r.tier_used = tier;
+  auto& sa = fa.sets[static_cast<int>(tier)];
+  auto& sb = fb.sets[static_cast<int>(tier)];
+  if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) {
+    r.status = RegistrationStatus::kTooFewKeypoints;
+    r.reason = fmt::format("guided {}: the keypoints are not available on both frames",
+                           KeypointTierName(tier));
+    return r;
+  }
+  Extract(fa, tier, gate);
+  Extract(fb, tier, gate);
+  if (!MayNeedShrunk(fa, gate)) fa.shrunk.release();
+  if (!MayNeedShrunk(fb, gate)) fb.shrunk.release();
+  const Matches m = Bucket(MatchGuided(sa, sb, predicted_b_from_a, fb.width, fb.height,
+                                       gate.guided_radius_px, gate.guided_ratio_test),
+                           fa.width, fa.height, gate.bucket_grid, gate.max_matches_per_bucket);
+  r = FitAndGate(m, tier, fa.width, fa.height, gate);
+  r.guided = true;
+  if (!r.accepted()) {
+    r.reason = "guided " + r.reason;
+    return r;
+  }
+  const double worst = DepartureFromPrediction(r.homography_b_from_a, predicted_b_from_a, fa.width,
+                                               fa.height, fb.width, fb.height);
+  if (worst > gate.guided_radius_px) {
     r.status = RegistrationStatus::kImplausibleHomography;
     r.reason = fmt::format(
-        "guided sift: the fit departs from the prediction by {:.0f} px over the overlap (> {} px)",
-        worst, options.guided_radius_px);
+        "guided {}: the fit departs from the prediction by {:.0f} px over the overlap (> {} px)",
+        KeypointTierName(tier), worst, gate.guided_radius_px);
   }
   return r;
+}
+
+}  // namespace
+
+Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints& b,
+                                  const Eigen::Matrix3d& predicted_b_from_a,
+                                  const RegistrationOptions& options) {
+  assert(options.Validate());
+  RegistrationOptions gate = options;
+  gate.min_inliers = options.guided_min_inliers;
+  gate.min_inlier_ratio = options.guided_min_inlier_ratio;
+  Registration r = GuidedWith(RegistrationAccess::Of(a), RegistrationAccess::Of(b),
+                              KeypointTier::kSift, predicted_b_from_a, gate);
+  r.tiers_tried = {KeypointTier::kSift};
+  return r;
+}
+
+Registration RegisterFramesAround(const FrameKeypoints& a, const FrameKeypoints& b,
+                                  const Eigen::Matrix3d& predicted_b_from_a,
+                                  const RegistrationOptions& options) {
+  assert(options.Validate());
+  FrameKeypoints::Impl& fa = RegistrationAccess::Of(a);
+  FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
+  Registration result;
+  std::string reasons;
+  std::vector<KeypointTier> tried;
+  for (KeypointTier tier : KindsOf(options.method, options.coarse_sift_scale,
+                                   options.fine_sift_fallback, options.coarse_sift_attempt)) {
+    result = GuidedWith(fa, fb, tier, predicted_b_from_a, options);
+    tried.push_back(tier);
+    result.tiers_tried = tried;
+    if (result.accepted()) return result;
+    reasons += (reasons.empty() ? "" : "; ") + result.reason;
+  }
+  result.reason = reasons;
+  return result;
 }
 
 Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,

@@ -18,6 +18,14 @@
 namespace aeroasis {
 namespace {
 
+// How far off a registration's homography may map a pixel, as a variance (px^2): its inliers'
+// residual variance over their number, the standard error of a least-squares fit. Composed
+// registrations add theirs.
+double FitVariancePx2(const Registration& r) {
+  assert(r.inliers > 0);
+  return r.rms_px * r.rms_px / r.inliers;
+}
+
 // Horizontal displacement direction, degrees clockwise from the level frame's forward axis.
 double DirectionInLevelDeg(const Eigen::Vector2d& d_level) {
   return RadToDeg(std::atan2(-d_level.y(), d_level.x()));
@@ -65,6 +73,11 @@ const ParameterTable<VisualNavigatorOptions>& VisualNavigatorOptions::Parameters
       {"coarse_tier_probe_every", &VisualNavigatorOptions::coarse_tier_probe_every,
        ParameterRange::Closed(1, 1000), "pairs",
        "a left-out tier is still tried on every this-many-th pair ORB rejects"},
+      {"guided_closures_when_tracked",
+       &VisualNavigatorOptions::guided_closures_when_tracked,
+       {},
+       "",
+       "a tracked frame's closures first around the chained prediction"},
       {"guided_reregistration",
        &VisualNavigatorOptions::guided_reregistration,
        {},
@@ -152,6 +165,7 @@ struct VisualNavigator::Impl {
     int from = 0;
     int to = 0;
     Eigen::Matrix3d to_from_from = Eigen::Matrix3d::Identity();  // x_to ~ H x_from
+    double variance_px2 = 0;                                     // FitVariancePx2
   };
   std::vector<Link> links;
   // Dead-reckoning links (from, to) added since the last re-anchor: the gaps an island of frames
@@ -176,14 +190,18 @@ struct VisualNavigator::Impl {
     Keyframe* keyframe;
     GroundMotion motion;
     Eigen::Matrix3d new_from_keyframe;  // the registration: x_new ~ H x_keyframe
+    double variance_px2 = 0;            // FitVariancePx2
   };
-  // The homography from keyframe `from` to the new frame composed of stored registrations only
-  // (the shortest chain of them: fewest registrations, as each one's error adds up), ending with
-  // one of the new frame's `closures` (not stored yet), and the number of registrations composed.
-  // nullopt when no chain connects them.
+  // The homography from keyframe `from` to the new frame composed of stored registrations only,
+  // ending with one of the new frame's `closures` (not stored yet): the chain of them whose
+  // errors add up to the least (the sum of their fit variances), and the number of
+  // registrations composed. nullopt when no chain connects them. Not the chain of fewest
+  // registrations: one weak closure (20 inliers) in it can put the prediction further off than
+  // two strong consecutive pairs (70-80 inliers) around it (Seneca's IMG_0477 -> IMG_0479).
   struct Composed {
     Eigen::Matrix3d h = Eigen::Matrix3d::Identity();
     int registrations = 0;
+    double variance_px2 = 0;
   };
   std::optional<Composed> ComposedHomography(int from, const std::vector<Closure>& closures) const;
 
@@ -261,35 +279,47 @@ struct VisualNavigator::Impl {
 
 std::optional<VisualNavigator::Impl::Composed> VisualNavigator::Impl::ComposedHomography(
     int from, const std::vector<Closure>& closures) const {
-  // Breadth-first over the links, both ways (a registration inverts): each reached keyframe
-  // with the map from `from`'s pixels to its own.
+  // Dijkstra over the links, both ways (a registration inverts): each reached keyframe with the
+  // least-variance map from `from`'s pixels to its own. The window holds a few dozen keyframes.
   struct Reached {
     int id;
     Composed composed;
+    bool settled = false;
   };
   std::vector<Reached> reached{{from, {}}};
-  auto seen = [&](int id) {
-    return std::any_of(reached.begin(), reached.end(),
-                       [id](const Reached& r) { return r.id == id; });
-  };
-  for (std::size_t next = 0; next < reached.size(); ++next) {
-    const Reached here = reached[next];
+  std::optional<Composed> best;
+  while (true) {
+    Reached* here = nullptr;
+    for (Reached& r : reached) {
+      if (!r.settled && (!here || r.composed.variance_px2 < here->composed.variance_px2)) here = &r;
+    }
+    if (!here) break;
+    here->settled = true;
+    const Reached now = *here;  // `reached` may grow below
+    if (best && now.composed.variance_px2 >= best->variance_px2) break;
     for (const Closure& c : closures) {
-      if (c.keyframe->id == here.id)
-        return Composed{c.new_from_keyframe * here.composed.h, here.composed.registrations + 1};
+      if (c.keyframe->id != now.id) continue;
+      const Composed through{c.new_from_keyframe * now.composed.h, now.composed.registrations + 1,
+                             now.composed.variance_px2 + c.variance_px2};
+      if (!best || through.variance_px2 < best->variance_px2) best = through;
     }
     for (const Link& l : links) {
-      if (l.from == here.id && !seen(l.to)) {
-        reached.push_back(
-            {l.to, {l.to_from_from * here.composed.h, here.composed.registrations + 1}});
-      } else if (l.to == here.id && !seen(l.from)) {
-        reached.push_back(
-            {l.from,
-             {l.to_from_from.inverse() * here.composed.h, here.composed.registrations + 1}});
+      if (l.from != now.id && l.to != now.id) continue;
+      const int next = l.from == now.id ? l.to : l.from;
+      const Composed to_next{
+          (l.from == now.id ? l.to_from_from : Eigen::Matrix3d(l.to_from_from.inverse())) *
+              now.composed.h,
+          now.composed.registrations + 1, now.composed.variance_px2 + l.variance_px2};
+      auto known = std::find_if(reached.begin(), reached.end(),
+                                [next](const Reached& r) { return r.id == next; });
+      if (known == reached.end()) {
+        reached.push_back({next, to_next});
+      } else if (!known->settled && to_next.variance_px2 < known->composed.variance_px2) {
+        known->composed = to_next;
       }
     }
   }
-  return std::nullopt;
+  return best;
 }
 
 VisualNavigator::VisualNavigator() = default;
@@ -573,15 +603,30 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
       candidates.resize(static_cast<std::size_t>(attempts));
     }
   }
+  // The frame's own registration, with the stored ones, tells where a candidate should lie.
+  std::vector<Closure> to_previous;
+  if (options.guided_closures_when_tracked && report.registered && f.previous) {
+    to_previous.push_back({f.previous, *report.motion, report.registration.homography_b_from_a,
+                           FitVariancePx2(report.registration)});
+  }
   for (const Candidate& c : candidates) {
-    const Registration r =
-        RegisterRecorded(c.keyframe->keypoints, f.keypoints, f.closure_registration,
-                         closure_coarse_tier, "loop closures", report);
+    Registration r;
+    const std::optional<Composed> predicted =
+        to_previous.empty() ? std::nullopt : ComposedHomography(c.keyframe->id, to_previous);
+    if (predicted) {
+      RegistrationOptions around = f.closure_registration;
+      around.coarse_sift_attempt = closure_coarse_tier.WouldTry();
+      r = RegisterFramesAround(c.keyframe->keypoints, f.keypoints, predicted->h, around);
+    }
+    if (!r.accepted()) {
+      r = RegisterRecorded(c.keyframe->keypoints, f.keypoints, f.closure_registration,
+                           closure_coarse_tier, "loop closures", report);
+    }
     if (!r.accepted()) continue;
     auto motion =
         EstimateGroundMotion(r, c.keyframe->view, f.view, c.keyframe->height_agl_m, options.motion);
     if (!motion) continue;
-    f.local_closures.push_back({c.keyframe, *motion, r.homography_b_from_a});
+    f.local_closures.push_back({c.keyframe, *motion, r.homography_b_from_a, FitVariancePx2(r)});
     report.closures.push_back(
         {c.keyframe->id, points[c.keyframe->id].frame_name, r.inliers, *motion, r});
   }
@@ -632,7 +677,7 @@ void VisualNavigator::Impl::RecognizePlace(FrameInProcess& f) {
                WrapDeg360(older->heading_deg + motion->heading_change_deg)},
         rot * motion->covariance.topLeftCorner<2, 2>() * rot.transpose() + kf->position_cov};
     report.closures.push_back({kf->id, points[kf->id].frame_name, r.inliers, *motion, r});
-    f.recognized.push_back({&*kf, *motion, r.homography_b_from_a});
+    f.recognized.push_back({&*kf, *motion, r.homography_b_from_a, FitVariancePx2(r)});
     if (!best || v.inliers > best->inliers) best = v;
   }
   const auto previous_pose = smoother.Estimate(previous->id);
@@ -718,7 +763,8 @@ void VisualNavigator::Impl::AddToSmoother(FrameInProcess& f) {
       if (smoother.AddRelative(previous->id, id, report.motion->displacement_level_m,
                                report.motion->heading_change_deg, report.motion->covariance,
                                RelativeKind::kImageMotion)) {
-        links.push_back({previous->id, id, report.registration.homography_b_from_a});
+        links.push_back({previous->id, id, report.registration.homography_b_from_a,
+                         FitVariancePx2(report.registration)});
       }
     } else {
       const auto dr = filter.MotionSinceKeyframe();
@@ -775,7 +821,7 @@ void VisualNavigator::Impl::ReregisterGuided(FrameInProcess& f) {
             predicted->registrations, guided.inliers, report.registration.reason));
         report.registration = guided;
         report.motion = *motion;
-        links.push_back({previous->id, f.id, guided.homography_b_from_a});
+        links.push_back({previous->id, f.id, guided.homography_b_from_a, FitVariancePx2(guided)});
         last_summary = smoother.Solve();
       }
     }
@@ -785,7 +831,7 @@ void VisualNavigator::Impl::ReregisterGuided(FrameInProcess& f) {
 
 void VisualNavigator::Impl::FeedSmootherBack(FrameInProcess& f) {
   for (const Closure& c : f.closures) {
-    links.push_back({c.keyframe->id, f.id, c.new_from_keyframe});
+    links.push_back({c.keyframe->id, f.id, c.new_from_keyframe, c.variance_px2});
   }
   if (last_summary.termination == SmootherTermination::kConverged ||
       last_summary.termination == SmootherTermination::kBudget) {

@@ -232,6 +232,16 @@ Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints&
                                   const Eigen::Matrix3d& predicted_b_from_a,
                                   const RegistrationOptions& options);
 
+// Registers frame a to frame b with the method's tiers in order (as RegisterFrames) and the whole
+// quality gate, each tier matched around a predicted homography (x_b ~ P x_a) within
+// guided_radius_px, with guided_ratio_test; the fit must stay within guided_radius_px of the
+// prediction over the predicted overlap. For pairs whose geometry other registrations already
+// tell (a loop closure of a tracked frame), where the search window makes ORB's matches
+// unambiguous enough that the costlier tiers are seldom needed.
+Registration RegisterFramesAround(const FrameKeypoints& a, const FrameKeypoints& b,
+                                  const Eigen::Matrix3d& predicted_b_from_a,
+                                  const RegistrationOptions& options);
+
 // Extracts both frames' keypoints and registers them: the one-pair convenience.
 Result<Registration> RegisterImages(const Image& a, const Image& b,
                                     const RegistrationOptions& options);

@@ -57,6 +57,13 @@ struct VisualNavigatorOptions {
   // frame; these trade that back for time.
   bool loop_closure_orb_only = false;
   bool loop_closure_orb_only_when_tracked = false;
+  // A tracked frame's closure candidate is first registered around the homography that stored
+  // registrations already tell (RegisterFramesAround: the chain of them from the candidate to
+  // the previous keyframe, then the frame's own registration), the unguided tiers only when that
+  // fails: in the search window ORB's matches are unambiguous enough to register most closures
+  // that unguided ORB loses among repeated patterns, which saves the coarse-SIFT extraction and
+  // match.
+  bool guided_closures_when_tracked = true;
   // The coarse SIFT tier is left out where it does not earn its cost: once it has tried
   // coarse_tier_window pairs that ORB rejected and rescued fewer than coarse_tier_min_rescue_rate
   // of the latest that many, it is tried only on every coarse_tier_probe_every-th such pair,
@@ -70,8 +77,9 @@ struct VisualNavigatorOptions {
   int coarse_tier_probe_every = 8;
   // When the pair to the previous keyframe failed but loop closures placed the frame, register
   // that pair again (RegisterFramesGuided) around the homography composed of OTHER
-  // registrations: this frame's closure to an older keyframe and the shortest chain of stored
-  // registrations (consecutive pairs, closures) from the previous keyframe to that one. The
+  // registrations: this frame's closure to an older keyframe and the chain of stored
+  // registrations (consecutive pairs, closures) from the previous keyframe to that one whose
+  // fit variances (inlier residual variance over the inlier count) add up to the least. The
   // guided match recovers faint pairs whose true matches the ratio test lost among repeated
   // patterns (Seneca's IMG_0483 -> IMG_0484: 5 inliers unguided, 14 guided, within 2 deg of the
   // GPS course; 35 of its 36 overlapping pairs registered instead of 34). The result enters the
