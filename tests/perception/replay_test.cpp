@@ -179,6 +179,57 @@ TEST(Replay, SenecaRegistersItsFaintPairAroundTheChainOfOtherRegistrations) {
   EXPECT_NEAR(r.motion->heading_change_deg, 17.0, 8.0);
 }
 
+// A tracked frame's loop closure is registered around the homography its chain of stored
+// registrations predicts, and the faint pair IMG_0483 -> IMG_0484 registers whichever way the
+// closure IMG_0477 -> IMG_0479 in its chain was found: guided ORB finds that closure with fewer
+// inliers than unguided coarse SIFT did, which put the prediction through it 98 px off the
+// faint pair's fit (beyond the 80 px bound) while the chain along the line stays within 20 px;
+// the least-variance chain takes the line.
+TEST(Replay, SenecaClosesTrackedLoopsAroundTheirPredictionAndItsFaintPairSurvivesTheChange) {
+  AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
+  VisualNavigatorOptions options;
+  options.gps_denied = true;
+  options.use_compass = false;
+  options.intrinsics = FastOptions(694, 1000, 750, false).intrinsics;
+  ASSERT_TRUE(options.guided_closures_when_tracked);  // the default
+  for (const bool guided : {true, false}) {
+    SCOPED_TRACE(guided ? "guided closures" : "unguided closures");
+    auto vehicle = ReplayVehicle::Open(testing::SharedDataPath("aerial/seneca_a"));
+    ASSERT_TRUE(vehicle) << vehicle.error().message;
+    options.guided_closures_when_tracked = guided;
+    const ReplayRun run = Replay(*vehicle, options, 11);
+    ExpectWellFormed(run, 11);
+    int guided_closures = 0;
+    for (std::size_t i = 0; i < run.reports.size(); ++i) {
+      for (const LoopClosureReport& c : run.reports[i].closures) {
+        if (!c.registration.guided) continue;
+        ++guided_closures;
+        EXPECT_TRUE(run.reports[i].registered) << i;  // only a tracked frame's
+        EXPECT_GE(c.inliers, options.registration.min_inliers) << i;
+        // A true closure: the direction of the motion from the older keyframe agrees with GPS.
+        const auto j = static_cast<std::size_t>(c.keyframe_id);
+        const Eigen::Vector2d gps = run.gps_en[i] - run.gps_en[j];
+        const Eigen::Vector2d step = c.motion.DisplacementEn(run.trajectory[j].heading_deg);
+        EXPECT_NEAR(WrapDeg180(HeadingDegOf(step) - HeadingDegOf(gps)), 0.0, 8.0) << i;
+      }
+    }
+    if (guided) {
+      // IMG_0477 -> IMG_0479 (guided ORB) and IMG_0478 -> IMG_0480 (guided coarse SIFT).
+      EXPECT_GE(guided_closures, 2);
+    } else {
+      EXPECT_EQ(guided_closures, 0);
+    }
+    const FrameReport& faint = run.reports[10];
+    ASSERT_TRUE(faint.registration.accepted()) << faint.registration.reason;
+    EXPECT_TRUE(faint.registration.guided);
+    ASSERT_TRUE(faint.motion);
+    const Eigen::Vector2d gps_step = run.gps_en[10] - run.gps_en[9];
+    const Eigen::Vector2d step = faint.motion->DisplacementEn(run.trajectory[9].heading_deg);
+    EXPECT_NEAR(step.norm() / gps_step.norm(), 1.0, 0.15) << step.norm();
+    EXPECT_NEAR(WrapDeg180(HeadingDegOf(step) - HeadingDegOf(gps_step)), 0.0, 8.0);
+  }
+}
+
 // The recovery after an imaging gap, on real frames: Seneca A without IMG_0499 ..
 // IMG_0510 has an 82 s gap after IMG_0498 (south-west bound at the end of the third line); the
 // aircraft turned unseen and IMG_0511 .. IMG_0513 fly south-east back over the second and first
