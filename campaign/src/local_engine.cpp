@@ -35,6 +35,10 @@ void RunLocalEngine(const Scenario& scenario, const std::filesystem::path& dir,
   std::condition_variable task_ended;
   ProgressReporter progress;
   ProgressCounts counts{static_cast<int>(to_run.size()), 0, 0, 0};
+  // Every task flies the scenario's ground: made once, shared read-only by the workers. When it
+  // cannot be made, each task fails with the reason.
+  TaskSlot slot{1, false, nullptr};
+  if (auto terrain = MakeScenarioTerrain(scenario)) slot.terrain = std::move(*terrain);
   auto worker = [&] {
     for (std::size_t j = next++; j < to_run.size(); j = next++) {
       const CampaignTask& task = to_run[j];
@@ -44,7 +48,7 @@ void RunLocalEngine(const Scenario& scenario, const std::filesystem::path& dir,
           continuous_ended.wait(lock, [&] { return !continuous_in_flight.count(task.seed); });
         ++counts.running;
       }
-      auto result = RunCampaignTask(scenario, dir, task, TaskSlot{1, false});
+      auto result = RunCampaignTask(scenario, dir, task, slot);
       {
         std::lock_guard lock(progress_mutex);
         --counts.running;

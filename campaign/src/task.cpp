@@ -71,6 +71,7 @@ Result<MissionResult> Fly(const Scenario& scenario, const fs::path& dir, const C
   options.policy = *policy;
   options.progress = false;
   options.onboard_request_stream = std::move(stream);
+  options.terrain = slot.terrain;
   Result<MissionResult> result = Fail("");
   try {
     result = RunMission(s, options);

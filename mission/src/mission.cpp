@@ -188,6 +188,13 @@ Result<std::vector<std::uint8_t>> TerrainBackground(const Terrain& terrain) {
 
 }  // namespace
 
+Result<std::shared_ptr<const Terrain>> MakeScenarioTerrain(const Scenario& scenario) {
+  auto terrain =
+      MakeTerrain(scenario.terrain, LocalFrame(scenario.origin, scenario.body), scenario.source);
+  if (!terrain) return tl::unexpected(terrain.error());
+  return std::make_shared<const Terrain>(std::move(*terrain));
+}
+
 Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options) {
   const auto wall_start = std::chrono::steady_clock::now();
   const MissionSpec& spec = scenario.mission;
@@ -220,9 +227,16 @@ Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions&
   }
 
   const LocalFrame frame(scenario.origin, scenario.body);
-  auto terrain = MakeTerrain(scenario.terrain, frame, scenario.source);
-  if (!terrain) return tl::unexpected(terrain.error());
-  auto shared_terrain = std::make_shared<const Terrain>(std::move(*terrain));
+  std::shared_ptr<const Terrain> shared_terrain = options.terrain;
+  if (!shared_terrain) {
+    auto made_terrain = MakeScenarioTerrain(scenario);
+    if (!made_terrain) return tl::unexpected(made_terrain.error());
+    shared_terrain = std::move(*made_terrain);
+  }
+  // A terrain handed in is the scenario's own (same spec, same frame); another frame would be a
+  // caller's bug.
+  assert(shared_terrain->frame().origin().lat_deg == scenario.origin.lat_deg &&
+         shared_terrain->frame().origin().lon_deg == scenario.origin.lon_deg);
   auto made = SimulatedAerobot::FromScenario(scenario, shared_terrain);
   if (!made) return tl::unexpected(made.error());
   SimulatedAerobot& vehicle = **made;

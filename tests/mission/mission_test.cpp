@@ -1,5 +1,5 @@
 // The onboard autonomy loop (mission/): typed events through a caller's sink, the planning
-// policies as strategies, and a campaign's shared onboard science stream.
+// policies as strategies, and a campaign's shared onboard science stream and terrain.
 #include "aeroasis/mission/mission.hpp"
 
 #include <gtest/gtest.h>
@@ -119,12 +119,32 @@ TEST(OnboardLoop, WritesTypedEventsAndEveryPolicySeesTheContinuousRunsOnboardStr
   for (std::size_t i = 0; i < raised.size(); ++i)
     EXPECT_DOUBLE_EQ(continuous->onboard_requests[i].t, std::get<0>(raised[i]));
 
+  // A campaign makes the scenario's terrain once and hands it to every mission: the same
+  // mission to the last digit.
+  auto terrain = MakeScenarioTerrain(scenario);
+  ASSERT_TRUE(terrain) << terrain.error().message;
+  {
+    MissionOptions shared = options;
+    shared.event_sink = nullptr;
+    shared.terrain = *terrain;
+    auto again = RunMission(scenario, shared);
+    ASSERT_TRUE(again) << again.error().message;
+    nlohmann::json a = MissionSummaryJson(*continuous);
+    nlohmann::json b = MissionSummaryJson(*again);
+    for (nlohmann::json* j : {&a, &b}) {
+      j->erase("wall_s");
+      j->erase("wall_breakdown_s");
+    }
+    EXPECT_EQ(a, b);
+  }
+
   for (PlanningPolicy policy : {PlanningPolicy::kStatic, PlanningPolicy::kOracle}) {
     SCOPED_TRACE(PlanningPolicyName(policy));
     MemoryEventSink events;
     MissionOptions given = options;
     given.policy = policy;
     given.event_sink = &events;
+    given.terrain = *terrain;
     given.onboard_request_stream = continuous->onboard_requests;
     auto run = RunMission(scenario, given);
     ASSERT_TRUE(run) << run.error().message;

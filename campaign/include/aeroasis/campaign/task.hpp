@@ -6,6 +6,7 @@
 // task (RunTaskOfFolder).
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <string_view>
 
 #include "aeroasis/campaign/layout.hpp"
@@ -19,10 +20,14 @@ namespace aeroasis::campaign {
 // Error: a name that is not a policy (kPolicies).
 Result<PlanningPolicy> PolicyNamed(std::string_view name);
 
-// How the task's time is accounted (TaskTiming).
+// Where the task runs: how its time is accounted (TaskTiming), and what the process shares
+// between its tasks.
 struct TaskSlot {
   int cores = 1;             // the cores the task holds
   bool own_process = false;  // the process is the task's alone: its CPU time is the task's
+  // The campaign scenario's terrain (MakeScenarioTerrain), made once for the process's tasks;
+  // none: the task's mission makes it.
+  std::shared_ptr<const Terrain> terrain;
 };
 
 // Flies `task` (`scenario` is the campaign's, its seed replaced by the task's). An error (the

@@ -7,6 +7,7 @@
 // `aeroasis fly` runs one; `aeroasis campaign` runs many, one per seed and policy.
 #include <functional>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -105,6 +106,10 @@ struct MissionOptions {
   std::optional<std::vector<OnboardRequestRecord>> onboard_request_stream;
   // Every event also goes here when set (tests: a MemoryEventSink); must outlive the call.
   EventSink* event_sink = nullptr;
+  // The scenario's terrain, made already by MakeScenarioTerrain: the missions of a campaign fly
+  // one scenario's ground, made once for all of them (about 1.3 s of CPU a mission). None: the
+  // mission makes it.
+  std::shared_ptr<const Terrain> terrain;
 
   // Onboard goals made from site selections. Even a certain, most valuable site ranks below the
   // ground's goals (priority 10 in the scenarios).
@@ -185,6 +190,10 @@ Result<std::vector<OnboardRequestRecord>> OnboardRequestsFromSummary(const nlohm
                                                                      const std::string& source);
 
 // Errors: the scenario's goals or signatures do not load, the output folder cannot be written.
+// The scenario's simulated ground (its terrain spec, in its local frame), for MissionOptions::
+// terrain. Errors name the scenario's source and the terrain field.
+Result<std::shared_ptr<const Terrain>> MakeScenarioTerrain(const Scenario& scenario);
+
 Result<MissionResult> RunMission(const Scenario& scenario, const MissionOptions& options);
 
 }  // namespace aeroasis
