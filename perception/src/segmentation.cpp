@@ -7,7 +7,6 @@
 #include <iterator>
 #include <limits>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/ximgproc/slic.hpp>
 #include <queue>
 #include <tuple>
 
@@ -225,12 +224,9 @@ int Segmenter::Run(const cv::Mat& image, const cv::Mat& nodata,
   }
 
   // Superpixels.
-  const cv::Ptr<cv::ximgproc::SuperpixelSLIC> slic =
-      cv::ximgproc::createSuperpixelSLIC(slic_input, cv::ximgproc::SLIC, options.superpixel_size_px,
-                                         static_cast<float>(options.superpixel_compactness));
-  slic->iterate(options.superpixel_iterations);
-  slic->enforceLabelConnectivity(kSlicMinElementPercent);
-  slic->getLabels(sp_labels_);
+  slic_.Run(slic_input, options.superpixel_size_px,
+            static_cast<float>(options.superpixel_compactness), options.superpixel_iterations,
+            kSlicMinElementPercent, &sp_labels_);
   // Compact the ids (the connectivity pass may leave gaps) in raster order of first appearance.
   int count = 0;
   {

@@ -1,14 +1,15 @@
 #pragma once
 // Internal to feature extraction: segmentation of a frame into regions that follow terrain
-// units. SLIC superpixels (OpenCV contrib's ximgproc) give boundaries that hug the image edges;
-// a region adjacency graph then merges neighbours whose appearance is alike -- first by their
-// surroundings (texture context), then by their own pixels -- and absorbs regions below a
-// minimum size.
+// units. SLIC superpixels (superpixels.hpp: the labels of OpenCV contrib's ximgproc) give
+// boundaries that hug the image edges; a region adjacency graph then merges neighbours whose
+// appearance is alike -- first by their surroundings (texture context), then by their own pixels
+// -- and absorbs regions below a minimum size.
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <vector>
 
 #include "aeroasis/perception/feature_extraction.hpp"
+#include "superpixels.hpp"
 
 namespace aeroasis::feature_detail {
 
@@ -51,6 +52,7 @@ class Segmenter {
   int dims_ = 0;  // intensity_channels_ + 4
   double floor_sq_[kMaxDims] = {};
   int alive_ = 0;
+  SlicSuperpixels slic_;
   std::vector<Node> nodes_;
   std::vector<int> parent_;
   std::vector<int> pixel_order_, cell_start_;
