@@ -50,6 +50,42 @@ int RankedLevel(const std::array<int, 256>& count_of, int first, int last, int r
   return 255;
 }
 
+// The value of 0-based rank `rank` among values[0..n) -- what std::nth_element leaves at that
+// rank -- by quickselect with a three-way partition written without branches on the data (a
+// cell's texture values are in no useful order, so nth_element's partition mispredicts about
+// every other comparison). `work` and `scratch` are buffers of at least n; values is unchanged.
+float RankedValue(const float* values, int n, int rank, float* work, float* scratch) {
+  assert(rank >= 0 && rank < n);
+  std::copy(values, values + n, work);
+  constexpr int kSmall = 16;
+  while (n > kSmall) {
+    const float a = work[0], b = work[n / 2], c = work[n - 1];
+    const float pivot = std::max(std::min(a, b), std::min(std::max(a, b), c));
+    // Smaller values fill scratch from the front, larger ones from the back; every value is
+    // written to both candidate places and only the matching count moves on.
+    int below = 0, above = 0;
+    for (int i = 0; i < n; ++i) {
+      const float v = work[i];
+      scratch[below] = v;
+      scratch[n - 1 - above] = v;
+      below += v < pivot;
+      above += v > pivot;
+    }
+    if (rank < below) {
+      std::copy(scratch, scratch + below, work);
+      n = below;
+    } else if (rank >= n - above) {
+      std::copy(scratch + (n - above), scratch + n, work);
+      rank -= n - above;
+      n = above;
+    } else {
+      return pivot;  // the rank falls among the values equal to the pivot
+    }
+  }
+  std::nth_element(work, work + rank, work + n);
+  return work[rank];
+}
+
 }  // namespace
 
 double Segmenter::Distance(const Node& a, const Node& b, Scale scale) const {
@@ -311,6 +347,10 @@ int Segmenter::Run(const cv::Mat& image, const cv::Mat& nodata,
     const int begin = cell_start_[i], end = cell_start_[i + 1];
     node.n = end - begin;
     values_.resize(static_cast<std::size_t>(end - begin));
+    if (select_work_.size() < values_.size()) {
+      select_work_.resize(values_.size());
+      select_scratch_.resize(values_.size());
+    }
     const int rank = (end - begin) / 2;  // the median's rank, as std::nth_element picks it
     for (int k = 0; k <= ic; ++k) {
       double median = 0, mad = 0;
@@ -337,12 +377,11 @@ int Segmenter::Run(const cv::Mat& image, const cv::Mat& nodata,
         mad = RankedLevel(deviation_count, 0, reach, rank);
       } else {
         for (int p = begin; p < end; ++p) values_[p - begin] = fine[pixel_order_[p]];
-        const auto mid = values_.begin() + rank;
-        std::nth_element(values_.begin(), mid, values_.end());
-        median = *mid;
+        const int size = end - begin;
+        median =
+            RankedValue(values_.data(), size, rank, select_work_.data(), select_scratch_.data());
         for (float& v : values_) v = std::abs(v - static_cast<float>(median));
-        std::nth_element(values_.begin(), mid, values_.end());
-        mad = *mid;
+        mad = RankedValue(values_.data(), size, rank, select_work_.data(), select_scratch_.data());
       }
       const double sigma = kMadToSigma * mad;
       node.sum[k] = node.n * median;

@@ -56,7 +56,7 @@ class Segmenter {
   std::vector<Node> nodes_;
   std::vector<int> parent_;
   std::vector<int> pixel_order_, cell_start_;
-  std::vector<float> values_;
+  std::vector<float> values_, select_work_, select_scratch_;
   cv::Mat work_, work_grey_, slic_input_, nodata_work_, sp_labels_;
   cv::Mat grey_f_, blur_, fine_texture_, smooth_, contrast_, smooth_texture_, scratch_;
 };
