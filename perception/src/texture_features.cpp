@@ -603,14 +603,16 @@ void FeatureComputer::ComputeLbp(const cv::Mat& grey, cv::Mat* codes) const {
     const std::uint8_t* mid = grey.ptr<std::uint8_t>(y);
     const std::uint8_t* down = grey.ptr<std::uint8_t>(y + 1);
     std::uint8_t* out = codes->ptr<std::uint8_t>(y);
+    // The codes first, in a loop the compiler vectorises, then their classes through the table.
     for (int x = 1; x + 1 < w; ++x) {
-      const int c = mid[x];
+      const std::uint8_t c = mid[x];
       // Neighbours in circular order, so transitions count around the ring.
-      const int code = (up[x - 1] >= c) | (up[x] >= c) << 1 | (up[x + 1] >= c) << 2 |
-                       (mid[x + 1] >= c) << 3 | (down[x + 1] >= c) << 4 | (down[x] >= c) << 5 |
-                       (down[x - 1] >= c) << 6 | (mid[x - 1] >= c) << 7;
-      out[x] = kLut[code];
+      out[x] = static_cast<std::uint8_t>((up[x - 1] >= c) | (up[x] >= c) << 1 |
+                                         (up[x + 1] >= c) << 2 | (mid[x + 1] >= c) << 3 |
+                                         (down[x + 1] >= c) << 4 | (down[x] >= c) << 5 |
+                                         (down[x - 1] >= c) << 6 | (mid[x - 1] >= c) << 7);
     }
+    for (int x = 1; x + 1 < w; ++x) out[x] = kLut[out[x]];
   }
 }
 
