@@ -1155,16 +1155,84 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   const std::uint8_t* whole_lut = &glcm_lut_[static_cast<std::size_t>(wi) * 256];
   std::uint32_t* whole_glcm =
       &glcm_pairs_[static_cast<std::size_t>(wi) * 2 * kGlcmPartners * gl * gl];
+  // Radial alignment and the phases' Laplacian energy. A block's sums are held in registers
+  // along a run of its label and written back at the run's end: the same additions, in the same
+  // order, as through memory a pixel at a time. A pixel that adds nothing to a sum adds +0.0,
+  // which leaves these sums of non-negative terms (from +0.0) as they are, so the loop has no
+  // branch on the pixels' values.
+  struct Radial {
+    double lap_sq[2];
+    std::int64_t count[2];
+    double num, den;
+  };
+  auto load = [](const Sums& t) {
+    return Radial{{t.phase_lap_sq[0], t.phase_lap_sq[1]},
+                  {t.phase_count[0], t.phase_count[1]},
+                  t.radial_num,
+                  t.radial_den};
+  };
+  auto store = [](const Radial& r, Sums* t) {
+    for (int phase = 0; phase < 2; ++phase) {
+      t->phase_lap_sq[phase] = r.lap_sq[phase];
+      t->phase_count[phase] = r.count[phase];
+    }
+    t->radial_num = r.num;
+    t->radial_den = r.den;
+  };
+  Radial radial_whole = load(whole);
   for (int y = 0; y < height_; ++y) {
     const std::int32_t* lab = kRegions ? labels->ptr<std::int32_t>(y) : nullptr;
     const std::uint8_t* grey = bands_[0].ptr<std::uint8_t>(y);
-    const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
     const std::uint8_t* tex = has_nodata_ ? tex_valid_.ptr<std::uint8_t>(y) : nullptr;
     const float* gx = gx_.ptr<float>(y);
     const float* gy = gy_.ptr<float>(y);
     const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
     const float* lap_row = lap_.ptr<float>(y);
     const float* depth = kRegions ? depth_.ptr<float>(y) : nullptr;
+    const int width = width_;
+    auto add = [&](Radial& t, int x, double lap2, double g2, double cx_block, double ry, int otsu) {
+      const bool bright = grey[x] > otsu;
+      t.lap_sq[0] += bright ? 0.0 : lap2;
+      t.lap_sq[1] += bright ? lap2 : 0.0;
+      t.count[0] += !bright;
+      t.count[1] += bright;
+      const double rx = x - cx_block;
+      const double r2 = rx * rx + ry * ry;
+      const bool off_centre = r2 >= 1.0;
+      const double dot = gx[x] * rx + gy[x] * ry;
+      t.num += off_centre ? dot * dot / r2 : 0.0;
+      t.den += off_centre ? g2 : 0.0;
+    };
+    const double ry_whole = y - cy[wi];
+    for (int x = 0; x < width;) {
+      int end = width;
+      int l = wi;
+      if constexpr (kRegions) {
+        l = lab[x];
+        end = x + 1;
+        while (end < width && lab[end] == l) ++end;
+      }
+      Radial radial_region = load(sums_[l]);
+      const double cx_region = cx[l], ry_region = y - cy[l];
+      const float need = kRegions ? need_full[l] : 0.0F;
+      for (; x < end; ++x) {
+        if ((tex != nullptr && !tex[x]) || lbp[x] == 255) continue;
+        const double lap2 = static_cast<double>(lap_row[x]) * lap_row[x];
+        const double g2 = static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
+        add(radial_whole, x, lap2, g2, cx[wi], ry_whole, otsu_[wi]);
+        if constexpr (kRegions) {
+          if (depth[x] >= need) add(radial_region, x, lap2, g2, cx_region, ry_region, otsu_[l]);
+        }
+      }
+      if constexpr (kRegions) store(radial_region, &sums_[l]);
+    }
+  }
+  store(radial_whole, &whole);
+  // Co-occurrences.
+  for (int y = 0; y < height_; ++y) {
+    const std::int32_t* lab = kRegions ? labels->ptr<std::int32_t>(y) : nullptr;
+    const std::uint8_t* grey = bands_[0].ptr<std::uint8_t>(y);
+    const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
     // Rows of the co-occurrence partners: (d, 0) on this row, (0, d), (d, d), (-d, d) on row y+d.
     struct Rows {
       const std::int32_t* lab = nullptr;
@@ -1181,26 +1249,6 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
     const int width = width_;  // a local: the counts' stores could otherwise alias width_
     for (int x = 0; x < width; ++x) {
       const int l = kRegions ? lab[x] : wi;
-      if ((tex == nullptr || tex[x]) && lbp[x] != 255) {
-        const double lap2 = static_cast<double>(lap_row[x]) * lap_row[x];
-        const double g2 = static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
-        auto add = [&](Sums& t, int block) {
-          const int phase = grey[x] <= otsu_[block] ? 0 : 1;
-          t.phase_lap_sq[phase] += lap2;
-          ++t.phase_count[phase];
-          const double rx = x - cx[block], ry = y - cy[block];
-          const double r2 = rx * rx + ry * ry;
-          if (r2 >= 1.0) {
-            const double dot = gx[x] * rx + gy[x] * ry;
-            t.radial_num += dot * dot / r2;
-            t.radial_den += g2;
-          }
-        };
-        add(whole, wi);
-        if constexpr (kRegions) {
-          if (depth[x] >= need_full[l]) add(sums_[l], l);
-        }
-      }
       if (val != nullptr && !val[x]) continue;
       // Co-occurrences with the partners of the same block: for the whole frame every partner
       // inside the frame, for a region those of the same label.
