@@ -871,141 +871,260 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   // the sums of the regions' (valid and rim pixels alike): counted once, per region.
   const bool whole_histograms_per_pixel = !kRegions || has_nodata_;
 
-  // Pass 1 at full resolution: counts, histograms, moments, gradients, LBP, perimeter.
-  for (int y = 0; y < height_; ++y) {
+  // Pass 1 at full resolution: counts, histograms, moments, gradients, LBP, perimeter. It runs
+  // along the runs of one label in each row, in four sweeps that each hold few sums: a block's
+  // sums stay in registers along a run and are written back at its end, the whole frame's for
+  // the whole sweep -- the same additions, in the same order, as a pixel at a time through
+  // memory (whose stores bound the loop), and whole-number sums of a run in closed form.
+  // Calls body(x_begin, x_end, block) for each run of row `lab` (the whole frame alone: the row).
+  auto for_each_run = [&](const std::int32_t* lab, auto&& body) {
+    for (int x = 0; x < width_;) {
+      int end = width_, l = wi;
+      if constexpr (kRegions) {
+        l = lab[x];
+        end = x + 1;
+        while (end < width_ && lab[end] == l) ++end;
+      }
+      body(x, end, l);
+      x = end;
+    }
+  };
+  auto squares_below = [](std::int64_t v) { return v * (v - 1) * (2 * v - 1) / 6; };
+  struct Rows1 {
     const std::int32_t* lab = nullptr;
     const std::int32_t* lab_down = nullptr;
-    if constexpr (kRegions) {
-      lab = labels->ptr<std::int32_t>(y);
-      lab_down = y + 1 < height_ ? labels->ptr<std::int32_t>(y + 1) : nullptr;
-    }
     const std::uint8_t* band[4] = {};
-    for (int b = 0; b < nb; ++b) band[b] = bands_[b].ptr<std::uint8_t>(y);
-    const std::uint8_t* nod = has_nodata_ ? nodata_.ptr<std::uint8_t>(y) : nullptr;
-    const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
-    const std::uint8_t* tex = has_nodata_ ? tex_valid_.ptr<std::uint8_t>(y) : nullptr;
-    const float* gx = gx_.ptr<float>(y);
-    const float* gy = gy_.ptr<float>(y);
-    const float* lap = lap_.ptr<float>(y);
-    const float* coh = coherence_.ptr<float>(y);
-    const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
-    const float* depth = kRegions ? depth_.ptr<float>(y) : nullptr;
+    const std::uint8_t* nod = nullptr;
+    const std::uint8_t* val = nullptr;
+    const std::uint8_t* tex = nullptr;
+    const float* depth = nullptr;
+  };
+  auto rows1 = [&](int y) {
+    Rows1 r;
+    if constexpr (kRegions) {
+      r.lab = labels->ptr<std::int32_t>(y);
+      r.lab_down = y + 1 < height_ ? labels->ptr<std::int32_t>(y + 1) : nullptr;
+      r.depth = depth_.ptr<float>(y);
+    }
+    for (int b = 0; b < nb; ++b) r.band[b] = bands_[b].ptr<std::uint8_t>(y);
+    if (has_nodata_) {
+      r.nod = nodata_.ptr<std::uint8_t>(y);
+      r.val = valid_.ptr<std::uint8_t>(y);
+      r.tex = tex_valid_.ptr<std::uint8_t>(y);
+    }
+    return r;
+  };
+  // Sweep 1: geometry, counts, histograms, perimeter and adjacency (whole numbers).
+  std::int64_t whole_saturated = 0, whole_black = 0, whole_nodata = 0, whole_valid = 0;
+  std::int64_t whole_border = 0;
+  for (int y = 0; y < height_; ++y) {
+    const Rows1 r = rows1(y);
     whole.count_all += width_;
     whole.sx += row_sx;
     whole.sy += static_cast<std::int64_t>(y) * width_;
     whole.sxx += row_sxx;
     whole.sxy += row_sx * y;
     whole.syy += static_cast<std::int64_t>(y) * y * width_;
-    for (int x = 0; x < width_; ++x) {
-      Sums* s = nullptr;
-      int l = 0;
-      if constexpr (kRegions) {
-        l = lab[x];
-        s = &sums_[l];
-        ++s->count_all;
-        s->sx += x;
-        s->sy += y;
-        s->sxx += static_cast<std::int64_t>(x) * x;
-        s->sxy += static_cast<std::int64_t>(x) * y;
-        s->syy += static_cast<std::int64_t>(y) * y;
-        if (s->count_all == 1) {
-          s->x0 = s->x1 = x;
-          s->y0 = s->y1 = y;
-        } else {
-          s->x0 = std::min(s->x0, x);
-          s->x1 = std::max(s->x1, x);
-          s->y1 = y;  // raster order: rows only grow
+    const int row_border = (y == 0) + (y == height_ - 1);
+    for_each_run(r.lab, [&](int x0, int x1, int l) {
+      const std::int64_t len = x1 - x0;
+      const std::int64_t border = (x0 == 0) + (x1 == width_) + row_border * len;
+      whole_border += border;
+      std::int64_t saturated = 0, clipped = 0, fill = 0, valid = 0, below = 0;
+      const float need = kRegions ? need_rim[l] : 0.0F;
+      for (int x = x0; x < x1; ++x) {
+        // Saturation and clipping look at the recorded bands, not the derived grey.
+        int hi = r.band[0][x];
+        if (nb == 4) hi = std::max({r.band[1][x], r.band[2][x], r.band[3][x]});
+        saturated += hi >= sat;
+        clipped += hi <= black;
+        fill += r.nod != nullptr && r.nod[x];
+        const bool valid_whole = r.val == nullptr || r.val[x] != 0;
+        whole_valid += valid_whole;
+        if (whole_histograms_per_pixel) {
+          std::uint32_t* hw = band_hist(wi, valid_whole);
+          for (int b = 0; b < nb; ++b) ++hw[b * 512 + r.band[b][x]];
+        }
+        if constexpr (kRegions) {
+          const bool valid_region = valid_whole && r.depth[x] >= need;
+          valid += valid_region;
+          std::uint32_t* h = band_hist(l, valid_region);
+          for (int b = 0; b < nb; ++b) ++h[b * 512 + r.band[b][x]];
+          if (r.lab_down != nullptr && r.lab_down[x] != l) {
+            ++below;
+            ++sums_[r.lab_down[x]].perimeter_edges;
+            link(l, r.lab_down[x], &last_down);
+          }
         }
       }
-      // Saturation and clipping look at the recorded bands, not the derived grey.
-      int hi = band[0][x], lo = band[0][x];
-      if (nb == 4) {
-        hi = std::max({band[1][x], band[2][x], band[3][x]});
-        lo = std::min({band[1][x], band[2][x], band[3][x]});
-      }
-      const bool saturated = hi >= sat, clipped = hi <= black;
-      const bool fill = nod != nullptr && nod[x];
-      whole.count_saturated += saturated;
-      whole.count_black += clipped;
-      whole.count_nodata += fill;
-      const bool valid_whole = val == nullptr || val[x] != 0;
-      if (whole_histograms_per_pixel) {
-        std::uint32_t* hw = band_hist(wi, valid_whole);
-        for (int b = 0; b < nb; ++b) ++hw[b * 512 + band[b][x]];
-      }
-      bool valid_region = false;
+      whole_saturated += saturated;
+      whole_black += clipped;
+      whole_nodata += fill;
       if constexpr (kRegions) {
-        s->count_saturated += saturated;
-        s->count_black += clipped;
-        s->count_nodata += fill;
-        valid_region = valid_whole && depth[x] >= need_rim[l];
-        std::uint32_t* h = band_hist(l, valid_region);
-        for (int b = 0; b < nb; ++b) ++h[b * 512 + band[b][x]];
+        Sums& t = sums_[l];
+        const std::int64_t sum_x = (x0 + x1 - 1) * len / 2;
+        if (t.count_all == 0) {
+          t.x0 = x0;
+          t.x1 = x1 - 1;
+          t.y0 = y;
+        } else {
+          t.x0 = std::min(t.x0, x0);
+          t.x1 = std::max(t.x1, x1 - 1);
+        }
+        t.y1 = y;  // raster order: rows only grow
+        t.count_all += len;
+        t.sx += sum_x;
+        t.sy += y * len;
+        t.sxx += squares_below(x1) - squares_below(x0);
+        t.sxy += sum_x * y;
+        t.syy += static_cast<std::int64_t>(y) * y * len;
+        t.count_saturated += saturated;
+        t.count_black += clipped;
+        t.count_nodata += fill;
+        t.count_valid += valid;
+        t.border_edges += border;
+        t.perimeter_edges += border + below;
+        if (x1 < width_) {
+          ++t.perimeter_edges;
+          ++sums_[r.lab[x1]].perimeter_edges;
+          link(l, r.lab[x1], &last_right);
+        }
       }
-      if (valid_whole) {
-        ++whole.count_valid;
-        if constexpr (kRegions) s->count_valid += valid_region;
-        if (nb == 4) {
-          const int sum = band[1][x] + band[2][x] + band[3][x];
+    });
+  }
+  whole.count_saturated += whole_saturated;
+  whole.count_black += whole_black;
+  whole.count_nodata += whole_nodata;
+  whole.count_valid += whole_valid;
+  whole.border_edges += whole_border;
+  whole.perimeter_edges += whole_border;
+  // Sweep 2: chromaticity and saturation of the valid pixels.
+  if (nb == 4) {
+    struct Chroma {
+      double c[3], saturation;
+    };
+    auto load = [](const Sums& t) {
+      return Chroma{{t.chroma[0], t.chroma[1], t.chroma[2]}, t.chroma_saturation};
+    };
+    auto store = [](const Chroma& c, Sums* t) {
+      for (int b = 0; b < 3; ++b) t->chroma[b] = c.c[b];
+      t->chroma_saturation = c.saturation;
+    };
+    Chroma chroma_whole = load(whole);
+    for (int y = 0; y < height_; ++y) {
+      const Rows1 r = rows1(y);
+      for_each_run(r.lab, [&](int x0, int x1, int l) {
+        Chroma chroma_region = load(sums_[l]);
+        const float need = kRegions ? need_rim[l] : 0.0F;
+        for (int x = x0; x < x1; ++x) {
+          if (r.val != nullptr && r.val[x] == 0) continue;
+          const int v[3] = {r.band[1][x], r.band[2][x], r.band[3][x]};
+          const int sum = v[0] + v[1] + v[2];
           double chroma[3] = {1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0};
           double saturation = 0.0;
           if (sum > 0) {
-            for (int b = 0; b < 3; ++b) chroma[b] = static_cast<double>(band[b + 1][x]) / sum;
+            const int hi = std::max({v[0], v[1], v[2]});
+            const int lo = std::min({v[0], v[1], v[2]});
+            for (int b = 0; b < 3; ++b) chroma[b] = static_cast<double>(v[b]) / sum;
             saturation = static_cast<double>(hi - lo) / hi;
           }
-          for (int b = 0; b < 3; ++b) whole.chroma[b] += chroma[b];
-          if (sum > 0) whole.chroma_saturation += saturation;
+          for (int b = 0; b < 3; ++b) chroma_whole.c[b] += chroma[b];
+          if (sum > 0) chroma_whole.saturation += saturation;
           if constexpr (kRegions) {
-            if (valid_region) {
-              for (int b = 0; b < 3; ++b) s->chroma[b] += chroma[b];
-              if (sum > 0) s->chroma_saturation += saturation;
+            if (r.depth[x] >= need) {
+              for (int b = 0; b < 3; ++b) chroma_region.c[b] += chroma[b];
+              if (sum > 0) chroma_region.saturation += saturation;
             }
           }
         }
-      }
-      if ((tex == nullptr || tex[x]) && lbp[x] != 255) {
-        const double gxx = static_cast<double>(gx[x]) * gx[x];
-        const double gxy = static_cast<double>(gx[x]) * gy[x];
-        const double gyy = static_cast<double>(gy[x]) * gy[x];
-        const double g2 = gxx + gyy;
-        const double g = std::sqrt(g2);
-        const double lap2 = static_cast<double>(lap[x]) * lap[x];
-        auto add = [&](Sums& t) {
-          ++t.count_tex;
-          t.grad_abs += g;
-          t.grad_sq += g2;
-          t.lap_sq += lap2;
-          t.jxx += gxx;
-          t.jxy += gxy;
-          t.jyy += gyy;
-          t.coherence += coh[x];
-          ++t.lbp1[lbp[x]];
-        };
-        add(whole);
+        if constexpr (kRegions) store(chroma_region, &sums_[l]);
+      });
+    }
+    store(chroma_whole, &whole);
+  }
+  // Sweeps 3 and 4: gradient, Laplacian, coherence and LBP of the pixels whose filters see no
+  // fill, then the gradients' structure tensor.
+  struct Gradient {
+    std::int64_t count;
+    double grad_abs, grad_sq, lap_sq, coherence;
+  };
+  struct Tensor {
+    double jxx, jxy, jyy;
+  };
+  Gradient gradient_whole{whole.count_tex, whole.grad_abs, whole.grad_sq, whole.lap_sq,
+                          whole.coherence};
+  Tensor tensor_whole{whole.jxx, whole.jxy, whole.jyy};
+  for (const bool tensor : {false, true}) {
+    for (int y = 0; y < height_; ++y) {
+      const Rows1 r = rows1(y);
+      const float* gx = gx_.ptr<float>(y);
+      const float* gy = gy_.ptr<float>(y);
+      const float* lap = lap_.ptr<float>(y);
+      const float* coh = coherence_.ptr<float>(y);
+      const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
+      for_each_run(r.lab, [&](int x0, int x1, int l) {
+        Sums& t = sums_[l];
+        Gradient gradient_region{t.count_tex, t.grad_abs, t.grad_sq, t.lap_sq, t.coherence};
+        Tensor tensor_region{t.jxx, t.jxy, t.jyy};
+        const float need = kRegions ? need_full[l] : 0.0F;
+        for (int x = x0; x < x1; ++x) {
+          if ((r.tex != nullptr && !r.tex[x]) || lbp[x] == 255) continue;
+          const bool in_region = kRegions && r.depth[x] >= need;
+          if (tensor) {
+            const double gxx = static_cast<double>(gx[x]) * gx[x];
+            const double gxy = static_cast<double>(gx[x]) * gy[x];
+            const double gyy = static_cast<double>(gy[x]) * gy[x];
+            auto add = [&](Tensor& s) {
+              s.jxx += gxx;
+              s.jxy += gxy;
+              s.jyy += gyy;
+            };
+            add(tensor_whole);
+            if (in_region) add(tensor_region);
+          } else {
+            const double g2 =
+                static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
+            const double g = std::sqrt(g2);
+            const double lap2 = static_cast<double>(lap[x]) * lap[x];
+            auto add = [&](Gradient& s) {
+              ++s.count;
+              s.grad_abs += g;
+              s.grad_sq += g2;
+              s.lap_sq += lap2;
+              s.coherence += coh[x];
+            };
+            add(gradient_whole);
+            ++whole.lbp1[lbp[x]];
+            if (in_region) {
+              add(gradient_region);
+              ++t.lbp1[lbp[x]];
+            }
+          }
+        }
         if constexpr (kRegions) {
-          if (depth[x] >= need_full[l]) add(*s);
+          if (tensor) {
+            t.jxx = tensor_region.jxx;
+            t.jxy = tensor_region.jxy;
+            t.jyy = tensor_region.jyy;
+          } else {
+            t.count_tex = gradient_region.count;
+            t.grad_abs = gradient_region.grad_abs;
+            t.grad_sq = gradient_region.grad_sq;
+            t.lap_sq = gradient_region.lap_sq;
+            t.coherence = gradient_region.coherence;
+          }
         }
-      }
-      // Perimeter in pixel edges.
-      const int border = (x == 0) + (x == width_ - 1) + (y == 0) + (y == height_ - 1);
-      whole.border_edges += border;
-      whole.perimeter_edges += border;
-      if constexpr (kRegions) {
-        s->border_edges += border;
-        s->perimeter_edges += border;
-        if (x + 1 < width_ && lab[x + 1] != l) {
-          ++s->perimeter_edges;
-          ++sums_[lab[x + 1]].perimeter_edges;
-          link(l, lab[x + 1], &last_right);
-        }
-        if (lab_down != nullptr && lab_down[x] != l) {
-          ++s->perimeter_edges;
-          ++sums_[lab_down[x]].perimeter_edges;
-          link(l, lab_down[x], &last_down);
-        }
-      }
+      });
     }
   }
+  whole.count_tex = gradient_whole.count;
+  whole.grad_abs = gradient_whole.grad_abs;
+  whole.grad_sq = gradient_whole.grad_sq;
+  whole.lap_sq = gradient_whole.lap_sq;
+  whole.coherence = gradient_whole.coherence;
+  whole.jxx = tensor_whole.jxx;
+  whole.jxy = tensor_whole.jxy;
+  whole.jyy = tensor_whole.jyy;
 
   if (!whole_histograms_per_pixel) {
     for (int b = 0; b < nb; ++b) {
