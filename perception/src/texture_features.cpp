@@ -10,6 +10,7 @@
 #include <string>
 
 #include "aeroasis/core/pose.hpp"
+#include "chamfer_distance.hpp"
 
 namespace aeroasis::feature_detail {
 
@@ -797,7 +798,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
         if (down != nullptr && down[x] != lab[x]) b[x] = b_down[x] = 0;
       }
     }
-    cv::distanceTransform(boundary_, depth_, cv::DIST_L2, 3, CV_32F);
+    ChamferDistance(boundary_, &depth_);
     // Along a run of one label the maximum is kept in a register and stored once per run.
     for (int y = 0; y < height_; ++y) {
       const std::int32_t* lab = labels->ptr<std::int32_t>(y);
