@@ -8,6 +8,7 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <type_traits>
 
 #include "aeroasis/core/pose.hpp"
 #include "chamfer_distance.hpp"
@@ -1348,57 +1349,92 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
     }
   }
   store(radial_whole, &whole);
-  // Co-occurrences.
-  for (int y = 0; y < height_; ++y) {
-    const std::int32_t* lab = kRegions ? labels->ptr<std::int32_t>(y) : nullptr;
+  // Co-occurrences. Each row's grey levels are quantised once, by the whole frame's table and by
+  // their own block's (a partner counts only within its block, so it shares the block's table),
+  // into a ring of the rows the partners reach; away from the left and right edges the partners
+  // need no bounds checks.
+  static_assert(kGlcmDistances[0] < kGlcmDistances[1]);
+  constexpr int kReach = kGlcmDistances[1];
+  constexpr int kRing = kReach + 1;
+  const std::size_t matrix = static_cast<std::size_t>(gl) * gl;
+  glcm_levels_whole_.resize(static_cast<std::size_t>(kRing) * width_);
+  glcm_levels_block_.resize(static_cast<std::size_t>(kRing) * width_);
+  auto ring_row = [&](std::vector<std::uint8_t>& levels, int y) {
+    return levels.data() + static_cast<std::size_t>(y % kRing) * width_;
+  };
+  auto quantise = [&](int y) {
     const std::uint8_t* grey = bands_[0].ptr<std::uint8_t>(y);
-    const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
-    // Rows of the co-occurrence partners: (d, 0) on this row, (0, d), (d, d), (-d, d) on row y+d.
-    struct Rows {
-      const std::int32_t* lab = nullptr;
-      const std::uint8_t* grey = nullptr;
-      const std::uint8_t* val = nullptr;
-    } below[2];
-    for (int di = 0; di < 2; ++di) {
-      const int y2 = y + kGlcmDistances[di];
-      if (y2 >= height_) continue;
-      below[di].grey = bands_[0].ptr<std::uint8_t>(y2);
-      if constexpr (kRegions) below[di].lab = labels->ptr<std::int32_t>(y2);
-      if (has_nodata_) below[di].val = valid_.ptr<std::uint8_t>(y2);
-    }
-    const int width = width_;  // a local: the counts' stores could otherwise alias width_
-    for (int x = 0; x < width; ++x) {
-      const int l = kRegions ? lab[x] : wi;
-      if (val != nullptr && !val[x]) continue;
-      // Co-occurrences with the partners of the same block: for the whole frame every partner
-      // inside the frame, for a region those of the same label.
-      auto count_pairs = [&](const std::uint8_t* lut, std::uint32_t* pairs, bool same_label) {
-        const int qa = lut[grey[x]];
-        for (int di = 0; di < 2; ++di) {
-          const int d = kGlcmDistances[di];
-          std::uint32_t* m = pairs + static_cast<std::size_t>(di) * kGlcmPartners * gl * gl;
-          auto pair = [&](int partner, const std::int32_t* lab2, const std::uint8_t* grey2,
-                          const std::uint8_t* val2, int x2) {
-            if (x2 < 0 || x2 >= width) return;
-            if (same_label && lab2[x2] != l) return;
-            if (val2 != nullptr && !val2[x2]) return;
-            const int qb = lut[grey2[x2]];
-            ++m[(partner * gl + qa) * gl + qb];
-          };
-          pair(0, lab, grey, val, x + d);
-          const Rows& r = below[di];
-          if (r.grey == nullptr) continue;
-          pair(1, r.lab, r.grey, r.val, x);
-          pair(2, r.lab, r.grey, r.val, x + d);
-          pair(3, r.lab, r.grey, r.val, x - d);
-        }
-      };
-      count_pairs(whole_lut, whole_glcm, false);
-      if constexpr (kRegions) {
-        count_pairs(&glcm_lut_[static_cast<std::size_t>(l) * 256],
-                    &glcm_pairs_[static_cast<std::size_t>(l) * 2 * kGlcmPartners * gl * gl], true);
+    std::uint8_t* q_whole = ring_row(glcm_levels_whole_, y);
+    for (int x = 0; x < width_; ++x) q_whole[x] = whole_lut[grey[x]];
+    if constexpr (kRegions) {
+      const std::int32_t* lab = labels->ptr<std::int32_t>(y);
+      std::uint8_t* q_block = ring_row(glcm_levels_block_, y);
+      for (int x = 0; x < width_; ++x) {
+        q_block[x] = glcm_lut_[static_cast<std::size_t>(lab[x]) * 256 + grey[x]];
       }
     }
+  };
+  for (int y = 0; y < std::min(height_, kReach); ++y) quantise(y);
+  for (int y = 0; y < height_; ++y) {
+    if (y + kReach < height_) quantise(y + kReach);
+    // Rows of the partners: (d, 0) on this row, (0, d), (d, d), (-d, d) on row y + d.
+    struct Rows {
+      const std::int32_t* lab = nullptr;
+      const std::uint8_t* q_whole = nullptr;
+      const std::uint8_t* q_block = nullptr;
+      const std::uint8_t* val = nullptr;
+    };
+    auto rows_of = [&](int y2) {
+      Rows r;
+      if (y2 >= height_) return r;
+      if constexpr (kRegions) r.lab = labels->ptr<std::int32_t>(y2);
+      r.q_whole = ring_row(glcm_levels_whole_, y2);
+      r.q_block = ring_row(glcm_levels_block_, y2);
+      if (has_nodata_) r.val = valid_.ptr<std::uint8_t>(y2);
+      return r;
+    };
+    const Rows here = rows_of(y);
+    const Rows below[2] = {rows_of(y + kGlcmDistances[0]), rows_of(y + kGlcmDistances[1])};
+    const int width = width_;  // a local: the counts' stores could otherwise alias width_
+    // Counts pixel x's pairs; kChecked: whether partners may lie beyond the left or right edge.
+    auto count = [&](int x, auto checked) __attribute__((always_inline)) {
+      constexpr bool kChecked = decltype(checked)::value;
+      if (here.val != nullptr && !here.val[x]) return;
+      const int l = kRegions ? here.lab[x] : wi;
+      std::uint32_t* block_pairs =
+          kRegions ? &glcm_pairs_[static_cast<std::size_t>(l) * 2 * kGlcmPartners * matrix]
+                   : nullptr;
+      const int qa_whole = here.q_whole[x] * gl;
+      const int qa_block = kRegions ? here.q_block[x] * gl : 0;
+      for (int di = 0; di < 2; ++di) {
+        const int d = kGlcmDistances[di];
+        const std::size_t offset = static_cast<std::size_t>(di) * kGlcmPartners * matrix;
+        std::uint32_t* m_whole = whole_glcm + offset;
+        std::uint32_t* m_block = kRegions ? block_pairs + offset : nullptr;
+        // For the whole frame every partner inside the frame, for a region those of its label.
+        auto pair = [&](int partner, const Rows& r, int x2) __attribute__((always_inline)) {
+          if constexpr (kChecked) {
+            if (x2 < 0 || x2 >= width) return;
+          }
+          if (r.val != nullptr && !r.val[x2]) return;
+          ++m_whole[partner * matrix + qa_whole + r.q_whole[x2]];
+          if constexpr (kRegions) {
+            if (r.lab[x2] == l) ++m_block[partner * matrix + qa_block + r.q_block[x2]];
+          }
+        };
+        pair(0, here, x + d);
+        const Rows& r = below[di];
+        if (r.q_whole == nullptr) continue;
+        pair(1, r, x);
+        pair(2, r, x + d);
+        pair(3, r, x - d);
+      }
+    };
+    const int left_end = std::min(kReach, width);
+    const int right_begin = std::max(left_end, width - kReach);
+    for (int x = 0; x < left_end; ++x) count(x, std::true_type{});
+    for (int x = left_end; x < right_begin; ++x) count(x, std::false_type{});
+    for (int x = right_begin; x < width; ++x) count(x, std::true_type{});
   }
   // The symmetric co-occurrence matrices: each pair counted both ways, over the partners.
   glcm_.assign(static_cast<std::size_t>(blocks) * 2 * gl * gl, 0);

@@ -190,6 +190,9 @@ class FeatureComputer {
   std::vector<std::uint8_t> glcm_lut_;     // [region][256] quantised level of each grey value
   std::vector<int> otsu_;                  // [region] dark phase is grey <= this, DN
   std::vector<double> centroid_x_, centroid_y_;
+  // The co-occurrence pass's ring of quantised rows: by the whole frame's table, by each
+  // pixel's own block's.
+  std::vector<std::uint8_t> glcm_levels_whole_, glcm_levels_block_;
   int structure_level_whole_ = 0;  // structure level of the whole frame (the deepest needed)
   std::vector<std::uint64_t> adjacency_;
 };
