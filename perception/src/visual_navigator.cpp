@@ -604,8 +604,14 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
     }
   }
   // The frame's own registration, with the stored ones, tells where a candidate should lie.
+  // Matching around it spares the coarse SIFT tier where ORB alone fails; where closures would
+  // not try that tier (ORB-only closures, or a flight where it does not rescue ORB's failures:
+  // a simulated mission's), there is nothing to spare, and closures are registered as before.
+  const RegistrationOptions& closure = f.closure_registration;
+  const bool coarse_tier_next = closure.method == KeypointMethod::kOrbThenSift &&
+                                closure.coarse_sift_scale > 0 && closure_coarse_tier.WouldTry();
   std::vector<Closure> to_previous;
-  if (options.guided_closures_when_tracked && report.registered && f.previous) {
+  if (options.guided_closures_when_tracked && coarse_tier_next && report.registered && f.previous) {
     to_previous.push_back({f.previous, *report.motion, report.registration.homography_b_from_a,
                            FitVariancePx2(report.registration)});
   }
@@ -614,9 +620,12 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
     const std::optional<Composed> predicted =
         to_previous.empty() ? std::nullopt : ComposedHomography(c.keyframe->id, to_previous);
     if (predicted) {
-      RegistrationOptions around = f.closure_registration;
-      around.coarse_sift_attempt = closure_coarse_tier.WouldTry();
-      r = RegisterFramesAround(c.keyframe->keypoints, f.keypoints, predicted->h, around);
+      r = RegisterFramesAround(c.keyframe->keypoints, f.keypoints, predicted->h, closure);
+      // The guided coarse tier's outcomes count in its record as the unguided one's do.
+      const std::vector<KeypointTier>& tried = r.tiers_tried;
+      if (std::find(tried.begin(), tried.end(), KeypointTier::kCoarseSift) != tried.end()) {
+        closure_coarse_tier.Tried(r.accepted() && r.tier_used == KeypointTier::kCoarseSift);
+      }
     }
     if (!r.accepted()) {
       r = RegisterRecorded(c.keyframe->keypoints, f.keypoints, f.closure_registration,

@@ -62,7 +62,8 @@ struct VisualNavigatorOptions {
   // the previous keyframe, then the frame's own registration), the unguided tiers only when that
   // fails: in the search window ORB's matches are unambiguous enough to register most closures
   // that unguided ORB loses among repeated patterns, which saves the coarse-SIFT extraction and
-  // match.
+  // match. Only while closures would try that tier (coarse_tier_* below): where it is left out
+  // there is nothing to save.
   bool guided_closures_when_tracked = true;
   // The coarse SIFT tier is left out where it does not earn its cost: once it has tried
   // coarse_tier_window pairs that ORB rejected and rescued fewer than coarse_tier_min_rescue_rate
