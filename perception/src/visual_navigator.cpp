@@ -620,11 +620,21 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
     const std::optional<Composed> predicted =
         to_previous.empty() ? std::nullopt : ComposedHomography(c.keyframe->id, to_previous);
     if (predicted) {
-      r = RegisterFramesAround(c.keyframe->keypoints, f.keypoints, predicted->h, closure);
-      // The guided coarse tier's outcomes count in its record as the unguided one's do.
-      const std::vector<KeypointTier>& tried = r.tiers_tried;
-      if (std::find(tried.begin(), tried.end(), KeypointTier::kCoarseSift) != tried.end()) {
-        closure_coarse_tier.Tried(r.accepted() && r.tier_used == KeypointTier::kCoarseSift);
+      // Unguided ORB first: the cheapest tier, and where it registers the pair (most closures
+      // of a simulated mission) matching around the prediction costs more and adds nothing.
+      RegistrationOptions orb = closure;
+      orb.method = KeypointMethod::kOrb;
+      r = RegisterFrames(c.keyframe->keypoints, f.keypoints, orb);
+      if (!r.accepted()) {
+        const Registration around =
+            RegisterFramesAround(c.keyframe->keypoints, f.keypoints, predicted->h, closure);
+        // The guided coarse tier's outcomes count in its record as the unguided one's do.
+        const std::vector<KeypointTier>& tried = around.tiers_tried;
+        if (std::find(tried.begin(), tried.end(), KeypointTier::kCoarseSift) != tried.end()) {
+          closure_coarse_tier.Tried(around.accepted() &&
+                                    around.tier_used == KeypointTier::kCoarseSift);
+        }
+        if (around.accepted()) r = around;
       }
     }
     if (!r.accepted()) {
