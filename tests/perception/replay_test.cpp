@@ -179,12 +179,12 @@ TEST(Replay, SenecaRegistersItsFaintPairAroundTheChainOfOtherRegistrations) {
   EXPECT_NEAR(r.motion->heading_change_deg, 17.0, 8.0);
 }
 
-// A tracked frame's loop closure is registered around the homography its chain of stored
-// registrations predicts, and the faint pair IMG_0483 -> IMG_0484 registers whichever way the
-// closure IMG_0477 -> IMG_0479 in its chain was found: guided ORB finds that closure with fewer
-// inliers than unguided coarse SIFT did, which put the prediction through it 98 px off the
-// faint pair's fit (beyond the 80 px bound) while the chain along the line stays within 20 px;
-// the least-variance chain takes the line.
+// A tracked frame's loop closure that unguided ORB rejects is registered around the homography
+// its chain of stored registrations predicts, and the faint pair IMG_0483 -> IMG_0484 registers
+// whichever way the closure IMG_0477 -> IMG_0479 in its chain was found: guided ORB finds that
+// closure with fewer inliers than unguided coarse SIFT did, which put the prediction through it 98
+// px off the faint pair's fit (beyond the 80 px bound) while the chain along the line stays within
+// 20 px; the least-variance chain takes the line.
 TEST(Replay, SenecaClosesTrackedLoopsAroundTheirPredictionAndItsFaintPairSurvivesTheChange) {
   AEROASIS_REQUIRE_SHARED_DATA("aerial/seneca_a");
   VisualNavigatorOptions options;
