@@ -236,8 +236,9 @@ Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints&
 // quality gate, each tier matched around a predicted homography (x_b ~ P x_a) within
 // guided_radius_px, with guided_ratio_test; the fit must stay within guided_radius_px of the
 // prediction over the predicted overlap. For pairs whose geometry other registrations already
-// tell (a loop closure of a tracked frame), where the search window makes ORB's matches
-// unambiguous enough that the costlier tiers are seldom needed.
+// tell (a loop closure of a tracked frame): the search window lets ORB register some pairs it
+// loses unguided among repeated patterns, and spares coarse SIFT the full nearest-neighbour
+// search.
 Registration RegisterFramesAround(const FrameKeypoints& a, const FrameKeypoints& b,
                                   const Eigen::Matrix3d& predicted_b_from_a,
                                   const RegistrationOptions& options);

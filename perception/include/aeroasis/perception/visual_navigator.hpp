@@ -60,10 +60,10 @@ struct VisualNavigatorOptions {
   // A tracked frame's closure candidate that unguided ORB rejects is registered around the
   // homography that stored registrations already tell (RegisterFramesAround: the chain of them
   // from the candidate to the previous keyframe, then the frame's own registration) before the
-  // unguided coarse SIFT tier: in the search window ORB's matches are unambiguous enough to
-  // register many closures that unguided ORB loses among repeated patterns, which saves the
-  // coarse-SIFT extraction, and guided coarse SIFT saves the FLANN match. Only while closures would
-  // try that tier (coarse_tier_* below): where it is left out there is nothing to save.
+  // unguided coarse SIFT tier: in the search window ORB registers some closures it loses
+  // unguided among repeated patterns (2 of seneca_a's 32), which saves the coarse-SIFT
+  // extraction, and guided coarse SIFT (10 of them) saves the FLANN match. Only while closures
+  // would try that tier (coarse_tier_* below): where it is left out there is nothing to save.
   bool guided_closures_when_tracked = true;
   // The coarse SIFT tier is left out where it does not earn its cost: once it has tried
   // coarse_tier_window pairs that ORB rejected and rescued fewer than coarse_tier_min_rescue_rate
