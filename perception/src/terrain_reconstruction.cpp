@@ -129,6 +129,22 @@ struct Triangulated {
   bool geometry_ok = false;  // in front of and below every camera
 };
 
+// The essential-matrix RANSAC: its confidence, and the most samples it draws.
+constexpr double kEpipolarConfidence = 0.999;
+constexpr int kMaxEpipolarSamples = 1000;
+
+// Samples enough to find, at kEpipolarConfidence, a model that min_inliers of the `tracked`
+// pairs agree with, if one exists: a pair with fewer inliers adds nothing, so searching on for
+// one (up to kMaxEpipolarSamples; its most costly frames) would be wasted. RANSAC stops as soon
+// as its best model needs no more, so a pair with that many inliers or more gets the same model.
+int EpipolarSamplesToFind(int min_inliers, std::size_t tracked) {
+  assert(tracked > 0 && static_cast<std::size_t>(min_inliers) <= tracked);
+  const double all_five = std::pow(static_cast<double>(min_inliers) / tracked, 5);
+  if (all_five >= 1) return 1;
+  const double samples = std::log(1 - kEpipolarConfidence) / std::log1p(-all_five);
+  return static_cast<int>(std::clamp(std::ceil(samples), 1.0, double{kMaxEpipolarSamples}));
+}
+
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const std::size_t i = std::min(
@@ -155,7 +171,7 @@ const ParameterTable<TerrainOptions>& TerrainOptions::Parameters() {
       {"clahe_clip_limit", &TerrainOptions::clahe_clip_limit, ParameterRange::Closed(0, 100), "",
        "0: none"},
       {"klt_window_px", &TerrainOptions::klt_window_px, ParameterRange::Closed(5, 101), "px",
-       "KLT window side (odd)"},
+       "KLT window side"},
       {"klt_levels", &TerrainOptions::klt_levels, ParameterRange::Closed(0, 8), "",
        "KLT pyramid levels"},
       {"klt_max_iterations", &TerrainOptions::klt_max_iterations, ParameterRange::Closed(1, 100),
@@ -199,10 +215,6 @@ const ParameterTable<TerrainOptions>& TerrainOptions::Parameters() {
 
 Status TerrainOptions::Validate(std::string_view source) const {
   if (Status s = Parameters().Validate(*this, source); !s) return s;
-  if (klt_window_px % 2 == 0) {
-    return Fail(
-        fmt::format("{}.klt_window_px: expected an odd size, got {}", source, klt_window_px));
-  }
   return Ok();
 }
 
@@ -649,6 +661,26 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
       found.push_back(i);
     }
     report.tracked = static_cast<int>(found.size());
+    // A new corner was tracked from where the detector put it, to the pixel; refined now, once it
+    // is known to track (most do not: a few hundred of the frame's thousands). The window
+    // followed moves the same from one frame to the next (it moves as a whole: a shift small
+    // against the window), so the refinement moves the corner's place in this frame with it.
+    std::vector<std::size_t> unrefined;
+    std::vector<cv::Point2f> refined;
+    for (std::size_t i : found) {
+      if (m.previous_track[i] >= 0) continue;  // a tracked place: sub-pixel already
+      unrefined.push_back(i);
+      refined.push_back(m.previous_points[i]);
+    }
+    if (!refined.empty()) {
+      cv::cornerSubPix(m.previous_grey, refined, cv::Size(3, 3), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.03));
+      for (std::size_t k = 0; k < unrefined.size(); ++k) {
+        const std::size_t i = unrefined[k];
+        forward[i] += refined[k] - m.previous_points[i];
+        m.previous_points[i] = refined[k];
+      }
+    }
     // The epipolar geometry of the pair, from the tracks themselves.
     if (static_cast<int>(found.size()) >= m.options.min_pair_inliers) {
       const CameraIntrinsics& ka = m.poses[index - 1].view.intrinsics;
@@ -664,8 +696,9 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
       // over the shrunk focal length.
       const double threshold = m.options.epipolar_threshold_px / (kb.fx_px * sx);
       cv::Mat inlier_mask;
-      const cv::Mat e = cv::findEssentialMat(na, nb, 1.0, cv::Point2d(0, 0), cv::RANSAC, 0.999,
-                                             threshold, inlier_mask);
+      const cv::Mat e = cv::findEssentialMat(
+          na, nb, 1.0, cv::Point2d(0, 0), cv::RANSAC, kEpipolarConfidence, threshold,
+          EpipolarSamplesToFind(m.options.min_pair_inliers, found.size()), inlier_mask);
       if (!e.empty() && !inlier_mask.empty()) {
         report.epipolar_inliers = cv::countNonZero(inlier_mask);
       }
@@ -721,10 +754,6 @@ Result<TerrainFrameReport> TerrainReconstructor::AddFrame(
     std::vector<cv::Point2f> corners;
     cv::goodFeaturesToTrack(grey, corners, wanted, m.options.corner_quality,
                             m.options.min_corner_distance_px, mask);
-    if (!corners.empty()) {
-      cv::cornerSubPix(grey, corners, cv::Size(3, 3), cv::Size(-1, -1),
-                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.03));
-    }
     report.new_corners = static_cast<int>(corners.size());
     for (const cv::Point2f& c : corners) {
       points.push_back(c);

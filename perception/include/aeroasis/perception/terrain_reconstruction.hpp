@@ -53,7 +53,10 @@ struct TerrainOptions {
   int min_corner_distance_px = 4;  // between corners, pixels of the shrunk frame
   double corner_quality = 0.005;   // Shi-Tomasi, relative to the strongest corner
   double clahe_clip_limit = 2.0;   // 0: none
-  int klt_window_px = 15;
+  // OpenCV's Lucas-Kanade runs along each row of the window eight pixels at a time and the rest
+  // one by one: a 16-pixel window costs about half a 15-pixel one, for the same corners tracked
+  // (bench/RESULTS.md).
+  int klt_window_px = 16;
   // Pyramid levels: each doubles how far from its predicted place a corner can be found -- a
   // tree top moves further than the ground the prediction is for (3 levels of the half-size
   // frame reach as far as 4 of the full one).
