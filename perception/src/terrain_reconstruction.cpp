@@ -25,6 +25,7 @@
 #include "aeroasis/core/pose.hpp"
 #include "ceres_solver.hpp"
 #include "pose_priors.hpp"
+#include "terrain_pair_geometry.hpp"
 #include "terrain_point_cloud.hpp"
 
 namespace aeroasis {
@@ -33,6 +34,8 @@ namespace {
 namespace fs = std::filesystem;
 using perception_internal::CameraRay;
 using perception_internal::OrientationPrior;
+using terrain_internal::EpipolarSamplesToFind;
+using terrain_internal::kEpipolarConfidence;
 
 double ThreadCpuMs() {
   timespec ts{};
@@ -129,22 +132,6 @@ struct Triangulated {
   bool geometry_ok = false;  // in front of and below every camera
 };
 
-// The essential-matrix RANSAC: its confidence, and the most samples it draws.
-constexpr double kEpipolarConfidence = 0.999;
-constexpr int kMaxEpipolarSamples = 1000;
-
-// Samples enough to find, at kEpipolarConfidence, a model that min_inliers of the `tracked`
-// pairs agree with, if one exists: a pair with fewer inliers adds nothing, so searching on for
-// one (up to kMaxEpipolarSamples; its most costly frames) would be wasted. RANSAC stops as soon
-// as its best model needs no more, so a pair with that many inliers or more gets the same model.
-int EpipolarSamplesToFind(int min_inliers, std::size_t tracked) {
-  assert(tracked > 0 && static_cast<std::size_t>(min_inliers) <= tracked);
-  const double all_five = std::pow(static_cast<double>(min_inliers) / tracked, 5);
-  if (all_five >= 1) return 1;
-  const double samples = std::log(1 - kEpipolarConfidence) / std::log1p(-all_five);
-  return static_cast<int>(std::clamp(std::ceil(samples), 1.0, double{kMaxEpipolarSamples}));
-}
-
 double Percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   const std::size_t i = std::min(
@@ -154,6 +141,14 @@ double Percentile(std::vector<double> v, double q) {
 }
 
 }  // namespace
+
+int terrain_internal::EpipolarSamplesToFind(int min_inliers, std::size_t tracked) {
+  assert(tracked > 0 && static_cast<std::size_t>(min_inliers) <= tracked);
+  const double all_five = std::pow(static_cast<double>(min_inliers) / tracked, 5);
+  if (all_five >= 1) return 1;
+  const double samples = std::log(1 - kEpipolarConfidence) / std::log1p(-all_five);
+  return static_cast<int>(std::clamp(std::ceil(samples), 1.0, double{kMaxEpipolarSamples}));
+}
 
 // --- Options
 // --------------------------------------------------------------------------------------

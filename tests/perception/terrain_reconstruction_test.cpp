@@ -1,17 +1,22 @@
 // Terrain structure from motion: on a simulated survey over a hill the elevation map follows the
 // simulated terrain's true elevation; the statistical filter drops isolated points; slope and
 // roughness of a known plane; the products parse; and on Brighton Beach's real flight the trees
-// stand above the lawns and roads.
+// stand above the lawns and roads; the pairs' essential-matrix search stops once it could not
+// find enough inliers to count.
 #include "aeroasis/perception/terrain_reconstruction.hpp"
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,6 +26,7 @@
 #include "common/shared_data.hpp"
 #include "common/temp_dir.hpp"
 #include "perception/mapping_test_world.hpp"
+#include "terrain_pair_geometry.hpp"
 
 namespace aeroasis {
 namespace {
@@ -258,6 +264,65 @@ TEST(TerrainReconstruction, RefusesBadInputNamingTheFrame) {
   auto v = bad.Validate();
   ASSERT_FALSE(v);
   EXPECT_NE(v.error().message.find("min_parallax_deg"), std::string::npos);
+}
+
+// Two views of `inliers` points of a scene (normalised image coordinates, a little noise) and
+// `outliers` pairs that agree on nothing.
+struct ViewPair {
+  std::vector<cv::Point2d> a, b;
+};
+ViewPair TwoViews(int inliers, int outliers, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uniform(-1, 1);
+  std::normal_distribution<double> noise(0, 0.2 / 400);
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(0.1, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+  const Eigen::Vector3d t(1, 0.2, 0.1);
+  ViewPair v;
+  for (int i = 0; i < inliers; ++i) {
+    const Eigen::Vector3d x(4 * uniform(rng), 3 * uniform(rng), 10 + 3 * uniform(rng));
+    const Eigen::Vector3d y = r * x + t;
+    v.a.emplace_back(x.x() / x.z() + noise(rng), x.y() / x.z() + noise(rng));
+    v.b.emplace_back(y.x() / y.z() + noise(rng), y.y() / y.z() + noise(rng));
+  }
+  for (int i = 0; i < outliers; ++i) {
+    v.a.emplace_back(0.4 * uniform(rng), 0.3 * uniform(rng));
+    v.b.emplace_back(0.4 * uniform(rng), 0.3 * uniform(rng));
+  }
+  return v;
+}
+
+int EssentialInliers(const ViewPair& v, int max_samples, cv::Mat* mask) {
+  const cv::Mat e =
+      cv::findEssentialMat(v.a, v.b, 1.0, cv::Point2d(0, 0), cv::RANSAC,
+                           terrain_internal::kEpipolarConfidence, 1.0 / 400, max_samples, *mask);
+  return e.empty() || mask->empty() ? 0 : cv::countNonZero(*mask);
+}
+
+// The pair's RANSAC draws only the samples that finding min_pair_inliers inliers needs: a pair
+// with that many gets the very model of the unbounded search; one with fewer stays below it.
+TEST(TerrainReconstruction, EpipolarSearchIsBoundedByWhatAPairNeedsToCount) {
+  using terrain_internal::EpipolarSamplesToFind;
+  constexpr int kMinInliers = TerrainOptions{}.min_pair_inliers;
+  EXPECT_EQ(EpipolarSamplesToFind(kMinInliers, kMinInliers), 1);
+  EXPECT_EQ(EpipolarSamplesToFind(kMinInliers, 2000), terrain_internal::kMaxEpipolarSamples);
+  EXPECT_LT(EpipolarSamplesToFind(kMinInliers, 30), 100);
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    // 24 of 30 agree: the bound (49 samples) leaves RANSAC's own stop (17) alone.
+    const ViewPair kept = TwoViews(24, 6, seed);
+    cv::Mat unbounded, bounded;
+    const int all = EssentialInliers(kept, terrain_internal::kMaxEpipolarSamples, &unbounded);
+    const int some = EssentialInliers(kept, EpipolarSamplesToFind(kMinInliers, 30), &bounded);
+    ASSERT_GE(all, kMinInliers) << "seed " << seed;
+    EXPECT_EQ(some, all) << "seed " << seed;
+    EXPECT_EQ(cv::countNonZero(unbounded != bounded), 0) << "seed " << seed;
+    // 12 of 40 agree: the pair adds nothing with or without the bound.
+    const ViewPair dropped = TwoViews(12, 28, seed);
+    EXPECT_LT(EssentialInliers(dropped, EpipolarSamplesToFind(kMinInliers, 40), &bounded),
+              kMinInliers);
+    EXPECT_LT(EssentialInliers(dropped, terrain_internal::kMaxEpipolarSamples, &unbounded),
+              kMinInliers);
+  }
 }
 
 // Brighton Beach (DJI Phantom 3, gimbal, 40 m above take-off) over a park with tall trees. The
