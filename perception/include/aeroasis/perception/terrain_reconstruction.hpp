@@ -6,13 +6,14 @@
 // Corners are TRACKED from frame to frame (pyramidal Lucas-Kanade on a contrast-equalised copy,
 // started where the ground plane puts each corner -- the navigator's homography, or the one the
 // two poses imply -- so that rotations and long baselines are followed; a forward-backward check
-// drops what does not track both ways) and checked against the epipolar geometry of the pair (an
-// essential-matrix RANSAC, not a homography: points off the ground plane -- trees, buildings --
-// are what structure is made of). When tracks end they are triangulated with the frames' camera
-// poses (frame_pose.hpp: the estimated motion) and refined by a bundle adjustment (Ceres: points,
-// camera positions and rotations -- quaternions on EigenQuaternionManifold -- with the pose
-// estimates as priors, the altimeter's height over the points below each camera, and a robust
-// loss on the reprojection errors). Points must be seen with
+// drops what does not track both ways; a new corner is refined to the sub-pixel once it has
+// tracked) and checked against the epipolar geometry of the pair (an essential-matrix RANSAC, not
+// a homography: points off the ground plane -- trees, buildings -- are what structure is made of;
+// it searches no longer than finding min_pair_inliers inliers takes). When tracks end they are
+// triangulated with the frames' camera poses (frame_pose.hpp: the estimated motion) and refined by
+// a bundle adjustment (Ceres: points, camera positions and rotations -- quaternions on
+// EigenQuaternionManifold -- with the pose estimates as priors, the altimeter's height over the
+// points below each camera, and a robust loss on the reprojection errors). Points must be seen with
 // enough parallax, reproject within a few pixels, and lie in front of and below their cameras;
 // a PCL statistical outlier filter then removes isolated points. The elevation grid takes the
 // median height of the points per cell; slope comes from the grid's gradient, roughness is the
