@@ -204,15 +204,24 @@ void SlicSuperpixels::UpdateCentres() {
   sum_x_.assign(seeds, 0);
   sum_y_.assign(seeds, 0);
   for (int b = 0; b < channels_; ++b) sum_[b].assign(seeds, 0);
+  // Along runs of one label: the run's sums in registers, added to the seed's once.
   for (int y = 0; y < height_; ++y) {
     const std::int32_t* label = labels_.data() + static_cast<std::size_t>(y) * width_;
     const std::uint8_t* px = pixels_.data() + static_cast<std::size_t>(y) * width_ * channels_;
-    for (int x = 0; x < width_; ++x) {
+    for (int x = 0; x < width_;) {
       const auto k = static_cast<std::size_t>(label[x]);
-      ++count_[k];
-      sum_x_[k] += x;
-      sum_y_[k] += y;
-      for (int b = 0; b < channels_; ++b) sum_[b][k] += px[x * channels_ + b];
+      int end = x + 1;
+      while (end < width_ && label[end] == label[x]) ++end;
+      const std::int64_t len = end - x;
+      count_[k] += static_cast<int>(len);
+      sum_x_[k] += (x + end - 1) * len / 2;
+      sum_y_[k] += y * len;
+      for (int b = 0; b < channels_; ++b) {
+        std::int64_t sum = 0;
+        for (int i = x; i < end; ++i) sum += px[i * channels_ + b];
+        sum_[b][k] += sum;
+      }
+      x = end;
     }
   }
   bool exact = true;

@@ -499,13 +499,16 @@ void FeatureComputer::ComputeNodata() {
       const std::uint8_t* b = bands_[1].ptr<std::uint8_t>(y);
       const std::uint8_t* g = bands_[2].ptr<std::uint8_t>(y);
       const std::uint8_t* r = bands_[3].ptr<std::uint8_t>(y);
+      // Byte-wide operations only, so the loop vectorises.
+      int row_candidates = 0;
       for (int x = 0; x < width_; ++x) {
-        const int hi = std::max({b[x], g[x], r[x]});
-        const int lo = std::min({b[x], g[x], r[x]});
+        const std::uint8_t hi = std::max(std::max(b[x], g[x]), r[x]);
+        const std::uint8_t lo = std::min(std::min(b[x], g[x]), r[x]);
         const bool fill = hi <= black || lo >= white;
         out[x] = fill ? 255 : 0;
-        candidates += fill;
+        row_candidates += fill;
       }
+      candidates += row_candidates;
     }
   }
   has_nodata_ = candidates >= options_.nodata_min_area_px;
