@@ -127,29 +127,42 @@ void SumFootprints(const CameraGeometry& g, const cv::Mat* labels, int width, in
   const Eigen::Vector3d d0 = g.enu_from_camera.col(2) - g.k.cx_px * du - g.k.cy_px * dv;
   const double h = g.height_m;
   const double area_scale = h * h / (g.k.fx_px * g.k.fy_px);
+  // The sums are held in registers -- the whole frame's for the pass, a region's along a run of
+  // its label -- and stored once: the same additions in the same order as through memory.
+  FootprintSums all = *whole;
   for (int v = 0; v < height; ++v) {
     const std::int32_t* lab = labels != nullptr ? labels->ptr<std::int32_t>(v) : nullptr;
     const Eigen::Vector3d row = d0 + v * dv;
-    for (int u = 0; u < width; ++u) {
-      const Eigen::Vector3d d = row + u * du;
-      if (d.z() >= -kMinRayDepressionSine * d.norm()) continue;
-      const double down = -d.z();
-      const double area = area_scale / (down * down * down);
-      const double s = h / down;  // metres along d to the plane
-      const double east = s * d.x(), north = s * d.y();
-      whole->area_m2 += area;
-      whole->east += area * east;
-      whole->north += area * north;
-      ++whole->hits;
+    for (int u = 0; u < width;) {
+      int end = width;
       if (lab != nullptr) {
-        FootprintSums& r = (*regions)[lab[u]];
-        r.area_m2 += area;
-        r.east += area * east;
-        r.north += area * north;
-        ++r.hits;
+        end = u + 1;
+        while (end < width && lab[end] == lab[u]) ++end;
       }
+      const int run_label = lab != nullptr ? lab[u] : -1;
+      FootprintSums run = run_label >= 0 ? (*regions)[run_label] : FootprintSums{};
+      for (; u < end; ++u) {
+        const Eigen::Vector3d d = row + u * du;
+        if (d.z() >= -kMinRayDepressionSine * d.norm()) continue;
+        const double down = -d.z();
+        const double area = area_scale / (down * down * down);
+        const double s = h / down;  // metres along d to the plane
+        const double east = s * d.x(), north = s * d.y();
+        all.area_m2 += area;
+        all.east += area * east;
+        all.north += area * north;
+        ++all.hits;
+        if (run_label >= 0) {
+          run.area_m2 += area;
+          run.east += area * east;
+          run.north += area * north;
+          ++run.hits;
+        }
+      }
+      if (run_label >= 0) (*regions)[run_label] = run;
     }
   }
+  *whole = all;
 }
 
 std::optional<GroundFootprint> MakeFootprint(const FootprintSums& s, const CameraGeometry& g,
