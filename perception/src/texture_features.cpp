@@ -8,8 +8,10 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <type_traits>
 
 #include "aeroasis/core/pose.hpp"
+#include "chamfer_distance.hpp"
 
 namespace aeroasis::feature_detail {
 
@@ -497,13 +499,16 @@ void FeatureComputer::ComputeNodata() {
       const std::uint8_t* b = bands_[1].ptr<std::uint8_t>(y);
       const std::uint8_t* g = bands_[2].ptr<std::uint8_t>(y);
       const std::uint8_t* r = bands_[3].ptr<std::uint8_t>(y);
+      // Byte-wide operations only, so the loop vectorises.
+      int row_candidates = 0;
       for (int x = 0; x < width_; ++x) {
-        const int hi = std::max({b[x], g[x], r[x]});
-        const int lo = std::min({b[x], g[x], r[x]});
+        const std::uint8_t hi = std::max(std::max(b[x], g[x]), r[x]);
+        const std::uint8_t lo = std::min(std::min(b[x], g[x]), r[x]);
         const bool fill = hi <= black || lo >= white;
         out[x] = fill ? 255 : 0;
-        candidates += fill;
+        row_candidates += fill;
       }
+      candidates += row_candidates;
     }
   }
   has_nodata_ = candidates >= options_.nodata_min_area_px;
@@ -603,14 +608,16 @@ void FeatureComputer::ComputeLbp(const cv::Mat& grey, cv::Mat* codes) const {
     const std::uint8_t* mid = grey.ptr<std::uint8_t>(y);
     const std::uint8_t* down = grey.ptr<std::uint8_t>(y + 1);
     std::uint8_t* out = codes->ptr<std::uint8_t>(y);
+    // The codes first, in a loop the compiler vectorises, then their classes through the table.
     for (int x = 1; x + 1 < w; ++x) {
-      const int c = mid[x];
+      const std::uint8_t c = mid[x];
       // Neighbours in circular order, so transitions count around the ring.
-      const int code = (up[x - 1] >= c) | (up[x] >= c) << 1 | (up[x + 1] >= c) << 2 |
-                       (mid[x + 1] >= c) << 3 | (down[x + 1] >= c) << 4 | (down[x] >= c) << 5 |
-                       (down[x - 1] >= c) << 6 | (mid[x - 1] >= c) << 7;
-      out[x] = kLut[code];
+      out[x] = static_cast<std::uint8_t>((up[x - 1] >= c) | (up[x] >= c) << 1 |
+                                         (up[x + 1] >= c) << 2 | (mid[x + 1] >= c) << 3 |
+                                         (down[x + 1] >= c) << 4 | (down[x] >= c) << 5 |
+                                         (down[x - 1] >= c) << 6 | (mid[x - 1] >= c) << 7);
     }
+    for (int x = 1; x + 1 < w; ++x) out[x] = kLut[out[x]];
   }
 }
 
@@ -795,7 +802,7 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
         if (down != nullptr && down[x] != lab[x]) b[x] = b_down[x] = 0;
       }
     }
-    cv::distanceTransform(boundary_, depth_, cv::DIST_L2, 3, CV_32F);
+    ChamferDistance(boundary_, &depth_);
     // Along a run of one label the maximum is kept in a register and stored once per run.
     for (int y = 0; y < height_; ++y) {
       const std::int32_t* lab = labels->ptr<std::int32_t>(y);
@@ -869,141 +876,260 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   // the sums of the regions' (valid and rim pixels alike): counted once, per region.
   const bool whole_histograms_per_pixel = !kRegions || has_nodata_;
 
-  // Pass 1 at full resolution: counts, histograms, moments, gradients, LBP, perimeter.
-  for (int y = 0; y < height_; ++y) {
+  // Pass 1 at full resolution: counts, histograms, moments, gradients, LBP, perimeter. It runs
+  // along the runs of one label in each row, in four sweeps that each hold few sums: a block's
+  // sums stay in registers along a run and are written back at its end, the whole frame's for
+  // the whole sweep -- the same additions, in the same order, as a pixel at a time through
+  // memory (whose stores bound the loop), and whole-number sums of a run in closed form.
+  // Calls body(x_begin, x_end, block) for each run of row `lab` (the whole frame alone: the row).
+  auto for_each_run = [&](const std::int32_t* lab, auto&& body) {
+    for (int x = 0; x < width_;) {
+      int end = width_, l = wi;
+      if constexpr (kRegions) {
+        l = lab[x];
+        end = x + 1;
+        while (end < width_ && lab[end] == l) ++end;
+      }
+      body(x, end, l);
+      x = end;
+    }
+  };
+  auto squares_below = [](std::int64_t v) { return v * (v - 1) * (2 * v - 1) / 6; };
+  struct Rows1 {
     const std::int32_t* lab = nullptr;
     const std::int32_t* lab_down = nullptr;
-    if constexpr (kRegions) {
-      lab = labels->ptr<std::int32_t>(y);
-      lab_down = y + 1 < height_ ? labels->ptr<std::int32_t>(y + 1) : nullptr;
-    }
     const std::uint8_t* band[4] = {};
-    for (int b = 0; b < nb; ++b) band[b] = bands_[b].ptr<std::uint8_t>(y);
-    const std::uint8_t* nod = has_nodata_ ? nodata_.ptr<std::uint8_t>(y) : nullptr;
-    const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
-    const std::uint8_t* tex = has_nodata_ ? tex_valid_.ptr<std::uint8_t>(y) : nullptr;
-    const float* gx = gx_.ptr<float>(y);
-    const float* gy = gy_.ptr<float>(y);
-    const float* lap = lap_.ptr<float>(y);
-    const float* coh = coherence_.ptr<float>(y);
-    const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
-    const float* depth = kRegions ? depth_.ptr<float>(y) : nullptr;
+    const std::uint8_t* nod = nullptr;
+    const std::uint8_t* val = nullptr;
+    const std::uint8_t* tex = nullptr;
+    const float* depth = nullptr;
+  };
+  auto rows1 = [&](int y) {
+    Rows1 r;
+    if constexpr (kRegions) {
+      r.lab = labels->ptr<std::int32_t>(y);
+      r.lab_down = y + 1 < height_ ? labels->ptr<std::int32_t>(y + 1) : nullptr;
+      r.depth = depth_.ptr<float>(y);
+    }
+    for (int b = 0; b < nb; ++b) r.band[b] = bands_[b].ptr<std::uint8_t>(y);
+    if (has_nodata_) {
+      r.nod = nodata_.ptr<std::uint8_t>(y);
+      r.val = valid_.ptr<std::uint8_t>(y);
+      r.tex = tex_valid_.ptr<std::uint8_t>(y);
+    }
+    return r;
+  };
+  // Sweep 1: geometry, counts, histograms, perimeter and adjacency (whole numbers).
+  std::int64_t whole_saturated = 0, whole_black = 0, whole_nodata = 0, whole_valid = 0;
+  std::int64_t whole_border = 0;
+  for (int y = 0; y < height_; ++y) {
+    const Rows1 r = rows1(y);
     whole.count_all += width_;
     whole.sx += row_sx;
     whole.sy += static_cast<std::int64_t>(y) * width_;
     whole.sxx += row_sxx;
     whole.sxy += row_sx * y;
     whole.syy += static_cast<std::int64_t>(y) * y * width_;
-    for (int x = 0; x < width_; ++x) {
-      Sums* s = nullptr;
-      int l = 0;
-      if constexpr (kRegions) {
-        l = lab[x];
-        s = &sums_[l];
-        ++s->count_all;
-        s->sx += x;
-        s->sy += y;
-        s->sxx += static_cast<std::int64_t>(x) * x;
-        s->sxy += static_cast<std::int64_t>(x) * y;
-        s->syy += static_cast<std::int64_t>(y) * y;
-        if (s->count_all == 1) {
-          s->x0 = s->x1 = x;
-          s->y0 = s->y1 = y;
-        } else {
-          s->x0 = std::min(s->x0, x);
-          s->x1 = std::max(s->x1, x);
-          s->y1 = y;  // raster order: rows only grow
+    const int row_border = (y == 0) + (y == height_ - 1);
+    for_each_run(r.lab, [&](int x0, int x1, int l) {
+      const std::int64_t len = x1 - x0;
+      const std::int64_t border = (x0 == 0) + (x1 == width_) + row_border * len;
+      whole_border += border;
+      std::int64_t saturated = 0, clipped = 0, fill = 0, valid = 0, below = 0;
+      const float need = kRegions ? need_rim[l] : 0.0F;
+      for (int x = x0; x < x1; ++x) {
+        // Saturation and clipping look at the recorded bands, not the derived grey.
+        int hi = r.band[0][x];
+        if (nb == 4) hi = std::max({r.band[1][x], r.band[2][x], r.band[3][x]});
+        saturated += hi >= sat;
+        clipped += hi <= black;
+        fill += r.nod != nullptr && r.nod[x];
+        const bool valid_whole = r.val == nullptr || r.val[x] != 0;
+        whole_valid += valid_whole;
+        if (whole_histograms_per_pixel) {
+          std::uint32_t* hw = band_hist(wi, valid_whole);
+          for (int b = 0; b < nb; ++b) ++hw[b * 512 + r.band[b][x]];
+        }
+        if constexpr (kRegions) {
+          const bool valid_region = valid_whole && r.depth[x] >= need;
+          valid += valid_region;
+          std::uint32_t* h = band_hist(l, valid_region);
+          for (int b = 0; b < nb; ++b) ++h[b * 512 + r.band[b][x]];
+          if (r.lab_down != nullptr && r.lab_down[x] != l) {
+            ++below;
+            ++sums_[r.lab_down[x]].perimeter_edges;
+            link(l, r.lab_down[x], &last_down);
+          }
         }
       }
-      // Saturation and clipping look at the recorded bands, not the derived grey.
-      int hi = band[0][x], lo = band[0][x];
-      if (nb == 4) {
-        hi = std::max({band[1][x], band[2][x], band[3][x]});
-        lo = std::min({band[1][x], band[2][x], band[3][x]});
-      }
-      const bool saturated = hi >= sat, clipped = hi <= black;
-      const bool fill = nod != nullptr && nod[x];
-      whole.count_saturated += saturated;
-      whole.count_black += clipped;
-      whole.count_nodata += fill;
-      const bool valid_whole = val == nullptr || val[x] != 0;
-      if (whole_histograms_per_pixel) {
-        std::uint32_t* hw = band_hist(wi, valid_whole);
-        for (int b = 0; b < nb; ++b) ++hw[b * 512 + band[b][x]];
-      }
-      bool valid_region = false;
+      whole_saturated += saturated;
+      whole_black += clipped;
+      whole_nodata += fill;
       if constexpr (kRegions) {
-        s->count_saturated += saturated;
-        s->count_black += clipped;
-        s->count_nodata += fill;
-        valid_region = valid_whole && depth[x] >= need_rim[l];
-        std::uint32_t* h = band_hist(l, valid_region);
-        for (int b = 0; b < nb; ++b) ++h[b * 512 + band[b][x]];
+        Sums& t = sums_[l];
+        const std::int64_t sum_x = (x0 + x1 - 1) * len / 2;
+        if (t.count_all == 0) {
+          t.x0 = x0;
+          t.x1 = x1 - 1;
+          t.y0 = y;
+        } else {
+          t.x0 = std::min(t.x0, x0);
+          t.x1 = std::max(t.x1, x1 - 1);
+        }
+        t.y1 = y;  // raster order: rows only grow
+        t.count_all += len;
+        t.sx += sum_x;
+        t.sy += y * len;
+        t.sxx += squares_below(x1) - squares_below(x0);
+        t.sxy += sum_x * y;
+        t.syy += static_cast<std::int64_t>(y) * y * len;
+        t.count_saturated += saturated;
+        t.count_black += clipped;
+        t.count_nodata += fill;
+        t.count_valid += valid;
+        t.border_edges += border;
+        t.perimeter_edges += border + below;
+        if (x1 < width_) {
+          ++t.perimeter_edges;
+          ++sums_[r.lab[x1]].perimeter_edges;
+          link(l, r.lab[x1], &last_right);
+        }
       }
-      if (valid_whole) {
-        ++whole.count_valid;
-        if constexpr (kRegions) s->count_valid += valid_region;
-        if (nb == 4) {
-          const int sum = band[1][x] + band[2][x] + band[3][x];
+    });
+  }
+  whole.count_saturated += whole_saturated;
+  whole.count_black += whole_black;
+  whole.count_nodata += whole_nodata;
+  whole.count_valid += whole_valid;
+  whole.border_edges += whole_border;
+  whole.perimeter_edges += whole_border;
+  // Sweep 2: chromaticity and saturation of the valid pixels.
+  if (nb == 4) {
+    struct Chroma {
+      double c[3], saturation;
+    };
+    auto load = [](const Sums& t) {
+      return Chroma{{t.chroma[0], t.chroma[1], t.chroma[2]}, t.chroma_saturation};
+    };
+    auto store = [](const Chroma& c, Sums* t) {
+      for (int b = 0; b < 3; ++b) t->chroma[b] = c.c[b];
+      t->chroma_saturation = c.saturation;
+    };
+    Chroma chroma_whole = load(whole);
+    for (int y = 0; y < height_; ++y) {
+      const Rows1 r = rows1(y);
+      for_each_run(r.lab, [&](int x0, int x1, int l) {
+        Chroma chroma_region = load(sums_[l]);
+        const float need = kRegions ? need_rim[l] : 0.0F;
+        for (int x = x0; x < x1; ++x) {
+          if (r.val != nullptr && r.val[x] == 0) continue;
+          const int v[3] = {r.band[1][x], r.band[2][x], r.band[3][x]};
+          const int sum = v[0] + v[1] + v[2];
           double chroma[3] = {1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0};
           double saturation = 0.0;
           if (sum > 0) {
-            for (int b = 0; b < 3; ++b) chroma[b] = static_cast<double>(band[b + 1][x]) / sum;
+            const int hi = std::max({v[0], v[1], v[2]});
+            const int lo = std::min({v[0], v[1], v[2]});
+            for (int b = 0; b < 3; ++b) chroma[b] = static_cast<double>(v[b]) / sum;
             saturation = static_cast<double>(hi - lo) / hi;
           }
-          for (int b = 0; b < 3; ++b) whole.chroma[b] += chroma[b];
-          if (sum > 0) whole.chroma_saturation += saturation;
+          for (int b = 0; b < 3; ++b) chroma_whole.c[b] += chroma[b];
+          if (sum > 0) chroma_whole.saturation += saturation;
           if constexpr (kRegions) {
-            if (valid_region) {
-              for (int b = 0; b < 3; ++b) s->chroma[b] += chroma[b];
-              if (sum > 0) s->chroma_saturation += saturation;
+            if (r.depth[x] >= need) {
+              for (int b = 0; b < 3; ++b) chroma_region.c[b] += chroma[b];
+              if (sum > 0) chroma_region.saturation += saturation;
             }
           }
         }
-      }
-      if ((tex == nullptr || tex[x]) && lbp[x] != 255) {
-        const double gxx = static_cast<double>(gx[x]) * gx[x];
-        const double gxy = static_cast<double>(gx[x]) * gy[x];
-        const double gyy = static_cast<double>(gy[x]) * gy[x];
-        const double g2 = gxx + gyy;
-        const double g = std::sqrt(g2);
-        const double lap2 = static_cast<double>(lap[x]) * lap[x];
-        auto add = [&](Sums& t) {
-          ++t.count_tex;
-          t.grad_abs += g;
-          t.grad_sq += g2;
-          t.lap_sq += lap2;
-          t.jxx += gxx;
-          t.jxy += gxy;
-          t.jyy += gyy;
-          t.coherence += coh[x];
-          ++t.lbp1[lbp[x]];
-        };
-        add(whole);
+        if constexpr (kRegions) store(chroma_region, &sums_[l]);
+      });
+    }
+    store(chroma_whole, &whole);
+  }
+  // Sweeps 3 and 4: gradient, Laplacian, coherence and LBP of the pixels whose filters see no
+  // fill, then the gradients' structure tensor.
+  struct Gradient {
+    std::int64_t count;
+    double grad_abs, grad_sq, lap_sq, coherence;
+  };
+  struct Tensor {
+    double jxx, jxy, jyy;
+  };
+  Gradient gradient_whole{whole.count_tex, whole.grad_abs, whole.grad_sq, whole.lap_sq,
+                          whole.coherence};
+  Tensor tensor_whole{whole.jxx, whole.jxy, whole.jyy};
+  for (const bool tensor : {false, true}) {
+    for (int y = 0; y < height_; ++y) {
+      const Rows1 r = rows1(y);
+      const float* gx = gx_.ptr<float>(y);
+      const float* gy = gy_.ptr<float>(y);
+      const float* lap = lap_.ptr<float>(y);
+      const float* coh = coherence_.ptr<float>(y);
+      const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
+      for_each_run(r.lab, [&](int x0, int x1, int l) {
+        Sums& t = sums_[l];
+        Gradient gradient_region{t.count_tex, t.grad_abs, t.grad_sq, t.lap_sq, t.coherence};
+        Tensor tensor_region{t.jxx, t.jxy, t.jyy};
+        const float need = kRegions ? need_full[l] : 0.0F;
+        for (int x = x0; x < x1; ++x) {
+          if ((r.tex != nullptr && !r.tex[x]) || lbp[x] == 255) continue;
+          const bool in_region = kRegions && r.depth[x] >= need;
+          if (tensor) {
+            const double gxx = static_cast<double>(gx[x]) * gx[x];
+            const double gxy = static_cast<double>(gx[x]) * gy[x];
+            const double gyy = static_cast<double>(gy[x]) * gy[x];
+            auto add = [&](Tensor& s) {
+              s.jxx += gxx;
+              s.jxy += gxy;
+              s.jyy += gyy;
+            };
+            add(tensor_whole);
+            if (in_region) add(tensor_region);
+          } else {
+            const double g2 =
+                static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
+            const double g = std::sqrt(g2);
+            const double lap2 = static_cast<double>(lap[x]) * lap[x];
+            auto add = [&](Gradient& s) {
+              ++s.count;
+              s.grad_abs += g;
+              s.grad_sq += g2;
+              s.lap_sq += lap2;
+              s.coherence += coh[x];
+            };
+            add(gradient_whole);
+            ++whole.lbp1[lbp[x]];
+            if (in_region) {
+              add(gradient_region);
+              ++t.lbp1[lbp[x]];
+            }
+          }
+        }
         if constexpr (kRegions) {
-          if (depth[x] >= need_full[l]) add(*s);
+          if (tensor) {
+            t.jxx = tensor_region.jxx;
+            t.jxy = tensor_region.jxy;
+            t.jyy = tensor_region.jyy;
+          } else {
+            t.count_tex = gradient_region.count;
+            t.grad_abs = gradient_region.grad_abs;
+            t.grad_sq = gradient_region.grad_sq;
+            t.lap_sq = gradient_region.lap_sq;
+            t.coherence = gradient_region.coherence;
+          }
         }
-      }
-      // Perimeter in pixel edges.
-      const int border = (x == 0) + (x == width_ - 1) + (y == 0) + (y == height_ - 1);
-      whole.border_edges += border;
-      whole.perimeter_edges += border;
-      if constexpr (kRegions) {
-        s->border_edges += border;
-        s->perimeter_edges += border;
-        if (x + 1 < width_ && lab[x + 1] != l) {
-          ++s->perimeter_edges;
-          ++sums_[lab[x + 1]].perimeter_edges;
-          link(l, lab[x + 1], &last_right);
-        }
-        if (lab_down != nullptr && lab_down[x] != l) {
-          ++s->perimeter_edges;
-          ++sums_[lab_down[x]].perimeter_edges;
-          link(l, lab_down[x], &last_down);
-        }
-      }
+      });
     }
   }
+  whole.count_tex = gradient_whole.count;
+  whole.grad_abs = gradient_whole.grad_abs;
+  whole.grad_sq = gradient_whole.grad_sq;
+  whole.lap_sq = gradient_whole.lap_sq;
+  whole.coherence = gradient_whole.coherence;
+  whole.jxx = tensor_whole.jxx;
+  whole.jxy = tensor_whole.jxy;
+  whole.jyy = tensor_whole.jyy;
 
   if (!whole_histograms_per_pixel) {
     for (int b = 0; b < nb; ++b) {
@@ -1153,82 +1279,165 @@ void FeatureComputer::AccumulateImpl(const cv::Mat* labels, int region_count,
   const std::uint8_t* whole_lut = &glcm_lut_[static_cast<std::size_t>(wi) * 256];
   std::uint32_t* whole_glcm =
       &glcm_pairs_[static_cast<std::size_t>(wi) * 2 * kGlcmPartners * gl * gl];
+  // Radial alignment and the phases' Laplacian energy. A block's sums are held in registers
+  // along a run of its label and written back at the run's end: the same additions, in the same
+  // order, as through memory a pixel at a time. A pixel that adds nothing to a sum adds +0.0,
+  // which leaves these sums of non-negative terms (from +0.0) as they are, so the loop has no
+  // branch on the pixels' values.
+  struct Radial {
+    double lap_sq[2];
+    std::int64_t count[2];
+    double num, den;
+  };
+  auto load = [](const Sums& t) {
+    return Radial{{t.phase_lap_sq[0], t.phase_lap_sq[1]},
+                  {t.phase_count[0], t.phase_count[1]},
+                  t.radial_num,
+                  t.radial_den};
+  };
+  auto store = [](const Radial& r, Sums* t) {
+    for (int phase = 0; phase < 2; ++phase) {
+      t->phase_lap_sq[phase] = r.lap_sq[phase];
+      t->phase_count[phase] = r.count[phase];
+    }
+    t->radial_num = r.num;
+    t->radial_den = r.den;
+  };
+  Radial radial_whole = load(whole);
   for (int y = 0; y < height_; ++y) {
     const std::int32_t* lab = kRegions ? labels->ptr<std::int32_t>(y) : nullptr;
     const std::uint8_t* grey = bands_[0].ptr<std::uint8_t>(y);
-    const std::uint8_t* val = has_nodata_ ? valid_.ptr<std::uint8_t>(y) : nullptr;
     const std::uint8_t* tex = has_nodata_ ? tex_valid_.ptr<std::uint8_t>(y) : nullptr;
     const float* gx = gx_.ptr<float>(y);
     const float* gy = gy_.ptr<float>(y);
     const std::uint8_t* lbp = lbp1_.ptr<std::uint8_t>(y);
     const float* lap_row = lap_.ptr<float>(y);
     const float* depth = kRegions ? depth_.ptr<float>(y) : nullptr;
-    // Rows of the co-occurrence partners: (d, 0) on this row, (0, d), (d, d), (-d, d) on row y+d.
-    struct Rows {
-      const std::int32_t* lab = nullptr;
-      const std::uint8_t* grey = nullptr;
-      const std::uint8_t* val = nullptr;
-    } below[2];
-    for (int di = 0; di < 2; ++di) {
-      const int y2 = y + kGlcmDistances[di];
-      if (y2 >= height_) continue;
-      below[di].grey = bands_[0].ptr<std::uint8_t>(y2);
-      if constexpr (kRegions) below[di].lab = labels->ptr<std::int32_t>(y2);
-      if (has_nodata_) below[di].val = valid_.ptr<std::uint8_t>(y2);
-    }
-    const int width = width_;  // a local: the counts' stores could otherwise alias width_
-    for (int x = 0; x < width; ++x) {
-      const int l = kRegions ? lab[x] : wi;
-      if ((tex == nullptr || tex[x]) && lbp[x] != 255) {
+    const int width = width_;
+    auto add = [&](Radial& t, int x, double lap2, double g2, double cx_block, double ry, int otsu) {
+      const bool bright = grey[x] > otsu;
+      t.lap_sq[0] += bright ? 0.0 : lap2;
+      t.lap_sq[1] += bright ? lap2 : 0.0;
+      t.count[0] += !bright;
+      t.count[1] += bright;
+      const double rx = x - cx_block;
+      const double r2 = rx * rx + ry * ry;
+      const bool off_centre = r2 >= 1.0;
+      const double dot = gx[x] * rx + gy[x] * ry;
+      t.num += off_centre ? dot * dot / r2 : 0.0;
+      t.den += off_centre ? g2 : 0.0;
+    };
+    const double ry_whole = y - cy[wi];
+    for (int x = 0; x < width;) {
+      int end = width;
+      int l = wi;
+      if constexpr (kRegions) {
+        l = lab[x];
+        end = x + 1;
+        while (end < width && lab[end] == l) ++end;
+      }
+      Radial radial_region = load(sums_[l]);
+      const double cx_region = cx[l], ry_region = y - cy[l];
+      const float need = kRegions ? need_full[l] : 0.0F;
+      for (; x < end; ++x) {
+        if ((tex != nullptr && !tex[x]) || lbp[x] == 255) continue;
         const double lap2 = static_cast<double>(lap_row[x]) * lap_row[x];
         const double g2 = static_cast<double>(gx[x]) * gx[x] + static_cast<double>(gy[x]) * gy[x];
-        auto add = [&](Sums& t, int block) {
-          const int phase = grey[x] <= otsu_[block] ? 0 : 1;
-          t.phase_lap_sq[phase] += lap2;
-          ++t.phase_count[phase];
-          const double rx = x - cx[block], ry = y - cy[block];
-          const double r2 = rx * rx + ry * ry;
-          if (r2 >= 1.0) {
-            const double dot = gx[x] * rx + gy[x] * ry;
-            t.radial_num += dot * dot / r2;
-            t.radial_den += g2;
-          }
-        };
-        add(whole, wi);
+        add(radial_whole, x, lap2, g2, cx[wi], ry_whole, otsu_[wi]);
         if constexpr (kRegions) {
-          if (depth[x] >= need_full[l]) add(sums_[l], l);
+          if (depth[x] >= need) add(radial_region, x, lap2, g2, cx_region, ry_region, otsu_[l]);
         }
       }
-      if (val != nullptr && !val[x]) continue;
-      // Co-occurrences with the partners of the same block: for the whole frame every partner
-      // inside the frame, for a region those of the same label.
-      auto count_pairs = [&](const std::uint8_t* lut, std::uint32_t* pairs, bool same_label) {
-        const int qa = lut[grey[x]];
-        for (int di = 0; di < 2; ++di) {
-          const int d = kGlcmDistances[di];
-          std::uint32_t* m = pairs + static_cast<std::size_t>(di) * kGlcmPartners * gl * gl;
-          auto pair = [&](int partner, const std::int32_t* lab2, const std::uint8_t* grey2,
-                          const std::uint8_t* val2, int x2) {
-            if (x2 < 0 || x2 >= width) return;
-            if (same_label && lab2[x2] != l) return;
-            if (val2 != nullptr && !val2[x2]) return;
-            const int qb = lut[grey2[x2]];
-            ++m[(partner * gl + qa) * gl + qb];
-          };
-          pair(0, lab, grey, val, x + d);
-          const Rows& r = below[di];
-          if (r.grey == nullptr) continue;
-          pair(1, r.lab, r.grey, r.val, x);
-          pair(2, r.lab, r.grey, r.val, x + d);
-          pair(3, r.lab, r.grey, r.val, x - d);
-        }
-      };
-      count_pairs(whole_lut, whole_glcm, false);
-      if constexpr (kRegions) {
-        count_pairs(&glcm_lut_[static_cast<std::size_t>(l) * 256],
-                    &glcm_pairs_[static_cast<std::size_t>(l) * 2 * kGlcmPartners * gl * gl], true);
+      if constexpr (kRegions) store(radial_region, &sums_[l]);
+    }
+  }
+  store(radial_whole, &whole);
+  // Co-occurrences. Each row's grey levels are quantised once, by the whole frame's table and by
+  // their own block's (a partner counts only within its block, so it shares the block's table),
+  // into a ring of the rows the partners reach; away from the left and right edges the partners
+  // need no bounds checks.
+  static_assert(kGlcmDistances[0] < kGlcmDistances[1]);
+  constexpr int kReach = kGlcmDistances[1];
+  constexpr int kRing = kReach + 1;
+  const std::size_t matrix = static_cast<std::size_t>(gl) * gl;
+  glcm_levels_whole_.resize(static_cast<std::size_t>(kRing) * width_);
+  glcm_levels_block_.resize(static_cast<std::size_t>(kRing) * width_);
+  auto ring_row = [&](std::vector<std::uint8_t>& levels, int y) {
+    return levels.data() + static_cast<std::size_t>(y % kRing) * width_;
+  };
+  auto quantise = [&](int y) {
+    const std::uint8_t* grey = bands_[0].ptr<std::uint8_t>(y);
+    std::uint8_t* q_whole = ring_row(glcm_levels_whole_, y);
+    for (int x = 0; x < width_; ++x) q_whole[x] = whole_lut[grey[x]];
+    if constexpr (kRegions) {
+      const std::int32_t* lab = labels->ptr<std::int32_t>(y);
+      std::uint8_t* q_block = ring_row(glcm_levels_block_, y);
+      for (int x = 0; x < width_; ++x) {
+        q_block[x] = glcm_lut_[static_cast<std::size_t>(lab[x]) * 256 + grey[x]];
       }
     }
+  };
+  for (int y = 0; y < std::min(height_, kReach); ++y) quantise(y);
+  for (int y = 0; y < height_; ++y) {
+    if (y + kReach < height_) quantise(y + kReach);
+    // Rows of the partners: (d, 0) on this row, (0, d), (d, d), (-d, d) on row y + d.
+    struct Rows {
+      const std::int32_t* lab = nullptr;
+      const std::uint8_t* q_whole = nullptr;
+      const std::uint8_t* q_block = nullptr;
+      const std::uint8_t* val = nullptr;
+    };
+    auto rows_of = [&](int y2) {
+      Rows r;
+      if (y2 >= height_) return r;
+      if constexpr (kRegions) r.lab = labels->ptr<std::int32_t>(y2);
+      r.q_whole = ring_row(glcm_levels_whole_, y2);
+      r.q_block = ring_row(glcm_levels_block_, y2);
+      if (has_nodata_) r.val = valid_.ptr<std::uint8_t>(y2);
+      return r;
+    };
+    const Rows here = rows_of(y);
+    const Rows below[2] = {rows_of(y + kGlcmDistances[0]), rows_of(y + kGlcmDistances[1])};
+    const int width = width_;  // a local: the counts' stores could otherwise alias width_
+    // Counts pixel x's pairs; kChecked: whether partners may lie beyond the left or right edge.
+    auto count = [&](int x, auto checked) __attribute__((always_inline)) {
+      constexpr bool kChecked = decltype(checked)::value;
+      if (here.val != nullptr && !here.val[x]) return;
+      const int l = kRegions ? here.lab[x] : wi;
+      std::uint32_t* block_pairs =
+          kRegions ? &glcm_pairs_[static_cast<std::size_t>(l) * 2 * kGlcmPartners * matrix]
+                   : nullptr;
+      const int qa_whole = here.q_whole[x] * gl;
+      const int qa_block = kRegions ? here.q_block[x] * gl : 0;
+      for (int di = 0; di < 2; ++di) {
+        const int d = kGlcmDistances[di];
+        const std::size_t offset = static_cast<std::size_t>(di) * kGlcmPartners * matrix;
+        std::uint32_t* m_whole = whole_glcm + offset;
+        std::uint32_t* m_block = kRegions ? block_pairs + offset : nullptr;
+        // For the whole frame every partner inside the frame, for a region those of its label.
+        auto pair = [&](int partner, const Rows& r, int x2) __attribute__((always_inline)) {
+          if constexpr (kChecked) {
+            if (x2 < 0 || x2 >= width) return;
+          }
+          if (r.val != nullptr && !r.val[x2]) return;
+          ++m_whole[partner * matrix + qa_whole + r.q_whole[x2]];
+          if constexpr (kRegions) {
+            if (r.lab[x2] == l) ++m_block[partner * matrix + qa_block + r.q_block[x2]];
+          }
+        };
+        pair(0, here, x + d);
+        const Rows& r = below[di];
+        if (r.q_whole == nullptr) continue;
+        pair(1, r, x);
+        pair(2, r, x + d);
+        pair(3, r, x - d);
+      }
+    };
+    const int left_end = std::min(kReach, width);
+    const int right_begin = std::max(left_end, width - kReach);
+    for (int x = 0; x < left_end; ++x) count(x, std::true_type{});
+    for (int x = left_end; x < right_begin; ++x) count(x, std::false_type{});
+    for (int x = right_begin; x < width; ++x) count(x, std::true_type{});
   }
   // The symmetric co-occurrence matrices: each pair counted both ways, over the partners.
   glcm_.assign(static_cast<std::size_t>(blocks) * 2 * gl * gl, 0);
