@@ -6,13 +6,14 @@
 // Corners are TRACKED from frame to frame (pyramidal Lucas-Kanade on a contrast-equalised copy,
 // started where the ground plane puts each corner -- the navigator's homography, or the one the
 // two poses imply -- so that rotations and long baselines are followed; a forward-backward check
-// drops what does not track both ways) and checked against the epipolar geometry of the pair (an
-// essential-matrix RANSAC, not a homography: points off the ground plane -- trees, buildings --
-// are what structure is made of). When tracks end they are triangulated with the frames' camera
-// poses (frame_pose.hpp: the estimated motion) and refined by a bundle adjustment (Ceres: points,
-// camera positions and rotations -- quaternions on EigenQuaternionManifold -- with the pose
-// estimates as priors, the altimeter's height over the points below each camera, and a robust
-// loss on the reprojection errors). Points must be seen with
+// drops what does not track both ways; a new corner is refined to the sub-pixel once it has
+// tracked) and checked against the epipolar geometry of the pair (an essential-matrix RANSAC, not
+// a homography: points off the ground plane -- trees, buildings -- are what structure is made of;
+// it searches no longer than finding min_pair_inliers inliers takes). When tracks end they are
+// triangulated with the frames' camera poses (frame_pose.hpp: the estimated motion) and refined by
+// a bundle adjustment (Ceres: points, camera positions and rotations -- quaternions on
+// EigenQuaternionManifold -- with the pose estimates as priors, the altimeter's height over the
+// points below each camera, and a robust loss on the reprojection errors). Points must be seen with
 // enough parallax, reproject within a few pixels, and lie in front of and below their cameras;
 // a PCL statistical outlier filter then removes isolated points. The elevation grid takes the
 // median height of the points per cell; slope comes from the grid's gradient, roughness is the
@@ -53,7 +54,10 @@ struct TerrainOptions {
   int min_corner_distance_px = 4;  // between corners, pixels of the shrunk frame
   double corner_quality = 0.005;   // Shi-Tomasi, relative to the strongest corner
   double clahe_clip_limit = 2.0;   // 0: none
-  int klt_window_px = 15;
+  // OpenCV's Lucas-Kanade runs along each row of the window eight pixels at a time and the rest
+  // one by one: a 16-pixel window costs about half a 15-pixel one, for the same corners tracked
+  // (bench/RESULTS.md).
+  int klt_window_px = 16;
   // Pyramid levels: each doubles how far from its predicted place a corner can be found -- a
   // tree top moves further than the ground the prediction is for (3 levels of the half-size
   // frame reach as far as 4 of the full one).
