@@ -16,6 +16,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/flann.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <thread>
 #include <utility>
 
@@ -855,6 +856,33 @@ Registration GuidedWith(FrameKeypoints::Impl& fa, FrameKeypoints::Impl& fb, Keyp
   return r;
 }
 
+// The method's tiers in order until one registers the pair: `try_tier` registers with one tier,
+// or gives nullopt when that tier is not available on both frames (skipped, not counted as
+// tried). The result names every tier tried and, when none registered, every reason.
+template <typename TryTier>
+Registration FirstAcceptedTier(const RegistrationOptions& options, TryTier&& try_tier) {
+  Registration result;
+  std::string reasons;
+  std::vector<KeypointTier> tried;
+  for (KeypointTier tier : KindsOf(options.method, options.coarse_sift_scale,
+                                   options.fine_sift_fallback, options.coarse_sift_attempt)) {
+    std::optional<Registration> attempt = try_tier(tier);
+    if (!attempt) continue;
+    result = std::move(*attempt);
+    tried.push_back(tier);
+    result.tiers_tried = tried;
+    if (result.accepted()) return result;
+    reasons += (reasons.empty() ? "" : "; ") + result.reason;
+  }
+  if (reasons.empty()) {
+    result.status = RegistrationStatus::kTooFewKeypoints;
+    reasons = fmt::format("no keypoint kind of method {} is available on both frames",
+                          KeypointMethodName(options.method));
+  }
+  result.reason = reasons;
+  return result;
+}
+
 }  // namespace
 
 Registration RegisterFramesGuided(const FrameKeypoints& a, const FrameKeypoints& b,
@@ -876,19 +904,9 @@ Registration RegisterFramesAround(const FrameKeypoints& a, const FrameKeypoints&
   assert(options.Validate());
   FrameKeypoints::Impl& fa = RegistrationAccess::Of(a);
   FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
-  Registration result;
-  std::string reasons;
-  std::vector<KeypointTier> tried;
-  for (KeypointTier tier : KindsOf(options.method, options.coarse_sift_scale,
-                                   options.fine_sift_fallback, options.coarse_sift_attempt)) {
-    result = GuidedWith(fa, fb, tier, predicted_b_from_a, options);
-    tried.push_back(tier);
-    result.tiers_tried = tried;
-    if (result.accepted()) return result;
-    reasons += (reasons.empty() ? "" : "; ") + result.reason;
-  }
-  result.reason = reasons;
-  return result;
+  return FirstAcceptedTier(options, [&](KeypointTier tier) -> std::optional<Registration> {
+    return GuidedWith(fa, fb, tier, predicted_b_from_a, options);
+  });
 }
 
 Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
@@ -896,16 +914,14 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
   assert(options.Validate());
   FrameKeypoints::Impl& fa = RegistrationAccess::Of(a);
   FrameKeypoints::Impl& fb = RegistrationAccess::Of(b);
-  Registration result;
-  std::string reasons;
-  std::vector<KeypointTier> tried;
-  for (KeypointTier kind : KindsOf(options.method, options.coarse_sift_scale,
-                                   options.fine_sift_fallback, options.coarse_sift_attempt)) {
+  return FirstAcceptedTier(options, [&](KeypointTier kind) -> std::optional<Registration> {
     auto& sa = fa.sets[static_cast<int>(kind)];
     auto& sb = fb.sets[static_cast<int>(kind)];
     // A frame whose shrunk copy was released can no longer grow a new kind: it was made with a
     // method that did not need it, so this pair is registered with what both frames have.
-    if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) continue;
+    if ((!sa.extracted && fa.shrunk.empty()) || (!sb.extracted && fb.shrunk.empty())) {
+      return std::nullopt;
+    }
     if (!sa.extracted && !sb.extracted && &fa != &fb && cv::getNumThreads() > 1) {
       // Both frames need this kind (the first pair of a faint stretch): extracted side by side,
       // which fills the second core where SIFT's own parallel parts leave it idle. A plain
@@ -920,19 +936,8 @@ Registration RegisterFrames(const FrameKeypoints& a, const FrameKeypoints& b,
     }
     if (!MayNeedShrunk(fa, options)) fa.shrunk.release();
     if (!MayNeedShrunk(fb, options)) fb.shrunk.release();
-    result = RegisterWith(sa, sb, kind, fa.width, fa.height, options);
-    tried.push_back(kind);
-    result.tiers_tried = tried;
-    if (result.accepted()) return result;
-    reasons += (reasons.empty() ? "" : "; ") + result.reason;
-  }
-  if (reasons.empty()) {
-    result.status = RegistrationStatus::kTooFewKeypoints;
-    reasons = fmt::format("no keypoint kind of method {} is available on both frames",
-                          KeypointMethodName(options.method));
-  }
-  result.reason = reasons;
-  return result;
+    return RegisterWith(sa, sb, kind, fa.width, fa.height, options);
+  });
 }
 
 Result<Registration> RegisterImages(const Image& a, const Image& b,

@@ -26,6 +26,11 @@ double FitVariancePx2(const Registration& r) {
   return r.rms_px * r.rms_px / r.inliers;
 }
 
+// Whether registering with these options may reach the coarse SIFT tier.
+bool HasCoarseSiftTier(const RegistrationOptions& r) {
+  return r.method == KeypointMethod::kOrbThenSift && r.coarse_sift_scale > 0;
+}
+
 // Horizontal displacement direction, degrees clockwise from the level frame's forward axis.
 double DirectionInLevelDeg(const Eigen::Vector2d& d_level) {
   return RadToDeg(std::atan2(-d_level.y(), d_level.x()));
@@ -551,9 +556,7 @@ Registration VisualNavigator::Impl::RegisterRecorded(const FrameKeypoints& a,
                                                      RegistrationOptions registration,
                                                      registration_internal::TierRecord& record,
                                                      const char* what, FrameReport& report) {
-  const bool recorded = options.coarse_tier_min_rescue_rate > 0 &&
-                        registration.method == KeypointMethod::kOrbThenSift &&
-                        registration.coarse_sift_scale > 0;
+  const bool recorded = options.coarse_tier_min_rescue_rate > 0 && HasCoarseSiftTier(registration);
   if (!recorded) return RegisterFrames(a, b, registration);
   registration.coarse_sift_attempt = record.WouldTry();
   Registration r = RegisterFrames(a, b, registration);
@@ -608,8 +611,7 @@ void VisualNavigator::Impl::CloseLocalLoops(FrameInProcess& f) {
   // not try that tier (ORB-only closures, or a flight where it does not rescue ORB's failures:
   // a simulated mission's), there is nothing to spare, and closures are registered as before.
   const RegistrationOptions& closure = f.closure_registration;
-  const bool coarse_tier_next = closure.method == KeypointMethod::kOrbThenSift &&
-                                closure.coarse_sift_scale > 0 && closure_coarse_tier.WouldTry();
+  const bool coarse_tier_next = HasCoarseSiftTier(closure) && closure_coarse_tier.WouldTry();
   std::vector<Closure> to_previous;
   if (options.guided_closures_when_tracked && coarse_tier_next && report.registered && f.previous) {
     to_previous.push_back({f.previous, *report.motion, report.registration.homography_b_from_a,
